@@ -1,0 +1,343 @@
+//! Accessor decoding: float, normalized and integer components (KHR_mesh_quantization),
+//! interleaved strides, matrix column padding, sparse substitution — with bounds checks
+//! that turn a malformed file into an error instead of a panic.
+
+use gltf::json::{self, accessor::ComponentType, validation::Checked};
+
+use crate::error::{Result, SceneError};
+use crate::model::Model;
+
+/// Elements an accessor without a buffer view may declare before we refuse to allocate them.
+const MAX_SYNTHETIC_ELEMENTS: u64 = 1 << 28;
+
+/// Where an accessor's elements lie and how they are encoded.
+#[derive(Debug, Clone, Copy)]
+pub struct Layout {
+    pub component: ComponentType,
+    pub normalized: bool,
+    /// Components per element (1 for SCALAR … 16 for MAT4).
+    pub components: usize,
+    /// Rows of a matrix column (equals `components` for non-matrix types).
+    pub rows: usize,
+    pub count: usize,
+    /// Buffer index and absolute byte offset of element 0, when there is a buffer view.
+    pub source: Option<(usize, usize)>,
+    pub stride: usize,
+    /// Bytes between matrix columns (padding for 1- and 2-byte matrices).
+    pub column_stride: usize,
+}
+
+fn err(index: usize, problem: impl Into<String>) -> SceneError {
+    SceneError::Accessor { index, problem: problem.into() }
+}
+
+pub fn component_size(c: ComponentType) -> usize {
+    match c {
+        ComponentType::I8 | ComponentType::U8 => 1,
+        ComponentType::I16 | ComponentType::U16 => 2,
+        ComponentType::U32 | ComponentType::F32 => 4,
+    }
+}
+
+fn dims(t: json::accessor::Type) -> (usize, usize) {
+    use json::accessor::Type::*;
+    match t {
+        Scalar => (1, 1),
+        Vec2 => (2, 2),
+        Vec3 => (3, 3),
+        Vec4 => (4, 4),
+        Mat2 => (4, 2),
+        Mat3 => (9, 3),
+        Mat4 => (16, 4),
+    }
+}
+
+/// Checks an accessor's bounds against its buffer view and buffer, and returns its layout.
+pub fn layout(model: &Model, index: usize) -> Result<Layout> {
+    let acc = model
+        .doc
+        .accessors
+        .get(index)
+        .ok_or_else(|| err(index, "does not exist"))?;
+    let component = match acc.component_type {
+        Checked::Valid(c) => c.0,
+        Checked::Invalid => return Err(err(index, "invalid componentType")),
+    };
+    let (components, rows) = match acc.type_ {
+        Checked::Valid(t) => dims(t),
+        Checked::Invalid => return Err(err(index, "invalid type")),
+    };
+    let cs = component_size(component);
+    let columns = components / rows;
+    let column_stride = if columns > 1 { (rows * cs).div_ceil(4) * 4 } else { rows * cs };
+    let element_size = column_stride * columns;
+    let count = acc.count.0 as usize;
+    let mut layout = Layout {
+        component,
+        normalized: acc.normalized,
+        components,
+        rows,
+        count,
+        source: None,
+        stride: element_size,
+        column_stride,
+    };
+    match acc.buffer_view {
+        None => {
+            if acc.count.0 > MAX_SYNTHETIC_ELEMENTS {
+                return Err(err(index, format!("count {} is too large", acc.count.0)));
+            }
+        }
+        Some(view_index) => {
+            let (buffer, view_start, view_len, stride) = view_bounds(model, view_index.value())?;
+            let stride = stride.unwrap_or(element_size);
+            if stride < element_size {
+                return Err(err(
+                    index,
+                    format!("byteStride {stride} is smaller than the element size {element_size}"),
+                ));
+            }
+            let offset = acc.byte_offset.map(|o| o.0).unwrap_or(0);
+            if count > 0 {
+                let end = offset
+                    .checked_add((stride as u64).checked_mul(count as u64 - 1).unwrap_or(u64::MAX))
+                    .and_then(|v| v.checked_add(element_size as u64));
+                if end.is_none_or(|e| e > view_len) {
+                    return Err(err(
+                        index,
+                        format!(
+                            "{count} elements of {element_size} bytes (stride {stride}) at offset {offset} exceed buffer view {} of {view_len} bytes",
+                            view_index.value()
+                        ),
+                    ));
+                }
+            }
+            layout.stride = stride;
+            layout.source = Some((buffer, (view_start + offset) as usize));
+        }
+    }
+    if let Some(sparse) = &acc.sparse {
+        check_sparse(model, index, sparse, count, element_size)?;
+    }
+    Ok(layout)
+}
+
+/// Buffer index, start, length and stride of a buffer view, checked against its buffer.
+fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Option<usize>)> {
+    let view_err = |problem: String| SceneError::BufferView { index: view_index, problem };
+    let view = model
+        .doc
+        .buffer_views
+        .get(view_index)
+        .ok_or_else(|| view_err("does not exist".into()))?;
+    let buffer = view.buffer.value();
+    let data = model
+        .buffers
+        .get(buffer)
+        .ok_or_else(|| view_err(format!("refers to missing buffer {buffer}")))?;
+    let start = view.byte_offset.map(|o| o.0).unwrap_or(0);
+    let len = view.byte_length.0;
+    if start.checked_add(len).is_none_or(|end| end > data.len() as u64) {
+        return Err(view_err(format!(
+            "bytes {start}..{} exceed buffer {buffer} of {} bytes",
+            start.saturating_add(len),
+            data.len()
+        )));
+    }
+    let stride = view.byte_stride.map(|s| s.0);
+    if let Some(s) = stride {
+        if !(4..=252).contains(&s) || s % 4 != 0 {
+            return Err(view_err(format!("byteStride {s} is not a multiple of 4 in 4..=252")));
+        }
+    }
+    Ok((buffer, start, len, stride))
+}
+
+fn check_sparse(
+    model: &Model,
+    index: usize,
+    sparse: &json::accessor::sparse::Sparse,
+    count: usize,
+    element_size: usize,
+) -> Result<()> {
+    let n = sparse.count.0;
+    if n > count as u64 {
+        return Err(err(index, format!("sparse count {n} exceeds the accessor count {count}")));
+    }
+    let index_type = match sparse.indices.component_type {
+        Checked::Valid(c) => c.0,
+        Checked::Invalid => return Err(err(index, "invalid sparse index componentType")),
+    };
+    let fits = |view: usize, offset: u64, bytes: u64, what: &str| -> Result<()> {
+        let (_, _, len, _) = view_bounds(model, view)?;
+        if offset.checked_add(bytes).is_none_or(|e| e > len) {
+            return Err(err(index, format!("sparse {what} exceed buffer view {view}")));
+        }
+        Ok(())
+    };
+    fits(
+        sparse.indices.buffer_view.value(),
+        sparse.indices.byte_offset.0,
+        n * component_size(index_type) as u64,
+        "indices",
+    )?;
+    fits(
+        sparse.values.buffer_view.value(),
+        sparse.values.byte_offset.0,
+        n * element_size as u64,
+        "values",
+    )?;
+    Ok(())
+}
+
+#[inline]
+fn decode_component(bytes: &[u8], c: ComponentType, normalized: bool) -> f32 {
+    match c {
+        ComponentType::F32 => f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+        ComponentType::U8 => {
+            let v = bytes[0] as f32;
+            if normalized { v / 255.0 } else { v }
+        }
+        ComponentType::I8 => {
+            let v = bytes[0] as i8 as f32;
+            if normalized { (v / 127.0).max(-1.0) } else { v }
+        }
+        ComponentType::U16 => {
+            let v = u16::from_le_bytes([bytes[0], bytes[1]]) as f32;
+            if normalized { v / 65535.0 } else { v }
+        }
+        ComponentType::I16 => {
+            let v = i16::from_le_bytes([bytes[0], bytes[1]]) as f32;
+            if normalized { (v / 32767.0).max(-1.0) } else { v }
+        }
+        ComponentType::U32 => {
+            let v = u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
+            if normalized { (v as f64 / u32::MAX as f64) as f32 } else { v as f32 }
+        }
+    }
+}
+
+#[inline]
+fn decode_integer(bytes: &[u8], c: ComponentType) -> u32 {
+    match c {
+        ComponentType::U8 => bytes[0] as u32,
+        ComponentType::I8 => bytes[0] as i8 as u32,
+        ComponentType::U16 => u16::from_le_bytes([bytes[0], bytes[1]]) as u32,
+        ComponentType::I16 => i16::from_le_bytes([bytes[0], bytes[1]]) as u32,
+        ComponentType::U32 => u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
+        ComponentType::F32 => f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as u32,
+    }
+}
+
+/// Reads element `i` of an accessor whose elements start at `base` into `out`.
+fn read_element<T>(
+    data: &[u8],
+    base: usize,
+    l: &Layout,
+    out: &mut Vec<T>,
+    decode: impl Fn(&[u8]) -> T,
+) {
+    let cs = component_size(l.component);
+    let columns = l.components / l.rows;
+    for col in 0..columns {
+        let col_start = base + col * l.column_stride;
+        for row in 0..l.rows {
+            let at = col_start + row * cs;
+            out.push(decode(&data[at..at + cs]));
+        }
+    }
+}
+
+fn read_with<T: Copy + Default>(
+    model: &Model,
+    index: usize,
+    decode: impl Fn(&[u8], ComponentType) -> T + Copy,
+) -> Result<(Vec<T>, usize)> {
+    let l = layout(model, index)?;
+    let mut out = Vec::with_capacity(l.count * l.components);
+    match l.source {
+        Some((buffer, start)) => {
+            let data = &model.buffers[buffer];
+            for i in 0..l.count {
+                read_element(data, start + i * l.stride, &l, &mut out, |b| decode(b, l.component));
+            }
+        }
+        None => out.resize(l.count * l.components, T::default()),
+    }
+    if let Some(sparse) = &model.doc.accessors[index].sparse {
+        apply_sparse(model, index, sparse, &l, &mut out, decode)?;
+    }
+    Ok((out, l.components))
+}
+
+fn apply_sparse<T: Copy>(
+    model: &Model,
+    index: usize,
+    sparse: &json::accessor::sparse::Sparse,
+    l: &Layout,
+    out: &mut [T],
+    decode: impl Fn(&[u8], ComponentType) -> T + Copy,
+) -> Result<()> {
+    let n = sparse.count.0 as usize;
+    let index_type = match sparse.indices.component_type {
+        Checked::Valid(c) => c.0,
+        Checked::Invalid => return Err(err(index, "invalid sparse index componentType")),
+    };
+    let (ib, istart, _, _) = view_bounds(model, sparse.indices.buffer_view.value())?;
+    let (vb, vstart, _, _) = view_bounds(model, sparse.values.buffer_view.value())?;
+    let istart = (istart + sparse.indices.byte_offset.0) as usize;
+    let vstart = (vstart + sparse.values.byte_offset.0) as usize;
+    let ics = component_size(index_type);
+    let packed = Layout { stride: l.column_stride * (l.components / l.rows), ..*l };
+    let mut element = Vec::with_capacity(l.components);
+    for k in 0..n {
+        let at = istart + k * ics;
+        let target = decode_integer(&model.buffers[ib][at..at + ics], index_type) as usize;
+        if target >= l.count {
+            return Err(err(index, format!("sparse index {target} is out of range (count {})", l.count)));
+        }
+        element.clear();
+        read_element(&model.buffers[vb], vstart + k * packed.stride, &packed, &mut element, |b| {
+            decode(b, l.component)
+        });
+        out[target * l.components..(target + 1) * l.components].copy_from_slice(&element);
+    }
+    Ok(())
+}
+
+/// All components of an accessor as f32 (normalized integers mapped to [0,1] or [-1,1],
+/// other integers converted as values), with the number of components per element.
+pub fn read_f32(model: &Model, index: usize) -> Result<(Vec<f32>, usize)> {
+    let normalized = is_normalized(model, index);
+    read_with(model, index, move |b, c| decode_component(b, c, normalized))
+}
+
+fn is_normalized(model: &Model, index: usize) -> bool {
+    model.doc.accessors.get(index).is_some_and(|a| a.normalized)
+}
+
+/// All components of an accessor as u32 (for indices and joints).
+pub fn read_u32(model: &Model, index: usize) -> Result<Vec<u32>> {
+    read_with(model, index, decode_integer).map(|(v, _)| v)
+}
+
+/// Reads an accessor as fixed-size vectors, refusing one with another component count.
+pub fn read_vecs<const N: usize>(model: &Model, index: usize) -> Result<Vec<[f32; N]>> {
+    let (flat, comps) = read_f32(model, index)?;
+    if comps != N {
+        return Err(err(index, format!("has {comps} components per element, expected {N}")));
+    }
+    Ok(flat
+        .chunks_exact(N)
+        .map(|c| {
+            let mut a = [0.0; N];
+            a.copy_from_slice(c);
+            a
+        })
+        .collect())
+}
+
+/// The element count of an accessor (0 when it does not exist).
+pub fn count(model: &Model, index: usize) -> usize {
+    model.doc.accessors.get(index).map_or(0, |a| a.count.0 as usize)
+}

@@ -1,0 +1,50 @@
+//! Typed errors of the scene crate.
+
+use std::path::PathBuf;
+
+/// Anything that can go wrong while loading or validating a glTF model.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("invalid glTF JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("invalid GLB container: {0}")]
+    Glb(String),
+    #[error("required extension {0} is not supported")]
+    UnsupportedExtension(String),
+    #[error("buffer {index}: {problem}")]
+    Buffer { index: usize, problem: String },
+    #[error("image {index}: {problem}")]
+    Image { index: usize, problem: String },
+    #[error("URI {uri:?} resolves outside the model's folder (pass --allow-outside-uris to permit it)")]
+    UriOutsideFolder { uri: String },
+    #[error("accessor {index}: {problem}")]
+    Accessor { index: usize, problem: String },
+    #[error("buffer view {index}: {problem}")]
+    BufferView { index: usize, problem: String },
+    #[error("mesh {mesh} primitive {primitive}: {problem}")]
+    Primitive {
+        mesh: usize,
+        primitive: usize,
+        problem: String,
+    },
+    #[error("node {index}: {problem}")]
+    Node { index: usize, problem: String },
+    #[error("scene {index}: {problem}")]
+    Scene { index: usize, problem: String },
+    #[error("{what} {index}: {problem}")]
+    Reference {
+        what: &'static str,
+        index: usize,
+        problem: String,
+    },
+    #[error("the model has no scene {0}")]
+    NoSuchScene(usize),
+}
+
+pub type Result<T, E = SceneError> = std::result::Result<T, E>;

@@ -1,0 +1,14 @@
+//! Flattening: the default scene's hierarchy becomes flat arrays of render nodes and
+//! render primitives, diffed against the previous state into dirty flags.
+
+pub mod dirty;
+mod local;
+mod parse;
+pub mod registry;
+pub mod render;
+mod transform;
+
+pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
+pub use local::{local_affine, Trs};
+pub use registry::RenderNodeRegistry;
+pub use render::{Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE};

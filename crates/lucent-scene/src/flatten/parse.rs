@@ -1,0 +1,427 @@
+//! `parse_scene`: the full flattening, in the seven steps of the design.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use glam::{Affine3A, Quat, Vec3};
+use gltf::json::{self, validation::Checked};
+
+use super::local::local_affine;
+use super::render::{Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE};
+use crate::accessor;
+use crate::error::{Result, SceneError};
+use crate::extensions;
+use crate::geometry;
+use crate::scene::{PrimTable, Scene};
+use crate::validate::NO_PARENT;
+
+/// TLAS instance-flag classes a material puts its instances in.
+pub(crate) const CLASS_OPAQUE: u8 = 1;
+pub(crate) const CLASS_NO_CULL: u8 = 2;
+
+/// The instance-flag class of a material (`None` is the default material: opaque, culled).
+pub(crate) fn material_class(doc: &json::Root, material: u32) -> u8 {
+    let Some(m) = doc.materials.get(material as usize) else { return CLASS_OPAQUE };
+    let ext = m.extensions.as_ref();
+    let transmissive = ext.is_some_and(|e| e.transmission.is_some() || e.volume.is_some());
+    let mut class = 0;
+    if matches!(m.alpha_mode, Checked::Valid(json::material::AlphaMode::Opaque)) && !transmissive {
+        class |= CLASS_OPAQUE;
+    }
+    if m.double_sided || transmissive {
+        class |= CLASS_NO_CULL;
+    }
+    class
+}
+
+fn semantic_name(s: &Checked<json::mesh::Semantic>) -> String {
+    use json::mesh::Semantic::*;
+    match s {
+        Checked::Valid(Positions) => "POSITION".into(),
+        Checked::Valid(Normals) => "NORMAL".into(),
+        Checked::Valid(Tangents) => "TANGENT".into(),
+        Checked::Valid(Colors(n)) => format!("COLOR_{n}"),
+        Checked::Valid(TexCoords(n)) => format!("TEXCOORD_{n}"),
+        Checked::Valid(Joints(n)) => format!("JOINTS_{n}"),
+        Checked::Valid(Weights(n)) => format!("WEIGHTS_{n}"),
+        Checked::Valid(Extras(name)) => format!("_{name}"),
+        Checked::Invalid => "?".into(),
+    }
+}
+
+pub(crate) fn primitive_key(prim: &json::mesh::Primitive) -> PrimitiveKey {
+    PrimitiveKey {
+        attributes: prim.attributes.iter().map(|(s, a)| (semantic_name(s), a.value() as u32)).collect(),
+        indices: prim.indices.map(|i| i.value() as u32),
+        mode: match prim.mode {
+            Checked::Valid(m) => m.as_gl_enum(),
+            Checked::Invalid => u32::MAX,
+        },
+        targets: prim
+            .targets
+            .iter()
+            .flatten()
+            .map(|t| [t.positions, t.normals, t.tangents].map(|a| a.map(|a| a.value() as u32)))
+            .collect(),
+    }
+}
+
+/// The material a primitive uses under the active variant.
+fn resolve_material(prim: &json::mesh::Primitive, variant: Option<usize>) -> u32 {
+    if let Some(v) = variant {
+        let mapped = prim
+            .extensions
+            .as_ref()
+            .and_then(|e| e.khr_materials_variants.as_ref())
+            .and_then(|kv| kv.mappings.iter().find(|m| m.variants.contains(&(v as u32))));
+        if let Some(m) = mapped {
+            return m.material;
+        }
+    }
+    prim.material.map_or(NONE, |m| m.value() as u32)
+}
+
+/// Decodes a node's EXT_mesh_gpu_instancing transforms.
+pub(crate) fn instance_transforms(model: &crate::Model, node_index: usize) -> Result<Option<Arc<[Affine3A]>>> {
+    let node = &model.doc.nodes[node_index];
+    let Some(inst) = extensions::gpu_instancing(node) else { return Ok(None) };
+    let inst = inst.map_err(|e| SceneError::Node {
+        index: node_index,
+        problem: format!("malformed EXT_mesh_gpu_instancing: {e}"),
+    })?;
+    let a = &inst.attributes;
+    let t = a.translation.map(|i| accessor::read_vecs::<3>(model, i as usize)).transpose()?;
+    let r = a.rotation.map(|i| accessor::read_vecs::<4>(model, i as usize)).transpose()?;
+    let s = a.scale.map(|i| accessor::read_vecs::<3>(model, i as usize)).transpose()?;
+    let count = [t.as_ref().map(Vec::len), r.as_ref().map(Vec::len), s.as_ref().map(Vec::len)]
+        .into_iter()
+        .flatten()
+        .max();
+    let Some(count) = count else { return Ok(None) };
+    let out: Vec<Affine3A> = (0..count)
+        .map(|i| {
+            let tr = t.as_ref().and_then(|v| v.get(i)).map_or(Vec3::ZERO, |v| Vec3::from(*v));
+            let rot = r.as_ref().and_then(|v| v.get(i)).map_or(Quat::IDENTITY, |v| {
+                let q = Quat::from_array(*v);
+                if q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY }
+            });
+            let sc = s.as_ref().and_then(|v| v.get(i)).map_or(Vec3::ONE, |v| Vec3::from(*v));
+            Affine3A::from_scale_rotation_translation(sc, rot, tr)
+        })
+        .collect();
+    Ok(Some(out.into()))
+}
+
+impl Scene {
+    /// Flattens the chosen scene into render nodes and render primitives and sets the dirty
+    /// flags from a diff against the previous flattening. On error the derived arrays are
+    /// left empty (and everything marked dirty); the model is untouched.
+    pub fn parse_scene(&mut self) -> Result<()> {
+        // 1. Keep the previous render-node state (its allocation becomes the snapshot).
+        std::mem::swap(&mut self.previous, &mut self.registry.nodes);
+        let previous_primitives = std::mem::take(&mut self.primitives);
+        let previous_class = std::mem::take(&mut self.material_class);
+        let previous_lights = std::mem::take(&mut self.lights);
+        let result = self.flatten_into_registry();
+        if let Err(e) = result {
+            self.registry.nodes.clear();
+            self.registry.node_start.clear();
+            self.registry.node_count.clear();
+            self.dirty.ssbo.set_all(0);
+            self.dirty.tlas.set_all(0);
+            self.dirty.primitives = true;
+            return Err(e);
+        }
+        // 7. Diff against the snapshot.
+        self.diff_render_nodes(&previous_class);
+        if self.primitives != previous_primitives {
+            self.dirty.primitives = true;
+        }
+        self.diff_materials();
+        self.diff_lights(&previous_lights);
+        self.dirty_nodes.clear();
+        self.dirty_node_marks.iter_mut().for_each(|m| *m = false);
+        Ok(())
+    }
+
+    fn flatten_into_registry(&mut self) -> Result<()> {
+        // 2. Clear derived data.
+        let node_count = self.model.doc.nodes.len();
+        self.registry.nodes.clear();
+        self.registry.node_start.clear();
+        self.registry.node_start.resize(node_count, 0);
+        self.registry.node_count.clear();
+        self.registry.node_count.resize(node_count, 0);
+        self.cameras.clear();
+        self.instancing.clear();
+        let nodes = &mut self.nodes;
+        nodes.world.clear();
+        nodes.world.resize(node_count, Affine3A::IDENTITY);
+        nodes.parent.clear();
+        nodes.parent.resize(node_count, NO_PARENT);
+        nodes.visible.clear();
+        nodes.visible.resize(node_count, false);
+        nodes.in_scene.clear();
+        nodes.in_scene.resize(node_count, false);
+        self.material_class = (0..self.model.doc.materials.len() as u32)
+            .map(|m| material_class(&self.model.doc, m))
+            .collect();
+
+        // 3. Tangents (and flat normals) for primitives that need them.
+        self.ensure_generated_attributes()?;
+        // 4. Register render primitives in mesh/primitive order, before any traversal.
+        self.register_primitives();
+        // 5–6. Traverse the chosen scene depth first and fill the registry.
+        self.traverse()
+    }
+
+    fn ensure_generated_attributes(&mut self) -> Result<()> {
+        let doc = &self.model.doc;
+        let mut wanted: Vec<(PrimitiveKey, u32, usize, usize, Option<usize>)> = Vec::new();
+        for (m, mesh) in doc.meshes.iter().enumerate() {
+            for (p, prim) in mesh.primitives.iter().enumerate() {
+                let material = resolve_material(prim, self.options.active_variant);
+                let material = (material != NONE).then_some(material as usize);
+                let needs_normals = geometry::is_triangles(prim)
+                    && geometry::attribute(prim, json::mesh::Semantic::Normals).is_none();
+                if geometry::needs_tangents(doc, prim, material) || needs_normals {
+                    let uv_set = material
+                        .and_then(|i| doc.materials.get(i))
+                        .and_then(|mat| mat.normal_texture.as_ref())
+                        .map_or(0, |t| t.tex_coord);
+                    let tangent_material = material.filter(|_| geometry::needs_tangents(doc, prim, material));
+                    let tag = if tangent_material.is_some() { uv_set } else { u32::MAX };
+                    wanted.push((primitive_key(prim), tag, m, p, tangent_material));
+                }
+            }
+        }
+        let mut keep: HashMap<(PrimitiveKey, u32), Arc<geometry::PrimitiveGeometry>> = HashMap::new();
+        for (key, tag, m, p, tangent_material) in wanted {
+            let id = (key, tag);
+            if keep.contains_key(&id) {
+                continue;
+            }
+            let g = match self.generated.remove(&id) {
+                Some(g) => g,
+                None => Arc::new(geometry::decode(&self.model, m, p, tangent_material)?),
+            };
+            keep.insert(id, g);
+        }
+        self.generated = keep;
+        Ok(())
+    }
+
+    fn register_primitives(&mut self) {
+        let doc = &self.model.doc;
+        let mut ids: HashMap<PrimitiveKey, u32> = HashMap::new();
+        let table = &mut self.prim_table;
+        *table = PrimTable::default();
+        table.mesh_first.reserve(doc.meshes.len() + 1);
+        for (m, mesh) in doc.meshes.iter().enumerate() {
+            table.mesh_first.push(table.render_prim.len() as u32);
+            for (p, prim) in mesh.primitives.iter().enumerate() {
+                let key = primitive_key(prim);
+                let next = self.primitives.len() as u32;
+                let id = *ids.entry(key.clone()).or_insert_with(|| {
+                    let vertex_count = geometry::attribute(prim, json::mesh::Semantic::Positions)
+                        .or_else(|| prim.attributes.values().next().map(|a| a.value()))
+                        .map_or(0, |a| accessor::count(&self.model, a)) as u32;
+                    let index_count = prim.indices.map_or(0, |i| accessor::count(&self.model, i.value())) as u32;
+                    let generated_attributes = self.generated.keys().any(|(k, _)| *k == key);
+                    self.primitives.push(RenderPrimitive {
+                        key,
+                        mesh: m as u32,
+                        primitive: p as u32,
+                        vertex_count,
+                        index_count,
+                        generated_attributes,
+                    });
+                    next
+                });
+                table.render_prim.push(id);
+                table.material.push(resolve_material(prim, self.options.active_variant));
+            }
+        }
+        table.mesh_first.push(table.render_prim.len() as u32);
+    }
+
+    fn traverse(&mut self) -> Result<()> {
+        let doc = &self.model.doc;
+        let scene_index = match self.options.scene {
+            Some(s) if s >= doc.scenes.len() => return Err(SceneError::NoSuchScene(s)),
+            Some(s) => Some(s),
+            None => self.model.default_scene(),
+        };
+        self.flattened_scene = scene_index;
+        let Some(scene_index) = scene_index else { return Ok(()) };
+        let roots = &doc.scenes[scene_index].nodes;
+        let node_count = doc.nodes.len();
+        let mut stack: Vec<u32> = roots.iter().rev().map(|r| r.value() as u32).collect();
+        let nodes = &mut self.nodes;
+        let out = &mut self.registry.nodes;
+        let table = &self.prim_table;
+        let mut lights = Vec::new();
+        while let Some(n) = stack.pop() {
+            let n = n as usize;
+            if n >= node_count {
+                return Err(SceneError::Node { index: n, problem: "does not exist".into() });
+            }
+            if nodes.in_scene[n] {
+                return Err(SceneError::Node {
+                    index: n,
+                    problem: "is reached twice in the scene (two parents or a cycle)".into(),
+                });
+            }
+            nodes.in_scene[n] = true;
+            let node = &doc.nodes[n];
+            let parent = nodes.parent[n];
+            let local = local_affine(node);
+            let (world, visible) = if parent == NO_PARENT {
+                (local, extensions::node_visible(node))
+            } else {
+                let p = parent as usize;
+                (nodes.world[p] * local, nodes.visible[p] && extensions::node_visible(node))
+            };
+            nodes.world[n] = world;
+            nodes.visible[n] = visible;
+
+            if let Some(mesh) = node.mesh {
+                let m = mesh.value();
+                let start = out.len();
+                let first = table.mesh_first[m] as usize;
+                let last = table.mesh_first[m + 1] as usize;
+                let skin = node.skin.map_or(NONE, |s| s.value() as u32);
+                let instances = match extensions::gpu_instancing(node) {
+                    None => None,
+                    Some(_) => instance_transforms(&self.model, n)?,
+                };
+                let world_affine = Affine::from_affine3a(&world);
+                for k in first..last {
+                    let base = RenderNode {
+                        world: world_affine,
+                        material: table.material[k],
+                        render_prim: table.render_prim[k],
+                        node: n as u32,
+                        primitive: (k - first) as u32,
+                        instance: 0,
+                        skin,
+                        visible: visible as u32,
+                    };
+                    match &instances {
+                        None => out.push(base),
+                        Some(list) => {
+                            for (i, t) in list.iter().enumerate() {
+                                out.push(RenderNode {
+                                    world: Affine::from_affine3a(&(world * *t)),
+                                    instance: i as u32,
+                                    ..base
+                                });
+                            }
+                        }
+                    }
+                }
+                if let Some(list) = instances {
+                    self.instancing.insert(n as u32, list);
+                }
+                self.registry.node_start[n] = start as u32;
+                self.registry.node_count[n] = (out.len() - start) as u32;
+            }
+            if let Some(light) = extensions::node_light(node) {
+                lights.push(LightInstance {
+                    light: light as u32,
+                    node: n as u32,
+                    world: Affine::from_affine3a(&world),
+                    visible,
+                });
+            }
+            if let Some(camera) = node.camera {
+                self.cameras.push(CameraInstance {
+                    camera: camera.value() as u32,
+                    node: n as u32,
+                    world: Affine::from_affine3a(&world),
+                });
+            }
+            if let Some(children) = &node.children {
+                for c in children.iter().rev() {
+                    let c = c.value();
+                    if c < node_count {
+                        if nodes.in_scene[c] {
+                            return Err(SceneError::Node {
+                                index: c,
+                                problem: format!("is reached twice in the scene (child of node {n} and earlier)"),
+                            });
+                        }
+                        nodes.parent[c] = n as u32;
+                    }
+                    stack.push(c as u32);
+                }
+            }
+        }
+        self.lights = lights;
+        Ok(())
+    }
+
+    fn diff_render_nodes(&mut self, previous_class: &[u8]) {
+        let new = &self.registry.nodes;
+        let old = &self.previous;
+        let dirty = &mut self.dirty;
+        if new.len() != old.len() {
+            dirty.ssbo.set_all(new.len());
+            dirty.tlas.set_all(new.len());
+            return;
+        }
+        dirty.ssbo.resize(new.len());
+        dirty.tlas.resize(new.len());
+        let class = |table: &[u8], m: u32| {
+            if m == NONE { CLASS_OPAQUE } else { table.get(m as usize).copied().unwrap_or(CLASS_OPAQUE) }
+        };
+        for (i, (n, o)) in new.iter().zip(old.iter()).enumerate() {
+            if n == o && class(&self.material_class, n.material) == class(previous_class, o.material) {
+                continue;
+            }
+            let moved = n.world != o.world || n.render_prim != o.render_prim || n.visible != o.visible;
+            if moved || n.material != o.material {
+                dirty.ssbo.insert(i as u32);
+            }
+            if moved || class(&self.material_class, n.material) != class(previous_class, o.material) {
+                dirty.tlas.insert(i as u32);
+            }
+        }
+    }
+
+    fn diff_materials(&mut self) {
+        let snapshot: Vec<Vec<u8>> = self
+            .model
+            .doc
+            .materials
+            .iter()
+            .map(|m| serde_json::to_vec(m).unwrap_or_default())
+            .collect();
+        if snapshot.len() != self.material_snapshot.len() {
+            self.dirty.materials = true;
+            self.dirty.changed_materials = (0..snapshot.len() as u32).collect();
+        } else {
+            for (i, (a, b)) in snapshot.iter().zip(&self.material_snapshot).enumerate() {
+                if a != b {
+                    self.dirty.mark_material(i as u32);
+                }
+            }
+        }
+        self.material_snapshot = snapshot;
+    }
+
+    fn diff_lights(&mut self, previous: &[LightInstance]) {
+        let defs = self
+            .model
+            .doc
+            .extensions
+            .as_ref()
+            .and_then(|e| e.khr_lights_punctual.as_ref())
+            .map(|l| serde_json::to_vec(&l.lights).unwrap_or_default())
+            .unwrap_or_default();
+        if defs != self.light_snapshot || self.lights != previous {
+            self.dirty.lights = true;
+        }
+        self.light_snapshot = defs;
+    }
+}

@@ -1,0 +1,163 @@
+//! The cheap path for transform and visibility edits: the model changes, the node is marked
+//! dirty, and `update_world_matrices` recomputes only the dirty subtrees — O(subtree), not
+//! O(scene) — marking exactly the render nodes whose state changed.
+
+use glam::Affine3A;
+
+use super::local::{local_affine, Trs};
+use super::render::{Affine, RenderNode};
+use crate::error::{Result, SceneError};
+use crate::extensions;
+use crate::scene::Scene;
+use crate::validate::NO_PARENT;
+
+impl Scene {
+    fn check_node(&self, node: usize) -> Result<()> {
+        if node >= self.model.doc.nodes.len() {
+            return Err(SceneError::Node { index: node, problem: "does not exist".into() });
+        }
+        Ok(())
+    }
+
+    /// Sets a node's translation, rotation and scale (dropping any `matrix`) and marks it dirty.
+    pub fn set_node_trs(&mut self, node: usize, trs: Trs) -> Result<()> {
+        self.check_node(node)?;
+        let n = &mut self.model.doc.nodes[node];
+        n.matrix = None;
+        n.translation = Some(trs.translation);
+        n.rotation = Some(gltf::json::scene::UnitQuaternion(trs.rotation));
+        n.scale = Some(trs.scale);
+        self.mark_node_dirty(node);
+        Ok(())
+    }
+
+    /// Sets a node's local `matrix` (column-major) and marks it dirty.
+    pub fn set_node_matrix(&mut self, node: usize, matrix: [f32; 16]) -> Result<()> {
+        self.check_node(node)?;
+        let n = &mut self.model.doc.nodes[node];
+        n.matrix = Some(matrix);
+        n.translation = None;
+        n.rotation = None;
+        n.scale = None;
+        self.mark_node_dirty(node);
+        Ok(())
+    }
+
+    /// Sets `KHR_node_visibility` on a node (declaring the extension) and marks it dirty.
+    pub fn set_node_visible(&mut self, node: usize, visible: bool) -> Result<()> {
+        self.check_node(node)?;
+        extensions::set_node_visible(&mut self.model.doc.nodes[node], visible);
+        let used = &mut self.model.doc.extensions_used;
+        if !used.iter().any(|e| e == extensions::KHR_NODE_VISIBILITY) {
+            used.push(extensions::KHR_NODE_VISIBILITY.to_owned());
+        }
+        self.mark_node_dirty(node);
+        Ok(())
+    }
+
+    /// Records that a node's local transform or visibility changed in the model.
+    pub fn mark_node_dirty(&mut self, node: usize) {
+        if self.dirty_node_marks.len() < self.model.doc.nodes.len() {
+            self.dirty_node_marks.resize(self.model.doc.nodes.len(), false);
+        }
+        if !self.dirty_node_marks[node] {
+            self.dirty_node_marks[node] = true;
+            self.dirty_nodes.push(node as u32);
+        }
+    }
+
+    /// Nodes marked dirty and not yet folded into the render nodes.
+    pub fn dirty_nodes(&self) -> &[u32] {
+        &self.dirty_nodes
+    }
+
+    /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
+    /// render nodes, lights and cameras, and marks exactly the changed render nodes dirty.
+    pub fn update_world_matrices(&mut self) {
+        let dirty = std::mem::take(&mut self.dirty_nodes);
+        let mut stack: Vec<u32> = Vec::new();
+        let mut lights_changed = false;
+        for &start in &dirty {
+            let start = start as usize;
+            self.dirty_node_marks[start] = false;
+            if !self.nodes.in_scene.get(start).copied().unwrap_or(false) {
+                continue;
+            }
+            // A dirty ancestor recomputes this subtree anyway; recomputing twice is still right.
+            stack.clear();
+            stack.push(start as u32);
+            while let Some(n) = stack.pop() {
+                let n = n as usize;
+                let node = &self.model.doc.nodes[n];
+                let parent = self.nodes.parent[n];
+                let local = local_affine(node);
+                let own_visible = extensions::node_visible(node);
+                let (world, visible) = if parent == NO_PARENT {
+                    (local, own_visible)
+                } else {
+                    let p = parent as usize;
+                    (self.nodes.world[p] * local, self.nodes.visible[p] && own_visible)
+                };
+                let unchanged = world == self.nodes.world[n] && visible == self.nodes.visible[n];
+                if unchanged && n != start {
+                    // Nothing below can change either.
+                    continue;
+                }
+                self.nodes.world[n] = world;
+                self.nodes.visible[n] = visible;
+                self.refresh_render_nodes(n, &world, visible);
+                lights_changed |= self.refresh_lights_and_cameras(n, &world, visible);
+                if let Some(children) = &self.model.doc.nodes[n].children {
+                    stack.extend(children.iter().map(|c| c.value() as u32));
+                }
+            }
+        }
+        if lights_changed {
+            self.dirty.lights = true;
+        }
+    }
+
+    fn refresh_render_nodes(&mut self, n: usize, world: &Affine3A, visible: bool) {
+        let range = self.registry.render_nodes_for_node(n);
+        if range.is_empty() {
+            return;
+        }
+        let instances = self.instancing.get(&(n as u32)).cloned();
+        let world_affine = Affine::from_affine3a(world);
+        for i in range {
+            let rn: &mut RenderNode = &mut self.registry.nodes[i];
+            let new_world = match &instances {
+                Some(list) => Affine::from_affine3a(&(*world * list[rn.instance as usize])),
+                None => world_affine,
+            };
+            if rn.world != new_world || rn.is_visible() != visible {
+                rn.world = new_world;
+                rn.visible = visible as u32;
+                self.dirty.ssbo.insert(i as u32);
+                self.dirty.tlas.insert(i as u32);
+            }
+        }
+    }
+
+    fn refresh_lights_and_cameras(&mut self, n: usize, world: &Affine3A, visible: bool) -> bool {
+        let node = &self.model.doc.nodes[n];
+        let mut changed = false;
+        let w = Affine::from_affine3a(world);
+        if extensions::node_light(node).is_some() {
+            for l in self.lights.iter_mut().filter(|l| l.node == n as u32) {
+                if l.world != w || l.visible != visible {
+                    l.world = w;
+                    l.visible = visible;
+                    changed = true;
+                }
+            }
+        }
+        if node.camera.is_some() {
+            for c in self.cameras.iter_mut().filter(|c| c.node == n as u32) {
+                c.world = w;
+            }
+        }
+        changed
+    }
+}
+

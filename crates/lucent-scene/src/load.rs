@@ -1,0 +1,202 @@
+//! Loading `.gltf` and `.glb` files into a [`Model`], without the `gltf` crate's validating
+//! loader (it refuses files that require KHR_mesh_quantization): we parse the JSON document
+//! ourselves and run our own checks.
+
+use std::path::{Path, PathBuf};
+
+use gltf::json;
+
+use crate::error::{Result, SceneError};
+use crate::extensions::SUPPORTED_EXTENSIONS;
+use crate::model::{Container, ImageBytes, Model};
+use crate::uri::{self, UriTarget};
+use crate::validate;
+
+/// Options of [`load`].
+#[derive(Debug, Clone, Default)]
+pub struct LoadOptions {
+    /// Permit buffer and image URIs that resolve outside the model's folder.
+    pub allow_outside_uris: bool,
+}
+
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// Loads and validates a model from a file.
+pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Model> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let base_dir = path
+        .parent()
+        .map(Path::to_path_buf)
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| PathBuf::from("."));
+    let mut model = load_from_slice(&bytes, &base_dir, options)?;
+    model.source = Some(path.to_owned());
+    Ok(model)
+}
+
+/// Loads and validates a model from bytes (`.gltf` JSON or `.glb`); relative URIs resolve
+/// against `base_dir`.
+pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> Result<Model> {
+    let (json_bytes, bin, container) = if bytes.starts_with(GLB_MAGIC) {
+        let (json_bytes, bin) = split_glb(bytes)?;
+        (json_bytes, bin, Container::Glb)
+    } else {
+        (bytes, None, Container::Gltf)
+    };
+    let doc: json::Root = serde_json::from_slice(json_bytes)?;
+    check_required_extensions(&doc)?;
+    let buffers = load_buffers(&doc, bin, base_dir, options)?;
+    let mut warnings = Vec::new();
+    let images = load_images(&doc, base_dir, options, &mut warnings)?;
+    let model = Model {
+        doc,
+        buffers,
+        images,
+        source: None,
+        base_dir: base_dir.to_owned(),
+        container,
+        warnings,
+    };
+    validate::validate_model(&model)?;
+    Ok(model)
+}
+
+fn check_required_extensions(doc: &json::Root) -> Result<()> {
+    for ext in &doc.extensions_required {
+        if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            return Err(SceneError::UnsupportedExtension(ext.clone()));
+        }
+    }
+    Ok(())
+}
+
+/// Splits a GLB container into its JSON chunk and optional BIN chunk.
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
+    let u32_at = |at: usize| -> Result<u32> {
+        bytes
+            .get(at..at + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .ok_or_else(|| SceneError::Glb(format!("truncated at byte {at}")))
+    };
+    let version = u32_at(4)?;
+    if version != 2 {
+        return Err(SceneError::Glb(format!("version {version} is not 2")));
+    }
+    let total = u32_at(8)? as usize;
+    if total > bytes.len() {
+        return Err(SceneError::Glb(format!(
+            "header says {total} bytes, file has {}",
+            bytes.len()
+        )));
+    }
+    let mut at = 12;
+    let mut json_chunk = None;
+    let mut bin_chunk = None;
+    while at + 8 <= total {
+        let len = u32_at(at)? as usize;
+        let kind = u32_at(at + 4)?;
+        let start = at + 8;
+        let end = start
+            .checked_add(len)
+            .filter(|&e| e <= total)
+            .ok_or_else(|| SceneError::Glb(format!("chunk at byte {at} runs past the end")))?;
+        match kind {
+            CHUNK_JSON if json_chunk.is_none() => json_chunk = Some(&bytes[start..end]),
+            CHUNK_BIN if bin_chunk.is_none() => bin_chunk = Some(&bytes[start..end]),
+            _ => {} // unknown chunks are skipped, as the spec asks
+        }
+        at = end.div_ceil(4) * 4;
+    }
+    let json_chunk = json_chunk.ok_or_else(|| SceneError::Glb("no JSON chunk".into()))?;
+    Ok((json_chunk, bin_chunk))
+}
+
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|source| SceneError::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+fn load_buffers(
+    doc: &json::Root,
+    bin: Option<&[u8]>,
+    base_dir: &Path,
+    options: &LoadOptions,
+) -> Result<Vec<Vec<u8>>> {
+    let mut out = Vec::with_capacity(doc.buffers.len());
+    for (index, buffer) in doc.buffers.iter().enumerate() {
+        let data = match (&buffer.uri, index, bin) {
+            (None, 0, Some(bin)) => bin.to_vec(),
+            (None, _, _) => {
+                return Err(SceneError::Buffer {
+                    index,
+                    problem: "has no uri and is not the GLB binary chunk".into(),
+                })
+            }
+            (Some(u), _, _) => match uri::resolve(u, base_dir, options.allow_outside_uris)
+                .map_err(|e| reindex_buffer(e, index))?
+            {
+                UriTarget::Data { bytes, .. } => bytes,
+                UriTarget::File(path) => read_file(&path)?,
+            },
+        };
+        let declared = buffer.byte_length.0;
+        if (data.len() as u64) < declared {
+            return Err(SceneError::Buffer {
+                index,
+                problem: format!("byteLength is {declared} but only {} bytes exist", data.len()),
+            });
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+fn reindex_buffer(e: SceneError, index: usize) -> SceneError {
+    match e {
+        SceneError::Buffer { problem, .. } => SceneError::Buffer { index, problem },
+        other => other,
+    }
+}
+
+fn load_images(
+    doc: &json::Root,
+    base_dir: &Path,
+    options: &LoadOptions,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<ImageBytes>> {
+    let mut out = Vec::with_capacity(doc.images.len());
+    for (index, image) in doc.images.iter().enumerate() {
+        let mime = image.mime_type.as_ref().map(|m| m.0.clone());
+        let Some(u) = &image.uri else {
+            out.push(ImageBytes { bytes: None, mime });
+            continue;
+        };
+        let entry = match uri::resolve(u, base_dir, options.allow_outside_uris) {
+            Ok(UriTarget::Data { mime: data_mime, bytes }) => ImageBytes {
+                bytes: Some(bytes),
+                mime: mime.or(Some(data_mime).filter(|m| !m.is_empty())),
+            },
+            Ok(UriTarget::File(path)) => match std::fs::read(&path) {
+                Ok(bytes) => ImageBytes { bytes: Some(bytes), mime },
+                Err(e) => {
+                    warnings.push(format!("image {index}: cannot read {}: {e}", path.display()));
+                    ImageBytes { bytes: None, mime }
+                }
+            },
+            Err(SceneError::Buffer { problem, .. }) => {
+                return Err(SceneError::Image { index, problem })
+            }
+            Err(e) => return Err(e),
+        };
+        out.push(entry);
+    }
+    Ok(out)
+}

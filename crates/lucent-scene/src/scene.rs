@@ -1,0 +1,194 @@
+//! [`Scene`]: a model plus everything derived from it by flattening.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::Affine3A;
+
+use crate::error::Result;
+use crate::flatten::{
+    CameraInstance, DirtyFlags, LightInstance, PrimitiveKey, RenderNode, RenderNodeRegistry, RenderPrimitive,
+};
+use crate::geometry::PrimitiveGeometry;
+use crate::load::{self, LoadOptions};
+use crate::model::Model;
+
+/// Which scene is flattened, and which `KHR_materials_variants` variant is active.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FlattenOptions {
+    /// The scene to flatten; `None` uses the default (`scene`, else 0).
+    pub scene: Option<usize>,
+    /// The active material variant; `None` uses each primitive's own material.
+    pub active_variant: Option<usize>,
+}
+
+/// Per (mesh, primitive) lookups resolved once per flattening, so traversal never hashes.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PrimTable {
+    /// `mesh_first[m]..mesh_first[m + 1]` are mesh `m`'s entries.
+    pub mesh_first: Vec<u32>,
+    pub render_prim: Vec<u32>,
+    pub material: Vec<u32>,
+}
+
+/// Per-node derived state of the last flattening.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct NodeState {
+    pub world: Vec<Affine3A>,
+    pub parent: Vec<u32>,
+    /// Effective visibility (inherited from ancestors).
+    pub visible: Vec<bool>,
+    pub in_scene: Vec<bool>,
+}
+
+/// A glTF model and its flattening. The model is the source of truth: edit it, then call
+/// [`Scene::parse_scene`] (or, for transform edits, [`Scene::update_world_matrices`]).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub(crate) model: Model,
+    pub(crate) options: FlattenOptions,
+    pub(crate) registry: RenderNodeRegistry,
+    /// The previous render nodes, kept as the diff snapshot (and its allocation reused).
+    pub(crate) previous: Vec<RenderNode>,
+    pub(crate) primitives: Vec<RenderPrimitive>,
+    pub(crate) prim_table: PrimTable,
+    pub(crate) nodes: NodeState,
+    pub(crate) instancing: HashMap<u32, Arc<[Affine3A]>>,
+    pub(crate) lights: Vec<LightInstance>,
+    pub(crate) cameras: Vec<CameraInstance>,
+    /// Per material: TLAS instance-flag class (see `material_class`).
+    pub(crate) material_class: Vec<u8>,
+    pub(crate) material_snapshot: Vec<Vec<u8>>,
+    pub(crate) light_snapshot: Vec<u8>,
+    /// Generated normals/tangents, kept across flattenings while the geometry is unchanged.
+    pub(crate) generated: HashMap<(PrimitiveKey, u32), Arc<PrimitiveGeometry>>,
+    pub(crate) dirty: DirtyFlags,
+    pub(crate) dirty_nodes: Vec<u32>,
+    pub(crate) dirty_node_marks: Vec<bool>,
+    pub(crate) flattened_scene: Option<usize>,
+}
+
+impl Scene {
+    /// Wraps a model and flattens its default scene.
+    pub fn new(model: Model) -> Result<Scene> {
+        Self::with_options(model, FlattenOptions::default())
+    }
+
+    pub fn with_options(model: Model, options: FlattenOptions) -> Result<Scene> {
+        let mut scene = Scene {
+            model,
+            options,
+            registry: RenderNodeRegistry::default(),
+            previous: Vec::new(),
+            primitives: Vec::new(),
+            prim_table: PrimTable::default(),
+            nodes: NodeState::default(),
+            instancing: HashMap::new(),
+            lights: Vec::new(),
+            cameras: Vec::new(),
+            material_class: Vec::new(),
+            material_snapshot: Vec::new(),
+            light_snapshot: Vec::new(),
+            generated: HashMap::new(),
+            dirty: DirtyFlags::default(),
+            dirty_nodes: Vec::new(),
+            dirty_node_marks: Vec::new(),
+            flattened_scene: None,
+        };
+        scene.parse_scene()?;
+        Ok(scene)
+    }
+
+    /// Loads a file and flattens its default scene.
+    pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Scene> {
+        Scene::new(load::load(path, options)?)
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// Mutable access to the model. After changing it, call [`Scene::parse_scene`].
+    pub fn model_mut(&mut self) -> &mut Model {
+        &mut self.model
+    }
+
+    pub fn options(&self) -> FlattenOptions {
+        self.options
+    }
+
+    /// Changes which scene or variant is flattened, and re-flattens.
+    pub fn set_options(&mut self, options: FlattenOptions) -> Result<()> {
+        self.options = options;
+        self.parse_scene()
+    }
+
+    /// The scene index flattened last (`None` when the model has no scene).
+    pub fn scene_index(&self) -> Option<usize> {
+        self.flattened_scene
+    }
+
+    pub fn registry(&self) -> &RenderNodeRegistry {
+        &self.registry
+    }
+
+    pub fn render_nodes(&self) -> &[RenderNode] {
+        self.registry.render_nodes()
+    }
+
+    pub fn render_primitives(&self) -> &[RenderPrimitive] {
+        &self.primitives
+    }
+
+    pub fn lights(&self) -> &[LightInstance] {
+        &self.lights
+    }
+
+    pub fn cameras(&self) -> &[CameraInstance] {
+        &self.cameras
+    }
+
+    /// World matrix of a node of the flattened scene (`None` for nodes outside it).
+    pub fn node_world(&self, node: usize) -> Option<Affine3A> {
+        (*self.nodes.in_scene.get(node)?).then(|| self.nodes.world[node])
+    }
+
+    /// Effective visibility of a node of the flattened scene.
+    pub fn node_visible(&self, node: usize) -> Option<bool> {
+        (*self.nodes.in_scene.get(node)?).then(|| self.nodes.visible[node])
+    }
+
+    /// The parent of a node in the flattened scene (`None` for roots and nodes outside it).
+    pub fn node_parent(&self, node: usize) -> Option<usize> {
+        let p = *self.nodes.parent.get(node)?;
+        (p != crate::validate::NO_PARENT && self.nodes.in_scene[node]).then_some(p as usize)
+    }
+
+    /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.
+    pub fn generated_geometry(&self, render_prim: usize) -> Option<&Arc<PrimitiveGeometry>> {
+        let p = self.primitives.get(render_prim)?;
+        self.generated.iter().find(|((k, _), _)| *k == p.key).map(|(_, g)| g)
+    }
+
+    /// The dirty flags accumulated since they were last taken.
+    pub fn dirty(&self) -> &DirtyFlags {
+        &self.dirty
+    }
+
+    /// Hands the accumulated dirty flags to the caller (the GPU sync) and starts clean.
+    pub fn take_dirty(&mut self) -> DirtyFlags {
+        let len = self.registry.len();
+        let mut fresh = DirtyFlags::default();
+        fresh.ssbo.resize(len);
+        fresh.tlas.resize(len);
+        fresh.ssbo.clear();
+        fresh.tlas.clear();
+        std::mem::replace(&mut self.dirty, fresh)
+    }
+
+    /// Clears the dirty flags without handing them out.
+    pub fn clear_dirty(&mut self) {
+        self.dirty.clear();
+    }
+}

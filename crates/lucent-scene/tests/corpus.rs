@@ -1,0 +1,61 @@
+//! Every model of the shared corpus loads (or is refused when the manifest says so) and
+//! flattens to the manifest's render-node count.
+
+mod common;
+
+use lucent_scene::{LoadOptions, Scene, SceneError};
+
+#[test]
+fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
+        return;
+    };
+    assert!(models.len() >= 40, "the manifest lists {} models", models.len());
+    let mut failures = Vec::new();
+    for m in &models {
+        let result = Scene::load(&m.path, &LoadOptions::default());
+        match (m.expect_ok, result) {
+            (true, Ok(scene)) => {
+                if scene.render_nodes().len() != m.render_nodes {
+                    failures.push(format!(
+                        "{}: {} render nodes, manifest says {}",
+                        m.name,
+                        scene.render_nodes().len(),
+                        m.render_nodes
+                    ));
+                }
+                let counts = [
+                    ("nodes", scene.model().doc.nodes.len()),
+                    ("meshes", scene.model().doc.meshes.len()),
+                    ("skins", scene.model().doc.skins.len()),
+                    ("animations", scene.model().doc.animations.len()),
+                    ("cameras", scene.model().doc.cameras.len()),
+                ];
+                for (key, got) in counts {
+                    let want = m.entry[key].as_u64().unwrap() as usize;
+                    if got != want {
+                        failures.push(format!("{}: {key} = {got}, manifest says {want}", m.name));
+                    }
+                }
+            }
+            (true, Err(e)) => failures.push(format!("{}: failed to load: {e}", m.name)),
+            (false, Ok(_)) => failures.push(format!("{}: loaded but must be refused", m.name)),
+            (false, Err(_)) => {}
+        }
+    }
+    assert!(failures.is_empty(), "corpus failures:\n{}", failures.join("\n"));
+}
+
+#[test]
+fn unknown_required_extension_is_refused_with_its_name() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no ../shared/corpus");
+        return;
+    };
+    let m = models.iter().find(|m| m.name == "AG_Compatibility_05").expect("in manifest");
+    match Scene::load(&m.path, &LoadOptions::default()) {
+        Err(SceneError::UnsupportedExtension(name)) => assert_eq!(name, "FAKE_materials_quantumRendering"),
+        other => panic!("expected an unsupported-extension error, got {other:?}"),
+    }
+}
