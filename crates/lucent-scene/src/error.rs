@@ -5,12 +5,8 @@ use std::path::PathBuf;
 /// Anything that can go wrong while loading or validating a glTF model.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    #[error("cannot read {path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error("cannot read {path}: {error}")]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("invalid glTF JSON: {0}")]
     Json(#[from] serde_json::Error),
     #[error("invalid GLB container: {0}")]

@@ -48,12 +48,14 @@ pub struct GpuInstancingAttributes {
 }
 
 /// The node's `EXT_mesh_gpu_instancing` extension, if present and well formed.
+#[inline]
 pub fn gpu_instancing(node: &json::Node) -> Option<Result<GpuInstancing, serde_json::Error>> {
     let value = node.extensions.as_ref()?.others.get(EXT_MESH_GPU_INSTANCING)?;
     Some(GpuInstancing::deserialize(value))
 }
 
 /// `KHR_node_visibility`: the node's own `visible` flag (default true).
+#[inline]
 pub fn node_visible(node: &json::Node) -> bool {
     node.extensions
         .as_ref()
@@ -78,6 +80,7 @@ pub fn set_node_visible(node: &mut json::Node, visible: bool) {
 }
 
 /// The light a node carries through `KHR_lights_punctual`.
+#[inline]
 pub fn node_light(node: &json::Node) -> Option<usize> {
     node.extensions
         .as_ref()?

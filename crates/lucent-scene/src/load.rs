@@ -26,9 +26,9 @@ const CHUNK_BIN: u32 = 0x004E_4942;
 /// Loads and validates a model from a file.
 pub fn load(path: impl AsRef<Path>, options: &LoadOptions) -> Result<Model> {
     let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+    let bytes = std::fs::read(path).map_err(|error| SceneError::Io {
         path: path.to_owned(),
-        source,
+        error,
     })?;
     let base_dir = path
         .parent()
@@ -118,9 +118,9 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
 }
 
 fn read_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|source| SceneError::Io {
+    std::fs::read(path).map_err(|error| SceneError::Io {
         path: path.to_owned(),
-        source,
+        error,
     })
 }
 

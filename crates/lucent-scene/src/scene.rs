@@ -32,13 +32,12 @@ pub(crate) struct PrimTable {
     pub material: Vec<u32>,
 }
 
-/// Per-node derived state of the last flattening.
+/// Per-node derived state of the last flattening. World matrices and inherited visibility
+/// are not stored per node: they are recomputed from the ancestors when needed, which keeps
+/// the full flattening light.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct NodeState {
-    pub world: Vec<Affine3A>,
     pub parent: Vec<u32>,
-    /// Effective visibility (inherited from ancestors).
-    pub visible: Vec<bool>,
     pub in_scene: Vec<bool>,
 }
 
@@ -67,6 +66,8 @@ pub struct Scene {
     pub(crate) dirty_nodes: Vec<u32>,
     pub(crate) dirty_node_marks: Vec<bool>,
     pub(crate) flattened_scene: Option<usize>,
+    /// Per-thread traversal buffers, reused between flattenings.
+    pub(crate) traversal_pool: Vec<crate::flatten::GroupOutput>,
 }
 
 impl Scene {
@@ -95,6 +96,7 @@ impl Scene {
             dirty_nodes: Vec::new(),
             dirty_node_marks: Vec::new(),
             flattened_scene: None,
+            traversal_pool: Vec::new(),
         };
         scene.parse_scene()?;
         Ok(scene)
@@ -149,14 +151,30 @@ impl Scene {
         &self.cameras
     }
 
-    /// World matrix of a node of the flattened scene (`None` for nodes outside it).
+    /// World matrix of a node of the flattened scene (`None` for nodes outside it), from
+    /// the model as it is now. O(depth).
     pub fn node_world(&self, node: usize) -> Option<Affine3A> {
-        (*self.nodes.in_scene.get(node)?).then(|| self.nodes.world[node])
+        (*self.nodes.in_scene.get(node)?).then(|| self.world_and_visibility(node).0)
     }
 
-    /// Effective visibility of a node of the flattened scene.
+    /// Effective (inherited) visibility of a node of the flattened scene. O(depth).
     pub fn node_visible(&self, node: usize) -> Option<bool> {
-        (*self.nodes.in_scene.get(node)?).then(|| self.nodes.visible[node])
+        (*self.nodes.in_scene.get(node)?).then(|| self.world_and_visibility(node).1)
+    }
+
+    /// World matrix and inherited visibility of an in-scene node, walking up its ancestors.
+    pub(crate) fn world_and_visibility(&self, node: usize) -> (Affine3A, bool) {
+        let doc = &self.model.doc;
+        let mut world = crate::flatten::local_affine(&doc.nodes[node]);
+        let mut visible = crate::extensions::node_visible(&doc.nodes[node]);
+        let mut at = self.nodes.parent[node];
+        while at != crate::validate::NO_PARENT {
+            let n = &doc.nodes[at as usize];
+            world = crate::flatten::local_affine(n) * world;
+            visible &= crate::extensions::node_visible(n);
+            at = self.nodes.parent[at as usize];
+        }
+        (world, visible)
     }
 
     /// The parent of a node in the flattened scene (`None` for roots and nodes outside it).

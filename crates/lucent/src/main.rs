@@ -1,1 +1,48 @@
-fn main(){}
+//! `lucent`: inspect, edit and render glTF 2.0 scenes from the command line.
+
+mod bench;
+mod info;
+mod source;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "lucent", version, about = "Lucent: a glTF 2.0 scene editor and renderer", propagate_version = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Show what a glTF file contains and how it flattens into render nodes.
+    Info(info::InfoArgs),
+    /// Measure Lucent's own performance.
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+}
+
+fn main() -> ExitCode {
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("lucent: internal error: {info}");
+    }));
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_env("LUCENT_LOG"))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(args) => info::run(&args),
+        Command::Bench(cmd) => bench::run(&cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("lucent: error: {}", chain.join(": "));
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -7,8 +7,10 @@ mod parse;
 pub mod registry;
 pub mod render;
 mod transform;
+mod traverse;
 
 pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
 pub use local::{local_affine, Trs};
 pub use registry::RenderNodeRegistry;
+pub(crate) use traverse::GroupOutput;
 pub use render::{Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE};

@@ -6,8 +6,8 @@ use std::sync::Arc;
 use glam::{Affine3A, Quat, Vec3};
 use gltf::json::{self, validation::Checked};
 
-use super::local::local_affine;
-use super::render::{Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE};
+use super::render::{LightInstance, PrimitiveKey, RenderPrimitive, NONE};
+use super::traverse;
 use crate::accessor;
 use crate::error::{Result, SceneError};
 use crate::extensions;
@@ -81,6 +81,19 @@ fn resolve_material(prim: &json::mesh::Primitive, variant: Option<usize>) -> u32
     prim.material.map_or(NONE, |m| m.value() as u32)
 }
 
+/// Instances a node's EXT_mesh_gpu_instancing declares (the largest attribute count; 1
+/// when it names no attribute).
+pub(crate) fn instance_count(model: &crate::Model, node_index: usize) -> usize {
+    let Some(Ok(inst)) = extensions::gpu_instancing(&model.doc.nodes[node_index]) else { return 1 };
+    let a = &inst.attributes;
+    [a.translation, a.rotation, a.scale]
+        .into_iter()
+        .flatten()
+        .map(|i| accessor::count(model, i as usize))
+        .max()
+        .unwrap_or(1)
+}
+
 /// Decodes a node's EXT_mesh_gpu_instancing transforms.
 pub(crate) fn instance_transforms(model: &crate::Model, node_index: usize) -> Result<Option<Arc<[Affine3A]>>> {
     let node = &model.doc.nodes[node_index];
@@ -122,7 +135,7 @@ impl Scene {
         let previous_primitives = std::mem::take(&mut self.primitives);
         let previous_class = std::mem::take(&mut self.material_class);
         let previous_lights = std::mem::take(&mut self.lights);
-        let result = self.flatten_into_registry();
+        let result = self.flatten_into_registry(&previous_class);
         if let Err(e) = result {
             self.registry.nodes.clear();
             self.registry.node_start.clear();
@@ -132,8 +145,7 @@ impl Scene {
             self.dirty.primitives = true;
             return Err(e);
         }
-        // 7. Diff against the snapshot.
-        self.diff_render_nodes(&previous_class);
+        // 7. Diff against the snapshot (the render nodes were diffed during traversal).
         if self.primitives != previous_primitives {
             self.dirty.primitives = true;
         }
@@ -144,23 +156,17 @@ impl Scene {
         Ok(())
     }
 
-    fn flatten_into_registry(&mut self) -> Result<()> {
+    fn flatten_into_registry(&mut self, previous_class: &[u8]) -> Result<()> {
         // 2. Clear derived data.
         let node_count = self.model.doc.nodes.len();
-        self.registry.nodes.clear();
-        self.registry.node_start.clear();
         self.registry.node_start.resize(node_count, 0);
         self.registry.node_count.clear();
         self.registry.node_count.resize(node_count, 0);
         self.cameras.clear();
         self.instancing.clear();
+        // Per-node state is only read for nodes marked in_scene, so only that mark is reset.
         let nodes = &mut self.nodes;
-        nodes.world.clear();
-        nodes.world.resize(node_count, Affine3A::IDENTITY);
-        nodes.parent.clear();
         nodes.parent.resize(node_count, NO_PARENT);
-        nodes.visible.clear();
-        nodes.visible.resize(node_count, false);
         nodes.in_scene.clear();
         nodes.in_scene.resize(node_count, false);
         self.material_class = (0..self.model.doc.materials.len() as u32)
@@ -171,8 +177,8 @@ impl Scene {
         self.ensure_generated_attributes()?;
         // 4. Register render primitives in mesh/primitive order, before any traversal.
         self.register_primitives();
-        // 5–6. Traverse the chosen scene depth first and fill the registry.
-        self.traverse()
+        // 5–7. Traverse the chosen scene depth first, fill the registry, diff the render nodes.
+        self.traverse(previous_class)
     }
 
     fn ensure_generated_attributes(&mut self) -> Result<()> {
@@ -245,7 +251,8 @@ impl Scene {
         table.mesh_first.push(table.render_prim.len() as u32);
     }
 
-    fn traverse(&mut self) -> Result<()> {
+    /// Steps 5–7 for the render nodes: traversal, registry and diff, in one parallel pass.
+    fn traverse(&mut self, previous_class: &[u8]) -> Result<()> {
         let doc = &self.model.doc;
         let scene_index = match self.options.scene {
             Some(s) if s >= doc.scenes.len() => return Err(SceneError::NoSuchScene(s)),
@@ -253,140 +260,47 @@ impl Scene {
             None => self.model.default_scene(),
         };
         self.flattened_scene = scene_index;
-        let Some(scene_index) = scene_index else { return Ok(()) };
-        let roots = &doc.scenes[scene_index].nodes;
-        let node_count = doc.nodes.len();
-        let mut stack: Vec<u32> = roots.iter().rev().map(|r| r.value() as u32).collect();
-        let nodes = &mut self.nodes;
-        let out = &mut self.registry.nodes;
-        let table = &self.prim_table;
-        let mut lights = Vec::new();
-        while let Some(n) = stack.pop() {
-            let n = n as usize;
-            if n >= node_count {
-                return Err(SceneError::Node { index: n, problem: "does not exist".into() });
-            }
-            if nodes.in_scene[n] {
-                return Err(SceneError::Node {
-                    index: n,
-                    problem: "is reached twice in the scene (two parents or a cycle)".into(),
-                });
-            }
-            nodes.in_scene[n] = true;
-            let node = &doc.nodes[n];
-            let parent = nodes.parent[n];
-            let local = local_affine(node);
-            let (world, visible) = if parent == NO_PARENT {
-                (local, extensions::node_visible(node))
-            } else {
-                let p = parent as usize;
-                (nodes.world[p] * local, nodes.visible[p] && extensions::node_visible(node))
-            };
-            nodes.world[n] = world;
-            nodes.visible[n] = visible;
-
-            if let Some(mesh) = node.mesh {
-                let m = mesh.value();
-                let start = out.len();
-                let first = table.mesh_first[m] as usize;
-                let last = table.mesh_first[m + 1] as usize;
-                let skin = node.skin.map_or(NONE, |s| s.value() as u32);
-                let instances = match extensions::gpu_instancing(node) {
-                    None => None,
-                    Some(_) => instance_transforms(&self.model, n)?,
-                };
-                let world_affine = Affine::from_affine3a(&world);
-                for k in first..last {
-                    let base = RenderNode {
-                        world: world_affine,
-                        material: table.material[k],
-                        render_prim: table.render_prim[k],
-                        node: n as u32,
-                        primitive: (k - first) as u32,
-                        instance: 0,
-                        skin,
-                        visible: visible as u32,
-                    };
-                    match &instances {
-                        None => out.push(base),
-                        Some(list) => {
-                            for (i, t) in list.iter().enumerate() {
-                                out.push(RenderNode {
-                                    world: Affine::from_affine3a(&(world * *t)),
-                                    instance: i as u32,
-                                    ..base
-                                });
-                            }
-                        }
-                    }
-                }
-                if let Some(list) = instances {
-                    self.instancing.insert(n as u32, list);
-                }
-                self.registry.node_start[n] = start as u32;
-                self.registry.node_count[n] = (out.len() - start) as u32;
-            }
-            if let Some(light) = extensions::node_light(node) {
-                lights.push(LightInstance {
-                    light: light as u32,
-                    node: n as u32,
-                    world: Affine::from_affine3a(&world),
-                    visible,
-                });
-            }
-            if let Some(camera) = node.camera {
-                self.cameras.push(CameraInstance {
-                    camera: camera.value() as u32,
-                    node: n as u32,
-                    world: Affine::from_affine3a(&world),
-                });
-            }
-            if let Some(children) = &node.children {
-                for c in children.iter().rev() {
-                    let c = c.value();
-                    if c < node_count {
-                        if nodes.in_scene[c] {
-                            return Err(SceneError::Node {
-                                index: c,
-                                problem: format!("is reached twice in the scene (child of node {n} and earlier)"),
-                            });
-                        }
-                        nodes.parent[c] = n as u32;
-                    }
-                    stack.push(c as u32);
-                }
-            }
-        }
-        self.lights = lights;
-        Ok(())
-    }
-
-    fn diff_render_nodes(&mut self, previous_class: &[u8]) {
-        let new = &self.registry.nodes;
-        let old = &self.previous;
-        let dirty = &mut self.dirty;
-        if new.len() != old.len() {
-            dirty.ssbo.set_all(new.len());
-            dirty.tlas.set_all(new.len());
-            return;
-        }
-        dirty.ssbo.resize(new.len());
-        dirty.tlas.resize(new.len());
-        let class = |table: &[u8], m: u32| {
-            if m == NONE { CLASS_OPAQUE } else { table.get(m as usize).copied().unwrap_or(CLASS_OPAQUE) }
+        let roots: &[json::Index<json::Node>] = match scene_index {
+            Some(s) => &doc.scenes[s].nodes,
+            None => &[],
         };
-        for (i, (n, o)) in new.iter().zip(old.iter()).enumerate() {
-            if n == o && class(&self.material_class, n.material) == class(previous_class, o.material) {
-                continue;
-            }
-            let moved = n.world != o.world || n.render_prim != o.render_prim || n.visible != o.visible;
-            if moved || n.material != o.material {
-                dirty.ssbo.insert(i as u32);
-            }
-            if moved || class(&self.material_class, n.material) != class(previous_class, o.material) {
-                dirty.tlas.insert(i as u32);
+        let t = traverse::traverse(
+            &self.model,
+            &self.prim_table,
+            roots,
+            traverse::NodeOutputs {
+                parent: &mut self.nodes.parent,
+                in_scene: &mut self.nodes.in_scene,
+                node_start: &mut self.registry.node_start,
+                node_count: &mut self.registry.node_count,
+            },
+            &mut self.registry.nodes,
+            &self.previous,
+            previous_class,
+            &self.material_class,
+            &mut self.traversal_pool,
+        )?;
+        self.lights = t.lights;
+        self.cameras = t.cameras;
+        self.instancing = t.instancing.into_iter().collect();
+        let len = self.registry.nodes.len();
+        let dirty = &mut self.dirty;
+        if len != self.previous.len() {
+            dirty.ssbo.set_all(len);
+            dirty.tlas.set_all(len);
+        } else {
+            dirty.ssbo.resize(len);
+            dirty.tlas.resize(len);
+            for (i, ssbo, tlas) in t.changed {
+                if ssbo {
+                    dirty.ssbo.insert(i);
+                }
+                if tlas {
+                    dirty.tlas.insert(i);
+                }
             }
         }
+        Ok(())
     }
 
     fn diff_materials(&mut self) {

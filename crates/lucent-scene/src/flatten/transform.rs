@@ -73,9 +73,10 @@ impl Scene {
 
     /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
     /// render nodes, lights and cameras, and marks exactly the changed render nodes dirty.
+    /// Cost: O(depth + subtree) per dirty node.
     pub fn update_world_matrices(&mut self) {
         let dirty = std::mem::take(&mut self.dirty_nodes);
-        let mut stack: Vec<u32> = Vec::new();
+        let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
         let mut lights_changed = false;
         for &start in &dirty {
             let start = start as usize;
@@ -83,32 +84,24 @@ impl Scene {
             if !self.nodes.in_scene.get(start).copied().unwrap_or(false) {
                 continue;
             }
-            // A dirty ancestor recomputes this subtree anyway; recomputing twice is still right.
+            // A dirty ancestor recomputes this subtree as well; doing it twice is still right.
+            let parent = self.nodes.parent[start];
+            let (parent_world, parent_visible) = if parent == NO_PARENT {
+                (Affine3A::IDENTITY, true)
+            } else {
+                self.world_and_visibility(parent as usize)
+            };
             stack.clear();
-            stack.push(start as u32);
-            while let Some(n) = stack.pop() {
+            stack.push((start as u32, parent_world, parent_visible));
+            while let Some((n, parent_world, parent_visible)) = stack.pop() {
                 let n = n as usize;
                 let node = &self.model.doc.nodes[n];
-                let parent = self.nodes.parent[n];
-                let local = local_affine(node);
-                let own_visible = extensions::node_visible(node);
-                let (world, visible) = if parent == NO_PARENT {
-                    (local, own_visible)
-                } else {
-                    let p = parent as usize;
-                    (self.nodes.world[p] * local, self.nodes.visible[p] && own_visible)
-                };
-                let unchanged = world == self.nodes.world[n] && visible == self.nodes.visible[n];
-                if unchanged && n != start {
-                    // Nothing below can change either.
-                    continue;
-                }
-                self.nodes.world[n] = world;
-                self.nodes.visible[n] = visible;
+                let world = parent_world * local_affine(node);
+                let visible = parent_visible && extensions::node_visible(node);
                 self.refresh_render_nodes(n, &world, visible);
                 lights_changed |= self.refresh_lights_and_cameras(n, &world, visible);
                 if let Some(children) = &self.model.doc.nodes[n].children {
-                    stack.extend(children.iter().map(|c| c.value() as u32));
+                    stack.extend(children.iter().map(|c| (c.value() as u32, world, visible)));
                 }
             }
         }

@@ -1,0 +1,153 @@
+//! `lucent bench`: benchmarks of Lucent's own code paths (never timed assertions in tests).
+
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Result};
+use lucent_scene::synthetic::{synthetic_scene, SyntheticParams};
+use lucent_scene::{RenderNode, Scene, Trs};
+use serde_json::json;
+
+#[derive(clap::Subcommand, Debug)]
+pub enum BenchCommand {
+    /// Flattening and transform-edit costs on a synthetic scene built in memory.
+    Scene(SceneBenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SceneBenchArgs {
+    /// Number of nodes of the synthetic scene.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub nodes: usize,
+    /// Repetitions of each measurement (the median is reported).
+    #[arg(long, default_value_t = 15)]
+    pub iterations: usize,
+    /// Seed of the synthetic scene.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(cmd: &BenchCommand) -> Result<()> {
+    match cmd {
+        BenchCommand::Scene(args) => scene(args),
+    }
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort_unstable();
+    v[v.len() / 2]
+}
+
+fn time<T>(f: impl FnOnce() -> T) -> (Duration, T) {
+    let t = Instant::now();
+    let r = f();
+    (t.elapsed(), r)
+}
+
+/// Peak resident memory of this process (VmHWM), in bytes, where Linux reports it.
+fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+fn scene(args: &SceneBenchArgs) -> Result<()> {
+    if args.nodes == 0 || args.iterations == 0 {
+        bail!("--nodes and --iterations must be at least 1");
+    }
+    let params = SyntheticParams { seed: args.seed, ..SyntheticParams::with_nodes(args.nodes) };
+    let (build_time, model) = time(|| synthetic_scene(&params));
+    let (first_parse, scene) = time(|| Scene::new(model));
+    let mut scene = scene?;
+    let render_nodes = scene.render_nodes().len();
+
+    let mut parse_times = Vec::with_capacity(args.iterations);
+    for _ in 0..args.iterations {
+        let (t, r) = time(|| scene.parse_scene());
+        r?;
+        parse_times.push(t);
+    }
+    let parse = median(parse_times);
+
+    // The same bytes as the render-node array, copied between two buffers already in memory.
+    let bytes = render_nodes * std::mem::size_of::<RenderNode>();
+    let src = vec![1u8; bytes.max(1)];
+    let mut dst = vec![0u8; bytes.max(1)];
+    let mut copy_times = Vec::with_capacity(args.iterations);
+    for _ in 0..args.iterations {
+        let (t, _) = time(|| dst.copy_from_slice(std::hint::black_box(&src)));
+        copy_times.push(t);
+    }
+    std::hint::black_box(&dst);
+    let memcpy = median(copy_times);
+    drop((src, dst));
+
+    // Leaf TRS edits: nodes with a mesh and no children, spread over the scene.
+    let doc = &scene.model().doc;
+    let leaves: Vec<usize> = (0..doc.nodes.len())
+        .filter(|&n| doc.nodes[n].mesh.is_some() && doc.nodes[n].children.is_none())
+        .step_by((doc.nodes.len() / 1000).max(1))
+        .collect();
+    scene.take_dirty();
+    let mut edit_times = Vec::with_capacity(leaves.len());
+    let mut marked = 0usize;
+    for (k, &leaf) in leaves.iter().enumerate() {
+        let trs = Trs { translation: [k as f32 * 0.001, 1.0, 2.0], ..Trs::default() };
+        let (t, r) = time(|| {
+            scene.set_node_trs(leaf, trs)?;
+            scene.update_world_matrices();
+            Ok::<_, lucent_scene::SceneError>(())
+        });
+        r?;
+        edit_times.push(t);
+        marked += scene.dirty().ssbo.count();
+        scene.take_dirty();
+    }
+    let edit = if edit_times.is_empty() { Duration::ZERO } else { median(edit_times) };
+    let peak = peak_rss();
+
+    let result = json!({
+        "nodes": args.nodes,
+        "render_nodes": render_nodes,
+        "render_primitives": scene.render_primitives().len(),
+        "build_synthetic_ms": ms(build_time),
+        "first_parse_ms": ms(first_parse),
+        "parse_scene_ms": ms(parse),
+        "memcpy_ms": ms(memcpy),
+        "parse_to_memcpy_ratio": parse.as_secs_f64() / memcpy.as_secs_f64().max(1e-12),
+        "leaf_edit_update_us": edit.as_secs_f64() * 1e6,
+        "leaf_edits": leaves.len(),
+        "render_nodes_marked_per_edit": marked as f64 / leaves.len().max(1) as f64,
+        "bytes_per_render_node": std::mem::size_of::<RenderNode>(),
+        "peak_memory_bytes": peak,
+        "threads": rayon_threads(),
+    });
+    if args.json {
+        println!("{result}");
+    } else {
+        println!("synthetic scene: {} nodes → {} render nodes, {} render primitives (built in {:.0} ms)",
+            args.nodes, render_nodes, scene.render_primitives().len(), ms(build_time));
+        println!("parse_scene (median of {}): {:.2} ms   first parse: {:.2} ms", args.iterations, ms(parse), ms(first_parse));
+        println!("memcpy of {} MiB (render-node array): {:.2} ms   ratio parse/memcpy: {:.2}",
+            bytes / (1 << 20), ms(memcpy), parse.as_secs_f64() / memcpy.as_secs_f64().max(1e-12));
+        println!("leaf TRS edit + update (median of {}): {:.2} µs, {:.1} render nodes marked per edit",
+            leaves.len(), edit.as_secs_f64() * 1e6, marked as f64 / leaves.len().max(1) as f64);
+        println!("bytes per render node: {}", std::mem::size_of::<RenderNode>());
+        match peak {
+            Some(p) => println!("peak memory: {:.0} MiB", p as f64 / (1u64 << 20) as f64),
+            None => println!("peak memory: unknown"),
+        }
+    }
+    Ok(())
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}

@@ -1,0 +1,188 @@
+//! `lucent info`: counts, hierarchy and render nodes of a scene, as text or JSON.
+
+use std::io::{BufWriter, Write};
+
+use anyhow::Result;
+use lucent_scene::{json, Scene};
+use serde_json::{json as js, Value};
+
+use crate::source::SceneArgs;
+
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Print the node hierarchy of the flattened scene.
+    #[arg(long)]
+    pub tree: bool,
+    /// Print machine-readable JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(args: &InfoArgs) -> Result<()> {
+    let scene = args.scene.load()?;
+    for w in &scene.model().warnings {
+        tracing::warn!("{w}");
+        eprintln!("lucent: warning: {}: {w}", args.scene.label());
+    }
+    let stdout = std::io::stdout();
+    let mut out = BufWriter::new(stdout.lock());
+    if args.json {
+        serde_json::to_writer(&mut out, &to_json(&args.scene.label(), &scene, args.tree))?;
+        writeln!(out)?;
+    } else {
+        write_text(&mut out, &args.scene.label(), &scene, args.tree)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+struct Counts {
+    nodes: usize,
+    meshes: usize,
+    primitives: usize,
+    render_nodes: usize,
+    render_primitives: usize,
+    materials: usize,
+    lights: usize,
+    cameras: usize,
+    animations: usize,
+    skins: usize,
+}
+
+fn counts(scene: &Scene) -> Counts {
+    let doc = &scene.model().doc;
+    Counts {
+        nodes: doc.nodes.len(),
+        meshes: doc.meshes.len(),
+        primitives: doc.meshes.iter().map(|m| m.primitives.len()).sum(),
+        render_nodes: scene.render_nodes().len(),
+        render_primitives: scene.render_primitives().len(),
+        materials: doc.materials.len(),
+        lights: doc.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(0, |l| l.lights.len()),
+        cameras: doc.cameras.len(),
+        animations: doc.animations.len(),
+        skins: doc.skins.len(),
+    }
+}
+
+fn opt(v: Option<u32>) -> Value {
+    v.map_or(Value::Null, |v| js!(v))
+}
+
+fn to_json(label: &str, scene: &Scene, tree: bool) -> Value {
+    let c = counts(scene);
+    let prims: Vec<Value> = scene
+        .render_primitives()
+        .iter()
+        .map(|p| js!({"mesh": p.mesh, "primitive": p.primitive, "vertex_count": p.vertex_count, "index_count": p.index_count}))
+        .collect();
+    let nodes: Vec<Value> = scene
+        .render_nodes()
+        .iter()
+        .map(|r| {
+            js!({"node": r.node, "primitive": r.primitive, "instance": r.instance, "material": opt(r.material()),
+                 "render_prim": r.render_prim, "skin": opt(r.skin()), "visible": r.is_visible(),
+                 "world": r.world.to_cols_array().to_vec()})
+        })
+        .collect();
+    let mut v = js!({
+        "file": label,
+        "scene": scene.scene_index(),
+        "counts": {"nodes": c.nodes, "meshes": c.meshes, "primitives": c.primitives, "render_nodes": c.render_nodes,
+                   "render_primitives": c.render_primitives, "materials": c.materials, "lights": c.lights,
+                   "cameras": c.cameras, "animations": c.animations, "skins": c.skins},
+        "render_primitives": prims,
+        "render_nodes": nodes,
+    });
+    if tree {
+        v["tree"] = tree_json(scene);
+    }
+    v
+}
+
+/// Pre-order (node, depth) of the flattened scene, without recursion.
+fn walk(scene: &Scene) -> Vec<(usize, usize)> {
+    let doc = &scene.model().doc;
+    let Some(s) = scene.scene_index() else { return Vec::new() };
+    let mut out = Vec::new();
+    let mut stack: Vec<(usize, usize)> = doc.scenes[s].nodes.iter().rev().map(|n| (n.value(), 0)).collect();
+    while let Some((n, depth)) = stack.pop() {
+        out.push((n, depth));
+        if let Some(children) = &doc.nodes[n].children {
+            stack.extend(children.iter().rev().map(|c| (c.value(), depth + 1)));
+        }
+    }
+    out
+}
+
+fn tree_json(scene: &Scene) -> Value {
+    let doc = &scene.model().doc;
+    Value::Array(
+        walk(scene)
+            .into_iter()
+            .map(|(n, depth)| {
+                let node = &doc.nodes[n];
+                js!({"node": n, "depth": depth, "name": node.name, "mesh": node.mesh.map(|m| m.value()),
+                     "render_nodes": scene.registry().render_nodes_for_node(n).len()})
+            })
+            .collect(),
+    )
+}
+
+fn node_label(doc: &json::Root, n: usize) -> String {
+    match doc.nodes.get(n).and_then(|node| node.name.as_deref()) {
+        Some(name) => format!("{n} {name:?}"),
+        None => n.to_string(),
+    }
+}
+
+fn write_text(out: &mut impl Write, label: &str, scene: &Scene, tree: bool) -> Result<()> {
+    let doc = &scene.model().doc;
+    let c = counts(scene);
+    writeln!(out, "file: {label}")?;
+    match scene.scene_index() {
+        Some(s) => {
+            let name = doc.scenes[s].name.as_deref().map(|n| format!(" {n:?}")).unwrap_or_default();
+            writeln!(out, "scene: {s}{name} (of {})", doc.scenes.len())?
+        }
+        None => writeln!(out, "scene: none")?,
+    }
+    writeln!(
+        out,
+        "nodes {}, meshes {}, primitives {}, render nodes {}, render primitives {}, materials {}, lights {}, cameras {}, animations {}, skins {}",
+        c.nodes, c.meshes, c.primitives, c.render_nodes, c.render_primitives, c.materials, c.lights, c.cameras, c.animations, c.skins
+    )?;
+    if !doc.extensions_used.is_empty() {
+        writeln!(out, "extensions: {}", doc.extensions_used.join(", "))?;
+    }
+    if tree {
+        writeln!(out, "hierarchy:")?;
+        const MAX_INDENT: usize = 32;
+        for (n, depth) in walk(scene) {
+            let indent = "  ".repeat(depth.min(MAX_INDENT) + 1);
+            let deep = if depth > MAX_INDENT { format!("[depth {depth}] ") } else { String::new() };
+            let node = &doc.nodes[n];
+            let mesh = node.mesh.map(|m| format!(" mesh {}", m.value())).unwrap_or_default();
+            let rn = scene.registry().render_nodes_for_node(n).len();
+            let rn = if rn > 0 { format!(" → {rn} render node(s)") } else { String::new() };
+            writeln!(out, "{indent}{deep}{}{mesh}{rn}", node_label(doc, n))?;
+        }
+    }
+    writeln!(out, "render nodes:")?;
+    for (i, r) in scene.render_nodes().iter().enumerate() {
+        let material = r.material().map_or_else(|| "default".to_owned(), |m| m.to_string());
+        let instanced = lucent_scene::extensions::gpu_instancing(&doc.nodes[r.node as usize]).is_some();
+        let instance = if instanced { format!(" instance {}", r.instance) } else { String::new() };
+        let hidden = if r.is_visible() { "" } else { " hidden" };
+        writeln!(
+            out,
+            "  {i}: node {} primitive {}{instance} material {material} render primitive {}{hidden}",
+            node_label(doc, r.node as usize),
+            r.primitive,
+            r.render_prim
+        )?;
+    }
+    Ok(())
+}
