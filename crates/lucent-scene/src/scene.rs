@@ -162,17 +162,24 @@ impl Scene {
         (*self.nodes.in_scene.get(node)?).then(|| self.world_and_visibility(node).1)
     }
 
-    /// World matrix and inherited visibility of an in-scene node, walking up its ancestors.
+    /// World matrix and inherited visibility of an in-scene node from its ancestors,
+    /// multiplied root first — the same order as the full flattening, so the result is
+    /// bit-identical to it.
     pub(crate) fn world_and_visibility(&self, node: usize) -> (Affine3A, bool) {
         let doc = &self.model.doc;
-        let mut world = crate::flatten::local_affine(&doc.nodes[node]);
-        let mut visible = crate::extensions::node_visible(&doc.nodes[node]);
+        let mut chain = vec![node as u32];
         let mut at = self.nodes.parent[node];
         while at != crate::validate::NO_PARENT {
-            let n = &doc.nodes[at as usize];
-            world = crate::flatten::local_affine(n) * world;
-            visible &= crate::extensions::node_visible(n);
+            chain.push(at);
             at = self.nodes.parent[at as usize];
+        }
+        let mut world = Affine3A::IDENTITY;
+        let mut visible = true;
+        for (k, &n) in chain.iter().rev().enumerate() {
+            let n = &doc.nodes[n as usize];
+            let local = crate::flatten::local_affine(n);
+            world = if k == 0 { local } else { world * local };
+            visible &= crate::extensions::node_visible(n);
         }
         (world, visible)
     }

@@ -213,6 +213,7 @@ fn check_primitives(model: &Model) -> Result<()> {
                 if a >= doc.accessors.len() {
                     return Err(perr(format!("attribute accessor {a} does not exist")));
                 }
+                check_attribute_type(doc, semantic, a).map_err(|problem| perr(problem))?;
                 let count = accessor::count(model, a);
                 match vertex_count {
                     None => vertex_count = Some(count),
@@ -260,6 +261,48 @@ fn check_primitives(model: &Model) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The accessor types the renderers read for each standard attribute.
+fn check_attribute_type(
+    doc: &json::Root,
+    semantic: &Checked<json::mesh::Semantic>,
+    accessor: usize,
+) -> std::result::Result<(), String> {
+    use json::accessor::Type::*;
+    use json::mesh::Semantic::*;
+    let (name, allowed): (String, &[json::accessor::Type]) = match semantic {
+        Checked::Valid(Positions) => ("POSITION".into(), &[Vec3]),
+        Checked::Valid(Normals) => ("NORMAL".into(), &[Vec3]),
+        Checked::Valid(Tangents) => ("TANGENT".into(), &[Vec4]),
+        Checked::Valid(TexCoords(n)) => (format!("TEXCOORD_{n}"), &[Vec2]),
+        Checked::Valid(Colors(n)) => (format!("COLOR_{n}"), &[Vec3, Vec4]),
+        Checked::Valid(Joints(n)) => (format!("JOINTS_{n}"), &[Vec4]),
+        Checked::Valid(Weights(n)) => (format!("WEIGHTS_{n}"), &[Vec4]),
+        _ => return Ok(()),
+    };
+    match doc.accessors[accessor].type_ {
+        Checked::Valid(t) if allowed.contains(&t) => Ok(()),
+        Checked::Valid(t) => Err(format!(
+            "{name} accessor {accessor} is {}, expected {}",
+            type_name(t),
+            allowed.iter().map(|t| type_name(*t)).collect::<Vec<_>>().join(" or ")
+        )),
+        Checked::Invalid => Err(format!("{name} accessor {accessor} has an invalid type")),
+    }
+}
+
+fn type_name(t: json::accessor::Type) -> &'static str {
+    use json::accessor::Type::*;
+    match t {
+        Scalar => "SCALAR",
+        Vec2 => "VEC2",
+        Vec3 => "VEC3",
+        Vec4 => "VEC4",
+        Mat2 => "MAT2",
+        Mat3 => "MAT3",
+        Mat4 => "MAT4",
+    }
 }
 
 fn check_instancing(model: &Model) -> Result<()> {
