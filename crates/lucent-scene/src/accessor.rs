@@ -28,7 +28,10 @@ pub struct Layout {
 }
 
 fn err(index: usize, problem: impl Into<String>) -> SceneError {
-    SceneError::Accessor { index, problem: problem.into() }
+    SceneError::Accessor {
+        index,
+        problem: problem.into(),
+    }
 }
 
 pub fn component_size(c: ComponentType) -> usize {
@@ -69,7 +72,11 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
     };
     let cs = component_size(component);
     let columns = components / rows;
-    let column_stride = if columns > 1 { (rows * cs).div_ceil(4) * 4 } else { rows * cs };
+    let column_stride = if columns > 1 {
+        (rows * cs).div_ceil(4) * 4
+    } else {
+        rows * cs
+    };
     let element_size = column_stride * columns;
     let count = acc.count.0 as usize;
     let mut layout = Layout {
@@ -100,7 +107,7 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
             let offset = acc.byte_offset.map(|o| o.0).unwrap_or(0);
             if count > 0 {
                 let end = offset
-                    .checked_add((stride as u64).checked_mul(count as u64 - 1).unwrap_or(u64::MAX))
+                    .checked_add((stride as u64).saturating_mul(count as u64 - 1))
                     .and_then(|v| v.checked_add(element_size as u64));
                 if end.is_none_or(|e| e > view_len) {
                     return Err(err(
@@ -124,7 +131,10 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
 
 /// Buffer index, start, length and stride of a buffer view, checked against its buffer.
 fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Option<usize>)> {
-    let view_err = |problem: String| SceneError::BufferView { index: view_index, problem };
+    let view_err = |problem: String| SceneError::BufferView {
+        index: view_index,
+        problem,
+    };
     let view = model
         .doc
         .buffer_views
@@ -137,7 +147,10 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
         .ok_or_else(|| view_err(format!("refers to missing buffer {buffer}")))?;
     let start = view.byte_offset.map(|o| o.0).unwrap_or(0);
     let len = view.byte_length.0;
-    if start.checked_add(len).is_none_or(|end| end > data.len() as u64) {
+    if start
+        .checked_add(len)
+        .is_none_or(|end| end > data.len() as u64)
+    {
         return Err(view_err(format!(
             "bytes {start}..{} exceed buffer {buffer} of {} bytes",
             start.saturating_add(len),
@@ -147,7 +160,9 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
     let stride = view.byte_stride.map(|s| s.0);
     if let Some(s) = stride {
         if !(4..=252).contains(&s) || s % 4 != 0 {
-            return Err(view_err(format!("byteStride {s} is not a multiple of 4 in 4..=252")));
+            return Err(view_err(format!(
+                "byteStride {s} is not a multiple of 4 in 4..=252"
+            )));
         }
     }
     Ok((buffer, start, len, stride))
@@ -162,7 +177,10 @@ fn check_sparse(
 ) -> Result<()> {
     let n = sparse.count.0;
     if n > count as u64 {
-        return Err(err(index, format!("sparse count {n} exceeds the accessor count {count}")));
+        return Err(err(
+            index,
+            format!("sparse count {n} exceeds the accessor count {count}"),
+        ));
     }
     let index_type = match sparse.indices.component_type {
         Checked::Valid(c) => c.0,
@@ -171,7 +189,10 @@ fn check_sparse(
     let fits = |view: usize, offset: u64, bytes: u64, what: &str| -> Result<()> {
         let (_, _, len, _) = view_bounds(model, view)?;
         if offset.checked_add(bytes).is_none_or(|e| e > len) {
-            return Err(err(index, format!("sparse {what} exceed buffer view {view}")));
+            return Err(err(
+                index,
+                format!("sparse {what} exceed buffer view {view}"),
+            ));
         }
         Ok(())
     };
@@ -196,23 +217,43 @@ fn decode_component(bytes: &[u8], c: ComponentType, normalized: bool) -> f32 {
         ComponentType::F32 => f32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]),
         ComponentType::U8 => {
             let v = bytes[0] as f32;
-            if normalized { v / 255.0 } else { v }
+            if normalized {
+                v / 255.0
+            } else {
+                v
+            }
         }
         ComponentType::I8 => {
             let v = bytes[0] as i8 as f32;
-            if normalized { (v / 127.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 127.0).max(-1.0)
+            } else {
+                v
+            }
         }
         ComponentType::U16 => {
             let v = u16::from_le_bytes([bytes[0], bytes[1]]) as f32;
-            if normalized { v / 65535.0 } else { v }
+            if normalized {
+                v / 65535.0
+            } else {
+                v
+            }
         }
         ComponentType::I16 => {
             let v = i16::from_le_bytes([bytes[0], bytes[1]]) as f32;
-            if normalized { (v / 32767.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 32767.0).max(-1.0)
+            } else {
+                v
+            }
         }
         ComponentType::U32 => {
             let v = u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]);
-            if normalized { (v as f64 / u32::MAX as f64) as f32 } else { v as f32 }
+            if normalized {
+                (v as f64 / u32::MAX as f64) as f32
+            } else {
+                v as f32
+            }
         }
     }
 }
@@ -259,7 +300,9 @@ fn read_with<T: Copy + Default>(
         Some((buffer, start)) => {
             let data = &model.buffers[buffer];
             for i in 0..l.count {
-                read_element(data, start + i * l.stride, &l, &mut out, |b| decode(b, l.component));
+                read_element(data, start + i * l.stride, &l, &mut out, |b| {
+                    decode(b, l.component)
+                });
             }
         }
         None => out.resize(l.count * l.components, T::default()),
@@ -288,18 +331,28 @@ fn apply_sparse<T: Copy>(
     let istart = (istart + sparse.indices.byte_offset.0) as usize;
     let vstart = (vstart + sparse.values.byte_offset.0) as usize;
     let ics = component_size(index_type);
-    let packed = Layout { stride: l.column_stride * (l.components / l.rows), ..*l };
+    let packed = Layout {
+        stride: l.column_stride * (l.components / l.rows),
+        ..*l
+    };
     let mut element = Vec::with_capacity(l.components);
     for k in 0..n {
         let at = istart + k * ics;
         let target = decode_integer(&model.buffers[ib][at..at + ics], index_type) as usize;
         if target >= l.count {
-            return Err(err(index, format!("sparse index {target} is out of range (count {})", l.count)));
+            return Err(err(
+                index,
+                format!("sparse index {target} is out of range (count {})", l.count),
+            ));
         }
         element.clear();
-        read_element(&model.buffers[vb], vstart + k * packed.stride, &packed, &mut element, |b| {
-            decode(b, l.component)
-        });
+        read_element(
+            &model.buffers[vb],
+            vstart + k * packed.stride,
+            &packed,
+            &mut element,
+            |b| decode(b, l.component),
+        );
         out[target * l.components..(target + 1) * l.components].copy_from_slice(&element);
     }
     Ok(())
@@ -325,7 +378,10 @@ pub fn read_u32(model: &Model, index: usize) -> Result<Vec<u32>> {
 pub fn read_vecs<const N: usize>(model: &Model, index: usize) -> Result<Vec<[f32; N]>> {
     let (flat, comps) = read_f32(model, index)?;
     if comps != N {
-        return Err(err(index, format!("has {comps} components per element, expected {N}")));
+        return Err(err(
+            index,
+            format!("has {comps} components per element, expected {N}"),
+        ));
     }
     Ok(flat
         .chunks_exact(N)
@@ -339,5 +395,9 @@ pub fn read_vecs<const N: usize>(model: &Model, index: usize) -> Result<Vec<[f32
 
 /// The element count of an accessor (0 when it does not exist).
 pub fn count(model: &Model, index: usize) -> usize {
-    model.doc.accessors.get(index).map_or(0, |a| a.count.0 as usize)
+    model
+        .doc
+        .accessors
+        .get(index)
+        .map_or(0, |a| a.count.0 as usize)
 }

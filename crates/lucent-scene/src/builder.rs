@@ -46,9 +46,13 @@ pub fn empty_node(name: Option<String>) -> json::Node {
 
 impl ModelBuilder {
     pub fn new() -> Self {
-        let mut doc: json::Root = from_json(json!({ "asset": { "version": "2.0", "generator": "Lucent" } }));
+        let mut doc: json::Root =
+            from_json(json!({ "asset": { "version": "2.0", "generator": "Lucent" } }));
         doc.buffers.push(from_json(json!({ "byteLength": 0 })));
-        ModelBuilder { doc, bin: Vec::new() }
+        ModelBuilder {
+            doc,
+            bin: Vec::new(),
+        }
     }
 
     pub fn doc_mut(&mut self) -> &mut json::Root {
@@ -75,7 +79,8 @@ impl ModelBuilder {
             4 => "VEC4",
             _ => "SCALAR",
         };
-        let mut acc = json!({ "bufferView": view, "componentType": 5126, "count": data.len(), "type": kind });
+        let mut acc =
+            json!({ "bufferView": view, "componentType": 5126, "count": data.len(), "type": kind });
         if with_bounds && !data.is_empty() {
             let mut min = [f32::INFINITY; N];
             let mut max = [f32::NEG_INFINITY; N];
@@ -110,14 +115,30 @@ impl ModelBuilder {
             })));
             (self.doc.accessors.len() - 1) as u32
         });
-        GeometryAccessors { position, normal, uv, indices }
+        GeometryAccessors {
+            position,
+            normal,
+            uv,
+            indices,
+        }
     }
 
     pub fn add_mesh_geometry(&mut self, mesh: &crate::builder::MeshData) -> GeometryAccessors {
-        self.add_geometry(&mesh.positions, Some(&mesh.normals), Some(&mesh.uvs), Some(&mesh.indices))
+        self.add_geometry(
+            &mesh.positions,
+            Some(&mesh.normals),
+            Some(&mesh.uvs),
+            Some(&mesh.indices),
+        )
     }
 
-    pub fn add_material(&mut self, name: &str, base_color: [f32; 4], metallic: f32, roughness: f32) -> u32 {
+    pub fn add_material(
+        &mut self,
+        name: &str,
+        base_color: [f32; 4],
+        metallic: f32,
+        roughness: f32,
+    ) -> u32 {
         self.doc.materials.push(from_json(json!({
             "name": name,
             "pbrMetallicRoughness": {
@@ -149,14 +170,16 @@ impl ModelBuilder {
                 p
             })
             .collect();
-        self.doc.meshes.push(from_json(json!({ "name": name, "primitives": prims })));
+        self.doc
+            .meshes
+            .push(from_json(json!({ "name": name, "primitives": prims })));
         (self.doc.meshes.len() - 1) as u32
     }
 
     /// Adds a node with an optional mesh and a TRS (identity TRS is left implicit).
     pub fn add_node(&mut self, name: &str, mesh: Option<u32>, trs: Trs) -> u32 {
         let mut node = empty_node(Some(name.to_owned()));
-        node.mesh = mesh.map(|m| json::Index::new(m));
+        node.mesh = mesh.map(json::Index::new);
         let d = Trs::default();
         if trs.translation != d.translation {
             node.translation = Some(trs.translation);
@@ -179,7 +202,9 @@ impl ModelBuilder {
     }
 
     pub fn add_scene(&mut self, name: &str, roots: &[u32]) -> u32 {
-        self.doc.scenes.push(from_json(json!({ "name": name, "nodes": roots })));
+        self.doc
+            .scenes
+            .push(from_json(json!({ "name": name, "nodes": roots })));
         if self.doc.scene.is_none() {
             self.doc.scene = Some(json::Index::new(0));
         }
@@ -222,7 +247,8 @@ impl MeshData {
                 m.normals.push(n);
                 m.uvs.push([(su + 1.0) * 0.5, 1.0 - (sv + 1.0) * 0.5]);
             }
-            m.indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+            m.indices
+                .extend([base, base + 1, base + 2, base, base + 2, base + 3]);
         }
         m
     }
@@ -238,7 +264,8 @@ impl MeshData {
             for x in [-hw, hw] {
                 m.positions.push([x, c * r, s * r]);
                 m.normals.push([0.0, c, s]);
-                m.uvs.push([i as f32 / seg as f32, if x < 0.0 { 0.0 } else { 1.0 }]);
+                m.uvs
+                    .push([i as f32 / seg as f32, if x < 0.0 { 0.0 } else { 1.0 }]);
             }
         }
         for i in 0..seg {
@@ -274,7 +301,12 @@ impl MeshData {
     /// A square in the XZ plane facing +Y.
     pub fn plane(half: f32) -> MeshData {
         MeshData {
-            positions: vec![[-half, 0.0, half], [half, 0.0, half], [half, 0.0, -half], [-half, 0.0, -half]],
+            positions: vec![
+                [-half, 0.0, half],
+                [half, 0.0, half],
+                [half, 0.0, -half],
+                [-half, 0.0, -half],
+            ],
             normals: vec![[0.0, 1.0, 0.0]; 4],
             uvs: vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
             indices: vec![0, 1, 2, 0, 2, 3],

@@ -10,7 +10,10 @@ use crate::flatten::Trs;
 use crate::model::Model;
 
 fn at(x: f32, y: f32, z: f32) -> Trs {
-    Trs { translation: [x, y, z], ..Trs::default() }
+    Trs {
+        translation: [x, y, z],
+        ..Trs::default()
+    }
 }
 
 /// Adds the car under a new root node and returns the root's index.
@@ -31,7 +34,10 @@ fn add_car(b: &mut ModelBuilder) -> u32 {
 
     let body_mesh = b.add_mesh("Body", &[(body_geo, Some(paint))]);
     let wheel_mesh = b.add_mesh("Wheel", &[(wheel_geo, Some(tyre))]);
-    let engine_mesh = b.add_mesh("Engine", &[(block_geo, Some(block)), (pulley_geo, Some(chrome))]);
+    let engine_mesh = b.add_mesh(
+        "Engine",
+        &[(block_geo, Some(block)), (pulley_geo, Some(chrome))],
+    );
 
     let car = b.add_node("Car", None, Trs::default());
     let body = b.add_node("Body", Some(body_mesh), at(0.0, 0.68, 0.0));
@@ -61,8 +67,16 @@ pub fn demo_model() -> Model {
     let ground_mesh = b.add_mesh("Ground", &[(ground_geo, Some(ground_mat))]);
     let ground = b.add_node("Ground", Some(ground_mesh), Trs::default());
 
-    let sun_rotation = Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.4, -1.0, -0.5).normalize());
-    let sun = b.add_node("Sun", None, Trs { rotation: sun_rotation.to_array(), ..Trs::default() });
+    let sun_rotation =
+        Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::new(-0.4, -1.0, -0.5).normalize());
+    let sun = b.add_node(
+        "Sun",
+        None,
+        Trs {
+            rotation: sun_rotation.to_array(),
+            ..Trs::default()
+        },
+    );
     let eye = Vec3::new(4.6, 2.6, 5.2);
     let target = Vec3::new(0.0, 0.6, 0.0);
     // A glTF camera looks down its local -Z with +Y up.
@@ -73,7 +87,11 @@ pub fn demo_model() -> Model {
     let camera_node = b.add_node(
         "Camera",
         None,
-        Trs { translation: eye.to_array(), rotation: camera_rotation.to_array(), ..Trs::default() },
+        Trs {
+            translation: eye.to_array(),
+            rotation: camera_rotation.to_array(),
+            ..Trs::default()
+        },
     );
     let doc = b.doc_mut();
     doc.cameras.push(
@@ -90,8 +108,10 @@ pub fn demo_model() -> Model {
         ] } }))
         .expect("valid lights"),
     );
-    doc.nodes[sun as usize].extensions =
-        Some(serde_json::from_value(json!({ "KHR_lights_punctual": { "light": 0 } })).expect("valid node light"));
+    doc.nodes[sun as usize].extensions = Some(
+        serde_json::from_value(json!({ "KHR_lights_punctual": { "light": 0 } }))
+            .expect("valid node light"),
+    );
     doc.extensions_used.push("KHR_lights_punctual".to_owned());
     b.add_scene("Demo", &[car, ground, sun, camera_node]);
     let mut model = b.build();

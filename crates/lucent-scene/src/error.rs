@@ -6,7 +6,10 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("cannot read {path}: {error}")]
-    Io { path: PathBuf, error: std::io::Error },
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
     #[error("invalid glTF JSON: {0}")]
     Json(#[from] serde_json::Error),
     #[error("invalid GLB container: {0}")]
@@ -17,7 +20,9 @@ pub enum SceneError {
     Buffer { index: usize, problem: String },
     #[error("image {index}: {problem}")]
     Image { index: usize, problem: String },
-    #[error("URI {uri:?} resolves outside the model's folder (pass --allow-outside-uris to permit it)")]
+    #[error(
+        "URI {uri:?} resolves outside the model's folder (pass --allow-outside-uris to permit it)"
+    )]
     UriOutsideFolder { uri: String },
     #[error("accessor {index}: {problem}")]
     Accessor { index: usize, problem: String },

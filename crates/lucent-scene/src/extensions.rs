@@ -50,7 +50,11 @@ pub struct GpuInstancingAttributes {
 /// The node's `EXT_mesh_gpu_instancing` extension, if present and well formed.
 #[inline]
 pub fn gpu_instancing(node: &json::Node) -> Option<Result<GpuInstancing, serde_json::Error>> {
-    let value = node.extensions.as_ref()?.others.get(EXT_MESH_GPU_INSTANCING)?;
+    let value = node
+        .extensions
+        .as_ref()?
+        .others
+        .get(EXT_MESH_GPU_INSTANCING)?;
     Some(GpuInstancing::deserialize(value))
 }
 

@@ -54,12 +54,18 @@ pub fn is_triangles(prim: &json::mesh::Primitive) -> bool {
 
 /// The attribute accessor of a semantic, if the primitive has it.
 pub fn attribute(prim: &json::mesh::Primitive, semantic: Semantic) -> Option<usize> {
-    prim.attributes.get(&Checked::Valid(semantic)).map(|a| a.value())
+    prim.attributes
+        .get(&Checked::Valid(semantic))
+        .map(|a| a.value())
 }
 
 /// Whether the material of `prim` samples a normal texture while the primitive has no
 /// TANGENT attribute, so tangents must be generated.
-pub fn needs_tangents(doc: &json::Root, prim: &json::mesh::Primitive, material: Option<usize>) -> bool {
+pub fn needs_tangents(
+    doc: &json::Root,
+    prim: &json::mesh::Primitive,
+    material: Option<usize>,
+) -> bool {
     is_triangles(prim)
         && attribute(prim, Semantic::Tangents).is_none()
         && material
@@ -77,15 +83,32 @@ fn normal_uv_set(doc: &json::Root, material: Option<usize>) -> u32 {
 
 /// Decodes a primitive. `tangent_material` names the material whose normal texture decides
 /// whether tangents are generated (and from which UV set).
-pub fn decode(model: &Model, mesh: usize, primitive: usize, tangent_material: Option<usize>) -> Result<PrimitiveGeometry> {
+pub fn decode(
+    model: &Model,
+    mesh: usize,
+    primitive: usize,
+    tangent_material: Option<usize>,
+) -> Result<PrimitiveGeometry> {
     let doc = &model.doc;
     let prim = doc
         .meshes
         .get(mesh)
         .and_then(|m| m.primitives.get(primitive))
-        .ok_or(SceneError::Primitive { mesh, primitive, problem: "does not exist".into() })?;
-    let read3 = |s| attribute(prim, s).map(|a| accessor::read_vecs::<3>(model, a)).transpose();
-    let read2 = |s| attribute(prim, s).map(|a| accessor::read_vecs::<2>(model, a)).transpose();
+        .ok_or(SceneError::Primitive {
+            mesh,
+            primitive,
+            problem: "does not exist".into(),
+        })?;
+    let read3 = |s| {
+        attribute(prim, s)
+            .map(|a| accessor::read_vecs::<3>(model, a))
+            .transpose()
+    };
+    let read2 = |s| {
+        attribute(prim, s)
+            .map(|a| accessor::read_vecs::<2>(model, a))
+            .transpose()
+    };
     let mut g = PrimitiveGeometry {
         positions: read3(Semantic::Positions)?.unwrap_or_default(),
         normals: read3(Semantic::Normals)?.unwrap_or_default(),
@@ -100,8 +123,14 @@ pub fn decode(model: &Model, mesh: usize, primitive: usize, tangent_material: Op
             Some(a) => {
                 let (flat, comps) = accessor::read_f32(model, a)?;
                 match comps {
-                    3 => flat.chunks_exact(3).map(|c| [c[0], c[1], c[2], 1.0]).collect(),
-                    4 => flat.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect(),
+                    3 => flat
+                        .chunks_exact(3)
+                        .map(|c| [c[0], c[1], c[2], 1.0])
+                        .collect(),
+                    4 => flat
+                        .chunks_exact(4)
+                        .map(|c| [c[0], c[1], c[2], c[3]])
+                        .collect(),
                     _ => Vec::new(),
                 }
             }
@@ -123,7 +152,11 @@ pub fn decode(model: &Model, mesh: usize, primitive: usize, tangent_material: Op
     }
     if needs_tangents(doc, prim, tangent_material) && !g.positions.is_empty() {
         let uv_set = normal_uv_set(doc, tangent_material);
-        let uvs = if uv_set == 1 { g.uv1.clone() } else { g.uv0.clone() };
+        let uvs = if uv_set == 1 {
+            g.uv1.clone()
+        } else {
+            g.uv0.clone()
+        };
         g.tangents = generate_tangents(&g.positions, &g.normals, &uvs, &g.indices);
         g.generated_tangents = true;
     }
@@ -136,7 +169,10 @@ fn to_list(mode: json::mesh::Mode, idx: &[u32]) -> (Topology, Vec<u32>) {
     match mode {
         Points => (Topology::Points, idx.to_vec()),
         Lines => (Topology::Lines, idx[..idx.len() / 2 * 2].to_vec()),
-        LineStrip => (Topology::Lines, idx.windows(2).flat_map(|w| [w[0], w[1]]).collect()),
+        LineStrip => (
+            Topology::Lines,
+            idx.windows(2).flat_map(|w| [w[0], w[1]]).collect(),
+        ),
         LineLoop => {
             let mut out: Vec<u32> = idx.windows(2).flat_map(|w| [w[0], w[1]]).collect();
             if idx.len() > 2 {
@@ -219,12 +255,23 @@ impl bevy_mikktspace::Geometry for MikkInput<'_> {
         self.positions[self.vertex(face, vert)]
     }
     fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.normals.get(self.vertex(face, vert)).copied().unwrap_or([0.0, 0.0, 1.0])
+        self.normals
+            .get(self.vertex(face, vert))
+            .copied()
+            .unwrap_or([0.0, 0.0, 1.0])
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        self.uvs.get(self.vertex(face, vert)).copied().unwrap_or([0.0, 0.0])
+        self.uvs
+            .get(self.vertex(face, vert))
+            .copied()
+            .unwrap_or([0.0, 0.0])
     }
-    fn set_tangent(&mut self, tangent_space: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
+    fn set_tangent(
+        &mut self,
+        tangent_space: Option<bevy_mikktspace::TangentSpace>,
+        face: usize,
+        vert: usize,
+    ) {
         if let Some(ts) = tangent_space {
             let v = self.vertex(face, vert);
             self.tangents[v] = ts.tangent_encoded();
@@ -234,9 +281,20 @@ impl bevy_mikktspace::Geometry for MikkInput<'_> {
 
 /// MikkTSpace tangents per vertex. Vertices MikkTSpace leaves without a tangent (no UVs,
 /// degenerate faces) get any unit vector orthogonal to their normal.
-pub fn generate_tangents(positions: &[[f32; 3]], normals: &[[f32; 3]], uvs: &[[f32; 2]], indices: &[u32]) -> Vec<[f32; 4]> {
+pub fn generate_tangents(
+    positions: &[[f32; 3]],
+    normals: &[[f32; 3]],
+    uvs: &[[f32; 2]],
+    indices: &[u32],
+) -> Vec<[f32; 4]> {
     const UNSET: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
-    let mut input = MikkInput { positions, normals, uvs, indices, tangents: vec![UNSET; positions.len()] };
+    let mut input = MikkInput {
+        positions,
+        normals,
+        uvs,
+        indices,
+        tangents: vec![UNSET; positions.len()],
+    };
     if !uvs.is_empty() {
         // The error type has no variants: generation cannot fail.
         let _ = bevy_mikktspace::generate_tangents(&mut input);
@@ -273,12 +331,20 @@ mod tests {
     #[test]
     fn tangents_follow_the_u_direction() {
         // A quad in the XY plane with U along +X: tangents must be +X with w = +1.
-        let positions = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+        let positions = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ];
         let normals = [[0.0, 0.0, 1.0]; 4];
         let uvs = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
         let t = generate_tangents(&positions, &normals, &uvs, &[0, 1, 2, 0, 2, 3]);
         for v in t {
-            assert!((v[0] - 1.0).abs() < 1e-5 && v[1].abs() < 1e-5 && v[2].abs() < 1e-5, "{v:?}");
+            assert!(
+                (v[0] - 1.0).abs() < 1e-5 && v[1].abs() < 1e-5 && v[2].abs() < 1e-5,
+                "{v:?}"
+            );
             assert!(v[3].abs() == 1.0);
         }
     }

@@ -20,10 +20,10 @@ pub mod validate;
 
 pub use error::{Result, SceneError};
 pub use flatten::{
-    Affine, CameraInstance, DirtyFlags, DirtySet, LightInstance, RenderNode, RenderNodeRegistry, RenderPrimitive, Trs,
-    ALL_DIRTY_FRACTION,
+    Affine, CameraInstance, DirtyFlags, DirtySet, LightInstance, RenderNode, RenderNodeRegistry,
+    RenderPrimitive, Trs, ALL_DIRTY_FRACTION,
 };
+pub use gltf::json;
 pub use load::{load, load_from_slice, LoadOptions};
 pub use model::{Container, ImageBytes, Model};
 pub use scene::{FlattenOptions, Scene};
-pub use gltf::json;

@@ -151,7 +151,10 @@ fn load_buffers(
         if (data.len() as u64) < declared {
             return Err(SceneError::Buffer {
                 index,
-                problem: format!("byteLength is {declared} but only {} bytes exist", data.len()),
+                problem: format!(
+                    "byteLength is {declared} but only {} bytes exist",
+                    data.len()
+                ),
             });
         }
         out.push(data);
@@ -180,14 +183,23 @@ fn load_images(
             continue;
         };
         let entry = match uri::resolve(u, base_dir, options.allow_outside_uris) {
-            Ok(UriTarget::Data { mime: data_mime, bytes }) => ImageBytes {
+            Ok(UriTarget::Data {
+                mime: data_mime,
+                bytes,
+            }) => ImageBytes {
                 bytes: Some(bytes),
                 mime: mime.or(Some(data_mime).filter(|m| !m.is_empty())),
             },
             Ok(UriTarget::File(path)) => match std::fs::read(&path) {
-                Ok(bytes) => ImageBytes { bytes: Some(bytes), mime },
+                Ok(bytes) => ImageBytes {
+                    bytes: Some(bytes),
+                    mime,
+                },
                 Err(e) => {
-                    warnings.push(format!("image {index}: cannot read {}: {e}", path.display()));
+                    warnings.push(format!(
+                        "image {index}: cannot read {}: {e}",
+                        path.display()
+                    ));
                     ImageBytes { bytes: None, mime }
                 }
             },

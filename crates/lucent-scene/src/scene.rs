@@ -8,7 +8,8 @@ use glam::Affine3A;
 
 use crate::error::Result;
 use crate::flatten::{
-    CameraInstance, DirtyFlags, LightInstance, PrimitiveKey, RenderNode, RenderNodeRegistry, RenderPrimitive,
+    CameraInstance, DirtyFlags, LightInstance, PrimitiveKey, RenderNode, RenderNodeRegistry,
+    RenderPrimitive,
 };
 use crate::geometry::PrimitiveGeometry;
 use crate::load::{self, LoadOptions};
@@ -193,7 +194,10 @@ impl Scene {
     /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.
     pub fn generated_geometry(&self, render_prim: usize) -> Option<&Arc<PrimitiveGeometry>> {
         let p = self.primitives.get(render_prim)?;
-        self.generated.iter().find(|((k, _), _)| *k == p.key).map(|(_, g)| g)
+        self.generated
+            .iter()
+            .find(|((k, _), _)| *k == p.key)
+            .map(|(_, g)| g)
     }
 
     /// The dirty flags accumulated since they were last taken.

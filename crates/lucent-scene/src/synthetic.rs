@@ -38,7 +38,11 @@ impl SplitMix {
             self.range(-1.0, 1.0),
             self.range(-1.0, 1.0),
         );
-        if q.length_squared() < 1e-6 { [0.0, 0.0, 0.0, 1.0] } else { q.normalize().to_array() }
+        if q.length_squared() < 1e-6 {
+            [0.0, 0.0, 0.0, 1.0]
+        } else {
+            q.normalize().to_array()
+        }
     }
 }
 
@@ -56,7 +60,14 @@ pub struct SyntheticParams {
 
 impl SyntheticParams {
     pub fn with_nodes(nodes: usize) -> Self {
-        SyntheticParams { nodes, meshes: 64, materials: 16, max_depth: 12, mesh_fraction: 0.6, seed: 1 }
+        SyntheticParams {
+            nodes,
+            meshes: 64,
+            materials: 16,
+            max_depth: 12,
+            mesh_fraction: 0.6,
+            seed: 1,
+        }
     }
 }
 
@@ -77,7 +88,10 @@ pub fn synthetic_scene(p: &SyntheticParams) -> Model {
             let prims: Vec<_> = (0..1 + rng.below(3))
                 .map(|_| {
                     let g = b.add_mesh_geometry(&shape);
-                    (g, Some(materials[rng.below(materials.len() as u64) as usize]))
+                    (
+                        g,
+                        Some(materials[rng.below(materials.len() as u64) as usize]),
+                    )
                 })
                 .collect();
             b.add_mesh(&format!("Mesh{i}"), &prims)
@@ -97,17 +111,27 @@ pub fn synthetic_scene(p: &SyntheticParams) -> Model {
         path.truncate(depth);
         let mut node = empty_node(None);
         if rng.unit() < p.mesh_fraction {
-            node.mesh = Some(json::Index::new(meshes[rng.below(meshes.len() as u64) as usize]));
+            node.mesh = Some(json::Index::new(
+                meshes[rng.below(meshes.len() as u64) as usize],
+            ));
         }
         if rng.below(10) == 0 {
             let m = glam::Mat4::from_scale_rotation_translation(
                 glam::Vec3::splat(rng.range(0.5, 1.5)),
                 glam::Quat::from_array(rng.unit_quat()),
-                glam::Vec3::new(rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)),
+                glam::Vec3::new(
+                    rng.range(-5.0, 5.0),
+                    rng.range(-5.0, 5.0),
+                    rng.range(-5.0, 5.0),
+                ),
             );
             node.matrix = Some(m.to_cols_array());
         } else {
-            node.translation = Some([rng.range(-5.0, 5.0), rng.range(-5.0, 5.0), rng.range(-5.0, 5.0)]);
+            node.translation = Some([
+                rng.range(-5.0, 5.0),
+                rng.range(-5.0, 5.0),
+                rng.range(-5.0, 5.0),
+            ]);
             node.rotation = Some(json::scene::UnitQuaternion(rng.unit_quat()));
             let s = rng.range(0.5, 1.5);
             node.scale = Some([s, s, s]);

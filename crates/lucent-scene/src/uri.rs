@@ -23,16 +23,22 @@ pub fn resolve(uri: &str, base_dir: &Path, allow_outside: bool) -> Result<UriTar
     }
     if let Some((scheme, _)) = uri.split_once("://") {
         if !scheme.eq_ignore_ascii_case("file") {
-            return Err(SceneError::UriOutsideFolder { uri: uri.to_owned() });
+            return Err(SceneError::UriOutsideFolder {
+                uri: uri.to_owned(),
+            });
         }
     }
     let decoded = percent_encoding::percent_decode_str(uri)
         .decode_utf8()
-        .map_err(|_| SceneError::UriOutsideFolder { uri: uri.to_owned() })?;
+        .map_err(|_| SceneError::UriOutsideFolder {
+            uri: uri.to_owned(),
+        })?;
     let relative = Path::new(decoded.as_ref());
     let joined = base_dir.join(relative);
     if !allow_outside && !stays_inside(base_dir, relative, &joined) {
-        return Err(SceneError::UriOutsideFolder { uri: uri.to_owned() });
+        return Err(SceneError::UriOutsideFolder {
+            uri: uri.to_owned(),
+        });
     }
     Ok(UriTarget::File(joined))
 }
@@ -94,9 +100,12 @@ mod tests {
 
     #[test]
     fn data_uri_base64_and_plain() {
-        let UriTarget::Data { mime, bytes } =
-            resolve("data:application/octet-stream;base64,AAEC", Path::new("."), false).unwrap()
-        else {
+        let UriTarget::Data { mime, bytes } = resolve(
+            "data:application/octet-stream;base64,AAEC",
+            Path::new("."),
+            false,
+        )
+        .unwrap() else {
             panic!("expected data")
         };
         assert_eq!(mime, "application/octet-stream");
@@ -115,16 +124,27 @@ mod tests {
             panic!()
         };
         assert_eq!(p, base.join("my fileé.bin"));
-        let UriTarget::File(p) = resolve("süß/ü.png", base, false).unwrap() else { panic!() };
+        let UriTarget::File(p) = resolve("süß/ü.png", base, false).unwrap() else {
+            panic!()
+        };
         assert_eq!(p, base.join("süß/ü.png"));
     }
 
     #[test]
     fn escaping_uris_are_refused_unless_allowed() {
         let base = Path::new("/models/x");
-        for uri in ["../secret.bin", "/etc/passwd", "a/../../b.bin", "%2E%2E/b.bin", "http://example.invalid/a.bin"] {
+        for uri in [
+            "../secret.bin",
+            "/etc/passwd",
+            "a/../../b.bin",
+            "%2E%2E/b.bin",
+            "http://example.invalid/a.bin",
+        ] {
             assert!(
-                matches!(resolve(uri, base, false), Err(SceneError::UriOutsideFolder { .. })),
+                matches!(
+                    resolve(uri, base, false),
+                    Err(SceneError::UriOutsideFolder { .. })
+                ),
                 "{uri} should be refused"
             );
         }

@@ -24,12 +24,26 @@ pub fn validate_model(model: &Model) -> Result<()> {
 }
 
 fn reference(what: &'static str, index: usize, problem: String) -> SceneError {
-    SceneError::Reference { what, index, problem }
+    SceneError::Reference {
+        what,
+        index,
+        problem,
+    }
 }
 
-fn in_range(len: usize, value: usize, what: &'static str, owner: &'static str, index: usize) -> Result<()> {
+fn in_range(
+    len: usize,
+    value: usize,
+    what: &'static str,
+    owner: &'static str,
+    index: usize,
+) -> Result<()> {
     if value >= len {
-        return Err(reference(owner, index, format!("refers to {what} {value}, but there are {len}")));
+        return Err(reference(
+            owner,
+            index,
+            format!("refers to {what} {value}, but there are {len}"),
+        ));
     }
     Ok(())
 }
@@ -86,7 +100,13 @@ fn check_references(doc: &json::Root) -> Result<()> {
         if let Some(s) = texture.sampler {
             in_range(doc.samplers.len(), s.value(), "sampler", "texture", i)?;
         }
-        in_range(doc.images.len(), texture.source.value(), "image", "texture", i)?;
+        in_range(
+            doc.images.len(),
+            texture.source.value(),
+            "image",
+            "texture",
+            i,
+        )?;
     }
     for (i, image) in doc.images.iter().enumerate() {
         if let Some(v) = image.buffer_view {
@@ -97,7 +117,9 @@ fn check_references(doc: &json::Root) -> Result<()> {
         let pbr = &m.pbr_metallic_roughness;
         let textures = [
             pbr.base_color_texture.as_ref().map(|t| t.index.value()),
-            pbr.metallic_roughness_texture.as_ref().map(|t| t.index.value()),
+            pbr.metallic_roughness_texture
+                .as_ref()
+                .map(|t| t.index.value()),
             m.normal_texture.as_ref().map(|t| t.index.value()),
             m.occlusion_texture.as_ref().map(|t| t.index.value()),
             m.emissive_texture.as_ref().map(|t| t.index.value()),
@@ -108,12 +130,36 @@ fn check_references(doc: &json::Root) -> Result<()> {
     }
     for (i, anim) in doc.animations.iter().enumerate() {
         for s in &anim.samplers {
-            in_range(doc.accessors.len(), s.input.value(), "accessor", "animation", i)?;
-            in_range(doc.accessors.len(), s.output.value(), "accessor", "animation", i)?;
+            in_range(
+                doc.accessors.len(),
+                s.input.value(),
+                "accessor",
+                "animation",
+                i,
+            )?;
+            in_range(
+                doc.accessors.len(),
+                s.output.value(),
+                "accessor",
+                "animation",
+                i,
+            )?;
         }
         for c in &anim.channels {
-            in_range(anim.samplers.len(), c.sampler.value(), "sampler", "animation", i)?;
-            in_range(doc.nodes.len(), c.target.node.value(), "node", "animation", i)?;
+            in_range(
+                anim.samplers.len(),
+                c.sampler.value(),
+                "sampler",
+                "animation",
+                i,
+            )?;
+            in_range(
+                doc.nodes.len(),
+                c.target.node.value(),
+                "node",
+                "animation",
+                i,
+            )?;
         }
     }
     if let Some(s) = doc.scene {
@@ -133,7 +179,10 @@ pub fn node_parents(doc: &json::Root) -> Result<Vec<u32>> {
         for c in node.children.iter().flatten() {
             let c = c.value();
             if c >= n {
-                return Err(SceneError::Node { index: i, problem: format!("child {c} does not exist") });
+                return Err(SceneError::Node {
+                    index: i,
+                    problem: format!("child {c} does not exist"),
+                });
             }
             if parent[c] != NO_PARENT {
                 return Err(SceneError::Node {
@@ -158,7 +207,10 @@ pub fn node_parents(doc: &json::Root) -> Result<Vec<u32>> {
             at = parent[at] as usize;
         }
         if at != NO_PARENT as usize && state[at] == ON_PATH {
-            return Err(SceneError::Node { index: at, problem: "is part of a cycle in the node hierarchy".into() });
+            return Err(SceneError::Node {
+                index: at,
+                problem: "is part of a cycle in the node hierarchy".into(),
+            });
         }
         for p in path.drain(..) {
             state[p] = DONE;
@@ -174,7 +226,10 @@ fn check_scenes(doc: &json::Root) -> Result<()> {
         for root in &scene.nodes {
             let r = root.value();
             if r >= doc.nodes.len() {
-                return Err(SceneError::Scene { index: s, problem: format!("root node {r} does not exist") });
+                return Err(SceneError::Scene {
+                    index: s,
+                    problem: format!("root node {r} does not exist"),
+                });
             }
             if parents[r] != NO_PARENT {
                 return Err(SceneError::Scene {
@@ -183,7 +238,10 @@ fn check_scenes(doc: &json::Root) -> Result<()> {
                 });
             }
             if seen[r] == s as u32 {
-                return Err(SceneError::Scene { index: s, problem: format!("lists root node {r} twice") });
+                return Err(SceneError::Scene {
+                    index: s,
+                    problem: format!("lists root node {r} twice"),
+                });
             }
             seen[r] = s as u32;
         }
@@ -195,7 +253,11 @@ fn check_primitives(model: &Model) -> Result<()> {
     let doc = &model.doc;
     for (m, mesh) in doc.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
-            let perr = |problem: String| SceneError::Primitive { mesh: m, primitive: p, problem };
+            let perr = |problem: String| SceneError::Primitive {
+                mesh: m,
+                primitive: p,
+                problem,
+            };
             if matches!(prim.mode, Checked::Invalid) {
                 return Err(perr("invalid mode".into()));
             }
@@ -213,24 +275,35 @@ fn check_primitives(model: &Model) -> Result<()> {
                 if a >= doc.accessors.len() {
                     return Err(perr(format!("attribute accessor {a} does not exist")));
                 }
-                check_attribute_type(doc, semantic, a).map_err(|problem| perr(problem))?;
+                check_attribute_type(doc, semantic, a).map_err(perr)?;
                 let count = accessor::count(model, a);
                 match vertex_count {
                     None => vertex_count = Some(count),
                     Some(v) if v != count => {
-                        return Err(perr(format!("attribute accessors disagree on the vertex count ({v} vs {count})")))
+                        return Err(perr(format!(
+                            "attribute accessors disagree on the vertex count ({v} vs {count})"
+                        )))
                     }
                     _ => {}
                 }
             }
             for target in prim.targets.iter().flatten() {
-                for a in [target.positions, target.normals, target.tangents].into_iter().flatten() {
+                for a in [target.positions, target.normals, target.tangents]
+                    .into_iter()
+                    .flatten()
+                {
                     if a.value() >= doc.accessors.len() {
-                        return Err(perr(format!("morph target accessor {} does not exist", a.value())));
+                        return Err(perr(format!(
+                            "morph target accessor {} does not exist",
+                            a.value()
+                        )));
                     }
                     let count = accessor::count(model, a.value());
                     if vertex_count.is_some_and(|v| v != count) {
-                        return Err(perr(format!("morph target accessor {} has {count} elements", a.value())));
+                        return Err(perr(format!(
+                            "morph target accessor {} has {count} elements",
+                            a.value()
+                        )));
                     }
                 }
             }
@@ -250,12 +323,20 @@ fn check_primitives(model: &Model) -> Result<()> {
                     ))
                 );
                 if !scalar || !unsigned {
-                    return Err(perr(format!("index accessor {i} is not unsigned-integer SCALAR")));
+                    return Err(perr(format!(
+                        "index accessor {i} is not unsigned-integer SCALAR"
+                    )));
                 }
                 let vertices = vertex_count.unwrap_or(0);
                 let indices = accessor::read_u32(model, i)?;
-                if let Some((k, &bad)) = indices.iter().enumerate().find(|(_, &v)| v as usize >= vertices) {
-                    return Err(perr(format!("index {k} is {bad}, but there are {vertices} vertices")));
+                if let Some((k, &bad)) = indices
+                    .iter()
+                    .enumerate()
+                    .find(|(_, &v)| v as usize >= vertices)
+                {
+                    return Err(perr(format!(
+                        "index {k} is {bad}, but there are {vertices} vertices"
+                    )));
                 }
             }
         }
@@ -286,7 +367,11 @@ fn check_attribute_type(
         Checked::Valid(t) => Err(format!(
             "{name} accessor {accessor} is {}, expected {}",
             type_name(t),
-            allowed.iter().map(|t| type_name(*t)).collect::<Vec<_>>().join(" or ")
+            allowed
+                .iter()
+                .map(|t| type_name(*t))
+                .collect::<Vec<_>>()
+                .join(" or ")
         )),
         Checked::Invalid => Err(format!("{name} accessor {accessor} has an invalid type")),
     }
@@ -307,7 +392,9 @@ fn type_name(t: json::accessor::Type) -> &'static str {
 
 fn check_instancing(model: &Model) -> Result<()> {
     for (i, node) in model.doc.nodes.iter().enumerate() {
-        let Some(inst) = extensions::gpu_instancing(node) else { continue };
+        let Some(inst) = extensions::gpu_instancing(node) else {
+            continue;
+        };
         let node_err = |problem: String| SceneError::Node { index: i, problem };
         let inst = inst.map_err(|e| node_err(format!("malformed EXT_mesh_gpu_instancing: {e}")))?;
         let mut count = None;
@@ -316,15 +403,23 @@ fn check_instancing(model: &Model) -> Result<()> {
             ("ROTATION", inst.attributes.rotation, 4),
             ("SCALE", inst.attributes.scale, 3),
         ] {
-            let Some(a) = acc.map(|a| a as usize) else { continue };
-            let l = accessor::layout(model, a).map_err(|_| node_err(format!("instancing {what} accessor {a} is invalid")))?;
+            let Some(a) = acc.map(|a| a as usize) else {
+                continue;
+            };
+            let l = accessor::layout(model, a)
+                .map_err(|_| node_err(format!("instancing {what} accessor {a} is invalid")))?;
             if l.components != comps {
-                return Err(node_err(format!("instancing {what} accessor {a} has {} components", l.components)));
+                return Err(node_err(format!(
+                    "instancing {what} accessor {a} has {} components",
+                    l.components
+                )));
             }
             match count {
                 None => count = Some(l.count),
                 Some(c) if c != l.count => {
-                    return Err(node_err("instancing accessors disagree on the instance count".into()))
+                    return Err(node_err(
+                        "instancing accessors disagree on the instance count".into(),
+                    ))
                 }
                 _ => {}
             }

@@ -11,7 +11,11 @@ fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
         eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
         return;
     };
-    assert!(models.len() >= 40, "the manifest lists {} models", models.len());
+    assert!(
+        models.len() >= 40,
+        "the manifest lists {} models",
+        models.len()
+    );
     let mut failures = Vec::new();
     for m in &models {
         let result = Scene::load(&m.path, &LoadOptions::default());
@@ -44,7 +48,11 @@ fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
             (false, Err(_)) => {}
         }
     }
-    assert!(failures.is_empty(), "corpus failures:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "corpus failures:\n{}",
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -53,9 +61,14 @@ fn unknown_required_extension_is_refused_with_its_name() {
         eprintln!("skipped: no ../shared/corpus");
         return;
     };
-    let m = models.iter().find(|m| m.name == "AG_Compatibility_05").expect("in manifest");
+    let m = models
+        .iter()
+        .find(|m| m.name == "AG_Compatibility_05")
+        .expect("in manifest");
     match Scene::load(&m.path, &LoadOptions::default()) {
-        Err(SceneError::UnsupportedExtension(name)) => assert_eq!(name, "FAKE_materials_quantumRendering"),
+        Err(SceneError::UnsupportedExtension(name)) => {
+            assert_eq!(name, "FAKE_materials_quantumRendering")
+        }
         other => panic!("expected an unsupported-extension error, got {other:?}"),
     }
 }

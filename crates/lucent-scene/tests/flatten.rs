@@ -7,7 +7,10 @@ use lucent_scene::{demo, FlattenOptions, Scene, Trs};
 use serde_json::json as js;
 
 fn name_of(scene: &Scene, node: u32) -> &str {
-    scene.model().doc.nodes[node as usize].name.as_deref().unwrap_or("")
+    scene.model().doc.nodes[node as usize]
+        .name
+        .as_deref()
+        .unwrap_or("")
 }
 
 #[test]
@@ -16,7 +19,10 @@ fn the_car_flattens_to_five_render_nodes() {
     let rn = scene.render_nodes();
     assert_eq!(rn.len(), 5);
     let names: Vec<&str> = rn.iter().map(|r| name_of(&scene, r.node)).collect();
-    assert_eq!(names, ["Body", "WheelFront", "WheelRear", "Engine", "Engine"]);
+    assert_eq!(
+        names,
+        ["Body", "WheelFront", "WheelRear", "Engine", "Engine"]
+    );
     // The wheels share one render primitive; the body and engine parts have their own.
     assert_eq!(rn[1].render_prim, rn[2].render_prim);
     assert_ne!(rn[0].render_prim, rn[1].render_prim);
@@ -28,12 +34,17 @@ fn the_car_flattens_to_five_render_nodes() {
     // The empty root produced none, and the registry maps nodes to their render nodes.
     let root = scene.model().doc.scenes[0].nodes[0].value();
     assert!(scene.registry().render_nodes_for_node(root).is_empty());
-    assert_eq!(scene.registry().render_nodes_for_node(rn[3].node as usize), 3..5);
+    assert_eq!(
+        scene.registry().render_nodes_for_node(rn[3].node as usize),
+        3..5
+    );
     assert_eq!(scene.registry().source_of(4), Some((rn[4].node, 1, 0)));
     // World = parent × local: the root is identity, so worlds are the children's TRS.
     let t = rn[1].world.cols[3];
     assert_eq!(t, [0.0, 0.38, 1.3]);
-    assert!(rn.iter().all(|r| r.is_visible() && r.skin().is_none() && r.material().is_some()));
+    assert!(rn
+        .iter()
+        .all(|r| r.is_visible() && r.skin().is_none() && r.material().is_some()));
 }
 
 #[test]
@@ -55,7 +66,11 @@ fn two_mesh_model(reverse_traversal: bool) -> lucent_scene::Model {
     let m1 = b.add_mesh("B", &[(g1, None)]);
     let n0 = b.add_node("UsesA", Some(m0), Trs::default());
     let n1 = b.add_node("UsesB", Some(m1), Trs::default());
-    let roots = if reverse_traversal { [n1, n0] } else { [n0, n1] };
+    let roots = if reverse_traversal {
+        [n1, n0]
+    } else {
+        [n0, n1]
+    };
     b.add_scene("S", &roots);
     b.build()
 }
@@ -67,8 +82,14 @@ fn render_primitives_follow_mesh_order_not_traversal_order() {
         let prims = scene.render_primitives();
         assert_eq!((prims[0].mesh, prims[1].mesh), (0, 1));
         for r in scene.render_nodes() {
-            let mesh = scene.model().doc.nodes[r.node as usize].mesh.unwrap().value();
-            assert_eq!(r.render_prim as usize, mesh, "renderPrimID is the mesh-order index");
+            let mesh = scene.model().doc.nodes[r.node as usize]
+                .mesh
+                .unwrap()
+                .value();
+            assert_eq!(
+                r.render_prim as usize, mesh,
+                "renderPrimID is the mesh-order index"
+            );
         }
     }
 }
@@ -80,13 +101,21 @@ fn primitives_with_the_same_accessors_and_mode_are_one_render_primitive() {
     let m0 = b.add_mesh("A", &[(g, None)]);
     let m1 = b.add_mesh("SameGeometryOtherMaterial", &[(g, None)]);
     let m2 = b.add_mesh("SameAccessorsAsLines", &[(g, None)]);
-    let nodes: Vec<u32> = [m0, m1, m2].iter().map(|&m| b.add_node("N", Some(m), Trs::default())).collect();
+    let nodes: Vec<u32> = [m0, m1, m2]
+        .iter()
+        .map(|&m| b.add_node("N", Some(m), Trs::default()))
+        .collect();
     b.add_scene("S", &nodes);
     let mut model = b.build();
-    model.doc.meshes[2].primitives[0].mode = json::validation::Checked::Valid(json::mesh::Mode::Lines);
+    model.doc.meshes[2].primitives[0].mode =
+        json::validation::Checked::Valid(json::mesh::Mode::Lines);
     let scene = Scene::new(model).unwrap();
     let ids: Vec<u32> = scene.render_nodes().iter().map(|r| r.render_prim).collect();
-    assert_eq!(ids, vec![0, 0, 1], "same accessors share; another mode does not");
+    assert_eq!(
+        ids,
+        vec![0, 0, 1],
+        "same accessors share; another mode does not"
+    );
     assert_eq!(scene.render_primitives().len(), 2);
 }
 
@@ -105,16 +134,34 @@ fn scene_choice_defaults_to_the_scene_property() {
     let mut scene = Scene::new(model).unwrap();
     assert_eq!(scene.scene_index(), Some(1));
     assert_eq!(scene.render_nodes().len(), 2);
-    assert!(scene.node_world(a as usize).is_none(), "a node outside the scene has no world");
-    scene.set_options(FlattenOptions { scene: Some(0), ..Default::default() }).unwrap();
+    assert!(
+        scene.node_world(a as usize).is_none(),
+        "a node outside the scene has no world"
+    );
+    scene
+        .set_options(FlattenOptions {
+            scene: Some(0),
+            ..Default::default()
+        })
+        .unwrap();
     assert_eq!(scene.render_nodes().len(), 1);
-    assert!(scene.set_options(FlattenOptions { scene: Some(7), ..Default::default() }).is_err());
+    assert!(scene
+        .set_options(FlattenOptions {
+            scene: Some(7),
+            ..Default::default()
+        })
+        .is_err());
 }
 
 #[test]
 fn visibility_is_inherited_from_hidden_parents() {
     let mut model = demo::car_model();
-    let car = model.doc.nodes.iter().position(|n| n.name.as_deref() == Some("Car")).unwrap();
+    let car = model
+        .doc
+        .nodes
+        .iter()
+        .position(|n| n.name.as_deref() == Some("Car"))
+        .unwrap();
     model.doc.nodes[car].extensions =
         Some(serde_json::from_value(js!({"KHR_node_visibility": {"visible": false}})).unwrap());
     let mut scene = Scene::new(model).unwrap();
@@ -124,27 +171,72 @@ fn visibility_is_inherited_from_hidden_parents() {
     scene.update_world_matrices();
     assert!(scene.render_nodes().iter().all(|r| r.is_visible()));
     assert_eq!(scene.dirty().ssbo.count(), 5);
-    assert!(scene.model().doc.extensions_used.iter().any(|e| e == "KHR_node_visibility"));
+    assert!(scene
+        .model()
+        .doc
+        .extensions_used
+        .iter()
+        .any(|e| e == "KHR_node_visibility"));
 }
 
 #[test]
 fn variants_pick_the_mapped_material() {
     let mut model = demo::car_model();
-    let body_mesh = model.doc.meshes.iter().position(|m| m.name.as_deref() == Some("Body")).unwrap();
+    let body_mesh = model
+        .doc
+        .meshes
+        .iter()
+        .position(|m| m.name.as_deref() == Some("Body"))
+        .unwrap();
     model.doc.meshes[body_mesh].primitives[0].extensions = Some(
-        serde_json::from_value(js!({"KHR_materials_variants": {"mappings": [{"material": 3, "variants": [1]}]}})).unwrap(),
+        serde_json::from_value(
+            js!({"KHR_materials_variants": {"mappings": [{"material": 3, "variants": [1]}]}}),
+        )
+        .unwrap(),
     );
     let mut scene = Scene::new(model).unwrap();
-    let body = scene.render_nodes().iter().find(|r| name_of(&scene, r.node) == "Body").copied().unwrap();
+    let body = scene
+        .render_nodes()
+        .iter()
+        .find(|r| name_of(&scene, r.node) == "Body")
+        .copied()
+        .unwrap();
     assert_eq!(body.material, 0);
     scene.take_dirty();
-    scene.set_options(FlattenOptions { active_variant: Some(1), ..Default::default() }).unwrap();
-    let body2 = scene.render_nodes().iter().find(|r| name_of(&scene, r.node) == "Body").copied().unwrap();
+    scene
+        .set_options(FlattenOptions {
+            active_variant: Some(1),
+            ..Default::default()
+        })
+        .unwrap();
+    let body2 = scene
+        .render_nodes()
+        .iter()
+        .find(|r| name_of(&scene, r.node) == "Body")
+        .copied()
+        .unwrap();
     assert_eq!(body2.material, 3);
-    assert_eq!(scene.dirty().ssbo.sorted_indices(), vec![0], "only the body's render node changed");
-    scene.set_options(FlattenOptions { active_variant: Some(0), ..Default::default() }).unwrap();
-    let body3 = scene.render_nodes().iter().find(|r| name_of(&scene, r.node) == "Body").copied().unwrap();
-    assert_eq!(body3.material, 0, "an unmapped variant keeps the primitive's material");
+    assert_eq!(
+        scene.dirty().ssbo.sorted_indices(),
+        vec![0],
+        "only the body's render node changed"
+    );
+    scene
+        .set_options(FlattenOptions {
+            active_variant: Some(0),
+            ..Default::default()
+        })
+        .unwrap();
+    let body3 = scene
+        .render_nodes()
+        .iter()
+        .find(|r| name_of(&scene, r.node) == "Body")
+        .copied()
+        .unwrap();
+    assert_eq!(
+        body3.material, 0,
+        "an unmapped variant keeps the primitive's material"
+    );
 }
 
 #[test]
@@ -155,36 +247,88 @@ fn gpu_instancing_gives_one_render_node_per_primitive_and_instance() {
     let offset = model.buffers[0].len();
     model.buffers[0].extend(bytemuck::cast_slice::<f32, u8>(&translations));
     model.doc.buffers[0].byte_length = json::validation::USize64(model.buffers[0].len() as u64);
-    model.doc.buffer_views.push(serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 36})).unwrap());
+    model.doc.buffer_views.push(
+        serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 36})).unwrap(),
+    );
     let view = model.doc.buffer_views.len() - 1;
     model.doc.accessors.push(
-        serde_json::from_value(js!({"bufferView": view, "componentType": 5126, "count": 3, "type": "VEC3"})).unwrap(),
+        serde_json::from_value(
+            js!({"bufferView": view, "componentType": 5126, "count": 3, "type": "VEC3"}),
+        )
+        .unwrap(),
     );
     let acc = model.doc.accessors.len() - 1;
-    let engine = model.doc.nodes.iter().position(|n| n.name.as_deref() == Some("Engine")).unwrap();
+    let engine = model
+        .doc
+        .nodes
+        .iter()
+        .position(|n| n.name.as_deref() == Some("Engine"))
+        .unwrap();
     model.doc.nodes[engine].extensions = Some(
-        serde_json::from_value(js!({"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": acc}}})).unwrap(),
+        serde_json::from_value(
+            js!({"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": acc}}}),
+        )
+        .unwrap(),
     );
     let scene = Scene::new(model).unwrap();
     assert_eq!(scene.render_nodes().len(), 3 + 2 * 3);
-    let engine_rns: Vec<_> = scene.render_nodes().iter().filter(|r| r.node as usize == engine).collect();
+    let engine_rns: Vec<_> = scene
+        .render_nodes()
+        .iter()
+        .filter(|r| r.node as usize == engine)
+        .collect();
     assert_eq!(engine_rns.len(), 6);
-    let xs: Vec<(u32, u32, f32)> = engine_rns.iter().map(|r| (r.primitive, r.instance, r.world.cols[3][0])).collect();
-    assert_eq!(xs, vec![(0, 0, 0.0), (0, 1, 10.0), (0, 2, 20.0), (1, 0, 0.0), (1, 1, 10.0), (1, 2, 20.0)]);
+    let xs: Vec<(u32, u32, f32)> = engine_rns
+        .iter()
+        .map(|r| (r.primitive, r.instance, r.world.cols[3][0]))
+        .collect();
+    assert_eq!(
+        xs,
+        vec![
+            (0, 0, 0.0),
+            (0, 1, 10.0),
+            (0, 2, 20.0),
+            (1, 0, 0.0),
+            (1, 1, 10.0),
+            (1, 2, 20.0)
+        ]
+    );
 }
 
 #[test]
 fn lights_and_cameras_carry_world_transforms() {
     let mut model = demo::demo_model();
-    let sun = model.doc.nodes.iter().position(|n| n.name.as_deref() == Some("Sun")).unwrap();
-    let car = model.doc.nodes.iter().position(|n| n.name.as_deref() == Some("Car")).unwrap();
+    let sun = model
+        .doc
+        .nodes
+        .iter()
+        .position(|n| n.name.as_deref() == Some("Sun"))
+        .unwrap();
+    let car = model
+        .doc
+        .nodes
+        .iter()
+        .position(|n| n.name.as_deref() == Some("Car"))
+        .unwrap();
     // Move the sun under the car and move the car: the light follows.
     let roots = &mut model.doc.scenes[0].nodes;
     roots.retain(|r| r.value() != sun);
-    model.doc.nodes[car].children.as_mut().unwrap().push(json::Index::new(sun as u32));
+    model.doc.nodes[car]
+        .children
+        .as_mut()
+        .unwrap()
+        .push(json::Index::new(sun as u32));
     let mut scene = Scene::new(model).unwrap();
     scene.take_dirty();
-    scene.set_node_trs(car, Trs { translation: [0.0, 5.0, 0.0], ..Trs::default() }).unwrap();
+    scene
+        .set_node_trs(
+            car,
+            Trs {
+                translation: [0.0, 5.0, 0.0],
+                ..Trs::default()
+            },
+        )
+        .unwrap();
     scene.update_world_matrices();
     assert_eq!(scene.lights()[0].world.cols[3], [0.0, 5.0, 0.0]);
     assert!(scene.dirty().lights);
@@ -194,7 +338,13 @@ fn lights_and_cameras_carry_world_transforms() {
 fn reparsing_an_unchanged_model_leaves_everything_clean() {
     let mut scene = Scene::new(demo::demo_model()).unwrap();
     let first = scene.take_dirty();
-    assert!(first.ssbo.is_all() && first.tlas.is_all() && first.primitives && first.materials && first.lights);
+    assert!(
+        first.ssbo.is_all()
+            && first.tlas.is_all()
+            && first.primitives
+            && first.materials
+            && first.lights
+    );
     scene.parse_scene().unwrap();
     assert!(scene.dirty().is_clean(), "{:?}", scene.dirty());
 }
@@ -210,7 +360,10 @@ fn primitives_changed_is_set_on_reorder_and_content_changes() {
         n.mesh = n.mesh.map(|m| json::Index::new(1 - m.value() as u32));
     }
     scene.parse_scene().unwrap();
-    assert!(scene.dirty().primitives, "reordered meshes reorder the BLAS");
+    assert!(
+        scene.dirty().primitives,
+        "reordered meshes reorder the BLAS"
+    );
     assert_eq!(scene.dirty().ssbo.count(), 2);
     scene.take_dirty();
     // Point a primitive at other indices: same count and order, other content.
@@ -224,7 +377,12 @@ fn primitives_changed_is_set_on_reorder_and_content_changes() {
 fn material_edits_flag_materials_and_only_affected_tlas_instances() {
     // The car plus ten more bodies, so that two changed instances stay under the all-dirty share.
     let mut model = demo::car_model();
-    let body = model.doc.nodes.iter().position(|n| n.name.as_deref() == Some("Body")).unwrap();
+    let body = model
+        .doc
+        .nodes
+        .iter()
+        .position(|n| n.name.as_deref() == Some("Body"))
+        .unwrap();
     for _ in 0..10 {
         let copy = model.doc.nodes[body].clone();
         model.doc.nodes.push(copy);
@@ -233,11 +391,16 @@ fn material_edits_flag_materials_and_only_affected_tlas_instances() {
     }
     let mut scene = Scene::new(model).unwrap();
     scene.take_dirty();
-    scene.model_mut().doc.materials[1].pbr_metallic_roughness.roughness_factor = json::material::StrengthFactor(0.1);
+    scene.model_mut().doc.materials[1]
+        .pbr_metallic_roughness
+        .roughness_factor = json::material::StrengthFactor(0.1);
     scene.parse_scene().unwrap();
     let d = scene.take_dirty();
     assert!(d.materials && d.changed_materials == vec![1]);
-    assert!(d.ssbo.is_empty() && d.tlas.is_empty(), "a parameter change needs no render-node or instance update");
+    assert!(
+        d.ssbo.is_empty() && d.tlas.is_empty(),
+        "a parameter change needs no render-node or instance update"
+    );
 
     // Tyre material becomes double-sided: its two instances (the wheels) change flags.
     scene.model_mut().doc.materials[1].double_sided = true;
@@ -251,7 +414,15 @@ fn material_edits_flag_materials_and_only_affected_tlas_instances() {
 fn light_edits_flag_lights() {
     let mut scene = Scene::new(demo::demo_model()).unwrap();
     scene.take_dirty();
-    let lights = scene.model_mut().doc.extensions.as_mut().unwrap().khr_lights_punctual.as_mut().unwrap();
+    let lights = scene
+        .model_mut()
+        .doc
+        .extensions
+        .as_mut()
+        .unwrap()
+        .khr_lights_punctual
+        .as_mut()
+        .unwrap();
     lights.lights[0].intensity = 9.0;
     scene.parse_scene().unwrap();
     let d = scene.take_dirty();
@@ -261,14 +432,23 @@ fn light_edits_flag_lights() {
 #[test]
 fn tangents_are_generated_for_normal_mapped_primitives_and_not_written_to_the_model() {
     let mut model = demo::car_model();
-    model.doc.images.push(serde_json::from_value(js!({"uri": "data:image/png;base64,"})).unwrap());
+    model
+        .doc
+        .images
+        .push(serde_json::from_value(js!({"uri": "data:image/png;base64,"})).unwrap());
     model.images.push(Default::default());
-    model.doc.textures.push(serde_json::from_value(js!({"source": 0})).unwrap());
-    model.doc.materials[0].normal_texture = Some(serde_json::from_value(js!({"index": 0})).unwrap());
+    model
+        .doc
+        .textures
+        .push(serde_json::from_value(js!({"source": 0})).unwrap());
+    model.doc.materials[0].normal_texture =
+        Some(serde_json::from_value(js!({"index": 0})).unwrap());
     let accessors_before = model.doc.accessors.len();
     let scene = Scene::new(model).unwrap();
     let body = scene.render_nodes()[0];
-    let g = scene.generated_geometry(body.render_prim as usize).expect("body tangents generated");
+    let g = scene
+        .generated_geometry(body.render_prim as usize)
+        .expect("body tangents generated");
     assert!(g.generated_tangents && !g.generated_normals);
     assert_eq!(g.tangents.len(), g.positions.len());
     for (t, n) in g.tangents.iter().zip(&g.normals) {
@@ -276,6 +456,12 @@ fn tangents_are_generated_for_normal_mapped_primitives_and_not_written_to_the_mo
         assert!(dot.abs() < 1e-4, "tangent orthogonal to normal");
     }
     assert!(scene.render_primitives()[body.render_prim as usize].generated_attributes);
-    assert!(scene.generated_geometry(scene.render_nodes()[1].render_prim as usize).is_none());
-    assert_eq!(scene.model().doc.accessors.len(), accessors_before, "the model is not changed");
+    assert!(scene
+        .generated_geometry(scene.render_nodes()[1].render_prim as usize)
+        .is_none());
+    assert_eq!(
+        scene.model().doc.accessors.len(),
+        accessors_before,
+        "the model is not changed"
+    );
 }

@@ -54,14 +54,26 @@ fn node_spec(index: usize) -> impl Strategy<Value = NodeSpec> {
 fn hierarchy() -> impl Strategy<Value = HierarchySpec> {
     (1usize..40).prop_flat_map(|n| {
         let nodes: Vec<_> = (0..n).map(node_spec).collect();
-        (nodes, proptest::collection::vec(proptest::bool::weighted(0.2), n), Just((0..n).collect::<Vec<_>>()).prop_shuffle())
-            .prop_map(|(nodes, excluded_roots, order)| HierarchySpec { nodes, excluded_roots, order })
+        (
+            nodes,
+            proptest::collection::vec(proptest::bool::weighted(0.2), n),
+            Just((0..n).collect::<Vec<_>>()).prop_shuffle(),
+        )
+            .prop_map(|(nodes, excluded_roots, order)| HierarchySpec {
+                nodes,
+                excluded_roots,
+                order,
+            })
     })
 }
 
 fn quat(r: [f32; 4]) -> [f32; 4] {
     let q = Quat::from_array(r);
-    if q.length_squared() < 1e-4 { [0.0, 0.0, 0.0, 1.0] } else { q.normalize().to_array() }
+    if q.length_squared() < 1e-4 {
+        [0.0, 0.0, 0.0, 1.0]
+    } else {
+        q.normalize().to_array()
+    }
 }
 
 fn build(spec: &HierarchySpec) -> Model {
@@ -89,7 +101,11 @@ fn build(spec: &HierarchySpec) -> Model {
         let node = &mut model_doc_nodes[file_index(i)];
         node.mesh = ns.mesh.map(|m| json::Index::new(m as u32));
         if ns.matrix {
-            let m = Mat4::from_scale_rotation_translation(Vec3::splat(ns.s), Quat::from_array(quat(ns.r)), Vec3::from(ns.t));
+            let m = Mat4::from_scale_rotation_translation(
+                Vec3::splat(ns.s),
+                Quat::from_array(quat(ns.r)),
+                Vec3::from(ns.t),
+            );
             node.matrix = Some(m.to_cols_array());
         } else {
             node.translation = Some(ns.t);
@@ -97,7 +113,10 @@ fn build(spec: &HierarchySpec) -> Model {
             node.scale = Some([ns.s; 3]);
         }
         match ns.parent {
-            Some(p) => model_doc_nodes[file_index(p)].children.get_or_insert_with(Vec::new).push(json::Index::new(file_index(i) as u32)),
+            Some(p) => model_doc_nodes[file_index(p)]
+                .children
+                .get_or_insert_with(Vec::new)
+                .push(json::Index::new(file_index(i) as u32)),
             None if !spec.excluded_roots[i] => roots.push(file_index(i) as u32),
             None => {}
         }
@@ -108,7 +127,9 @@ fn build(spec: &HierarchySpec) -> Model {
     let offset = model.buffers[0].len();
     model.buffers[0].extend(bytemuck::cast_slice::<f32, u8>(&inst));
     model.doc.buffers[0].byte_length = json::validation::USize64(model.buffers[0].len() as u64);
-    model.doc.buffer_views.push(serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 24})).unwrap());
+    model.doc.buffer_views.push(
+        serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 24})).unwrap(),
+    );
     model.doc.accessors.push(
         serde_json::from_value(js!({"bufferView": model.doc.buffer_views.len() - 1, "componentType": 5126, "count": 2, "type": "VEC3"}))
             .unwrap(),
@@ -116,11 +137,18 @@ fn build(spec: &HierarchySpec) -> Model {
     let acc = model.doc.accessors.len() - 1;
     for (i, ns) in spec.nodes.iter().enumerate() {
         if ns.instanced && ns.mesh.is_some() {
-            model.doc.nodes[file_index(i)].extensions =
-                Some(serde_json::from_value(js!({"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": acc}}})).unwrap());
+            model.doc.nodes[file_index(i)].extensions = Some(
+                serde_json::from_value(
+                    js!({"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": acc}}}),
+                )
+                .unwrap(),
+            );
         }
     }
-    model.doc.scenes.push(serde_json::from_value(js!({"nodes": roots})).unwrap());
+    model
+        .doc
+        .scenes
+        .push(serde_json::from_value(js!({"nodes": roots})).unwrap());
     model.doc.scene = Some(json::Index::new(0));
     model
 }
@@ -143,7 +171,14 @@ fn reference_worlds(model: &Model) -> Vec<Option<Affine3A>> {
 }
 
 fn close(a: &Affine3A, b: &Affine3A) -> bool {
-    Mat4::from(*a).abs_diff_eq(Mat4::from(*b), 1e-3 * (1.0 + Mat4::from(*b).to_cols_array().iter().fold(0.0f32, |m, v| m.max(v.abs()))))
+    Mat4::from(*a).abs_diff_eq(
+        Mat4::from(*b),
+        1e-3 * (1.0
+            + Mat4::from(*b)
+                .to_cols_array()
+                .iter()
+                .fold(0.0f32, |m, v| m.max(v.abs()))),
+    )
 }
 
 fn bytes(v: &[RenderNode]) -> &[u8] {

@@ -14,7 +14,10 @@ fn triangle() -> Value {
     bytes.extend(bytemuck::cast_slice::<u16, u8>(&indices));
     bytes.extend([0, 0]);
     use base64::Engine as _;
-    let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes));
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    );
     json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -31,7 +34,11 @@ fn triangle() -> Value {
 }
 
 fn load_json(v: &Value) -> Result<lucent_scene::Model, SceneError> {
-    load_from_slice(&serde_json::to_vec(v).unwrap(), Path::new("."), &LoadOptions::default())
+    load_from_slice(
+        &serde_json::to_vec(v).unwrap(),
+        Path::new("."),
+        &LoadOptions::default(),
+    )
 }
 
 fn expect_err(v: &Value, needle: &str) {
@@ -39,7 +46,10 @@ fn expect_err(v: &Value, needle: &str) {
         Ok(_) => panic!("expected an error mentioning {needle:?}"),
         Err(e) => {
             let msg = e.to_string();
-            assert!(msg.contains(needle), "error {msg:?} should mention {needle:?}");
+            assert!(
+                msg.contains(needle),
+                "error {msg:?} should mention {needle:?}"
+            );
         }
     }
 }
@@ -106,7 +116,10 @@ fn accessor_and_buffer_errors_are_reported() {
     expect_err(&v, "accessor 0: invalid componentType");
 
     let mut v = triangle();
-    v["accessors"].as_array_mut().unwrap().push(json!({"componentType": 5126, "count": 1u64 << 40, "type": "VEC3"}));
+    v["accessors"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"componentType": 5126, "count": 1u64 << 40, "type": "VEC3"}));
     expect_err(&v, "too large");
 }
 
@@ -132,7 +145,10 @@ fn index_and_primitive_errors_are_reported() {
     expect_err(&v, "NORMAL accessor 1 is SCALAR, expected VEC3");
 
     let mut v = triangle();
-    v["accessors"].as_array_mut().unwrap().push(json!({"componentType": 5126, "count": 2, "type": "VEC3"}));
+    v["accessors"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"componentType": 5126, "count": 2, "type": "VEC3"}));
     v["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(2);
     expect_err(&v, "disagree on the vertex count");
 }
@@ -157,8 +173,14 @@ fn sparse_accessors_are_checked_and_applied() {
     let mut all = engine.decode(base.split(',').nth(1).unwrap()).unwrap();
     all.extend(&bytes);
     v["buffers"][0] = json!({"byteLength": all.len(), "uri": format!("data:application/octet-stream;base64,{}", engine.encode(&all))});
-    v["bufferViews"].as_array_mut().unwrap().push(json!({"buffer": 0, "byteOffset": base_len, "byteLength": 2}));
-    v["bufferViews"].as_array_mut().unwrap().push(json!({"buffer": 0, "byteOffset": base_len + 4, "byteLength": 12}));
+    v["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 0, "byteOffset": base_len, "byteLength": 2}));
+    v["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"buffer": 0, "byteOffset": base_len + 4, "byteLength": 12}));
     v["accessors"][0]["sparse"] = json!({"count": 1, "indices": {"bufferView": 2, "componentType": 5123}, "values": {"bufferView": 3}});
     let model = load_json(&v).unwrap();
     let positions = lucent_scene::accessor::read_vecs::<3>(&model, 0).unwrap();
@@ -172,9 +194,14 @@ fn sparse_accessors_are_checked_and_applied() {
 #[test]
 fn normalized_and_integer_accessors_decode_like_khr_mesh_quantization_says() {
     // u8 normalized, i16 normalized, and plain i8 (non-normalized) positions.
-    let bytes: Vec<u8> = vec![0, 255, 128, 0, 0xff, 0x7f, 0x01, 0x80, 0x00, 0x00, 0xfe, 3, 0];
+    let bytes: Vec<u8> = vec![
+        0, 255, 128, 0, 0xff, 0x7f, 0x01, 0x80, 0x00, 0x00, 0xfe, 3, 0,
+    ];
     use base64::Engine as _;
-    let uri = format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes));
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    );
     let v = json!({
         "asset": {"version": "2.0"},
         "extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"],
@@ -198,8 +225,18 @@ fn normalized_and_integer_accessors_decode_like_khr_mesh_quantization_says() {
 #[test]
 fn garbage_and_truncated_files_are_errors() {
     let opts = LoadOptions::default();
-    for bytes in [&b""[..], b"{", b"not json at all", b"glTF", b"glTF\x02\x00\x00\x00\xff\xff\x00\x00", b"[1,2,3]"] {
-        assert!(load_from_slice(bytes, Path::new("."), &opts).is_err(), "{bytes:?} must be refused");
+    for bytes in [
+        &b""[..],
+        b"{",
+        b"not json at all",
+        b"glTF",
+        b"glTF\x02\x00\x00\x00\xff\xff\x00\x00",
+        b"[1,2,3]",
+    ] {
+        assert!(
+            load_from_slice(bytes, Path::new("."), &opts).is_err(),
+            "{bytes:?} must be refused"
+        );
     }
     // A GLB whose JSON chunk claims more bytes than exist.
     let mut glb = b"glTF".to_vec();
@@ -215,7 +252,9 @@ fn garbage_and_truncated_files_are_errors() {
 #[test]
 fn a_100000_deep_chain_flattens_and_edits_without_recursion() {
     const DEPTH: usize = 100_000;
-    let mut nodes: Vec<Value> = (0..DEPTH).map(|i| json!({"children": [i + 1], "translation": [1.0, 0.0, 0.0]})).collect();
+    let mut nodes: Vec<Value> = (0..DEPTH)
+        .map(|i| json!({"children": [i + 1], "translation": [1.0, 0.0, 0.0]}))
+        .collect();
     nodes.push(json!({"mesh": 0}));
     let mut v = triangle();
     v["nodes"] = Value::Array(nodes);
@@ -228,13 +267,23 @@ fn a_100000_deep_chain_flattens_and_edits_without_recursion() {
             assert_eq!(scene.render_nodes().len(), 1);
             assert_eq!(scene.render_nodes()[0].world.cols[3][0], DEPTH as f32);
             scene.take_dirty();
-            scene.set_node_trs(0, lucent_scene::Trs { translation: [-5.0, 0.0, 0.0], ..Default::default() }).unwrap();
+            scene
+                .set_node_trs(
+                    0,
+                    lucent_scene::Trs {
+                        translation: [-5.0, 0.0, 0.0],
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
             scene.update_world_matrices();
             assert_eq!(scene.render_nodes()[0].world.cols[3][0], (DEPTH - 6) as f32);
             assert!(scene.dirty().ssbo.contains(0) && scene.dirty().ssbo.count() == 1);
         })
         .unwrap();
-    handle.join().expect("deep chain must not overflow the stack");
+    handle
+        .join()
+        .expect("deep chain must not overflow the stack");
 }
 
 #[test]
@@ -245,7 +294,9 @@ fn uris_resolve_percent_encoding_and_unicode_and_stay_inside_the_folder() {
     let v = triangle();
     let data_uri = v["buffers"][0]["uri"].as_str().unwrap().to_owned();
     use base64::Engine as _;
-    let bytes = base64::engine::general_purpose::STANDARD.decode(data_uri.split(',').nth(1).unwrap()).unwrap();
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(data_uri.split(',').nth(1).unwrap())
+        .unwrap();
     std::fs::write(inner.join("données du maillage.bin"), &bytes).unwrap();
     std::fs::write(dir.join("outside.bin"), &bytes).unwrap();
 
@@ -253,17 +304,29 @@ fn uris_resolve_percent_encoding_and_unicode_and_stay_inside_the_folder() {
     v["buffers"][0]["uri"] = json!("donn%C3%A9es%20du%20maillage.bin");
     let path = inner.join("percent.gltf");
     std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-    assert!(lucent_scene::load(&path, &LoadOptions::default()).is_ok(), "percent-encoded UTF-8 URI");
+    assert!(
+        lucent_scene::load(&path, &LoadOptions::default()).is_ok(),
+        "percent-encoded UTF-8 URI"
+    );
 
     v["buffers"][0]["uri"] = json!("données du maillage.bin");
     std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-    assert!(lucent_scene::load(&path, &LoadOptions::default()).is_ok(), "raw non-ASCII URI");
+    assert!(
+        lucent_scene::load(&path, &LoadOptions::default()).is_ok(),
+        "raw non-ASCII URI"
+    );
 
     v["buffers"][0]["uri"] = json!("../outside.bin");
     std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
     let e = lucent_scene::load(&path, &LoadOptions::default()).unwrap_err();
     assert!(matches!(e, SceneError::UriOutsideFolder { .. }), "{e}");
-    assert!(lucent_scene::load(&path, &LoadOptions { allow_outside_uris: true }).is_ok());
+    assert!(lucent_scene::load(
+        &path,
+        &LoadOptions {
+            allow_outside_uris: true
+        }
+    )
+    .is_ok());
 
     v["buffers"][0]["uri"] = json!("missing.bin");
     std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();

@@ -62,7 +62,10 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
     if args.nodes == 0 || args.iterations == 0 {
         bail!("--nodes and --iterations must be at least 1");
     }
-    let params = SyntheticParams { seed: args.seed, ..SyntheticParams::with_nodes(args.nodes) };
+    let params = SyntheticParams {
+        seed: args.seed,
+        ..SyntheticParams::with_nodes(args.nodes)
+    };
     let (build_time, model) = time(|| synthetic_scene(&params));
     let (first_parse, scene) = time(|| Scene::new(model));
     let mut scene = scene?;
@@ -77,7 +80,7 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
     let parse = median(parse_times);
 
     // The same bytes as the render-node array, copied between two buffers already in memory.
-    let bytes = render_nodes * std::mem::size_of::<RenderNode>();
+    let bytes = std::mem::size_of_val(scene.render_nodes());
     let src = vec![1u8; bytes.max(1)];
     let mut dst = vec![0u8; bytes.max(1)];
     let mut copy_times = Vec::with_capacity(args.iterations);
@@ -99,7 +102,10 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
     let mut edit_times = Vec::with_capacity(leaves.len());
     let mut marked = 0usize;
     for (k, &leaf) in leaves.iter().enumerate() {
-        let trs = Trs { translation: [k as f32 * 0.001, 1.0, 2.0], ..Trs::default() };
+        let trs = Trs {
+            translation: [k as f32 * 0.001, 1.0, 2.0],
+            ..Trs::default()
+        };
         let (t, r) = time(|| {
             scene.set_node_trs(leaf, trs)?;
             scene.update_world_matrices();
@@ -110,7 +116,11 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
         marked += scene.dirty().ssbo.count();
         scene.take_dirty();
     }
-    let edit = if edit_times.is_empty() { Duration::ZERO } else { median(edit_times) };
+    let edit = if edit_times.is_empty() {
+        Duration::ZERO
+    } else {
+        median(edit_times)
+    };
     let peak = peak_rss();
 
     let result = json!({
@@ -132,14 +142,35 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
     if args.json {
         println!("{result}");
     } else {
-        println!("synthetic scene: {} nodes → {} render nodes, {} render primitives (built in {:.0} ms)",
-            args.nodes, render_nodes, scene.render_primitives().len(), ms(build_time));
-        println!("parse_scene (median of {}): {:.2} ms   first parse: {:.2} ms", args.iterations, ms(parse), ms(first_parse));
-        println!("memcpy of {} MiB (render-node array): {:.2} ms   ratio parse/memcpy: {:.2}",
-            bytes / (1 << 20), ms(memcpy), parse.as_secs_f64() / memcpy.as_secs_f64().max(1e-12));
-        println!("leaf TRS edit + update (median of {}): {:.2} µs, {:.1} render nodes marked per edit",
-            leaves.len(), edit.as_secs_f64() * 1e6, marked as f64 / leaves.len().max(1) as f64);
-        println!("bytes per render node: {}", std::mem::size_of::<RenderNode>());
+        println!(
+            "synthetic scene: {} nodes → {} render nodes, {} render primitives (built in {:.0} ms)",
+            args.nodes,
+            render_nodes,
+            scene.render_primitives().len(),
+            ms(build_time)
+        );
+        println!(
+            "parse_scene (median of {}): {:.2} ms   first parse: {:.2} ms",
+            args.iterations,
+            ms(parse),
+            ms(first_parse)
+        );
+        println!(
+            "memcpy of {} MiB (render-node array): {:.2} ms   ratio parse/memcpy: {:.2}",
+            bytes / (1 << 20),
+            ms(memcpy),
+            parse.as_secs_f64() / memcpy.as_secs_f64().max(1e-12)
+        );
+        println!(
+            "leaf TRS edit + update (median of {}): {:.2} µs, {:.1} render nodes marked per edit",
+            leaves.len(),
+            edit.as_secs_f64() * 1e6,
+            marked as f64 / leaves.len().max(1) as f64
+        );
+        println!(
+            "bytes per render node: {}",
+            std::mem::size_of::<RenderNode>()
+        );
         match peak {
             Some(p) => println!("peak memory: {:.0} MiB", p as f64 / (1u64 << 20) as f64),
             None => println!("peak memory: unknown"),

@@ -60,7 +60,11 @@ fn counts(scene: &Scene) -> Counts {
         render_nodes: scene.render_nodes().len(),
         render_primitives: scene.render_primitives().len(),
         materials: doc.materials.len(),
-        lights: doc.extensions.as_ref().and_then(|e| e.khr_lights_punctual.as_ref()).map_or(0, |l| l.lights.len()),
+        lights: doc
+            .extensions
+            .as_ref()
+            .and_then(|e| e.khr_lights_punctual.as_ref())
+            .map_or(0, |l| l.lights.len()),
         cameras: doc.cameras.len(),
         animations: doc.animations.len(),
         skins: doc.skins.len(),
@@ -105,9 +109,16 @@ fn to_json(label: &str, scene: &Scene, tree: bool) -> Value {
 /// Pre-order (node, depth) of the flattened scene, without recursion.
 fn walk(scene: &Scene) -> Vec<(usize, usize)> {
     let doc = &scene.model().doc;
-    let Some(s) = scene.scene_index() else { return Vec::new() };
+    let Some(s) = scene.scene_index() else {
+        return Vec::new();
+    };
     let mut out = Vec::new();
-    let mut stack: Vec<(usize, usize)> = doc.scenes[s].nodes.iter().rev().map(|n| (n.value(), 0)).collect();
+    let mut stack: Vec<(usize, usize)> = doc.scenes[s]
+        .nodes
+        .iter()
+        .rev()
+        .map(|n| (n.value(), 0))
+        .collect();
     while let Some((n, depth)) = stack.pop() {
         out.push((n, depth));
         if let Some(children) = &doc.nodes[n].children {
@@ -144,7 +155,11 @@ fn write_text(out: &mut impl Write, label: &str, scene: &Scene, tree: bool) -> R
     writeln!(out, "file: {label}")?;
     match scene.scene_index() {
         Some(s) => {
-            let name = doc.scenes[s].name.as_deref().map(|n| format!(" {n:?}")).unwrap_or_default();
+            let name = doc.scenes[s]
+                .name
+                .as_deref()
+                .map(|n| format!(" {n:?}"))
+                .unwrap_or_default();
             writeln!(out, "scene: {s}{name} (of {})", doc.scenes.len())?
         }
         None => writeln!(out, "scene: none")?,
@@ -162,19 +177,37 @@ fn write_text(out: &mut impl Write, label: &str, scene: &Scene, tree: bool) -> R
         const MAX_INDENT: usize = 32;
         for (n, depth) in walk(scene) {
             let indent = "  ".repeat(depth.min(MAX_INDENT) + 1);
-            let deep = if depth > MAX_INDENT { format!("[depth {depth}] ") } else { String::new() };
+            let deep = if depth > MAX_INDENT {
+                format!("[depth {depth}] ")
+            } else {
+                String::new()
+            };
             let node = &doc.nodes[n];
-            let mesh = node.mesh.map(|m| format!(" mesh {}", m.value())).unwrap_or_default();
+            let mesh = node
+                .mesh
+                .map(|m| format!(" mesh {}", m.value()))
+                .unwrap_or_default();
             let rn = scene.registry().render_nodes_for_node(n).len();
-            let rn = if rn > 0 { format!(" → {rn} render node(s)") } else { String::new() };
+            let rn = if rn > 0 {
+                format!(" → {rn} render node(s)")
+            } else {
+                String::new()
+            };
             writeln!(out, "{indent}{deep}{}{mesh}{rn}", node_label(doc, n))?;
         }
     }
     writeln!(out, "render nodes:")?;
     for (i, r) in scene.render_nodes().iter().enumerate() {
-        let material = r.material().map_or_else(|| "default".to_owned(), |m| m.to_string());
-        let instanced = lucent_scene::extensions::gpu_instancing(&doc.nodes[r.node as usize]).is_some();
-        let instance = if instanced { format!(" instance {}", r.instance) } else { String::new() };
+        let material = r
+            .material()
+            .map_or_else(|| "default".to_owned(), |m| m.to_string());
+        let instanced =
+            lucent_scene::extensions::gpu_instancing(&doc.nodes[r.node as usize]).is_some();
+        let instance = if instanced {
+            format!(" instance {}", r.instance)
+        } else {
+            String::new()
+        };
         let hidden = if r.is_visible() { "" } else { " hidden" };
         writeln!(
             out,

@@ -9,7 +9,12 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "lucent", version, about = "Lucent: a glTF 2.0 scene editor and renderer", propagate_version = true)]
+#[command(
+    name = "lucent",
+    version,
+    about = "Lucent: a glTF 2.0 scene editor and renderer",
+    propagate_version = true
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -25,15 +25,22 @@ pub struct SceneArgs {
 impl SceneArgs {
     /// A label for output: the path, or "(demo)".
     pub fn label(&self) -> String {
-        self.file.as_ref().map_or_else(|| "(demo)".to_owned(), |p| p.display().to_string())
+        self.file
+            .as_ref()
+            .map_or_else(|| "(demo)".to_owned(), |p| p.display().to_string())
     }
 
     pub fn load(&self) -> Result<Scene> {
-        let options = FlattenOptions { scene: self.scene, active_variant: self.variant };
+        let options = FlattenOptions {
+            scene: self.scene,
+            active_variant: self.variant,
+        };
         let model = match &self.file {
             None => lucent_scene::demo::demo_model(),
             Some(path) => {
-                let load_options = LoadOptions { allow_outside_uris: self.allow_outside_uris };
+                let load_options = LoadOptions {
+                    allow_outside_uris: self.allow_outside_uris,
+                };
                 match lucent_scene::load(path, &load_options) {
                     Ok(model) => model,
                     // The error already names the file.

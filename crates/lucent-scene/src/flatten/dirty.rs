@@ -38,7 +38,11 @@ impl DirtySet {
     }
 
     pub fn contains(&self, index: u32) -> bool {
-        self.all || self.marks.get(index as usize / 64).is_some_and(|w| w >> (index % 64) & 1 == 1)
+        self.all
+            || self
+                .marks
+                .get(index as usize / 64)
+                .is_some_and(|w| w >> (index % 64) & 1 == 1)
     }
 
     /// Number of dirty indices (`len` when all are dirty).
@@ -115,7 +119,11 @@ pub struct DirtyFlags {
 
 impl DirtyFlags {
     pub fn is_clean(&self) -> bool {
-        self.ssbo.is_empty() && self.tlas.is_empty() && !self.materials && !self.lights && !self.primitives
+        self.ssbo.is_empty()
+            && self.tlas.is_empty()
+            && !self.materials
+            && !self.lights
+            && !self.primitives
     }
 
     /// Clears every flag, keeping the render-node count the sets refer to.

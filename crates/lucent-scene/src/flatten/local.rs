@@ -13,15 +13,27 @@ pub struct Trs {
 
 impl Default for Trs {
     fn default() -> Self {
-        Trs { translation: [0.0; 3], rotation: [0.0, 0.0, 0.0, 1.0], scale: [1.0; 3] }
+        Trs {
+            translation: [0.0; 3],
+            rotation: [0.0, 0.0, 0.0, 1.0],
+            scale: [1.0; 3],
+        }
     }
 }
 
 impl Trs {
     pub fn to_affine(&self) -> Affine3A {
         let q = Quat::from_array(self.rotation);
-        let q = if q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY };
-        Affine3A::from_scale_rotation_translation(Vec3::from(self.scale), q, Vec3::from(self.translation))
+        let q = if q.length_squared() > 0.0 {
+            q.normalize()
+        } else {
+            Quat::IDENTITY
+        };
+        Affine3A::from_scale_rotation_translation(
+            Vec3::from(self.scale),
+            q,
+            Vec3::from(self.translation),
+        )
     }
 
     /// The node's TRS properties (defaults where absent; ignores `matrix`).

@@ -12,5 +12,7 @@ mod traverse;
 pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
 pub use local::{local_affine, Trs};
 pub use registry::RenderNodeRegistry;
+pub use render::{
+    Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE,
+};
 pub(crate) use traverse::GroupOutput;
-pub use render::{Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE};

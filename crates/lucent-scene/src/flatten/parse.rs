@@ -21,11 +21,17 @@ pub(crate) const CLASS_NO_CULL: u8 = 2;
 
 /// The instance-flag class of a material (`None` is the default material: opaque, culled).
 pub(crate) fn material_class(doc: &json::Root, material: u32) -> u8 {
-    let Some(m) = doc.materials.get(material as usize) else { return CLASS_OPAQUE };
+    let Some(m) = doc.materials.get(material as usize) else {
+        return CLASS_OPAQUE;
+    };
     let ext = m.extensions.as_ref();
     let transmissive = ext.is_some_and(|e| e.transmission.is_some() || e.volume.is_some());
     let mut class = 0;
-    if matches!(m.alpha_mode, Checked::Valid(json::material::AlphaMode::Opaque)) && !transmissive {
+    if matches!(
+        m.alpha_mode,
+        Checked::Valid(json::material::AlphaMode::Opaque)
+    ) && !transmissive
+    {
         class |= CLASS_OPAQUE;
     }
     if m.double_sided || transmissive {
@@ -51,7 +57,11 @@ fn semantic_name(s: &Checked<json::mesh::Semantic>) -> String {
 
 pub(crate) fn primitive_key(prim: &json::mesh::Primitive) -> PrimitiveKey {
     PrimitiveKey {
-        attributes: prim.attributes.iter().map(|(s, a)| (semantic_name(s), a.value() as u32)).collect(),
+        attributes: prim
+            .attributes
+            .iter()
+            .map(|(s, a)| (semantic_name(s), a.value() as u32))
+            .collect(),
         indices: prim.indices.map(|i| i.value() as u32),
         mode: match prim.mode {
             Checked::Valid(m) => m.as_gl_enum(),
@@ -73,7 +83,11 @@ fn resolve_material(prim: &json::mesh::Primitive, variant: Option<usize>) -> u32
             .extensions
             .as_ref()
             .and_then(|e| e.khr_materials_variants.as_ref())
-            .and_then(|kv| kv.mappings.iter().find(|m| m.variants.contains(&(v as u32))));
+            .and_then(|kv| {
+                kv.mappings
+                    .iter()
+                    .find(|m| m.variants.contains(&(v as u32)))
+            });
         if let Some(m) = mapped {
             return m.material;
         }
@@ -84,7 +98,9 @@ fn resolve_material(prim: &json::mesh::Primitive, variant: Option<usize>) -> u32
 /// Instances a node's EXT_mesh_gpu_instancing declares (the largest attribute count; 1
 /// when it names no attribute).
 pub(crate) fn instance_count(model: &crate::Model, node_index: usize) -> usize {
-    let Some(Ok(inst)) = extensions::gpu_instancing(&model.doc.nodes[node_index]) else { return 1 };
+    let Some(Ok(inst)) = extensions::gpu_instancing(&model.doc.nodes[node_index]) else {
+        return 1;
+    };
     let a = &inst.attributes;
     [a.translation, a.rotation, a.scale]
         .into_iter()
@@ -95,30 +111,61 @@ pub(crate) fn instance_count(model: &crate::Model, node_index: usize) -> usize {
 }
 
 /// Decodes a node's EXT_mesh_gpu_instancing transforms.
-pub(crate) fn instance_transforms(model: &crate::Model, node_index: usize) -> Result<Option<Arc<[Affine3A]>>> {
+pub(crate) fn instance_transforms(
+    model: &crate::Model,
+    node_index: usize,
+) -> Result<Option<Arc<[Affine3A]>>> {
     let node = &model.doc.nodes[node_index];
-    let Some(inst) = extensions::gpu_instancing(node) else { return Ok(None) };
+    let Some(inst) = extensions::gpu_instancing(node) else {
+        return Ok(None);
+    };
     let inst = inst.map_err(|e| SceneError::Node {
         index: node_index,
         problem: format!("malformed EXT_mesh_gpu_instancing: {e}"),
     })?;
     let a = &inst.attributes;
-    let t = a.translation.map(|i| accessor::read_vecs::<3>(model, i as usize)).transpose()?;
-    let r = a.rotation.map(|i| accessor::read_vecs::<4>(model, i as usize)).transpose()?;
-    let s = a.scale.map(|i| accessor::read_vecs::<3>(model, i as usize)).transpose()?;
-    let count = [t.as_ref().map(Vec::len), r.as_ref().map(Vec::len), s.as_ref().map(Vec::len)]
-        .into_iter()
-        .flatten()
-        .max();
+    let t = a
+        .translation
+        .map(|i| accessor::read_vecs::<3>(model, i as usize))
+        .transpose()?;
+    let r = a
+        .rotation
+        .map(|i| accessor::read_vecs::<4>(model, i as usize))
+        .transpose()?;
+    let s = a
+        .scale
+        .map(|i| accessor::read_vecs::<3>(model, i as usize))
+        .transpose()?;
+    let count = [
+        t.as_ref().map(Vec::len),
+        r.as_ref().map(Vec::len),
+        s.as_ref().map(Vec::len),
+    ]
+    .into_iter()
+    .flatten()
+    .max();
     let Some(count) = count else { return Ok(None) };
     let out: Vec<Affine3A> = (0..count)
         .map(|i| {
-            let tr = t.as_ref().and_then(|v| v.get(i)).map_or(Vec3::ZERO, |v| Vec3::from(*v));
-            let rot = r.as_ref().and_then(|v| v.get(i)).map_or(Quat::IDENTITY, |v| {
-                let q = Quat::from_array(*v);
-                if q.length_squared() > 0.0 { q.normalize() } else { Quat::IDENTITY }
-            });
-            let sc = s.as_ref().and_then(|v| v.get(i)).map_or(Vec3::ONE, |v| Vec3::from(*v));
+            let tr = t
+                .as_ref()
+                .and_then(|v| v.get(i))
+                .map_or(Vec3::ZERO, |v| Vec3::from(*v));
+            let rot = r
+                .as_ref()
+                .and_then(|v| v.get(i))
+                .map_or(Quat::IDENTITY, |v| {
+                    let q = Quat::from_array(*v);
+                    if q.length_squared() > 0.0 {
+                        q.normalize()
+                    } else {
+                        Quat::IDENTITY
+                    }
+                });
+            let sc = s
+                .as_ref()
+                .and_then(|v| v.get(i))
+                .map_or(Vec3::ONE, |v| Vec3::from(*v));
             Affine3A::from_scale_rotation_translation(sc, rot, tr)
         })
         .collect();
@@ -195,13 +242,19 @@ impl Scene {
                         .and_then(|i| doc.materials.get(i))
                         .and_then(|mat| mat.normal_texture.as_ref())
                         .map_or(0, |t| t.tex_coord);
-                    let tangent_material = material.filter(|_| geometry::needs_tangents(doc, prim, material));
-                    let tag = if tangent_material.is_some() { uv_set } else { u32::MAX };
+                    let tangent_material =
+                        material.filter(|_| geometry::needs_tangents(doc, prim, material));
+                    let tag = if tangent_material.is_some() {
+                        uv_set
+                    } else {
+                        u32::MAX
+                    };
                     wanted.push((primitive_key(prim), tag, m, p, tangent_material));
                 }
             }
         }
-        let mut keep: HashMap<(PrimitiveKey, u32), Arc<geometry::PrimitiveGeometry>> = HashMap::new();
+        let mut keep: HashMap<(PrimitiveKey, u32), Arc<geometry::PrimitiveGeometry>> =
+            HashMap::new();
         for (key, tag, m, p, tangent_material) in wanted {
             let id = (key, tag);
             if keep.contains_key(&id) {
@@ -231,8 +284,12 @@ impl Scene {
                 let id = *ids.entry(key.clone()).or_insert_with(|| {
                     let vertex_count = geometry::attribute(prim, json::mesh::Semantic::Positions)
                         .or_else(|| prim.attributes.values().next().map(|a| a.value()))
-                        .map_or(0, |a| accessor::count(&self.model, a)) as u32;
-                    let index_count = prim.indices.map_or(0, |i| accessor::count(&self.model, i.value())) as u32;
+                        .map_or(0, |a| accessor::count(&self.model, a))
+                        as u32;
+                    let index_count = prim
+                        .indices
+                        .map_or(0, |i| accessor::count(&self.model, i.value()))
+                        as u32;
                     let generated_attributes = self.generated.keys().any(|(k, _)| *k == key);
                     self.primitives.push(RenderPrimitive {
                         key,
@@ -245,7 +302,9 @@ impl Scene {
                     next
                 });
                 table.render_prim.push(id);
-                table.material.push(resolve_material(prim, self.options.active_variant));
+                table
+                    .material
+                    .push(resolve_material(prim, self.options.active_variant));
             }
         }
         table.mesh_first.push(table.render_prim.len() as u32);

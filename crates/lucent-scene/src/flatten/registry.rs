@@ -38,6 +38,8 @@ impl RenderNodeRegistry {
 
     /// (node, primitive, instance) of render node `index`.
     pub fn source_of(&self, index: usize) -> Option<(u32, u32, u32)> {
-        self.nodes.get(index).map(|r| (r.node, r.primitive, r.instance))
+        self.nodes
+            .get(index)
+            .map(|r| (r.node, r.primitive, r.instance))
     }
 }

@@ -17,7 +17,12 @@ pub struct Affine {
 
 impl Affine {
     pub const IDENTITY: Affine = Affine {
-        cols: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]],
+        cols: [
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, 0.0],
+        ],
     };
 
     #[inline]

@@ -14,7 +14,10 @@ use crate::validate::NO_PARENT;
 impl Scene {
     fn check_node(&self, node: usize) -> Result<()> {
         if node >= self.model.doc.nodes.len() {
-            return Err(SceneError::Node { index: node, problem: "does not exist".into() });
+            return Err(SceneError::Node {
+                index: node,
+                problem: "does not exist".into(),
+            });
         }
         Ok(())
     }
@@ -58,7 +61,8 @@ impl Scene {
     /// Records that a node's local transform or visibility changed in the model.
     pub fn mark_node_dirty(&mut self, node: usize) {
         if self.dirty_node_marks.len() < self.model.doc.nodes.len() {
-            self.dirty_node_marks.resize(self.model.doc.nodes.len(), false);
+            self.dirty_node_marks
+                .resize(self.model.doc.nodes.len(), false);
         }
         if !self.dirty_node_marks[node] {
             self.dirty_node_marks[node] = true;
@@ -153,4 +157,3 @@ impl Scene {
         changed
     }
 }
-

@@ -93,11 +93,17 @@ pub(crate) struct Traversal {
 }
 
 fn cycle(n: u32) -> SceneError {
-    SceneError::Node { index: n as usize, problem: "is part of a cycle in the node hierarchy".into() }
+    SceneError::Node {
+        index: n as usize,
+        problem: "is part of a cycle in the node hierarchy".into(),
+    }
 }
 
 fn node_at(doc: &json::Root, n: u32) -> Result<&json::Node> {
-    doc.nodes.get(n as usize).ok_or_else(|| SceneError::Node { index: n as usize, problem: "does not exist".into() })
+    doc.nodes.get(n as usize).ok_or_else(|| SceneError::Node {
+        index: n as usize,
+        problem: "does not exist".into(),
+    })
 }
 
 /// Render nodes a node produces: primitives × instances.
@@ -113,7 +119,12 @@ fn render_count(model: &Model, table: &PrimTable, n: u32, node: &json::Node) -> 
 }
 
 /// Pass 1: visit the group's nodes, recording (node, parent) and counting render nodes.
-fn count_group(model: &Model, table: &PrimTable, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
+fn count_group(
+    model: &Model,
+    table: &PrimTable,
+    tasks: &[Task],
+    out: &mut GroupOutput,
+) -> Result<()> {
     let doc = &model.doc;
     let mut stack: Vec<(u32, u32)> = Vec::new();
     for task in tasks {
@@ -140,13 +151,23 @@ fn class_of(table: &[u8], material: u32) -> u8 {
     if material == NONE {
         super::parse::CLASS_OPAQUE
     } else {
-        table.get(material as usize).copied().unwrap_or(super::parse::CLASS_OPAQUE)
+        table
+            .get(material as usize)
+            .copied()
+            .unwrap_or(super::parse::CLASS_OPAQUE)
     }
 }
 
 /// Writes one render node at `slot`, recording how it differs from the previous one.
 #[inline]
-fn put(dst: &mut [RenderNode], base: usize, slot: usize, rn: RenderNode, prev: &Previous<'_>, changed: &mut Vec<(u32, bool, bool)>) {
+fn put(
+    dst: &mut [RenderNode],
+    base: usize,
+    slot: usize,
+    rn: RenderNode,
+    prev: &Previous<'_>,
+    changed: &mut Vec<(u32, bool, bool)>,
+) {
     dst[slot] = rn;
     let Some(old_nodes) = prev.nodes else { return };
     let index = base + slot;
@@ -155,8 +176,10 @@ fn put(dst: &mut [RenderNode], base: usize, slot: usize, rn: RenderNode, prev: &
     if bytemuck::bytes_of(&rn) == bytemuck::bytes_of(old) && same_class {
         return;
     }
-    let class_changed = class_of(prev.current_class, rn.material) != class_of(prev.class, old.material);
-    let moved = rn.world != old.world || rn.render_prim != old.render_prim || rn.visible != old.visible;
+    let class_changed =
+        class_of(prev.current_class, rn.material) != class_of(prev.class, old.material);
+    let moved =
+        rn.world != old.world || rn.render_prim != old.render_prim || rn.visible != old.visible;
     let ssbo = moved || rn.material != old.material;
     let tlas = moved || class_changed;
     if ssbo || tlas {
@@ -179,11 +202,20 @@ fn write_group(
     let mut stack: Vec<(u32, u32, Affine3A, bool)> = Vec::new();
     let mut cursor = 0usize;
     for task in tasks {
-        stack.push((task.node, task.parent, task.parent_world, task.parent_visible));
+        stack.push((
+            task.node,
+            task.parent,
+            task.parent_world,
+            task.parent_visible,
+        ));
         while let Some((n, parent, parent_world, parent_visible)) = stack.pop() {
             let node = node_at(doc, n)?;
             let local = local_affine(node);
-            let world = if parent == NO_PARENT { local } else { parent_world * local };
+            let world = if parent == NO_PARENT {
+                local
+            } else {
+                parent_world * local
+            };
             let visible = parent_visible && extensions::node_visible(node);
             if let Some(mesh) = node.mesh {
                 let m = mesh.value();
@@ -195,7 +227,10 @@ fn write_group(
                 let last = table.mesh_first[m + 1] as usize;
                 let count = (last - first) * instances.as_ref().map_or(1, |l| l.len());
                 if cursor + count > dst.len() {
-                    return Err(SceneError::Node { index: n as usize, problem: "changed while it was flattened".into() });
+                    return Err(SceneError::Node {
+                        index: n as usize,
+                        problem: "changed while it was flattened".into(),
+                    });
                 }
                 let start = cursor;
                 let skin = node.skin.map_or(NONE, |s| s.value() as u32);
@@ -218,7 +253,11 @@ fn write_group(
                         }
                         Some(list) => {
                             for (i, t) in list.iter().enumerate() {
-                                let inst = RenderNode { world: Affine::from_affine3a(&(world * *t)), instance: i as u32, ..rn };
+                                let inst = RenderNode {
+                                    world: Affine::from_affine3a(&(world * *t)),
+                                    instance: i as u32,
+                                    ..rn
+                                };
                                 put(dst, base, cursor, inst, prev, &mut out.changed);
                                 cursor += 1;
                             }
@@ -231,20 +270,37 @@ fn write_group(
                 }
             }
             if let Some(light) = extensions::node_light(node) {
-                out.lights.push(LightInstance { light: light as u32, node: n, world: Affine::from_affine3a(&world), visible });
+                out.lights.push(LightInstance {
+                    light: light as u32,
+                    node: n,
+                    world: Affine::from_affine3a(&world),
+                    visible,
+                });
             }
             if let Some(camera) = node.camera {
-                out.cameras.push(CameraInstance { camera: camera.value() as u32, node: n, world: Affine::from_affine3a(&world) });
+                out.cameras.push(CameraInstance {
+                    camera: camera.value() as u32,
+                    node: n,
+                    world: Affine::from_affine3a(&world),
+                });
             }
             if task.descend || n != task.node {
                 if let Some(children) = &node.children {
-                    stack.extend(children.iter().rev().map(|c| (c.value() as u32, n, world, visible)));
+                    stack.extend(
+                        children
+                            .iter()
+                            .rev()
+                            .map(|c| (c.value() as u32, n, world, visible)),
+                    );
                 }
             }
         }
     }
     if cursor != dst.len() {
-        return Err(SceneError::Scene { index: 0, problem: "render-node count changed while flattening".into() });
+        return Err(SceneError::Scene {
+            index: 0,
+            problem: "render-node count changed while flattening".into(),
+        });
     }
     Ok(())
 }
@@ -271,14 +327,23 @@ fn split(doc: &json::Root, roots: &[json::Index<json::Node>]) -> Vec<Task> {
         let mut changed = false;
         for t in tasks {
             let node = doc.nodes.get(t.node as usize);
-            let children = node.and_then(|n| n.children.as_ref()).filter(|c| !c.is_empty());
+            let children = node
+                .and_then(|n| n.children.as_ref())
+                .filter(|c| !c.is_empty());
             match (t.descend, node, children) {
                 (true, Some(node), Some(children)) => {
                     changed = true;
                     let local = local_affine(node);
-                    let world = if t.parent == NO_PARENT { local } else { t.parent_world * local };
+                    let world = if t.parent == NO_PARENT {
+                        local
+                    } else {
+                        t.parent_world * local
+                    };
                     let visible = t.parent_visible && extensions::node_visible(node);
-                    next.push(Task { descend: false, ..t });
+                    next.push(Task {
+                        descend: false,
+                        ..t
+                    });
                     next.extend(children.iter().map(|c| Task {
                         node: c.value() as u32,
                         parent: t.node,
@@ -370,7 +435,9 @@ pub(crate) fn traverse(
         .par_chunks(group_len)
         .zip(slices.into_par_iter())
         .zip(outputs.par_iter_mut())
-        .filter_map(|((group, (dst, base)), out)| write_group(model, table, group, dst, base, &prev, out).err())
+        .filter_map(|((group, (dst, base)), out)| {
+            write_group(model, table, group, dst, base, &prev, out).err()
+        })
         .reduce_with(|a, _| a);
     if let Some(e) = error {
         return Err(e);

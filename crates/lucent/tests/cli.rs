@@ -1,0 +1,203 @@
+//! The `lucent` binary behaves like a good Unix tool: help, JSON that scripts can rely on,
+//! one clear error line and exit code 1 on bad input.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn lucent(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lucent"))
+        .args(args)
+        .output()
+        .expect("run lucent")
+}
+
+fn corpus(rel: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/corpus")
+        .join(rel);
+    p.exists().then_some(p)
+}
+
+#[test]
+fn help_lists_the_commands() {
+    let out = lucent(&["--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("info") && text.contains("bench"), "{text}");
+}
+
+#[test]
+fn info_on_the_demo_prints_counts_and_render_nodes() {
+    let out = lucent(&["info"]);
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("render nodes 6"), "{text}");
+    assert!(text.contains("node 4 \"Engine\" primitive 1"), "{text}");
+}
+
+#[test]
+fn info_json_has_exactly_the_documented_shape() {
+    let out = lucent(&["info", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let top: Vec<&str> = v.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(
+        top,
+        [
+            "file",
+            "scene",
+            "counts",
+            "render_primitives",
+            "render_nodes"
+        ]
+    );
+    let counts: Vec<&str> = v["counts"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(String::as_str)
+        .collect();
+    let expected = [
+        "nodes",
+        "meshes",
+        "primitives",
+        "render_nodes",
+        "render_primitives",
+        "materials",
+        "lights",
+        "cameras",
+        "animations",
+        "skins",
+    ];
+    assert_eq!(counts, expected);
+    assert_eq!(v["counts"]["render_nodes"], 6);
+    assert_eq!(v["scene"], 0);
+    let rn = &v["render_nodes"][3];
+    let keys: Vec<&str> = rn.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(
+        keys,
+        [
+            "node",
+            "primitive",
+            "instance",
+            "material",
+            "render_prim",
+            "skin",
+            "visible",
+            "world"
+        ]
+    );
+    assert_eq!(rn["skin"], serde_json::Value::Null);
+    assert_eq!(rn["world"].as_array().unwrap().len(), 16);
+    assert_eq!(rn["world"][15], 1.0);
+    let rp = &v["render_primitives"][0];
+    let keys: Vec<&str> = rp.as_object().unwrap().keys().map(String::as_str).collect();
+    assert_eq!(keys, ["mesh", "primitive", "vertex_count", "index_count"]);
+    assert_eq!(rp["vertex_count"], 24);
+    assert_eq!(rp["index_count"], 36);
+}
+
+#[test]
+fn info_on_a_corpus_file_matches_its_manifest() {
+    let Some(path) = corpus("SimpleInstancing/glTF-Binary/SimpleInstancing.glb") else {
+        eprintln!("skipped: no corpus");
+        return;
+    };
+    let out = lucent(&["info", "--json", "--tree", path.to_str().unwrap()]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["counts"]["render_nodes"], 125);
+    assert_eq!(v["render_nodes"][124]["instance"], 124);
+    assert!(v["tree"].is_array());
+}
+
+#[test]
+fn a_missing_file_is_one_error_line_and_exit_code_1() {
+    let out = lucent(&["info", "/nonexistent/model.glb"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("/nonexistent/model.glb") && err.contains("No such file"),
+        "{err}"
+    );
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn garbage_and_unsupported_files_fail_cleanly() {
+    let dir = std::env::temp_dir().join(format!("lucent-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let garbage = dir.join("garbage.gltf");
+    std::fs::write(
+        &garbage,
+        b"{\"asset\": {\"version\": \"2.0\"}, \"nodes\": [{\"children\": [0]}]}",
+    )
+    .unwrap();
+    let out = lucent(&["info", garbage.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("garbage.gltf") && err.contains("node 0"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked") && !err.contains("backtrace"));
+
+    let bin = dir.join("random.glb");
+    std::fs::write(
+        &bin,
+        (0..4096u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    let out = lucent(&["info", bin.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    std::fs::remove_dir_all(&dir).unwrap();
+
+    if let Some(p) = corpus("AG_Compatibility_05/Compatibility_05.gltf") {
+        let out = lucent(&["info", p.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(1));
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains("FAKE_materials_quantumRendering"), "{err}");
+    }
+}
+
+#[test]
+fn bad_options_are_usage_errors() {
+    let out = lucent(&["info", "--scene", "notanumber"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = lucent(&["info", "--scene", "5"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8(out.stderr)
+        .unwrap()
+        .contains("no scene 5"));
+}
+
+#[test]
+fn bench_scene_reports_json() {
+    let out = lucent(&[
+        "bench",
+        "scene",
+        "--nodes",
+        "2000",
+        "--iterations",
+        "3",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["nodes"], 2000);
+    let rn = v["render_nodes"].as_u64().unwrap();
+    assert!(
+        rn > 1000 && rn < 4000,
+        "about 60% of nodes with 1-3 primitives: {rn}"
+    );
+    assert!(v["parse_scene_ms"].as_f64().unwrap() > 0.0);
+    assert!(v["render_nodes_marked_per_edit"].as_f64().unwrap() >= 1.0);
+}
