@@ -8,8 +8,8 @@ use glam::Affine3A;
 
 use crate::error::Result;
 use crate::flatten::{
-    CameraInstance, DirtyFlags, LightInstance, PrimitiveKey, RenderNode, RenderNodeRegistry,
-    RenderPrimitive,
+    Affine, CameraInstance, DirtyFlags, LightInstance, PrimitiveKey, RenderNode,
+    RenderNodeRegistry, RenderPrimitive,
 };
 use crate::geometry::PrimitiveGeometry;
 use crate::load::{self, LoadOptions};
@@ -33,13 +33,27 @@ pub(crate) struct PrimTable {
     pub material: Vec<u32>,
 }
 
-/// Per-node derived state of the last flattening. World matrices and inherited visibility
-/// are not stored per node: they are recomputed from the ancestors when needed, which keeps
-/// the full flattening light.
+/// `NodeTable::flags` bit: the node is part of the flattened scene.
+pub(crate) const IN_SCENE: u8 = 1;
+/// `NodeTable::flags` bit: the node is visible (inherited from its ancestors).
+pub(crate) const VISIBLE: u8 = 2;
+
+/// Per-node derived state of the last flattening. Entries of nodes outside the scene (flags
+/// without `IN_SCENE`) are stale and never read.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct NodeState {
+pub(crate) struct NodeTable {
+    pub world: Vec<Affine>,
     pub parent: Vec<u32>,
-    pub in_scene: Vec<bool>,
+    pub flags: Vec<u8>,
+}
+
+impl NodeTable {
+    pub fn in_scene(&self, node: usize) -> bool {
+        self.flags.get(node).is_some_and(|f| f & IN_SCENE != 0)
+    }
+    pub fn visible(&self, node: usize) -> bool {
+        self.flags.get(node).is_some_and(|f| f & VISIBLE != 0)
+    }
 }
 
 /// A glTF model and its flattening. The model is the source of truth: edit it, then call
@@ -53,7 +67,7 @@ pub struct Scene {
     pub(crate) previous: Vec<RenderNode>,
     pub(crate) primitives: Vec<RenderPrimitive>,
     pub(crate) prim_table: PrimTable,
-    pub(crate) nodes: NodeState,
+    pub(crate) nodes: NodeTable,
     pub(crate) instancing: HashMap<u32, Arc<[Affine3A]>>,
     pub(crate) lights: Vec<LightInstance>,
     pub(crate) cameras: Vec<CameraInstance>,
@@ -85,7 +99,7 @@ impl Scene {
             previous: Vec::new(),
             primitives: Vec::new(),
             prim_table: PrimTable::default(),
-            nodes: NodeState::default(),
+            nodes: NodeTable::default(),
             instancing: HashMap::new(),
             lights: Vec::new(),
             cameras: Vec::new(),
@@ -152,43 +166,22 @@ impl Scene {
         &self.cameras
     }
 
-    /// World matrix of a node of the flattened scene (`None` for nodes outside it), from
-    /// the model as it is now. O(depth).
+    /// World matrix of a node of the flattened scene (`None` for nodes outside it).
     pub fn node_world(&self, node: usize) -> Option<Affine3A> {
-        (*self.nodes.in_scene.get(node)?).then(|| self.world_and_visibility(node).0)
+        self.nodes
+            .in_scene(node)
+            .then(|| self.nodes.world[node].to_affine3a())
     }
 
-    /// Effective (inherited) visibility of a node of the flattened scene. O(depth).
+    /// Effective (inherited) visibility of a node of the flattened scene.
     pub fn node_visible(&self, node: usize) -> Option<bool> {
-        (*self.nodes.in_scene.get(node)?).then(|| self.world_and_visibility(node).1)
-    }
-
-    /// World matrix and inherited visibility of an in-scene node from its ancestors,
-    /// multiplied root first — the same order as the full flattening, so the result is
-    /// bit-identical to it.
-    pub(crate) fn world_and_visibility(&self, node: usize) -> (Affine3A, bool) {
-        let doc = &self.model.doc;
-        let mut chain = vec![node as u32];
-        let mut at = self.nodes.parent[node];
-        while at != crate::validate::NO_PARENT {
-            chain.push(at);
-            at = self.nodes.parent[at as usize];
-        }
-        let mut world = Affine3A::IDENTITY;
-        let mut visible = true;
-        for (k, &n) in chain.iter().rev().enumerate() {
-            let n = &doc.nodes[n as usize];
-            let local = crate::flatten::local_affine(n);
-            world = if k == 0 { local } else { world * local };
-            visible &= crate::extensions::node_visible(n);
-        }
-        (world, visible)
+        self.nodes.in_scene(node).then(|| self.nodes.visible(node))
     }
 
     /// The parent of a node in the flattened scene (`None` for roots and nodes outside it).
     pub fn node_parent(&self, node: usize) -> Option<usize> {
         let p = *self.nodes.parent.get(node)?;
-        (p != crate::validate::NO_PARENT && self.nodes.in_scene[node]).then_some(p as usize)
+        (p != crate::validate::NO_PARENT && self.nodes.in_scene(node)).then_some(p as usize)
     }
 
     /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.

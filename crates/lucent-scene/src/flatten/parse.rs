@@ -6,7 +6,7 @@ use std::sync::Arc;
 use glam::{Affine3A, Quat, Vec3};
 use gltf::json::{self, validation::Checked};
 
-use super::render::{LightInstance, PrimitiveKey, RenderPrimitive, NONE};
+use super::render::{Affine, LightInstance, PrimitiveKey, RenderPrimitive, NONE};
 use super::traverse;
 use crate::accessor;
 use crate::error::{Result, SceneError};
@@ -93,21 +93,6 @@ fn resolve_material(prim: &json::mesh::Primitive, variant: Option<usize>) -> u32
         }
     }
     prim.material.map_or(NONE, |m| m.value() as u32)
-}
-
-/// Instances a node's EXT_mesh_gpu_instancing declares (the largest attribute count; 1
-/// when it names no attribute).
-pub(crate) fn instance_count(model: &crate::Model, node_index: usize) -> usize {
-    let Some(Ok(inst)) = extensions::gpu_instancing(&model.doc.nodes[node_index]) else {
-        return 1;
-    };
-    let a = &inst.attributes;
-    [a.translation, a.rotation, a.scale]
-        .into_iter()
-        .flatten()
-        .map(|i| accessor::count(model, i as usize))
-        .max()
-        .unwrap_or(1)
 }
 
 /// Decodes a node's EXT_mesh_gpu_instancing transforms.
@@ -206,16 +191,17 @@ impl Scene {
     fn flatten_into_registry(&mut self, previous_class: &[u8]) -> Result<()> {
         // 2. Clear derived data.
         let node_count = self.model.doc.nodes.len();
+        // Every entry is rewritten by the traversal.
         self.registry.node_start.resize(node_count, 0);
-        self.registry.node_count.clear();
         self.registry.node_count.resize(node_count, 0);
         self.cameras.clear();
         self.instancing.clear();
-        // Per-node state is only read for nodes marked in_scene, so only that mark is reset.
+        // Per-node entries are only read for nodes flagged in the scene: only flags are reset.
         let nodes = &mut self.nodes;
+        nodes.world.resize(node_count, Affine::IDENTITY);
         nodes.parent.resize(node_count, NO_PARENT);
-        nodes.in_scene.clear();
-        nodes.in_scene.resize(node_count, false);
+        nodes.flags.clear();
+        nodes.flags.resize(node_count, 0);
         self.material_class = (0..self.model.doc.materials.len() as u32)
             .map(|m| material_class(&self.model.doc, m))
             .collect();
@@ -327,12 +313,9 @@ impl Scene {
             &self.model,
             &self.prim_table,
             roots,
-            traverse::NodeOutputs {
-                parent: &mut self.nodes.parent,
-                in_scene: &mut self.nodes.in_scene,
-                node_start: &mut self.registry.node_start,
-                node_count: &mut self.registry.node_count,
-            },
+            &mut self.nodes,
+            &mut self.registry.node_start,
+            &mut self.registry.node_count,
             &mut self.registry.nodes,
             &self.previous,
             previous_class,

@@ -8,7 +8,7 @@ use super::local::{local_affine, Trs};
 use super::render::{Affine, RenderNode};
 use crate::error::{Result, SceneError};
 use crate::extensions;
-use crate::scene::Scene;
+use crate::scene::{Scene, IN_SCENE, VISIBLE};
 use crate::validate::NO_PARENT;
 
 impl Scene {
@@ -77,7 +77,7 @@ impl Scene {
 
     /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
     /// render nodes, lights and cameras, and marks exactly the changed render nodes dirty.
-    /// Cost: O(depth + subtree) per dirty node.
+    /// Cost: O(subtree) per dirty node; a subtree whose root did not move is skipped.
     pub fn update_world_matrices(&mut self) {
         let dirty = std::mem::take(&mut self.dirty_nodes);
         let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
@@ -85,27 +85,44 @@ impl Scene {
         for &start in &dirty {
             let start = start as usize;
             self.dirty_node_marks[start] = false;
-            if !self.nodes.in_scene.get(start).copied().unwrap_or(false) {
+            if !self.nodes.in_scene(start) {
                 continue;
             }
-            // A dirty ancestor recomputes this subtree as well; doing it twice is still right.
             let parent = self.nodes.parent[start];
             let (parent_world, parent_visible) = if parent == NO_PARENT {
                 (Affine3A::IDENTITY, true)
             } else {
-                self.world_and_visibility(parent as usize)
+                (
+                    self.nodes.world[parent as usize].to_affine3a(),
+                    self.nodes.visible(parent as usize),
+                )
             };
             stack.clear();
             stack.push((start as u32, parent_world, parent_visible));
             while let Some((n, parent_world, parent_visible)) = stack.pop() {
                 let n = n as usize;
                 let node = &self.model.doc.nodes[n];
-                let world = parent_world * local_affine(node);
+                let local = local_affine(node);
+                let world3a = if self.nodes.parent[n] == NO_PARENT {
+                    local
+                } else {
+                    parent_world * local
+                };
+                let world = Affine::from_affine3a(&world3a);
                 let visible = parent_visible && extensions::node_visible(node);
-                self.refresh_render_nodes(n, &world, visible);
-                lights_changed |= self.refresh_lights_and_cameras(n, &world, visible);
+                if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
+                    continue; // nothing below can change either
+                }
+                self.nodes.world[n] = world;
+                self.nodes.flags[n] = IN_SCENE | if visible { VISIBLE } else { 0 };
+                self.refresh_render_nodes(n, &world3a, visible);
+                lights_changed |= self.refresh_lights_and_cameras(n, &world3a, visible);
                 if let Some(children) = &self.model.doc.nodes[n].children {
-                    stack.extend(children.iter().map(|c| (c.value() as u32, world, visible)));
+                    stack.extend(
+                        children
+                            .iter()
+                            .map(|c| (c.value() as u32, world3a, visible)),
+                    );
                 }
             }
         }

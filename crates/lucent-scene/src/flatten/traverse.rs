@@ -1,11 +1,18 @@
-//! Steps 5–7 of flattening for the render nodes: a depth-first traversal of the scene, run
-//! in parallel over independent subtrees, writing each render node straight into its final
-//! slot and diffing it against the previous flattening on the way.
+//! Steps 5–7 of flattening for the render nodes, in three parallel passes.
 //!
-//! The top of the hierarchy is split into ordered tasks, and consecutive tasks are grouped.
-//! A first pass counts each group's render nodes (reading only children, mesh and instance
-//! counts) so that every group knows its output range; the second pass walks again,
-//! computing world matrices. Render-node order is exactly the sequential pre-order.
+//! Render nodes are ordered by **node index, then primitive, then instance** — not by
+//! traversal order — so that edits which keep the node list (transforms, visibility,
+//! reparenting, material assignment) keep every render node at its index and the GPU sync
+//! stays surgical. The traversal decides which nodes are in the scene and where they are.
+//!
+//! 1. *Visit*: the top of the hierarchy is split into ordered tasks, grouped per thread;
+//!    each group walks its subtrees depth first (children in array order) computing world
+//!    matrices and inherited visibility into a list of visits.
+//! 2. *Scatter*: each thread owns a range of node indices and copies the visits that fall in
+//!    it into the per-node table; a node reached twice is an error (two parents or a cycle).
+//! 3. *Emit*: a prefix sum over node indices gives every node its render-node range; chunks of
+//!    nodes write their render nodes straight into their slots and diff them against the
+//!    previous flattening on the way.
 
 use std::sync::Arc;
 
@@ -14,18 +21,20 @@ use gltf::json;
 use rayon::prelude::*;
 
 use super::local::local_affine;
-use super::parse::{instance_count, instance_transforms};
+use super::parse::{instance_transforms, CLASS_OPAQUE};
 use super::render::{Affine, CameraInstance, LightInstance, RenderNode, NONE};
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::model::Model;
-use crate::scene::PrimTable;
+use crate::scene::{NodeTable, PrimTable, IN_SCENE, VISIBLE};
 use crate::validate::NO_PARENT;
 
 /// Splitting the top of the hierarchy stops once there are this many tasks per thread…
 const TASKS_PER_THREAD: usize = 16;
 /// …or after this many levels have been split.
 const MAX_SPLIT_DEPTH: usize = 8;
+/// Nodes per chunk of the emit pass.
+const EMIT_CHUNK: usize = 1 << 14;
 
 /// One ordered piece of the traversal.
 #[derive(Clone, Copy)]
@@ -34,52 +43,34 @@ struct Task {
     parent: u32,
     parent_world: Affine3A,
     parent_visible: bool,
-    /// Walk the subtree, or emit only this node (its children are tasks of their own).
+    /// Walk the subtree, or visit only this node (its children are tasks of their own).
     descend: bool,
+}
+
+/// A visited node: what the per-node table needs.
+#[derive(Debug, Clone, Copy)]
+struct Visit {
+    node: u32,
+    parent: u32,
+    visible: bool,
+    world: Affine,
 }
 
 /// What one group of tasks produced. Kept between flattenings so that its buffers are
 /// already allocated next time.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct GroupOutput {
-    count: usize,
-    /// (node, parent) of every visited node, in pre-order.
-    visited: Vec<(u32, u32)>,
-    /// (node, first render node, count) of nodes with a mesh; the start is global.
-    ranges: Vec<(u32, u32, u32)>,
+    visits: Vec<Visit>,
     lights: Vec<LightInstance>,
     cameras: Vec<CameraInstance>,
-    instancing: Vec<(u32, Arc<[Affine3A]>)>,
-    /// (render node, SSBO changed, TLAS changed), ascending.
-    changed: Vec<(u32, bool, bool)>,
-}
-
-impl GroupOutput {
-    fn clear(&mut self) {
-        self.count = 0;
-        self.visited.clear();
-        self.ranges.clear();
-        self.lights.clear();
-        self.cameras.clear();
-        self.instancing.clear();
-        self.changed.clear();
-    }
 }
 
 /// What the diff needs to know of the previous flattening.
-pub(crate) struct Previous<'a> {
+struct Previous<'a> {
     /// The previous render nodes, when their count equals the new one (else all are dirty).
-    pub nodes: Option<&'a [RenderNode]>,
-    pub class: &'a [u8],
-    pub current_class: &'a [u8],
-}
-
-/// Per-node outputs written by [`traverse`].
-pub(crate) struct NodeOutputs<'a> {
-    pub parent: &'a mut Vec<u32>,
-    pub in_scene: &'a mut Vec<bool>,
-    pub node_start: &'a mut Vec<u32>,
-    pub node_count: &'a mut Vec<u32>,
+    nodes: Option<&'a [RenderNode]>,
+    class: &'a [u8],
+    current_class: &'a [u8],
 }
 
 /// Everything else the traversal derives from the model.
@@ -88,15 +79,8 @@ pub(crate) struct Traversal {
     pub lights: Vec<LightInstance>,
     pub cameras: Vec<CameraInstance>,
     pub instancing: Vec<(u32, Arc<[Affine3A]>)>,
-    /// (render node, SSBO changed, TLAS changed), ascending; empty when counts differ.
+    /// (render node, SSBO changed, TLAS changed), ascending; only when counts are equal.
     pub changed: Vec<(u32, bool, bool)>,
-}
-
-fn cycle(n: u32) -> SceneError {
-    SceneError::Node {
-        index: n as usize,
-        problem: "is part of a cycle in the node hierarchy".into(),
-    }
 }
 
 fn node_at(doc: &json::Root, n: u32) -> Result<&json::Node> {
@@ -106,102 +90,12 @@ fn node_at(doc: &json::Root, n: u32) -> Result<&json::Node> {
     })
 }
 
-/// Render nodes a node produces: primitives × instances.
-#[inline]
-fn render_count(model: &Model, table: &PrimTable, n: u32, node: &json::Node) -> usize {
-    let Some(mesh) = node.mesh else { return 0 };
-    let m = mesh.value();
-    let prims = (table.mesh_first[m + 1] - table.mesh_first[m]) as usize;
-    match extensions::gpu_instancing(node) {
-        None => prims,
-        Some(_) => prims * instance_count(model, n as usize),
-    }
-}
-
-/// Pass 1: visit the group's nodes, recording (node, parent) and counting render nodes.
-fn count_group(
-    model: &Model,
-    table: &PrimTable,
-    tasks: &[Task],
-    out: &mut GroupOutput,
-) -> Result<()> {
-    let doc = &model.doc;
-    let mut stack: Vec<(u32, u32)> = Vec::new();
-    for task in tasks {
-        let first_visit = out.visited.len();
-        stack.push((task.node, task.parent));
-        while let Some((n, parent)) = stack.pop() {
-            if out.visited.len() - first_visit > doc.nodes.len() {
-                return Err(cycle(n));
-            }
-            let node = node_at(doc, n)?;
-            out.visited.push((n, parent));
-            out.count += render_count(model, table, n, node);
-            if task.descend || n != task.node {
-                if let Some(children) = &node.children {
-                    stack.extend(children.iter().rev().map(|c| (c.value() as u32, n)));
-                }
-            }
-        }
-    }
-    Ok(())
-}
-
-fn class_of(table: &[u8], material: u32) -> u8 {
-    if material == NONE {
-        super::parse::CLASS_OPAQUE
-    } else {
-        table
-            .get(material as usize)
-            .copied()
-            .unwrap_or(super::parse::CLASS_OPAQUE)
-    }
-}
-
-/// Writes one render node at `slot`, recording how it differs from the previous one.
-#[inline]
-fn put(
-    dst: &mut [RenderNode],
-    base: usize,
-    slot: usize,
-    rn: RenderNode,
-    prev: &Previous<'_>,
-    changed: &mut Vec<(u32, bool, bool)>,
-) {
-    dst[slot] = rn;
-    let Some(old_nodes) = prev.nodes else { return };
-    let index = base + slot;
-    let old = &old_nodes[index];
-    let same_class = prev.class == prev.current_class;
-    if bytemuck::bytes_of(&rn) == bytemuck::bytes_of(old) && same_class {
-        return;
-    }
-    let class_changed =
-        class_of(prev.current_class, rn.material) != class_of(prev.class, old.material);
-    let moved =
-        rn.world != old.world || rn.render_prim != old.render_prim || rn.visible != old.visible;
-    let ssbo = moved || rn.material != old.material;
-    let tlas = moved || class_changed;
-    if ssbo || tlas {
-        changed.push((index as u32, ssbo, tlas));
-    }
-}
-
-/// Pass 2: walk the group again, writing its render nodes into `dst` (which starts at
-/// global index `base`).
-fn write_group(
-    model: &Model,
-    table: &PrimTable,
-    tasks: &[Task],
-    dst: &mut [RenderNode],
-    base: usize,
-    prev: &Previous<'_>,
-    out: &mut GroupOutput,
-) -> Result<()> {
+/// Pass 1 for one group: depth-first visits with world matrices.
+fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
     let doc = &model.doc;
     let mut stack: Vec<(u32, u32, Affine3A, bool)> = Vec::new();
-    let mut cursor = 0usize;
     for task in tasks {
+        let first_visit = out.visits.len();
         stack.push((
             task.node,
             task.parent,
@@ -209,6 +103,12 @@ fn write_group(
             task.parent_visible,
         ));
         while let Some((n, parent, parent_world, parent_visible)) = stack.pop() {
+            if out.visits.len() - first_visit > doc.nodes.len() {
+                return Err(SceneError::Node {
+                    index: n as usize,
+                    problem: "is part of a cycle in the node hierarchy".into(),
+                });
+            }
             let node = node_at(doc, n)?;
             let local = local_affine(node);
             let world = if parent == NO_PARENT {
@@ -217,63 +117,18 @@ fn write_group(
                 parent_world * local
             };
             let visible = parent_visible && extensions::node_visible(node);
-            if let Some(mesh) = node.mesh {
-                let m = mesh.value();
-                let instances = match extensions::gpu_instancing(node) {
-                    None => None,
-                    Some(_) => instance_transforms(model, n as usize)?,
-                };
-                let first = table.mesh_first[m] as usize;
-                let last = table.mesh_first[m + 1] as usize;
-                let count = (last - first) * instances.as_ref().map_or(1, |l| l.len());
-                if cursor + count > dst.len() {
-                    return Err(SceneError::Node {
-                        index: n as usize,
-                        problem: "changed while it was flattened".into(),
-                    });
-                }
-                let start = cursor;
-                let skin = node.skin.map_or(NONE, |s| s.value() as u32);
-                let world_affine = Affine::from_affine3a(&world);
-                for k in first..last {
-                    let rn = RenderNode {
-                        world: world_affine,
-                        material: table.material[k],
-                        render_prim: table.render_prim[k],
-                        node: n,
-                        primitive: (k - first) as u32,
-                        instance: 0,
-                        skin,
-                        visible: visible as u32,
-                    };
-                    match &instances {
-                        None => {
-                            put(dst, base, cursor, rn, prev, &mut out.changed);
-                            cursor += 1;
-                        }
-                        Some(list) => {
-                            for (i, t) in list.iter().enumerate() {
-                                let inst = RenderNode {
-                                    world: Affine::from_affine3a(&(world * *t)),
-                                    instance: i as u32,
-                                    ..rn
-                                };
-                                put(dst, base, cursor, inst, prev, &mut out.changed);
-                                cursor += 1;
-                            }
-                        }
-                    }
-                }
-                out.ranges.push((n, (base + start) as u32, count as u32));
-                if let Some(list) = instances {
-                    out.instancing.push((n, list));
-                }
-            }
+            let world_affine = Affine::from_affine3a(&world);
+            out.visits.push(Visit {
+                node: n,
+                parent,
+                visible,
+                world: world_affine,
+            });
             if let Some(light) = extensions::node_light(node) {
                 out.lights.push(LightInstance {
                     light: light as u32,
                     node: n,
-                    world: Affine::from_affine3a(&world),
+                    world: world_affine,
                     visible,
                 });
             }
@@ -281,7 +136,7 @@ fn write_group(
                 out.cameras.push(CameraInstance {
                     camera: camera.value() as u32,
                     node: n,
-                    world: Affine::from_affine3a(&world),
+                    world: world_affine,
                 });
             }
             if task.descend || n != task.node {
@@ -296,17 +151,11 @@ fn write_group(
             }
         }
     }
-    if cursor != dst.len() {
-        return Err(SceneError::Scene {
-            index: 0,
-            problem: "render-node count changed while flattening".into(),
-        });
-    }
     Ok(())
 }
 
-/// Splits the top of the hierarchy into ordered tasks: a subtree task becomes an
-/// emit-only task for its root followed by one subtree task per child.
+/// Splits the top of the hierarchy into ordered tasks: a subtree task becomes a visit-only
+/// task for its root followed by one subtree task per child.
 fn split(doc: &json::Root, roots: &[json::Index<json::Node>]) -> Vec<Task> {
     let mut tasks: Vec<Task> = roots
         .iter()
@@ -363,57 +212,221 @@ fn split(doc: &json::Root, roots: &[json::Index<json::Node>]) -> Vec<Task> {
     tasks
 }
 
-/// Traverses scene `roots` into `render_nodes` (whose allocation is reused), fills the
-/// per-node outputs and diffs against `previous`.
+/// Pass 2: copies the visits whose node lies in `first..first + world.len()` into the
+/// per-node table slices.
+fn scatter_range(
+    outputs: &[GroupOutput],
+    first: usize,
+    world: &mut [Affine],
+    parent: &mut [u32],
+    flags: &mut [u8],
+) -> Result<()> {
+    let end = first + world.len();
+    for out in outputs {
+        for v in &out.visits {
+            let n = v.node as usize;
+            if n < first || n >= end {
+                continue;
+            }
+            let k = n - first;
+            if flags[k] & IN_SCENE != 0 {
+                return Err(SceneError::Node {
+                    index: n,
+                    problem: "is reached twice in the scene (two parents or a cycle)".into(),
+                });
+            }
+            flags[k] = IN_SCENE | if v.visible { VISIBLE } else { 0 };
+            world[k] = v.world;
+            parent[k] = v.parent;
+        }
+    }
+    Ok(())
+}
+
+fn class_of(table: &[u8], material: u32) -> u8 {
+    if material == NONE {
+        CLASS_OPAQUE
+    } else {
+        table
+            .get(material as usize)
+            .copied()
+            .unwrap_or(CLASS_OPAQUE)
+    }
+}
+
+/// Writes one render node at `slot` of `dst` (global index `base + slot`), recording how it
+/// differs from the previous one.
+#[inline]
+fn put(
+    dst: &mut [RenderNode],
+    base: usize,
+    slot: usize,
+    rn: RenderNode,
+    prev: &Previous<'_>,
+    changed: &mut Vec<(u32, bool, bool)>,
+) {
+    dst[slot] = rn;
+    let Some(old_nodes) = prev.nodes else { return };
+    let index = base + slot;
+    let old = &old_nodes[index];
+    if bytemuck::bytes_of(&rn) == bytemuck::bytes_of(old) && prev.class == prev.current_class {
+        return;
+    }
+    let class_changed =
+        class_of(prev.current_class, rn.material) != class_of(prev.class, old.material);
+    let moved =
+        rn.world != old.world || rn.render_prim != old.render_prim || rn.visible != old.visible;
+    let ssbo = moved || rn.material != old.material;
+    let tlas = moved || class_changed;
+    if ssbo || tlas {
+        changed.push((index as u32, ssbo, tlas));
+    }
+}
+
+/// Render nodes of node `n`: primitive-major, then instance.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn emit_node(
+    dst: &mut [RenderNode],
+    base: usize,
+    mut cursor: usize,
+    table: &PrimTable,
+    node: &json::Node,
+    n: u32,
+    world: &Affine,
+    visible: bool,
+    instances: Option<&[Affine3A]>,
+    prev: &Previous<'_>,
+    changed: &mut Vec<(u32, bool, bool)>,
+) -> usize {
+    let Some(mesh) = node.mesh else { return cursor };
+    let m = mesh.value();
+    let first = table.mesh_first[m] as usize;
+    let last = table.mesh_first[m + 1] as usize;
+    let skin = node.skin.map_or(NONE, |s| s.value() as u32);
+    let world3a = instances.map(|_| world.to_affine3a());
+    for k in first..last {
+        let rn = RenderNode {
+            world: *world,
+            material: table.material[k],
+            render_prim: table.render_prim[k],
+            node: n,
+            primitive: (k - first) as u32,
+            instance: 0,
+            skin,
+            visible: visible as u32,
+        };
+        match (instances, world3a) {
+            (Some(list), Some(w)) => {
+                for (i, t) in list.iter().enumerate() {
+                    let inst = RenderNode {
+                        world: Affine::from_affine3a(&(w * *t)),
+                        instance: i as u32,
+                        ..rn
+                    };
+                    put(dst, base, cursor, inst, prev, changed);
+                    cursor += 1;
+                }
+            }
+            _ => {
+                put(dst, base, cursor, rn, prev, changed);
+                cursor += 1;
+            }
+        }
+    }
+    cursor
+}
+
+/// Traverses scene `roots`, fills the node table and the registry ranges, and writes the
+/// render nodes (reusing the allocation of `render_nodes`) diffed against `previous`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn traverse(
     model: &Model,
     table: &PrimTable,
     roots: &[json::Index<json::Node>],
-    nodes: NodeOutputs<'_>,
+    nodes: &mut NodeTable,
+    node_start: &mut Vec<u32>,
+    node_count: &mut Vec<u32>,
     render_nodes: &mut Vec<RenderNode>,
     previous: &[RenderNode],
     previous_class: &[u8],
     current_class: &[u8],
     pool: &mut Vec<GroupOutput>,
 ) -> Result<Traversal> {
-    let tasks = split(&model.doc, roots);
+    let doc = &model.doc;
+    let node_total = doc.nodes.len();
+
+    // Pass 1: visits.
+    let tasks = split(doc, roots);
     let groups = rayon::current_num_threads() * TASKS_PER_THREAD;
     let group_len = tasks.len().div_ceil(groups).max(1);
     let group_count = tasks.len().div_ceil(group_len);
     pool.resize_with(group_count, GroupOutput::default);
     let outputs = &mut pool[..group_count];
-
-    // Pass 1: counts and visits.
     let error = tasks
         .par_chunks(group_len)
         .zip(outputs.par_iter_mut())
         .filter_map(|(group, out)| {
-            out.clear();
-            count_group(model, table, group, out).err()
+            out.visits.clear();
+            out.lights.clear();
+            out.cameras.clear();
+            visit_group(model, group, out).err()
         })
         .reduce_with(|a, _| a);
     if let Some(e) = error {
         return Err(e);
     }
 
-    // Per-node outputs; a node reached twice means two parents or a cycle.
-    for out in outputs.iter() {
-        for &(n, parent) in &out.visited {
-            let n = n as usize;
-            if nodes.in_scene[n] {
-                return Err(SceneError::Node {
-                    index: n,
-                    problem: "is reached twice in the scene (two parents or a cycle)".into(),
-                });
-            }
-            nodes.in_scene[n] = true;
-            nodes.parent[n] = parent;
-        }
+    // Pass 2: scatter into the node table, one node range per thread.
+    let threads = rayon::current_num_threads().max(1);
+    let range_len = node_total.div_ceil(threads).max(1);
+    let outputs: &[GroupOutput] = outputs;
+    let error = nodes
+        .world
+        .par_chunks_mut(range_len)
+        .zip(nodes.parent.par_chunks_mut(range_len))
+        .zip(nodes.flags.par_chunks_mut(range_len))
+        .enumerate()
+        .filter_map(|(i, ((world, parent), flags))| {
+            scatter_range(outputs, i * range_len, world, parent, flags).err()
+        })
+        .reduce_with(|a, _| a);
+    if let Some(e) = error {
+        return Err(e);
     }
 
-    // Pass 2: each group writes its own slice of the final array.
-    let total: usize = outputs.iter().map(|o| o.count).sum();
+    // Instancing transforms (few nodes): decoded once per flattening.
+    let mut instancing: Vec<(u32, Arc<[Affine3A]>)> = Vec::new();
+    // Render-node ranges by node index.
+    let mut total = 0u32;
+    for n in 0..node_total {
+        let node = &doc.nodes[n];
+        let mut count = 0;
+        if nodes.flags[n] & IN_SCENE != 0 {
+            if let Some(mesh) = node.mesh {
+                let m = mesh.value();
+                let prims = table.mesh_first[m + 1] - table.mesh_first[m];
+                let instances = match extensions::gpu_instancing(node) {
+                    None => 1,
+                    Some(_) => match instance_transforms(model, n)? {
+                        Some(list) => {
+                            let c = list.len() as u32;
+                            instancing.push((n as u32, list));
+                            c
+                        }
+                        None => 1,
+                    },
+                };
+                count = prims * instances;
+            }
+        }
+        node_start[n] = total;
+        node_count[n] = count;
+        total += count;
+    }
+
+    // Pass 3: emit in node order, chunk by chunk, into disjoint slices.
+    let total = total as usize;
     // Only growth is written twice; in the steady state the old allocation is overwritten.
     render_nodes.truncate(total);
     render_nodes.resize(total, bytemuck::Zeroable::zeroed());
@@ -422,37 +435,74 @@ pub(crate) fn traverse(
         class: previous_class,
         current_class,
     };
-    let mut slices = Vec::with_capacity(group_count);
+    let chunks = node_total.div_ceil(EMIT_CHUNK);
+    let mut slices = Vec::with_capacity(chunks);
     let mut rest = render_nodes.as_mut_slice();
-    let mut base = 0;
-    for out in outputs.iter() {
-        let (head, tail) = rest.split_at_mut(out.count);
-        slices.push((head, base));
-        base += out.count;
+    for c in 0..chunks {
+        let first = c * EMIT_CHUNK;
+        let last = ((c + 1) * EMIT_CHUNK).min(node_total);
+        let start = node_start[first] as usize;
+        let end = if last == node_total {
+            total
+        } else {
+            node_start[last] as usize
+        };
+        let (head, tail) = rest.split_at_mut(end - start);
+        slices.push((first, last, start, head));
         rest = tail;
     }
-    let error = tasks
-        .par_chunks(group_len)
-        .zip(slices.into_par_iter())
-        .zip(outputs.par_iter_mut())
-        .filter_map(|((group, (dst, base)), out)| {
-            write_group(model, table, group, dst, base, &prev, out).err()
+    let instancing_ref = &instancing;
+    let flags = &nodes.flags;
+    let world = &nodes.world;
+    let node_start_ref: &[u32] = node_start;
+    let changed: Vec<Vec<(u32, bool, bool)>> = slices
+        .into_par_iter()
+        .map(|(first, last, base, dst)| {
+            let mut changed = Vec::new();
+            for n in first..last {
+                if flags[n] & IN_SCENE == 0 {
+                    continue;
+                }
+                let node = &doc.nodes[n];
+                let instances = if extensions::gpu_instancing(node).is_some() {
+                    // Built in node order, so a binary search finds it.
+                    instancing_ref
+                        .binary_search_by_key(&(n as u32), |(i, _)| *i)
+                        .ok()
+                        .map(|k| &instancing_ref[k].1[..])
+                } else {
+                    None
+                };
+                let cursor = node_start_ref[n] as usize - base;
+                emit_node(
+                    dst,
+                    base,
+                    cursor,
+                    table,
+                    node,
+                    n as u32,
+                    &world[n],
+                    flags[n] & VISIBLE != 0,
+                    instances,
+                    &prev,
+                    &mut changed,
+                );
+            }
+            changed
         })
-        .reduce_with(|a, _| a);
-    if let Some(e) = error {
-        return Err(e);
-    }
+        .collect();
 
-    let mut t = Traversal::default();
-    for out in outputs.iter_mut() {
-        for &(n, start, count) in &out.ranges {
-            nodes.node_start[n as usize] = start;
-            nodes.node_count[n as usize] = count;
-        }
-        t.lights.append(&mut out.lights);
-        t.cameras.append(&mut out.cameras);
-        t.instancing.append(&mut out.instancing);
-        t.changed.append(&mut out.changed);
+    let mut t = Traversal {
+        instancing,
+        ..Default::default()
+    };
+    for out in outputs {
+        t.lights.extend_from_slice(&out.lights);
+        t.cameras.extend_from_slice(&out.cameras);
     }
+    // Node order, like the render nodes, so indices survive hierarchy edits.
+    t.lights.sort_by_key(|l| l.node);
+    t.cameras.sort_by_key(|c| c.node);
+    t.changed = changed.into_iter().flatten().collect();
     Ok(t)
 }
