@@ -46,6 +46,8 @@ pub enum SceneError {
     },
     #[error("the model has no scene {0}")]
     NoSuchScene(usize),
+    #[error("{0}")]
+    Edit(String),
 }
 
 pub type Result<T, E = SceneError> = std::result::Result<T, E>;

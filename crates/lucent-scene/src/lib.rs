@@ -7,6 +7,7 @@
 pub mod accessor;
 pub mod builder;
 pub mod demo;
+pub mod editor;
 pub mod error;
 pub mod extensions;
 pub mod flatten;

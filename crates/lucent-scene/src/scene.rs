@@ -83,6 +83,7 @@ pub struct Scene {
     pub(crate) flattened_scene: Option<usize>,
     /// Per-thread traversal buffers, reused between flattenings.
     pub(crate) traversal_pool: Vec<crate::flatten::GroupOutput>,
+    pub(crate) history: crate::editor::History,
 }
 
 impl Scene {
@@ -112,6 +113,7 @@ impl Scene {
             dirty_node_marks: Vec::new(),
             flattened_scene: None,
             traversal_pool: Vec::new(),
+            history: Default::default(),
         };
         scene.parse_scene()?;
         Ok(scene)

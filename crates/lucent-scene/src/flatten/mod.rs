@@ -3,7 +3,7 @@
 
 pub mod dirty;
 mod local;
-mod parse;
+pub(crate) mod parse;
 pub mod registry;
 pub mod render;
 mod transform;
@@ -11,6 +11,7 @@ mod traverse;
 
 pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
 pub use local::{local_affine, Trs};
+pub(crate) use parse::material_class as parse_material_class;
 pub use registry::RenderNodeRegistry;
 pub use render::{
     Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE,

@@ -1,0 +1,292 @@
+//! Compacting: removing everything nothing refers to, and the buffer bytes no buffer view
+//! uses. Undo restores a snapshot (compact is the one edit that keeps one).
+
+use serde_json::Value;
+
+use super::indices::{remap_document, IndexMaps};
+use super::{EditReport, Undo};
+use crate::error::{Result, SceneError};
+use crate::extensions;
+use crate::scene::Scene;
+
+/// Old → new index table of kept items.
+fn table(keep: &[bool]) -> Vec<Option<usize>> {
+    let mut next = 0;
+    keep.iter()
+        .map(|&k| {
+            k.then(|| {
+                next += 1;
+                next - 1
+            })
+        })
+        .collect()
+}
+
+fn collect_textures(v: &Value, out: &mut Vec<usize>) {
+    match v {
+        Value::Object(obj) => {
+            for (k, child) in obj {
+                if k.ends_with("Texture") {
+                    if let Some(i) = child.get("index").and_then(Value::as_u64) {
+                        out.push(i as usize);
+                    }
+                }
+                collect_textures(child, out);
+            }
+        }
+        Value::Array(items) => items.iter().for_each(|i| collect_textures(i, out)),
+        _ => {}
+    }
+}
+
+impl Scene {
+    pub(super) fn edit_compact(&mut self) -> Result<(EditReport, Undo)> {
+        let snapshot = Box::new(self.model.clone());
+        let doc = &self.model.doc;
+        let mut keep_mesh = vec![false; doc.meshes.len()];
+        let mut keep_material = vec![false; doc.materials.len()];
+        let mut keep_accessor = vec![false; doc.accessors.len()];
+        let mut keep_view = vec![false; doc.buffer_views.len()];
+        let mut keep_image = vec![false; doc.images.len()];
+        let mut keep_texture = vec![false; doc.textures.len()];
+        let mut keep_sampler = vec![false; doc.samplers.len()];
+        let mut keep_buffer = vec![false; doc.buffers.len()];
+
+        for node in &doc.nodes {
+            if let Some(m) = node.mesh {
+                keep_mesh[m.value()] = true;
+            }
+            if let Some(Ok(inst)) = extensions::gpu_instancing(node) {
+                let a = inst.attributes;
+                for i in [a.translation, a.rotation, a.scale].into_iter().flatten() {
+                    keep_accessor[i as usize] = true;
+                }
+            }
+        }
+        for (m, mesh) in doc.meshes.iter().enumerate() {
+            if !keep_mesh[m] {
+                continue;
+            }
+            for prim in &mesh.primitives {
+                prim.attributes
+                    .values()
+                    .for_each(|a| keep_accessor[a.value()] = true);
+                if let Some(i) = prim.indices {
+                    keep_accessor[i.value()] = true;
+                }
+                for t in prim.targets.iter().flatten() {
+                    for a in [t.positions, t.normals, t.tangents].into_iter().flatten() {
+                        keep_accessor[a.value()] = true;
+                    }
+                }
+                if let Some(mat) = prim.material {
+                    keep_material[mat.value()] = true;
+                }
+                let variants = prim
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.khr_materials_variants.as_ref());
+                for mapping in variants.iter().flat_map(|v| &v.mappings) {
+                    if let Some(k) = keep_material.get_mut(mapping.material as usize) {
+                        *k = true;
+                    }
+                }
+            }
+        }
+        for skin in &doc.skins {
+            if let Some(a) = skin.inverse_bind_matrices {
+                keep_accessor[a.value()] = true;
+            }
+        }
+        for anim in &doc.animations {
+            for s in &anim.samplers {
+                keep_accessor[s.input.value()] = true;
+                keep_accessor[s.output.value()] = true;
+            }
+        }
+        for (m, material) in doc.materials.iter().enumerate() {
+            if keep_material[m] {
+                let v = serde_json::to_value(material)
+                    .map_err(|e| SceneError::Edit(format!("material {m}: {e}")))?;
+                let mut found = Vec::new();
+                collect_textures(&v, &mut found);
+                for t in found {
+                    if let Some(k) = keep_texture.get_mut(t) {
+                        *k = true;
+                    }
+                }
+            }
+        }
+        for (t, texture) in doc.textures.iter().enumerate() {
+            if !keep_texture[t] {
+                continue;
+            }
+            keep_image[texture.source.value()] = true;
+            if let Some(s) = texture.sampler {
+                keep_sampler[s.value()] = true;
+            }
+            let v = serde_json::to_value(&texture.extensions).unwrap_or(Value::Null);
+            for e in v.as_object().into_iter().flat_map(|o| o.values()) {
+                if let Some(i) = e.get("source").and_then(Value::as_u64) {
+                    if let Some(k) = keep_image.get_mut(i as usize) {
+                        *k = true;
+                    }
+                }
+            }
+        }
+        for (a, acc) in doc.accessors.iter().enumerate() {
+            if !keep_accessor[a] {
+                continue;
+            }
+            if let Some(v) = acc.buffer_view {
+                keep_view[v.value()] = true;
+            }
+            if let Some(s) = &acc.sparse {
+                keep_view[s.indices.buffer_view.value()] = true;
+                keep_view[s.values.buffer_view.value()] = true;
+            }
+        }
+        for (i, image) in doc.images.iter().enumerate() {
+            if keep_image[i] {
+                if let Some(v) = image.buffer_view {
+                    keep_view[v.value()] = true;
+                }
+            }
+        }
+        for (v, view) in doc.buffer_views.iter().enumerate() {
+            if keep_view[v] {
+                keep_buffer[view.buffer.value()] = true;
+            }
+        }
+
+        // Repack each kept buffer: only bytes of kept views, each view keeping its offset
+        // modulo 16 so every accessor stays aligned.
+        let mut new_buffers: Vec<Vec<u8>> = vec![Vec::new(); doc.buffers.len()];
+        let mut new_offsets = vec![0u64; doc.buffer_views.len()];
+        for (v, view) in doc.buffer_views.iter().enumerate() {
+            if !keep_view[v] {
+                continue;
+            }
+            let b = view.buffer.value();
+            let start = view.byte_offset.map_or(0, |o| o.0) as usize;
+            let len = view.byte_length.0 as usize;
+            let out = &mut new_buffers[b];
+            while out.len() % 16 != start % 16 {
+                out.push(0);
+            }
+            new_offsets[v] = out.len() as u64;
+            out.extend_from_slice(&self.model.buffers[b][start..start + len]);
+        }
+
+        let (t_mesh, t_mat, t_acc, t_view) = (
+            table(&keep_mesh),
+            table(&keep_material),
+            table(&keep_accessor),
+            table(&keep_view),
+        );
+        let (t_img, t_tex, t_smp, t_buf) = (
+            table(&keep_image),
+            table(&keep_texture),
+            table(&keep_sampler),
+            table(&keep_buffer),
+        );
+        let same = |i: usize| Some(i);
+        let (f_mesh, f_mat, f_acc, f_view) = (
+            |i: usize| t_mesh[i],
+            |i: usize| t_mat[i],
+            |i: usize| t_acc[i],
+            |i: usize| t_view[i],
+        );
+        let (f_img, f_tex, f_smp, f_buf) = (
+            |i: usize| t_img[i],
+            |i: usize| t_tex[i],
+            |i: usize| t_smp[i],
+            |i: usize| t_buf[i],
+        );
+        let maps = IndexMaps {
+            node: &same,
+            mesh: &f_mesh,
+            material: &f_mat,
+            accessor: &f_acc,
+            view: &f_view,
+            buffer: &f_buf,
+            image: &f_img,
+            texture: &f_tex,
+            sampler: &f_smp,
+            skin: &same,
+            camera: &same,
+            light: &same,
+            variant: &same,
+        };
+        let mut v =
+            serde_json::to_value(doc).map_err(|e| SceneError::Edit(format!("compact: {e}")))?;
+        // Drop removed items (in reverse so indices stay valid), then set new view offsets
+        // and buffer lengths.
+        let retain = |v: &mut Value, key: &str, keep: &[bool]| {
+            if let Some(Value::Array(items)) = v.get_mut(key) {
+                let mut k = keep.iter();
+                items.retain(|_| *k.next().unwrap_or(&true));
+            }
+        };
+        if let Some(Value::Array(views)) = v.get_mut("bufferViews") {
+            for (i, view) in views.iter_mut().enumerate() {
+                if keep_view[i] {
+                    view["byteOffset"] = Value::from(new_offsets[i]);
+                }
+            }
+        }
+        if let Some(Value::Array(bufs)) = v.get_mut("buffers") {
+            for (i, b) in bufs.iter_mut().enumerate() {
+                b["byteLength"] = Value::from(new_buffers[i].len());
+            }
+        }
+        remap_document(&mut v, &maps);
+        retain(&mut v, "meshes", &keep_mesh);
+        retain(&mut v, "materials", &keep_material);
+        retain(&mut v, "accessors", &keep_accessor);
+        retain(&mut v, "bufferViews", &keep_view);
+        retain(&mut v, "images", &keep_image);
+        retain(&mut v, "textures", &keep_texture);
+        retain(&mut v, "samplers", &keep_sampler);
+        retain(&mut v, "buffers", &keep_buffer);
+        let removed = [
+            &keep_mesh,
+            &keep_material,
+            &keep_accessor,
+            &keep_view,
+            &keep_image,
+            &keep_texture,
+            &keep_sampler,
+            &keep_buffer,
+        ]
+        .iter()
+        .map(|k| k.iter().filter(|x| !**x).count())
+        .sum::<usize>();
+        let bytes_before: usize = self.model.buffers.iter().map(Vec::len).sum();
+        self.model.doc =
+            serde_json::from_value(v).map_err(|e| SceneError::Edit(format!("compact: {e}")))?;
+        self.model.buffers = new_buffers
+            .into_iter()
+            .zip(&keep_buffer)
+            .filter(|(_, k)| **k)
+            .map(|(b, _)| b)
+            .collect();
+        let images = std::mem::take(&mut self.model.images);
+        self.model.images = images
+            .into_iter()
+            .zip(&keep_image)
+            .filter(|(_, k)| **k)
+            .map(|(i, _)| i)
+            .collect();
+        let bytes_after: usize = self.model.buffers.iter().map(Vec::len).sum();
+        self.parse_scene()?;
+        let report = EditReport {
+            created_node: None,
+            notes: vec![format!(
+                "removed {removed} unreferenced items and {} buffer bytes",
+                bytes_before.saturating_sub(bytes_after)
+            )],
+        };
+        Ok((report, Undo::Snapshot(snapshot)))
+    }
+}

@@ -1,0 +1,266 @@
+//! Material edits: parameters (a JSON merge patch), per-node assignment by splitting a
+//! shared mesh, and merging a split mesh back.
+
+use gltf::json;
+use serde_json::Value;
+
+use super::ops::check_node;
+use super::{EditReport, Undo};
+use crate::error::{Result, SceneError};
+use crate::flatten::parse_material_class;
+use crate::scene::Scene;
+
+#[derive(Debug, Clone)]
+pub(crate) struct MeshUndo {
+    node: usize,
+    old_mesh: usize,
+    /// A mesh was appended by the split.
+    appended: bool,
+    /// In-place assignment: (mesh, primitive, old material).
+    in_place: Option<(usize, usize, Option<json::Index<json::Material>>)>,
+    /// A mesh removed as an orphan by a merge: (index, mesh).
+    pub removed: Option<(usize, json::Mesh)>,
+}
+
+/// RFC 7386 JSON merge patch.
+fn merge_patch(target: &mut Value, patch: &Value) {
+    match patch {
+        Value::Object(p) => {
+            if !target.is_object() {
+                *target = Value::Object(Default::default());
+            }
+            let t = target.as_object_mut().expect("object");
+            for (k, v) in p {
+                if v.is_null() {
+                    t.shift_remove(k);
+                } else {
+                    merge_patch(t.entry(k.clone()).or_insert(Value::Null), v);
+                }
+            }
+        }
+        _ => *target = patch.clone(),
+    }
+}
+
+impl Scene {
+    /// After a material definition changed: refresh its snapshot and instance-flag class,
+    /// mark it for upload, and mark the TLAS instances of its render nodes when the class
+    /// (opaque / no-cull) changed. No traversal.
+    pub(crate) fn refresh_material(&mut self, material: usize) {
+        self.dirty.mark_material(material as u32);
+        if let Some(snapshot) = self.material_snapshot.get_mut(material) {
+            *snapshot = serde_json::to_vec(&self.model.doc.materials[material]).unwrap_or_default();
+        }
+        let class = parse_material_class(&self.model.doc, material as u32);
+        let old = self.material_class.get(material).copied();
+        if old != Some(class) {
+            if let Some(slot) = self.material_class.get_mut(material) {
+                *slot = class;
+            }
+            for (i, rn) in self.registry.nodes.iter().enumerate() {
+                if rn.material == material as u32 {
+                    self.dirty.tlas.insert(i as u32);
+                }
+            }
+        }
+    }
+
+    pub(super) fn edit_material(
+        &mut self,
+        material: usize,
+        patch: &Value,
+    ) -> Result<(EditReport, Undo)> {
+        let doc = &mut self.model.doc;
+        let Some(m) = doc.materials.get(material) else {
+            return Err(SceneError::Edit(format!(
+                "material {material} does not exist"
+            )));
+        };
+        let old = m.clone();
+        let mut value = serde_json::to_value(m)
+            .map_err(|e| SceneError::Edit(format!("material {material}: {e}")))?;
+        merge_patch(&mut value, patch);
+        let new: json::Material = serde_json::from_value(value).map_err(|e| {
+            SceneError::Edit(format!("material {material}: invalid after the patch: {e}"))
+        })?;
+        if let json::validation::Checked::Invalid = new.alpha_mode {
+            return Err(SceneError::Edit(format!(
+                "material {material}: invalid alphaMode"
+            )));
+        }
+        for t in [
+            new.pbr_metallic_roughness
+                .base_color_texture
+                .as_ref()
+                .map(|t| t.index.value()),
+            new.pbr_metallic_roughness
+                .metallic_roughness_texture
+                .as_ref()
+                .map(|t| t.index.value()),
+            new.normal_texture.as_ref().map(|t| t.index.value()),
+            new.occlusion_texture.as_ref().map(|t| t.index.value()),
+            new.emissive_texture.as_ref().map(|t| t.index.value()),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            if t >= doc.textures.len() {
+                return Err(SceneError::Edit(format!(
+                    "material {material}: texture {t} does not exist"
+                )));
+            }
+        }
+        doc.materials[material] = new;
+        self.refresh_material(material);
+        Ok((
+            EditReport::default(),
+            Undo::Material {
+                material,
+                old: Box::new(old),
+            },
+        ))
+    }
+
+    pub(super) fn revert_material(&mut self, material: usize, old: json::Material) -> Result<()> {
+        self.model.doc.materials[material] = old;
+        self.refresh_material(material);
+        Ok(())
+    }
+
+    fn node_mesh(&self, node: usize) -> Result<usize> {
+        check_node(self, node)?;
+        self.model.doc.nodes[node]
+            .mesh
+            .map(|m| m.value())
+            .ok_or_else(|| SceneError::Edit(format!("node {node} has no mesh")))
+    }
+
+    pub(super) fn edit_assign_material(
+        &mut self,
+        node: usize,
+        primitive: usize,
+        material: Option<usize>,
+    ) -> Result<(EditReport, Undo)> {
+        let mesh = self.node_mesh(node)?;
+        let doc = &mut self.model.doc;
+        if primitive >= doc.meshes[mesh].primitives.len() {
+            return Err(SceneError::Edit(format!(
+                "node {node}: mesh {mesh} has no primitive {primitive}"
+            )));
+        }
+        if let Some(m) = material {
+            if m >= doc.materials.len() {
+                return Err(SceneError::Edit(format!("material {m} does not exist")));
+            }
+        }
+        let new_material = material.map(|m| json::Index::new(m as u32));
+        let shared = doc
+            .nodes
+            .iter()
+            .enumerate()
+            .any(|(i, n)| i != node && n.mesh.map(|m| m.value()) == Some(mesh));
+        let undo = if shared {
+            // Split: a copy of the mesh that reuses the same accessors (no new geometry).
+            let mut copy = doc.meshes[mesh].clone();
+            copy.primitives[primitive].material = new_material;
+            copy.name = copy.name.as_deref().map(|n| unique_mesh_name(doc, n));
+            doc.meshes.push(copy);
+            doc.nodes[node].mesh = Some(json::Index::new(doc.meshes.len() as u32 - 1));
+            MeshUndo {
+                node,
+                old_mesh: mesh,
+                appended: true,
+                in_place: None,
+                removed: None,
+            }
+        } else {
+            let old = std::mem::replace(
+                &mut doc.meshes[mesh].primitives[primitive].material,
+                new_material,
+            );
+            MeshUndo {
+                node,
+                old_mesh: mesh,
+                appended: false,
+                in_place: Some((mesh, primitive, old)),
+                removed: None,
+            }
+        };
+        self.parse_scene()?;
+        Ok((EditReport::default(), Undo::Mesh(Box::new(undo))))
+    }
+
+    pub(super) fn edit_merge_mesh(&mut self, node: usize) -> Result<(EditReport, Undo)> {
+        let mesh = self.node_mesh(node)?;
+        let doc = &mut self.model.doc;
+        let key = |m: &json::Mesh| serde_json::to_value(&m.primitives).ok();
+        let own = key(&doc.meshes[mesh]);
+        let target = (0..doc.meshes.len())
+            .find(|&m| m != mesh && key(&doc.meshes[m]) == own)
+            .ok_or_else(|| {
+                SceneError::Edit(format!(
+                    "node {node}: no other mesh is equivalent to mesh {mesh}"
+                ))
+            })?;
+        doc.nodes[node].mesh = Some(json::Index::new(target as u32));
+        let orphan = !doc
+            .nodes
+            .iter()
+            .any(|n| n.mesh.map(|m| m.value()) == Some(mesh));
+        let mut undo = MeshUndo {
+            node,
+            old_mesh: mesh,
+            appended: false,
+            in_place: None,
+            removed: None,
+        };
+        if orphan {
+            let removed = doc.meshes.remove(mesh);
+            for n in &mut doc.nodes {
+                if let Some(m) = n.mesh {
+                    if m.value() > mesh {
+                        n.mesh = Some(json::Index::new(m.value() as u32 - 1));
+                    }
+                }
+            }
+            undo.removed = Some((mesh, removed));
+        }
+        self.parse_scene()?;
+        Ok((EditReport::default(), Undo::Mesh(Box::new(undo))))
+    }
+
+    pub(super) fn revert_mesh(&mut self, u: MeshUndo) -> Result<()> {
+        let doc = &mut self.model.doc;
+        if let Some((index, mesh)) = u.removed {
+            for n in &mut doc.nodes {
+                if let Some(m) = n.mesh {
+                    if m.value() >= index {
+                        n.mesh = Some(json::Index::new(m.value() as u32 + 1));
+                    }
+                }
+            }
+            doc.meshes.insert(index, mesh);
+        }
+        if let Some((mesh, primitive, old)) = u.in_place {
+            doc.meshes[mesh].primitives[primitive].material = old;
+        }
+        doc.nodes[u.node].mesh = Some(json::Index::new(u.old_mesh as u32));
+        if u.appended {
+            doc.meshes.pop();
+        }
+        self.parse_scene()
+    }
+}
+
+fn unique_mesh_name(doc: &json::Root, name: &str) -> String {
+    let taken: std::collections::HashSet<&str> = doc
+        .meshes
+        .iter()
+        .filter_map(|m| m.name.as_deref())
+        .collect();
+    let stem = name;
+    (1..)
+        .map(|k| format!("{stem}.{k:03}"))
+        .find(|c| !taken.contains(c.as_str()))
+        .unwrap_or_else(|| name.to_owned())
+}

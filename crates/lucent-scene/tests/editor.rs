@@ -1,0 +1,714 @@
+//! The editor: each edit changes the model only, leaves exactly the dirty flags the table of
+//! the design asks for, keeps every index valid, and can be undone exactly.
+
+mod common;
+
+use lucent_scene::editor::{Edit, EditOp, NodeRef, ScriptEdit};
+use lucent_scene::json;
+use lucent_scene::synthetic::SplitMix;
+use lucent_scene::{demo, validate, Model, Scene};
+use serde_json::json as js;
+
+fn node_named(scene: &Scene, name: &str) -> usize {
+    scene.resolve_node(&NodeRef::Name(name.into())).unwrap()
+}
+
+/// The car plus twenty extra bodies, so a few changed render nodes stay under the all-dirty share.
+fn big_car() -> Scene {
+    let mut model = demo::car_model();
+    let body = model
+        .doc
+        .nodes
+        .iter()
+        .position(|n| n.name.as_deref() == Some("Body"))
+        .unwrap();
+    for k in 0..20 {
+        let mut copy = model.doc.nodes[body].clone();
+        copy.name = Some(format!("Extra{k}"));
+        model.doc.nodes.push(copy);
+        let idx = model.doc.nodes.len() as u32 - 1;
+        model.doc.scenes[0].nodes.push(json::Index::new(idx));
+    }
+    let mut scene = Scene::new(model).unwrap();
+    scene.take_dirty();
+    scene
+}
+
+fn snapshot(model: &Model) -> (serde_json::Value, Vec<Vec<u8>>) {
+    (
+        serde_json::to_value(&model.doc).unwrap(),
+        model.buffers.clone(),
+    )
+}
+
+fn assert_matches_fresh_flattening(scene: &Scene) {
+    let fresh = Scene::with_options(scene.model().clone(), scene.options()).unwrap();
+    assert_eq!(
+        bytemuck::cast_slice::<_, u8>(scene.render_nodes()),
+        bytemuck::cast_slice::<_, u8>(fresh.render_nodes()),
+        "render nodes equal a fresh flattening"
+    );
+    assert_eq!(scene.render_primitives(), fresh.render_primitives());
+}
+
+// --- One test per row of the dirty-flag table -------------------------------------------
+
+#[test]
+fn set_trs_marks_the_subtree_render_nodes_surgically() {
+    let mut scene = big_car();
+    let car = node_named(&scene, "Car");
+    scene
+        .apply(Edit::Translate {
+            node: car,
+            offset: [1.0, 0.0, 0.0],
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert_eq!(
+        d.ssbo.sorted_indices(),
+        vec![0, 1, 2, 3, 4],
+        "the car's five render nodes"
+    );
+    assert_eq!(d.tlas.sorted_indices(), vec![0, 1, 2, 3, 4]);
+    assert!(!d.primitives && !d.materials);
+    assert_matches_fresh_flattening(&scene);
+}
+
+#[test]
+fn add_empty_node_changes_nothing_on_the_gpu() {
+    let mut scene = big_car();
+    let before = scene.render_nodes().to_vec();
+    let car = node_named(&scene, "Car");
+    let r = scene
+        .apply(Edit::AddNode {
+            parent: Some(car),
+            name: Some("Empty".into()),
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert!(d.is_clean(), "{d:?}");
+    assert_eq!(scene.render_nodes(), &before[..]);
+    assert_eq!(r.created_node, Some(scene.model().doc.nodes.len() - 1));
+    assert_matches_fresh_flattening(&scene);
+}
+
+#[test]
+fn delete_duplicate_and_merge_rebuild_everything() {
+    let mut scene = big_car();
+    let wheel = node_named(&scene, "WheelFront");
+    scene.apply(Edit::Duplicate { node: wheel }).unwrap();
+    let d = scene.take_dirty();
+    assert!(
+        d.ssbo.is_all() && d.tlas.is_all() && !d.primitives,
+        "count changed, geometry reused"
+    );
+    assert_eq!(scene.render_nodes().len(), 26);
+
+    scene.apply(Edit::Delete { node: wheel }).unwrap();
+    let d = scene.take_dirty();
+    assert!(d.ssbo.is_all() && d.tlas.is_all() && !d.primitives);
+    assert_eq!(scene.render_nodes().len(), 25);
+
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    scene
+        .apply(Edit::MergeScene {
+            path: corpus.join("Box/glTF/Box.gltf"),
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert!(
+        d.ssbo.is_all() && d.tlas.is_all() && d.primitives && d.materials,
+        "new geometry and materials"
+    );
+    assert_matches_fresh_flattening(&scene);
+}
+
+#[test]
+fn reparent_marks_only_the_moved_subtree() {
+    let mut scene = big_car();
+    let engine = node_named(&scene, "Engine");
+    let front = node_named(&scene, "WheelFront");
+    scene
+        .apply(Edit::Reparent {
+            node: engine,
+            parent: Some(front),
+            keep_world: false,
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert_eq!(
+        d.ssbo.sorted_indices(),
+        vec![3, 4],
+        "the engine's two render nodes, at unchanged indices"
+    );
+    assert_eq!(d.tlas.sorted_indices(), vec![3, 4]);
+    assert_matches_fresh_flattening(&scene);
+
+    // Keeping the world transform moves nothing.
+    let car = node_named(&scene, "Car");
+    scene
+        .apply(Edit::Reparent {
+            node: engine,
+            parent: Some(car),
+            keep_world: true,
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    for &i in d.ssbo.indices() {
+        let a = scene.render_nodes()[i as usize].world.to_mat4();
+        let fresh = Scene::new(scene.model().clone()).unwrap();
+        assert!(a.abs_diff_eq(fresh.render_nodes()[i as usize].world.to_mat4(), 1e-5));
+    }
+    // Cycles are refused and change nothing.
+    let before = snapshot(scene.model());
+    assert!(scene
+        .apply(Edit::Reparent {
+            node: car,
+            parent: Some(engine),
+            keep_world: false
+        })
+        .is_err());
+    assert_eq!(snapshot(scene.model()), before);
+}
+
+#[test]
+fn assigning_a_material_splits_the_shared_mesh_without_new_geometry() {
+    let mut scene = big_car();
+    let front = node_named(&scene, "WheelFront");
+    let rear = node_named(&scene, "WheelRear");
+    let prims_before = scene.render_primitives().to_vec();
+    scene
+        .apply(Edit::AssignMaterial {
+            node: front,
+            primitive: 0,
+            material: Some(0),
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert!(
+        !d.primitives,
+        "the split mesh reuses the accessors: no new BLAS"
+    );
+    assert_eq!(scene.render_primitives(), &prims_before[..]);
+    assert_eq!(
+        d.ssbo.sorted_indices(),
+        vec![1],
+        "only the front wheel's render node"
+    );
+    assert!(
+        d.tlas.is_empty(),
+        "paint and tyre have the same instance flags"
+    );
+    assert_ne!(
+        scene.model().doc.nodes[front].mesh,
+        scene.model().doc.nodes[rear].mesh
+    );
+    assert_eq!(
+        scene.render_nodes()[2].material,
+        1,
+        "the rear wheel keeps its material"
+    );
+
+    // Merge back: the front wheel returns to the shared mesh, the orphan is removed.
+    scene
+        .apply(Edit::AssignMaterial {
+            node: front,
+            primitive: 0,
+            material: Some(1),
+        })
+        .unwrap();
+    scene.take_dirty();
+    let meshes = scene.model().doc.meshes.len();
+    scene.apply(Edit::MergeMesh { node: front }).unwrap();
+    let d = scene.take_dirty();
+    assert_eq!(scene.model().doc.meshes.len(), meshes - 1);
+    assert_eq!(
+        scene.model().doc.nodes[front].mesh,
+        scene.model().doc.nodes[rear].mesh
+    );
+    assert!(
+        !d.primitives && d.ssbo.is_empty(),
+        "nothing the GPU sees changed: {d:?}"
+    );
+    assert_matches_fresh_flattening(&scene);
+}
+
+#[test]
+fn material_parameters_upload_materials_and_touch_flags_only_for_cull_or_opacity() {
+    let mut scene = big_car();
+    scene
+        .apply(Edit::SetMaterial {
+            material: 1,
+            patch: js!({"pbrMetallicRoughness": {"roughnessFactor": 0.2}}),
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert!(
+        d.materials && d.changed_materials == vec![1] && d.ssbo.is_empty() && d.tlas.is_empty()
+    );
+    assert_eq!(
+        scene.model().doc.materials[1]
+            .pbr_metallic_roughness
+            .roughness_factor
+            .0,
+        0.2
+    );
+
+    scene
+        .apply(Edit::SetMaterial {
+            material: 1,
+            patch: js!({"doubleSided": true}),
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert!(d.ssbo.is_empty());
+    assert_eq!(
+        d.tlas.sorted_indices(),
+        vec![1, 2],
+        "the two wheels' instance flags"
+    );
+    assert_matches_fresh_flattening(&scene);
+
+    assert!(scene
+        .apply(Edit::SetMaterial {
+            material: 1,
+            patch: js!({"alphaMode": "SHINY"})
+        })
+        .is_err());
+    assert!(scene
+        .apply(Edit::SetMaterial {
+            material: 99,
+            patch: js!({})
+        })
+        .is_err());
+}
+
+#[test]
+fn visibility_marks_the_subtree() {
+    let mut scene = big_car();
+    let car = node_named(&scene, "Car");
+    scene
+        .apply(Edit::SetVisible {
+            node: car,
+            visible: false,
+        })
+        .unwrap();
+    let d = scene.take_dirty();
+    assert_eq!(d.ssbo.sorted_indices(), vec![0, 1, 2, 3, 4]);
+    assert_eq!(d.tlas.sorted_indices(), vec![0, 1, 2, 3, 4]);
+    assert!(scene.render_nodes()[..5].iter().all(|r| !r.is_visible()));
+    assert!(scene.render_nodes()[5..].iter().all(|r| r.is_visible()));
+    assert_matches_fresh_flattening(&scene);
+}
+
+// --- Edits in detail ----------------------------------------------------------------------
+
+#[test]
+fn undo_and_redo_restore_the_model_exactly() {
+    let mut scene = big_car();
+    let original = snapshot(scene.model());
+    let car = node_named(&scene, "Car");
+    let engine = node_named(&scene, "Engine");
+    let edits = vec![
+        Edit::Translate {
+            node: car,
+            offset: [0.0, 1.0, 0.0],
+        },
+        Edit::SetVisible {
+            node: engine,
+            visible: false,
+        },
+        Edit::Rename {
+            node: car,
+            name: Some("Truck".into()),
+        },
+        Edit::Duplicate { node: car },
+        Edit::Delete { node: engine },
+        Edit::AddNode {
+            parent: None,
+            name: None,
+        },
+        Edit::Reparent {
+            node: 5,
+            parent: None,
+            keep_world: true,
+        },
+        Edit::SetMaterial {
+            material: 0,
+            patch: js!({"emissiveFactor": [1, 0, 0]}),
+        },
+        Edit::AssignMaterial {
+            node: 2,
+            primitive: 0,
+            material: None,
+        },
+        Edit::Compact,
+    ];
+    let mut states = vec![original.clone()];
+    for e in edits {
+        scene.apply(e).unwrap();
+        states.push(snapshot(scene.model()));
+        validate::validate_model(scene.model()).unwrap();
+    }
+    while scene.undo().unwrap() {
+        states.pop();
+        assert_eq!(&snapshot(scene.model()), states.last().unwrap());
+        assert_matches_fresh_flattening(&scene);
+    }
+    assert_eq!(snapshot(scene.model()), original);
+    let mut redone = 0;
+    while scene.redo().unwrap() {
+        redone += 1;
+    }
+    assert_eq!(redone, 10);
+    assert_matches_fresh_flattening(&scene);
+}
+
+#[test]
+fn duplicate_shares_definitions_copies_skins_and_animation_channels() {
+    let Some(models) = common::corpus_models() else {
+        return;
+    };
+    let m = models.iter().find(|m| m.name == "RiggedSimple").unwrap();
+    let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
+    let doc = &scene.model().doc;
+    let root = doc.scenes[0].nodes[0].value();
+    let (skins, meshes, channels) = (
+        doc.skins.len(),
+        doc.meshes.len(),
+        doc.animations[0].channels.len(),
+    );
+    let r = scene.apply(Edit::Duplicate { node: root }).unwrap();
+    let copy = r.created_node.unwrap();
+    let doc = &scene.model().doc;
+    assert_eq!(doc.meshes.len(), meshes, "meshes are shared");
+    assert_eq!(
+        doc.skins.len(),
+        skins + 1,
+        "the skinned subtree got its own skin"
+    );
+    let new_skin = &doc.skins[skins];
+    assert!(
+        new_skin.joints.iter().all(|j| j.value() >= copy),
+        "its joints are the copies"
+    );
+    assert_eq!(
+        doc.animations[0].channels.len(),
+        channels * 2,
+        "channels duplicated onto the copies"
+    );
+    assert!(
+        doc.nodes[copy]
+            .name
+            .as_deref()
+            .unwrap_or("")
+            .ends_with(".001")
+            || doc.nodes[copy].name.is_none()
+    );
+    assert_eq!(scene.render_nodes().len(), 2);
+    validate::validate_model(scene.model()).unwrap();
+}
+
+#[test]
+fn delete_remaps_skins_animations_and_scenes() {
+    let Some(models) = common::corpus_models() else {
+        return;
+    };
+    let m = models.iter().find(|m| m.name == "BoxAnimated").unwrap();
+    let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
+    let animated: Vec<usize> = scene.model().doc.animations[0]
+        .channels
+        .iter()
+        .map(|c| c.target.node.value())
+        .collect();
+    let victim = animated[0];
+    scene.apply(Edit::Delete { node: victim }).unwrap();
+    validate::validate_model(scene.model()).unwrap();
+    let doc = &scene.model().doc;
+    for a in &doc.animations {
+        assert!(!a.channels.is_empty());
+        for c in &a.channels {
+            assert!(c.target.node.value() < doc.nodes.len());
+            assert!(c.sampler.value() < a.samplers.len());
+        }
+    }
+    // A skin that loses a joint is removed and its mesh falls back to unskinned.
+    let m = models.iter().find(|m| m.name == "RiggedSimple").unwrap();
+    let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
+    let joint = scene.model().doc.skins[0].joints[1].value();
+    let r = scene.apply(Edit::Delete { node: joint }).unwrap();
+    assert!(r.notes.iter().any(|n| n.contains("skin 0")));
+    assert!(scene.model().doc.skins.is_empty());
+    assert!(scene.render_nodes().iter().all(|rn| rn.skin().is_none()));
+    validate::validate_model(scene.model()).unwrap();
+    scene.undo().unwrap();
+    assert_eq!(scene.model().doc.skins.len(), 1);
+}
+
+#[test]
+fn merge_scene_appends_everything_under_a_root_named_after_the_file() {
+    let Some(corpus) = common::corpus_dir() else {
+        return;
+    };
+    let mut scene = big_car();
+    let before = snapshot(scene.model());
+    let path = corpus.join("MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf");
+    let other = lucent_scene::load(&path, &Default::default()).unwrap();
+    let r = scene
+        .apply(Edit::MergeScene { path: path.clone() })
+        .unwrap();
+    let root = r.created_node.unwrap();
+    let doc = &scene.model().doc;
+    assert_eq!(
+        doc.nodes[root].name.as_deref(),
+        Some("MaterialsVariantsShoe")
+    );
+    assert!(doc.scenes[0].nodes.iter().any(|n| n.value() == root));
+    assert_eq!(doc.materials.len(), 4 + other.doc.materials.len());
+    assert_eq!(doc.images.len(), other.doc.images.len());
+    assert!(
+        doc.extensions
+            .as_ref()
+            .unwrap()
+            .khr_materials_variants
+            .as_ref()
+            .unwrap()
+            .variants
+            .len()
+            >= 3
+    );
+    validate::validate_model(scene.model()).unwrap();
+    let variant_scene = Scene::with_options(
+        scene.model().clone(),
+        lucent_scene::FlattenOptions {
+            active_variant: Some(1),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let shoe: Vec<_> = variant_scene
+        .render_nodes()
+        .iter()
+        .filter(|r| r.node as usize > 25)
+        .collect();
+    assert!(
+        shoe.iter().all(|r| r.material as usize >= 4),
+        "variant mappings point at the merged materials"
+    );
+    scene.undo().unwrap();
+    assert_eq!(snapshot(scene.model()), before);
+}
+
+#[test]
+fn compact_removes_unreferenced_data_and_bytes() {
+    let mut scene = big_car();
+    let engine = node_named(&scene, "Engine");
+    let bytes_before: usize = scene.model().buffers.iter().map(Vec::len).sum();
+    scene.apply(Edit::Delete { node: engine }).unwrap();
+    let r = scene.apply(Edit::Compact).unwrap();
+    let doc = &scene.model().doc;
+    assert_eq!(doc.meshes.len(), 2, "the engine mesh is gone");
+    assert_eq!(doc.materials.len(), 2, "the engine's materials are gone");
+    let bytes_after: usize = scene.model().buffers.iter().map(Vec::len).sum();
+    assert!(bytes_after < bytes_before, "{bytes_after} < {bytes_before}");
+    assert!(r.notes[0].contains("removed"));
+    validate::validate_model(scene.model()).unwrap();
+    assert_eq!(scene.render_nodes().len(), 23);
+    assert_matches_fresh_flattening(&scene);
+}
+
+#[test]
+fn script_edits_address_nodes_by_index_name_and_path() {
+    let mut scene = big_car();
+    let script: Vec<ScriptEdit> = serde_json::from_value(js!([
+        {"op": "translate", "node": "Car/WheelFront", "offset": [0, 0, 1]},
+        {"op": "set_visible", "node": 2, "visible": false},
+        {"op": "rename", "node": "Engine", "name": "Motor"},
+        {"op": "set_trs", "node": "Motor", "scale": [2, 2, 2]},
+    ]))
+    .unwrap();
+    for e in &script {
+        scene.apply_script(e).unwrap();
+    }
+    assert!(scene.resolve_node(&NodeRef::Name("Motor".into())).is_ok());
+    let err = scene
+        .apply_script(&EditOp::Delete {
+            node: NodeRef::Name("Nope".into()),
+        })
+        .unwrap_err();
+    assert!(err.to_string().contains("\"Nope\""), "{err}");
+    let err = scene
+        .apply_script(&EditOp::Delete {
+            node: NodeRef::Index(999),
+        })
+        .unwrap_err();
+    assert!(err.to_string().contains("999"), "{err}");
+    let bad: Result<Vec<ScriptEdit>, _> =
+        serde_json::from_value(js!([{"op": "explode", "node": 1}]));
+    assert!(bad.is_err());
+}
+
+#[test]
+fn a_non_decomposable_matrix_is_kept_and_reported() {
+    let mut scene = big_car();
+    let body = node_named(&scene, "Body");
+    // A shear: no TRS form.
+    let shear = [
+        1.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+    ];
+    let r = scene
+        .apply(Edit::SetMatrix {
+            node: body,
+            matrix: shear,
+        })
+        .unwrap();
+    assert!(r.notes.iter().any(|n| n.contains("not decomposable")));
+    let r = scene
+        .apply(Edit::SetTrs {
+            node: body,
+            translation: Some([0.0, 3.0, 0.0]),
+            rotation: None,
+            scale: None,
+        })
+        .unwrap();
+    assert!(r.notes.iter().any(|n| n.contains("kept")));
+    let m = scene.model().doc.nodes[body]
+        .matrix
+        .expect("still a matrix");
+    assert_eq!((m[4], m[13]), (0.5, 3.0));
+}
+
+// --- Random edit sequences ----------------------------------------------------------------
+
+fn random_edit(rng: &mut SplitMix, scene: &Scene) -> Edit {
+    let doc = &scene.model().doc;
+    let n = doc.nodes.len().max(1);
+    let node = rng.below(n as u64) as usize;
+    let other = rng.below(n as u64) as usize;
+    match rng.below(12) {
+        0 | 1 => Edit::SetTrs {
+            node,
+            translation: Some([rng.range(-2.0, 2.0), 0.0, 1.0]),
+            rotation: Some(rng.unit_quat()),
+            scale: None,
+        },
+        2 => Edit::Translate {
+            node,
+            offset: [0.5, 0.0, 0.0],
+        },
+        3 => Edit::SetVisible {
+            node,
+            visible: rng.below(2) == 0,
+        },
+        4 => Edit::Rename {
+            node,
+            name: Some(format!("n{}", rng.below(100))),
+        },
+        5 => Edit::Duplicate { node },
+        6 if n > 3 => Edit::Delete { node },
+        7 => Edit::AddNode {
+            parent: (rng.below(2) == 0).then_some(node),
+            name: None,
+        },
+        8 => Edit::Reparent {
+            node,
+            parent: (rng.below(3) != 0).then_some(other),
+            keep_world: rng.below(2) == 0,
+        },
+        9 if !doc.materials.is_empty() => Edit::SetMaterial {
+            material: rng.below(doc.materials.len() as u64) as usize,
+            patch: js!({"doubleSided": rng.below(2) == 0, "pbrMetallicRoughness": {"metallicFactor": rng.unit()}}),
+        },
+        10 => match doc.nodes[node].mesh {
+            Some(m) => Edit::AssignMaterial {
+                node,
+                primitive: rng.below(doc.meshes[m.value()].primitives.len() as u64) as usize,
+                material: (!doc.materials.is_empty())
+                    .then(|| rng.below(doc.materials.len() as u64) as usize),
+            },
+            None => Edit::MergeMesh { node },
+        },
+        11 if rng.below(8) == 0 => Edit::Compact,
+        _ => Edit::Translate {
+            node,
+            offset: [0.0, 0.1, 0.0],
+        },
+    }
+}
+
+fn run_random_edits(mut scene: Scene, seed: u64, steps: usize) {
+    let original = snapshot(scene.model());
+    let mut rng = SplitMix::new(seed);
+    let mut applied = 0;
+    for step in 0..steps {
+        let r = rng.below(10);
+        if r == 0 {
+            scene.undo().unwrap();
+        } else if r == 1 {
+            scene.redo().unwrap();
+        } else {
+            let edit = random_edit(&mut rng, &scene);
+            let before = snapshot(scene.model());
+            match scene.apply(edit.clone()) {
+                Ok(_) => applied += 1,
+                // Refused edits (a cycle, no equivalent mesh, …) must change nothing.
+                Err(_) => assert_eq!(
+                    snapshot(scene.model()),
+                    before,
+                    "step {step}: refused {edit:?} changed the model"
+                ),
+            }
+        }
+        validate::validate_model(scene.model())
+            .unwrap_or_else(|e| panic!("step {step}: dangling index: {e}"));
+        if step % 10 == 0 || step + 1 == steps {
+            assert_matches_fresh_flattening(&scene);
+        }
+    }
+    assert!(applied > steps / 2);
+    while scene.undo().unwrap() {}
+    assert_eq!(
+        snapshot(scene.model()),
+        original,
+        "undoing everything returns the original model exactly"
+    );
+}
+
+#[test]
+fn random_edit_sequences_on_the_demo_and_synthetic_scenes() {
+    run_random_edits(Scene::new(demo::demo_model()).unwrap(), 7, 300);
+    let model =
+        lucent_scene::synthetic::synthetic_scene(&lucent_scene::synthetic::SyntheticParams {
+            seed: 3,
+            ..lucent_scene::synthetic::SyntheticParams::with_nodes(60)
+        });
+    run_random_edits(Scene::new(model).unwrap(), 11, 300);
+}
+
+#[test]
+fn random_edit_sequences_on_corpus_models() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no corpus");
+        return;
+    };
+    for (k, name) in [
+        "CesiumMilkTruck",
+        "BrainStem",
+        "SimpleInstancing",
+        "MaterialsVariantsShoe",
+        "InterpolationTest",
+        "RiggedSimple",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let m = models.iter().find(|m| &m.name == name).unwrap();
+        run_random_edits(
+            Scene::load(&m.path, &Default::default()).unwrap(),
+            100 + k as u64,
+            150,
+        );
+    }
+}
