@@ -13,6 +13,7 @@ pub mod flatten;
 pub mod geometry;
 pub mod load;
 pub mod model;
+pub mod save;
 mod scene;
 pub mod synthetic;
 pub mod uri;

@@ -44,3 +44,4 @@ pub fn corpus_models() -> Option<Vec<CorpusModel>> {
             .collect(),
     )
 }
+pub mod validator;

@@ -1,0 +1,200 @@
+//! Files Lucent saves pass the Khronos glTF-Validator with no error the input did not
+//! already have, and generated tangents are written only when asked for.
+
+mod common;
+
+use std::collections::{BTreeSet, HashMap};
+use std::path::PathBuf;
+
+use common::validator::{self, codes_with_prefix};
+use lucent_scene::json::{mesh::Semantic, validation::Checked};
+use lucent_scene::save::{self, GeneratedTangents, SaveOptions};
+use lucent_scene::{accessor, load, LoadOptions, Model, Scene};
+
+fn out_dir(test: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("validator")
+        .join(test);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temporary folder");
+    dir
+}
+
+/// The input's codes with `prefix` (`E:` or `W:`), from the manifest's `validator.codes`.
+fn manifest_codes(entry: &serde_json::Value, prefix: &str) -> BTreeSet<String> {
+    let codes = entry["validator"]["codes"].as_object();
+    codes_with_prefix(codes.into_iter().flat_map(|c| c.keys()), prefix)
+}
+
+#[test]
+fn saved_corpus_files_add_no_validator_errors() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
+        return;
+    };
+    let dir = out_dir("corpus");
+    let mut saved = Vec::new(); // (model index, path)
+    for (i, m) in models.iter().enumerate().filter(|(_, m)| m.expect_ok) {
+        let model = load(&m.path, &LoadOptions::default()).expect("corpus model loads");
+        for ext in ["gltf", "glb"] {
+            let path = dir.join(&m.name).join(format!("{}.{ext}", m.name));
+            save::save(&model, &path, &SaveOptions::default())
+                .unwrap_or_else(|e| panic!("{}: {e}", m.name));
+            saved.push((i, path));
+        }
+    }
+    let paths: Vec<&PathBuf> = saved.iter().map(|(_, p)| p).collect();
+    let Some(reports) = validator::validate(&paths) else {
+        eprintln!("skipped: the glTF-Validator is not installed");
+        return;
+    };
+    let mut failures = Vec::new();
+    for ((i, path), report) in saved.iter().zip(&reports) {
+        let entry = &models[*i].entry;
+        let new_errors: Vec<_> = report
+            .error_codes()
+            .difference(&manifest_codes(entry, "E:"))
+            .cloned()
+            .collect();
+        if !new_errors.is_empty() || report.fatal.is_some() {
+            failures.push(format!(
+                "{}: new errors {new_errors:?} {:?} (codes {:?})",
+                path.display(),
+                report.fatal,
+                report.codes
+            ));
+        }
+        let before = manifest_codes(entry, "W:");
+        let after = report.warning_codes();
+        if before != after {
+            eprintln!(
+                "{}: warnings changed: {:?} → {:?}",
+                path.display(),
+                before,
+                after
+            );
+        }
+    }
+    eprintln!(
+        "validated {} saved files: {} with new errors",
+        reports.len(),
+        failures.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The tangents Lucent generated for the model's primitives, keyed by the first
+/// (mesh, primitive) of each render primitive.
+fn generated_tangents(model: &Model) -> GeneratedTangents {
+    let scene = Scene::new(model.clone()).expect("flattens");
+    let mut out = HashMap::new();
+    for (index, prim) in scene.render_primitives().iter().enumerate() {
+        let Some(geometry) = scene.generated_geometry(index) else {
+            continue;
+        };
+        if geometry.generated_tangents {
+            let key = (prim.mesh as usize, prim.primitive as usize);
+            out.insert(key, geometry.tangents.clone());
+        }
+    }
+    out
+}
+
+fn tangent_accessor(model: &Model, mesh: usize, primitive: usize) -> Option<usize> {
+    model.doc.meshes[mesh].primitives[primitive]
+        .attributes
+        .get(&Checked::Valid(Semantic::Tangents))
+        .map(|a| a.value())
+}
+
+#[test]
+fn generated_tangents_are_written_only_when_asked() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no ../shared/corpus");
+        return;
+    };
+    let entry = models
+        .iter()
+        .find(|m| m.name == "NormalTangentTest")
+        .expect("in manifest");
+    let model = load(&entry.path, &LoadOptions::default()).expect("loads");
+    let tangents = generated_tangents(&model);
+    assert!(!tangents.is_empty(), "the model needs generated tangents");
+    let dir = out_dir("tangents");
+
+    // Supplied but not asked for: nothing is written.
+    let mut options = SaveOptions {
+        generated_tangents: tangents.clone(),
+        ..SaveOptions::default()
+    };
+    let plain = dir.join("plain.glb");
+    save::save(&model, &plain, &options).expect("saves");
+    let reloaded = load(&plain, &LoadOptions::default()).expect("reloads");
+    for &(mesh, primitive) in tangents.keys() {
+        assert_eq!(tangent_accessor(&reloaded, mesh, primitive), None);
+    }
+    assert_eq!(reloaded.doc.accessors.len(), model.doc.accessors.len());
+
+    // Asked for: one TANGENT accessor per primitive, holding exactly the supplied values.
+    options.write_generated_tangents = true;
+    let mut written = Vec::new();
+    for ext in ["glb", "gltf"] {
+        let path = dir.join(format!("tangents.{ext}"));
+        let outcome = save::save(&model, &path, &options).expect("saves");
+        assert!(outcome.warnings.is_empty(), "{:?}", outcome.warnings);
+        let reloaded = load(&path, &LoadOptions::default()).expect("reloads");
+        for (&(mesh, primitive), values) in &tangents {
+            let index = tangent_accessor(&reloaded, mesh, primitive).expect("TANGENT written");
+            let read = accessor::read_vecs::<4>(&reloaded, index).expect("readable");
+            assert_eq!(&read, values);
+        }
+        // The file's own data is left alone: now no tangents need generating.
+        assert!(generated_tangents(&reloaded).is_empty());
+        written.push(path);
+    }
+
+    let Some(reports) = validator::validate(&written) else {
+        eprintln!("skipped validation: the glTF-Validator is not installed");
+        return;
+    };
+    for report in &reports {
+        eprintln!("{}: {:?}", report.file.display(), report.codes);
+        assert!(
+            report.error_codes().is_empty() && report.fatal.is_none(),
+            "{report:?}"
+        );
+        assert!(
+            !report
+                .warning_codes()
+                .contains("MESH_PRIMITIVE_GENERATED_TANGENT_SPACE"),
+            "the tangents are in the file now: {report:?}"
+        );
+    }
+}
+
+#[test]
+fn tangents_that_do_not_fit_are_left_out_with_a_warning() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no ../shared/corpus");
+        return;
+    };
+    let entry = models
+        .iter()
+        .find(|m| m.name == "Box")
+        .expect("in manifest");
+    let model = load(&entry.path, &LoadOptions::default()).expect("loads");
+    let options = SaveOptions {
+        write_generated_tangents: true,
+        generated_tangents: HashMap::from([
+            ((0, 0), vec![[1.0, 0.0, 0.0, 1.0]; 3]), // Box has 24 vertices
+            ((7, 0), vec![[1.0, 0.0, 0.0, 1.0]; 24]), // no such mesh
+        ]),
+        ..SaveOptions::default()
+    };
+    let path = out_dir("misfit").join("box.glb");
+    let outcome = save::save(&model, &path, &options).expect("saves");
+    assert_eq!(outcome.warnings.len(), 2, "{:?}", outcome.warnings);
+    let reloaded = load(&path, &LoadOptions::default()).expect("reloads");
+    assert_eq!(tangent_accessor(&reloaded, 0, 0), None);
+    assert_eq!(reloaded.doc.accessors.len(), model.doc.accessors.len());
+}
