@@ -41,8 +41,13 @@ fn snapshot(model: &Model) -> (serde_json::Value, Vec<Vec<u8>>) {
     )
 }
 
+/// The render nodes equal those of a fresh flattening of the model saved and loaded again.
 fn assert_matches_fresh_flattening(scene: &Scene) {
-    let fresh = Scene::with_options(scene.model().clone(), scene.options()).unwrap();
+    let glb = lucent_scene::save::to_glb_bytes(scene.model(), &Default::default()).expect("saves");
+    let reloaded =
+        lucent_scene::load_from_slice(&glb, std::path::Path::new("."), &Default::default())
+            .expect("reloads");
+    let fresh = Scene::with_options(reloaded, scene.options()).unwrap();
     assert_eq!(
         bytemuck::cast_slice::<_, u8>(scene.render_nodes()),
         bytemuck::cast_slice::<_, u8>(fresh.render_nodes()),
@@ -711,4 +716,67 @@ fn random_edit_sequences_on_corpus_models() {
             150,
         );
     }
+}
+
+#[test]
+fn files_saved_after_random_edits_pass_the_validator() {
+    let Some(models) = common::corpus_models() else {
+        eprintln!("skipped: no corpus");
+        return;
+    };
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("edited");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut saved = Vec::new();
+    let names = [
+        "CesiumMilkTruck",
+        "BrainStem",
+        "SimpleInstancing",
+        "MaterialsVariantsShoe",
+        "RiggedSimple",
+        "AnimatedMorphCube",
+        "Duck",
+    ];
+    for (k, name) in names.iter().enumerate() {
+        let m = models.iter().find(|m| &m.name == name).unwrap();
+        let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
+        let mut rng = SplitMix::new(500 + k as u64);
+        for _ in 0..60 {
+            let edit = random_edit(&mut rng, &scene);
+            let _ = scene.apply(edit);
+        }
+        for ext in ["gltf", "glb"] {
+            let path = dir.join(name).join(format!("{name}.{ext}"));
+            std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+            lucent_scene::save::save(scene.model(), &path, &Default::default()).unwrap();
+            saved.push((m, path));
+        }
+    }
+    let paths: Vec<_> = saved.iter().map(|(_, p)| p.clone()).collect();
+    let Some(reports) = common::validator::validate(&paths) else {
+        eprintln!("skipped: no glTF-Validator (run scripts/setup.sh)");
+        return;
+    };
+    let mut failures = Vec::new();
+    for ((m, path), report) in saved.iter().zip(&reports) {
+        let allowed: std::collections::BTreeSet<String> = m.entry["validator"]["codes"]
+            .as_object()
+            .into_iter()
+            .flat_map(|c| c.keys())
+            .filter(|c| c.starts_with("E:"))
+            .cloned()
+            .collect();
+        let new: Vec<_> = report
+            .error_codes()
+            .into_iter()
+            .filter(|c| !allowed.contains(c))
+            .collect();
+        if !new.is_empty() || report.fatal.is_some() {
+            failures.push(format!(
+                "{}: new errors {new:?} {:?}",
+                path.display(),
+                report.fatal
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

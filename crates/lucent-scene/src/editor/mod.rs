@@ -14,6 +14,7 @@ mod indices;
 mod materials;
 mod merge;
 mod ops;
+pub mod script;
 
 use serde::{Deserialize, Serialize};
 
