@@ -186,6 +186,13 @@ impl Scene {
         (p != crate::validate::NO_PARENT && self.nodes.in_scene(node)).then_some(p as usize)
     }
 
+    /// The render primitive (BLAS index) of primitive `primitive` of mesh `mesh`.
+    pub fn render_primitive_of(&self, mesh: usize, primitive: usize) -> Option<usize> {
+        let first = *self.prim_table.mesh_first.get(mesh)? as usize;
+        let last = *self.prim_table.mesh_first.get(mesh + 1)? as usize;
+        (first + primitive < last).then(|| self.prim_table.render_prim[first + primitive] as usize)
+    }
+
     /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.
     pub fn generated_geometry(&self, render_prim: usize) -> Option<&Arc<PrimitiveGeometry>> {
         let p = self.primitives.get(render_prim)?;

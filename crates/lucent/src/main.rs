@@ -1,6 +1,7 @@
 //! `lucent`: inspect, edit and render glTF 2.0 scenes from the command line.
 
 mod bench;
+mod edit;
 mod info;
 mod source;
 
@@ -24,6 +25,8 @@ struct Cli {
 enum Command {
     /// Show what a glTF file contains and how it flattens into render nodes.
     Info(info::InfoArgs),
+    /// Apply edits to a glTF file and save the result.
+    Edit(edit::EditArgs),
     /// Measure Lucent's own performance.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => info::run(&args),
+        Command::Edit(args) => edit::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     };
     match result {
