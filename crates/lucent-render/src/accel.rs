@@ -1,0 +1,405 @@
+//! Acceleration structures of the mirror: one BLAS per render primitive (`blas[renderPrimID]`)
+//! and one TLAS whose instance `i` is render node `i`.
+
+use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::{DirtySet, RenderNode, Scene};
+use lucent_vk::{
+    build_blases, vk, AccelStruct, AsBuildFlags, BlasBuildOptions, BlasBuildStats, BlasDesc,
+    Context, StagingUploader, Tlas, TlasInstance,
+};
+use serde::Serialize;
+
+use crate::buffers::GpuArray;
+use crate::error::{RenderError, Result};
+use crate::vertex::GeometryBuffers;
+
+/// TLAS visibility mask of every instance.
+pub const INSTANCE_MASK: u8 = 0xFF;
+
+/// Largest custom index a TLAS instance can carry (24 bits).
+const MAX_CUSTOM_INDEX: usize = 1 << 24;
+
+/// What the TLAS sync did.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub enum TlasOp {
+    /// Nothing changed.
+    #[default]
+    None,
+    /// Full build.
+    Build,
+    /// Refit (update in place).
+    Update,
+}
+
+/// One BLAS per render primitive; points, lines and empty primitives have none.
+pub struct BlasSet {
+    blas: Vec<Option<AccelStruct>>,
+    stats: BlasBuildStats,
+    triangles: u64,
+}
+
+impl BlasSet {
+    /// Build the BLAS of every traceable primitive in batches under `scratch_budget`, compacted
+    /// when `compact` (geometry is static: no skins or morph targets are deformed on the GPU
+    /// yet, so ALLOW_UPDATE is never requested).
+    pub fn build(
+        ctx: &Context,
+        geometry: &GeometryBuffers,
+        scratch_budget: u64,
+        compact: bool,
+    ) -> Result<Self> {
+        let n = geometry.layouts().len();
+        let mut descs = Vec::new();
+        let mut slot_of = Vec::new();
+        let mut triangles = 0u64;
+        for p in 0..n {
+            if let Some(g) = geometry.triangle_geometry(p) {
+                triangles += g.index_count as u64 / 3;
+                descs.push(BlasDesc {
+                    name: format!("blas {p}"),
+                    geometries: vec![g],
+                    flags: AsBuildFlags {
+                        prefer_fast_trace: true,
+                        allow_update: false,
+                        allow_compaction: compact,
+                    },
+                });
+                slot_of.push(p);
+            }
+        }
+        let (built, stats) = build_blases(
+            ctx,
+            &descs,
+            &BlasBuildOptions {
+                scratch_budget,
+                compact,
+                ..Default::default()
+            },
+        )?;
+        let mut blas: Vec<Option<AccelStruct>> = (0..n).map(|_| None).collect();
+        for (p, s) in slot_of.into_iter().zip(built) {
+            blas[p] = Some(s);
+        }
+        Ok(Self {
+            blas,
+            stats,
+            triangles,
+        })
+    }
+
+    /// Device address of `blas[p]`, 0 when the primitive has none.
+    pub fn address(&self, p: usize) -> u64 {
+        self.blas
+            .get(p)
+            .and_then(|b| b.as_ref())
+            .map_or(0, |b| b.address())
+    }
+
+    /// Number of slots (render primitives).
+    pub fn len(&self) -> usize {
+        self.blas.len()
+    }
+
+    /// True without slots.
+    pub fn is_empty(&self) -> bool {
+        self.blas.is_empty()
+    }
+
+    /// Structures actually built.
+    pub fn built(&self) -> usize {
+        self.stats.built
+    }
+
+    /// What `build_blases` reported.
+    pub fn stats(&self) -> &BlasBuildStats {
+        &self.stats
+    }
+
+    /// Triangles over all BLAS.
+    pub fn triangles(&self) -> u64 {
+        self.triangles
+    }
+
+    /// Destroy every structure.
+    pub fn destroy(self, ctx: &Context) {
+        self.blas.into_iter().flatten().for_each(|b| b.destroy(ctx));
+    }
+}
+
+/// Instance flags a material gives its instances: opaque alpha mode → FORCE_OPAQUE (no any-hit);
+/// double-sided, transmission or volume → no facing culling. `None` is glTF's default material
+/// (opaque, single-sided).
+pub fn material_instance_flags(
+    doc: &json::Root,
+    material: Option<u32>,
+) -> vk::GeometryInstanceFlagsKHR {
+    let Some(m) = material.and_then(|m| doc.materials.get(m as usize)) else {
+        return vk::GeometryInstanceFlagsKHR::FORCE_OPAQUE;
+    };
+    let mut flags = vk::GeometryInstanceFlagsKHR::empty();
+    if matches!(
+        m.alpha_mode,
+        Checked::Valid(json::material::AlphaMode::Opaque)
+    ) {
+        flags |= vk::GeometryInstanceFlagsKHR::FORCE_OPAQUE;
+    }
+    let see_through = m
+        .extensions
+        .as_ref()
+        .is_some_and(|e| e.transmission.is_some() || e.volume.is_some());
+    if m.double_sided || see_through {
+        flags |= vk::GeometryInstanceFlagsKHR::TRIANGLE_FACING_CULL_DISABLE;
+    }
+    flags
+}
+
+/// Per-material instance flags, with the default material's at index `materials.len()`.
+pub(crate) fn material_flag_table(doc: &json::Root) -> Vec<vk::GeometryInstanceFlagsKHR> {
+    (0..doc.materials.len() as u32)
+        .map(Some)
+        .chain(std::iter::once(None))
+        .map(|m| material_instance_flags(doc, m))
+        .collect()
+}
+
+/// The TLAS instance of a render node.
+///
+/// Facing is decided in object space, so an instance transform never changes it; glTF however
+/// says a negative-determinant world matrix reverses the winding of front faces. Setting
+/// TRIANGLE_FLIP_FACING on mirrored instances keeps the faces that are front in the world
+/// front for the ray tracer too.
+pub(crate) fn instance_of(
+    rn: &RenderNode,
+    blas_address: u64,
+    material_flags: &[vk::GeometryInstanceFlagsKHR],
+) -> TlasInstance {
+    let mut flags = rn
+        .material()
+        .and_then(|m| material_flags.get(m as usize))
+        .or(material_flags.last())
+        .copied()
+        .unwrap_or(vk::GeometryInstanceFlagsKHR::FORCE_OPAQUE);
+    if rn.world.determinant() < 0.0 {
+        flags |= vk::GeometryInstanceFlagsKHR::TRIANGLE_FLIP_FACING;
+    }
+    TlasInstance::new(
+        rn.world.to_rows_3x4(),
+        rn.render_prim,
+        INSTANCE_MASK,
+        0,
+        flags,
+        if rn.is_visible() { blas_address } else { 0 },
+    )
+}
+
+/// Result of one TLAS sync.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct TlasSyncResult {
+    pub written: usize,
+    pub bytes: u64,
+    pub op: TlasOp,
+}
+
+/// The TLAS, its device-local instance buffer and a CPU copy of what that buffer holds.
+pub struct TlasState {
+    tlas: Tlas,
+    instances: GpuArray,
+    mirror: Vec<TlasInstance>,
+    refits_since_build: u32,
+    built: bool,
+}
+
+impl TlasState {
+    /// Empty state; the first [`TlasState::sync`] with `full` builds it.
+    pub(crate) fn new(ctx: &Context) -> Result<Self> {
+        Ok(Self {
+            tlas: Tlas::new(
+                "scene tlas",
+                AsBuildFlags {
+                    prefer_fast_trace: true,
+                    allow_update: true,
+                    allow_compaction: false,
+                },
+            ),
+            instances: GpuArray::new(ctx, "tlas instances", 64, 0)?,
+            mirror: Vec::new(),
+            refits_since_build: 0,
+            built: false,
+        })
+    }
+
+    /// Bring the instance buffer and the TLAS in line with the scene.
+    ///
+    /// `full`: every instance is rewritten (count changed, BLAS rebuilt or all-dirty). Otherwise
+    /// the dirty indices and the instances of `changed_materials` are recomputed and only those
+    /// that differ from the mirror are written. A build happens when the count changed, when
+    /// any instance's BLAS reference changed (refits may not switch instances between active
+    /// and inactive, nor is it worth refitting across new BLAS), or after `max_refits` refits in
+    /// a row; otherwise a refit.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn sync(
+        &mut self,
+        ctx: &Context,
+        up: &mut StagingUploader,
+        scene: &Scene,
+        blas: &BlasSet,
+        dirty: &DirtySet,
+        changed_materials: &[u32],
+        full: bool,
+        max_refits: u32,
+    ) -> Result<TlasSyncResult> {
+        let nodes = scene.render_nodes();
+        if nodes.len() > MAX_CUSTOM_INDEX || blas.len() > MAX_CUSTOM_INDEX {
+            return Err(RenderError::Limit(format!(
+                "{} render nodes / {} primitives exceed the 24-bit instance fields",
+                nodes.len(),
+                blas.len()
+            )));
+        }
+        let flags = material_flag_table(&scene.model().doc);
+        let count_changed = nodes.len() != self.mirror.len();
+        self.instances.resize(ctx, nodes.len())?;
+        let mut references_changed = false;
+        let mut to_write: Vec<u32> = Vec::new();
+        let must_build = full || count_changed || !self.built;
+        let rewrite_all = must_build || dirty.is_all();
+        let compute = |i: usize| {
+            let rn = &nodes[i];
+            instance_of(rn, blas.address(rn.render_prim as usize), &flags)
+        };
+        if rewrite_all {
+            let fresh: Vec<TlasInstance> = (0..nodes.len()).map(compute).collect();
+            references_changed = count_changed
+                || fresh
+                    .iter()
+                    .zip(&self.mirror)
+                    .any(|(a, b)| a.blas_address != b.blas_address);
+            self.mirror = fresh;
+            to_write.extend(0..nodes.len() as u32);
+        } else {
+            let mut candidates: Vec<u32> = dirty.sorted_indices();
+            if !changed_materials.is_empty() {
+                candidates.extend(
+                    nodes
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, rn)| {
+                            rn.material()
+                                .is_some_and(|m| changed_materials.contains(&m))
+                        })
+                        .map(|(i, _)| i as u32),
+                );
+                candidates.sort_unstable();
+                candidates.dedup();
+            }
+            for i in candidates {
+                let fresh = compute(i as usize);
+                let old = &mut self.mirror[i as usize];
+                if fresh != *old {
+                    references_changed |= fresh.blas_address != old.blas_address;
+                    *old = fresh;
+                    to_write.push(i);
+                }
+            }
+        }
+        let mut bytes = 0;
+        // Write contiguous runs so the uploader records few regions.
+        let mut k = 0;
+        while k < to_write.len() {
+            let start = to_write[k] as usize;
+            let mut end = start + 1;
+            while k + 1 < to_write.len() && to_write[k + 1] as usize == end {
+                k += 1;
+                end += 1;
+            }
+            bytes += self
+                .instances
+                .write(ctx, up, start, &self.mirror[start..end])?;
+            k += 1;
+        }
+        let op = if must_build
+            || references_changed
+            || (self.refits_since_build >= max_refits && !to_write.is_empty())
+        {
+            TlasOp::Build
+        } else if to_write.is_empty() {
+            TlasOp::None
+        } else {
+            TlasOp::Update
+        };
+        // The instance data must be on the GPU before the build reads it.
+        up.flush(ctx)?;
+        let count = nodes.len() as u32;
+        match op {
+            TlasOp::Build => {
+                self.tlas.build(ctx, self.instances.buffer(), count)?;
+                self.refits_since_build = 0;
+                self.built = true;
+            }
+            TlasOp::Update => {
+                self.tlas.update(ctx, self.instances.buffer(), count)?;
+                self.refits_since_build += 1;
+            }
+            TlasOp::None => {}
+        }
+        Ok(TlasSyncResult {
+            written: to_write.len(),
+            bytes,
+            op,
+        })
+    }
+
+    /// The TLAS (after the first sync).
+    pub fn accel(&self) -> Option<&AccelStruct> {
+        self.tlas.accel()
+    }
+
+    /// The `lucent_vk` TLAS object.
+    pub fn tlas(&self) -> &Tlas {
+        &self.tlas
+    }
+
+    /// What the instance buffer holds, as the CPU last wrote it.
+    pub fn instances(&self) -> &[TlasInstance] {
+        &self.mirror
+    }
+
+    /// Read the instance buffer back from the GPU.
+    pub(crate) fn read_instances(&self, ctx: &Context) -> Result<Vec<TlasInstance>> {
+        self.instances.read(ctx)
+    }
+
+    /// Instance count the GPU buffer holds.
+    pub(crate) fn gpu_len(&self) -> usize {
+        self.instances.len()
+    }
+
+    /// Refits since the last full build.
+    pub fn refits_since_build(&self) -> u32 {
+        self.refits_since_build
+    }
+
+    pub(crate) fn destroy(self, ctx: &Context) {
+        self.tlas.destroy(ctx);
+        self.instances.destroy(ctx);
+    }
+}
+
+impl TlasState {
+    /// Build or refit from the instance buffer as it is (benchmarks time these).
+    pub(crate) fn force(&mut self, ctx: &Context, op: TlasOp) -> Result<()> {
+        let count = self.mirror.len() as u32;
+        match op {
+            TlasOp::Build => {
+                self.tlas.build(ctx, self.instances.buffer(), count)?;
+                self.refits_since_build = 0;
+            }
+            TlasOp::Update => {
+                self.tlas.update(ctx, self.instances.buffer(), count)?;
+                self.refits_since_build += 1;
+            }
+            TlasOp::None => {}
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,360 @@
+//! [`GpuScene`]: the GPU mirror of a [`Scene`] — what it owns, how it is built and destroyed.
+//! Keeping it in sync is `sync.rs`; checking it is `validate.rs`.
+
+use lucent_scene::Scene;
+use lucent_vk::{vk, Buffer, Context, StagingUploader};
+
+use crate::accel::{BlasSet, TlasState};
+use crate::buffers::{self, GpuArray};
+use crate::error::Result;
+use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
+use crate::lights;
+use crate::materials::Materials;
+use crate::textures::TextureBinding;
+use crate::vertex::GeometryBuffers;
+
+/// Tunables of the mirror.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct GpuSceneOptions {
+    /// Refits in a row before the TLAS is rebuilt (refits degrade trace performance).
+    pub max_refits_before_rebuild: u32,
+    /// Run [`GpuScene::validate`] after building and after every sync, log mismatches and
+    /// `debug_assert!` that there are none. On by default in debug builds.
+    pub validate_after_sync: bool,
+    /// Upper bound of the shared BLAS scratch buffer.
+    pub blas_scratch_budget: u64,
+    /// Compact the BLAS (geometry is static).
+    pub compact_blas: bool,
+    /// Size of the staging buffer.
+    pub staging_capacity: u64,
+}
+
+impl Default for GpuSceneOptions {
+    fn default() -> Self {
+        Self {
+            max_refits_before_rebuild: 16,
+            validate_after_sync: cfg!(debug_assertions),
+            blas_scratch_budget: 32 << 20,
+            compact_blas: true,
+            staging_capacity: 16 << 20,
+        }
+    }
+}
+
+/// Acceleration structures (only on contexts with ray tracing).
+pub(crate) struct RtState {
+    pub blas: BlasSet,
+    pub tlas: TlasState,
+}
+
+/// The GPU mirror of a scene: vertex/index data and the primitive table, the render-node
+/// SSBO, materials and textures, lights, the scene table of device addresses and, with ray
+/// tracing, one BLAS per render primitive and the TLAS.
+pub struct GpuScene {
+    pub(crate) options: GpuSceneOptions,
+    pub(crate) uploader: StagingUploader,
+    pub(crate) geometry: GeometryBuffers,
+    pub(crate) rt: Option<RtState>,
+    pub(crate) render_nodes: GpuArray,
+    pub(crate) materials: Materials,
+    pub(crate) lights: GpuArray,
+    pub(crate) scene_table: Buffer,
+    pub(crate) table: GltfSceneTable,
+}
+
+/// What [`GpuScene::new`] has created so far, so a failure half-way frees it all.
+#[derive(Default)]
+struct Partial {
+    uploader: Option<StagingUploader>,
+    geometry: Option<GeometryBuffers>,
+    blas: Option<BlasSet>,
+    tlas: Option<TlasState>,
+    render_nodes: Option<GpuArray>,
+    materials: Option<Materials>,
+    lights: Option<GpuArray>,
+    scene_table: Option<Buffer>,
+}
+
+impl Partial {
+    fn destroy(self, ctx: &Context) {
+        let _ = ctx.wait_idle();
+        if let Some(u) = self.uploader {
+            u.destroy(ctx);
+        }
+        if let Some(x) = self.tlas {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.blas {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.geometry {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.render_nodes {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.materials {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.lights {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.scene_table {
+            x.destroy(ctx);
+        }
+    }
+}
+
+impl GpuScene {
+    /// Build the whole mirror of `scene` with default options. The scene's dirty flags are
+    /// taken (everything is uploaded anyway).
+    pub fn new(ctx: &Context, scene: &mut Scene) -> Result<Self> {
+        Self::with_options(ctx, scene, GpuSceneOptions::default())
+    }
+
+    /// Build the whole mirror of `scene`.
+    pub fn with_options(
+        ctx: &Context,
+        scene: &mut Scene,
+        options: GpuSceneOptions,
+    ) -> Result<Self> {
+        let mut parts = Partial::default();
+        match Self::build(ctx, scene, options, &mut parts) {
+            Ok(()) => {}
+            Err(e) => {
+                parts.destroy(ctx);
+                return Err(e);
+            }
+        }
+        let rt = match (parts.blas, parts.tlas) {
+            (Some(blas), Some(tlas)) => Some(RtState { blas, tlas }),
+            _ => None,
+        };
+        let mut me = Self {
+            options,
+            uploader: parts.uploader.expect("built"),
+            geometry: parts.geometry.expect("built"),
+            rt,
+            render_nodes: parts.render_nodes.expect("built"),
+            materials: parts.materials.expect("built"),
+            lights: parts.lights.expect("built"),
+            scene_table: parts.scene_table.expect("built"),
+            table: GltfSceneTable::default(),
+        };
+        if let Err(e) = me
+            .write_scene_table(ctx, scene)
+            .and_then(|_| Ok(me.uploader.flush(ctx)?))
+        {
+            me.destroy(ctx);
+            return Err(e);
+        }
+        if options.validate_after_sync {
+            me.check(ctx, scene, "GpuScene::new");
+        }
+        Ok(me)
+    }
+
+    fn build(
+        ctx: &Context,
+        scene: &mut Scene,
+        options: GpuSceneOptions,
+        parts: &mut Partial,
+    ) -> Result<()> {
+        // Everything is uploaded below: what changed before does not matter.
+        scene.take_dirty();
+        let up = parts
+            .uploader
+            .insert(StagingUploader::new(ctx, options.staging_capacity)?);
+        let geometry = parts
+            .geometry
+            .insert(GeometryBuffers::build(ctx, up, scene)?);
+        let nodes = scene.render_nodes();
+        let rn = parts.render_nodes.insert(GpuArray::new(
+            ctx,
+            "render nodes",
+            std::mem::size_of::<GltfRenderNode>() as u64,
+            nodes.len(),
+        )?);
+        let entries: Vec<GltfRenderNode> =
+            nodes.iter().map(GltfRenderNode::from_render_node).collect();
+        rn.write(ctx, up, 0, &entries)?;
+        parts.materials = Some(Materials::new(ctx, up, scene.model())?);
+        let light_data = lights::gpu_lights(scene);
+        let la = parts.lights.insert(GpuArray::new(
+            ctx,
+            "lights",
+            std::mem::size_of::<GltfLight>() as u64,
+            light_data.len(),
+        )?);
+        la.write(ctx, up, 0, &light_data)?;
+        parts.scene_table = Some(buffers::create(
+            ctx,
+            "scene table",
+            std::mem::size_of::<GltfSceneTable>() as u64,
+            buffers::array_usage(ctx) | vk::BufferUsageFlags::UNIFORM_BUFFER,
+        )?);
+        // Vertex data must be on the GPU before the BLAS builds read it.
+        up.flush(ctx)?;
+        if ctx.ray_tracing() {
+            let blas = parts.blas.insert(BlasSet::build(
+                ctx,
+                geometry,
+                options.blas_scratch_budget,
+                options.compact_blas,
+            )?);
+            let tlas = parts.tlas.insert(TlasState::new(ctx)?);
+            let none = lucent_scene::DirtySet::default();
+            tlas.sync(
+                ctx,
+                up,
+                scene,
+                blas,
+                &none,
+                &[],
+                true,
+                options.max_refits_before_rebuild,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The scene table the model calls for now.
+    pub(crate) fn expected_table(&self, scene: &Scene) -> GltfSceneTable {
+        GltfSceneTable {
+            render_nodes: self.render_nodes.address(),
+            materials: self.materials.address(),
+            lights: self.lights.address(),
+            primitives: self.geometry.table_address(),
+            render_node_count: scene.render_nodes().len() as u32,
+            material_count: scene.model().doc.materials.len() as u32,
+            light_count: scene.lights().len() as u32,
+            primitive_count: scene.render_primitives().len() as u32,
+        }
+    }
+
+    /// Queue the scene table if it changed; returns whether it was written.
+    pub(crate) fn write_scene_table(&mut self, ctx: &Context, scene: &Scene) -> Result<bool> {
+        let t = self.expected_table(scene);
+        if t == self.table {
+            return Ok(false);
+        }
+        self.uploader.write_pod(ctx, &self.scene_table, 0, &[t])?;
+        self.table = t;
+        Ok(true)
+    }
+
+    /// Validate and report (see [`GpuSceneOptions::validate_after_sync`]).
+    pub(crate) fn check(&self, ctx: &Context, scene: &Scene, when: &str) -> Vec<crate::Mismatch> {
+        let found = match self.validate(ctx, scene) {
+            Ok(m) => m,
+            Err(e) => vec![crate::Mismatch::readback(e.to_string())],
+        };
+        for m in &found {
+            tracing::error!("GPU sync mismatch after {when}: {m}");
+        }
+        debug_assert!(
+            found.is_empty(),
+            "GPU sync mismatches after {when}:\n{}",
+            found
+                .iter()
+                .map(|m| m.to_string())
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
+        found
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &GpuSceneOptions {
+        &self.options
+    }
+
+    /// Change options (e.g. turn validation off for benchmarks).
+    pub fn set_options(&mut self, options: GpuSceneOptions) {
+        self.options = options;
+    }
+
+    /// The scene table buffer (`GltfSceneTable`): the one stable buffer shaders need; its
+    /// contents follow every buffer re-creation.
+    pub fn scene_table(&self) -> &Buffer {
+        &self.scene_table
+    }
+
+    /// The scene table as last written.
+    pub fn scene_table_contents(&self) -> &GltfSceneTable {
+        &self.table
+    }
+
+    /// The render-node SSBO (`GltfRenderNode[renderNodeCount]`).
+    pub fn render_node_buffer(&self) -> &Buffer {
+        self.render_nodes.buffer()
+    }
+
+    /// The material SSBO (`GltfMaterial[materialCount + 1]`).
+    pub fn material_buffer(&self) -> &Buffer {
+        self.materials.buffer()
+    }
+
+    /// The lights SSBO (`GltfLight[lightCount]`; one unused entry when there are none).
+    pub fn light_buffer(&self) -> &Buffer {
+        self.lights.buffer()
+    }
+
+    /// Vertex/index chunks and the primitive table.
+    pub fn geometry(&self) -> &GeometryBuffers {
+        &self.geometry
+    }
+
+    /// The texture descriptor array materials index into.
+    pub fn textures(&self) -> &[TextureBinding] {
+        self.materials.textures().bindings()
+    }
+
+    /// Warnings met while building (undecodable images...).
+    pub fn warnings(&self) -> &[String] {
+        self.materials.textures().warnings()
+    }
+
+    /// The TLAS (`None` without ray tracing).
+    pub fn tlas(&self) -> Option<&lucent_vk::AccelStruct> {
+        self.rt.as_ref().and_then(|r| r.tlas.accel())
+    }
+
+    /// Device address of `blas[render_prim]`, 0 when it has none (or without ray tracing).
+    pub fn blas_address(&self, render_prim: usize) -> u64 {
+        self.rt.as_ref().map_or(0, |r| r.blas.address(render_prim))
+    }
+
+    /// TLAS instances as last written (empty without ray tracing).
+    pub fn tlas_instances(&self) -> &[lucent_vk::TlasInstance] {
+        self.rt.as_ref().map_or(&[], |r| r.tlas.instances())
+    }
+
+    /// Read the TLAS instance buffer back from the GPU (empty without ray tracing).
+    pub fn read_tlas_instances(&self, ctx: &Context) -> Result<Vec<lucent_vk::TlasInstance>> {
+        match &self.rt {
+            Some(r) => r.tlas.read_instances(ctx),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// Read the render-node SSBO back from the GPU.
+    pub fn read_render_nodes(&self, ctx: &Context) -> Result<Vec<GltfRenderNode>> {
+        self.render_nodes.read(ctx)
+    }
+
+    /// Destroy everything. Waits for the GPU first.
+    pub fn destroy(self, ctx: &Context) {
+        let _ = ctx.wait_idle();
+        self.uploader.destroy(ctx);
+        if let Some(rt) = self.rt {
+            rt.tlas.destroy(ctx);
+            rt.blas.destroy(ctx);
+        }
+        self.geometry.destroy(ctx);
+        self.render_nodes.destroy(ctx);
+        self.materials.destroy(ctx);
+        self.lights.destroy(ctx);
+        self.scene_table.destroy(ctx);
+    }
+}

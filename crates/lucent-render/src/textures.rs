@@ -1,0 +1,430 @@
+//! Textures of the materials: decoded from PNG/JPEG, uploaded as RGBA8 (sRGB for base colour
+//! and emissive, UNORM otherwise) with a full mip chain blitted on the GPU, and the samplers
+//! of the file.
+//!
+//! The descriptor array the shaders index is [`Textures::bindings`]: one entry per distinct
+//! (glTF texture, colour space) a material uses. A missing or undecodable image becomes a 1×1
+//! white texture and a warning, never an error: a broken texture must not stop the scene.
+
+use std::collections::HashMap;
+
+use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::Model;
+use lucent_vk::{
+    cmd_image_transitions, full_mip_count, vk, Access, AddressMode, Context, Filter, Image,
+    ImageDesc, ImageTransition, MipmapMode, Sampler, SamplerDesc, StagingUploader,
+};
+
+use crate::error::Result;
+
+/// One entry of the texture descriptor array.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TextureBinding {
+    /// View over all mips, in `SHADER_READ_ONLY_OPTIMAL`.
+    pub view: vk::ImageView,
+    /// The texture's sampler.
+    pub sampler: vk::Sampler,
+}
+
+/// Layout of every texture image once uploaded.
+pub const TEXTURE_LAYOUT: vk::ImageLayout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+
+/// Images, samplers and the descriptor array.
+pub struct Textures {
+    images: Vec<Image>,
+    samplers: Vec<Sampler>,
+    bindings: Vec<TextureBinding>,
+    slot_of: HashMap<(u32, bool), i32>,
+    uses: Vec<(u32, bool)>,
+    warnings: Vec<String>,
+    bytes: u64,
+}
+
+/// Bytes of a glTF image: from its buffer view, or as read from its URI at load time.
+fn image_bytes(model: &Model, source: usize) -> std::result::Result<&[u8], String> {
+    let image = model
+        .doc
+        .images
+        .get(source)
+        .ok_or_else(|| format!("image {source} does not exist"))?;
+    if let Some(view) = image.buffer_view {
+        let v = model
+            .doc
+            .buffer_views
+            .get(view.value())
+            .ok_or_else(|| format!("image {source}: buffer view {} missing", view.value()))?;
+        let start = v.byte_offset.map_or(0, |o| o.0) as usize;
+        let end = start + v.byte_length.0 as usize;
+        return model
+            .buffers
+            .get(v.buffer.value())
+            .and_then(|b| b.get(start..end))
+            .ok_or_else(|| format!("image {source}: buffer view out of range"));
+    }
+    model
+        .images
+        .get(source)
+        .and_then(|i| i.bytes.as_deref())
+        .ok_or_else(|| format!("image {source}: no bytes (file missing or unsupported URI)"))
+}
+
+fn decode_rgba(bytes: &[u8]) -> std::result::Result<(u32, u32, Vec<u8>), String> {
+    let img = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
+    let rgba = img.to_rgba8();
+    let (w, h) = rgba.dimensions();
+    if w == 0 || h == 0 {
+        return Err("empty image".into());
+    }
+    Ok((w, h, rgba.into_raw()))
+}
+
+fn address(mode: &Checked<json::texture::WrappingMode>) -> AddressMode {
+    use json::texture::WrappingMode as W;
+    match mode {
+        Checked::Valid(W::ClampToEdge) => AddressMode::ClampToEdge,
+        Checked::Valid(W::MirroredRepeat) => AddressMode::MirroredRepeat,
+        _ => AddressMode::Repeat,
+    }
+}
+
+/// A Vulkan sampler description from a glTF sampler. Plain NEAREST/LINEAR minification means
+/// "no mipmapping" in glTF, so those clamp to mip 0.
+fn sampler_desc(s: &json::texture::Sampler) -> SamplerDesc {
+    use json::texture::{MagFilter, MinFilter};
+    let mag = match s.mag_filter {
+        Some(Checked::Valid(MagFilter::Nearest)) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min, mip, max_lod) = match s.min_filter {
+        Some(Checked::Valid(MinFilter::Nearest)) => {
+            (Filter::Nearest, MipmapMode::Nearest, Some(0.0))
+        }
+        Some(Checked::Valid(MinFilter::Linear)) => (Filter::Linear, MipmapMode::Nearest, Some(0.0)),
+        Some(Checked::Valid(MinFilter::NearestMipmapNearest)) => {
+            (Filter::Nearest, MipmapMode::Nearest, None)
+        }
+        Some(Checked::Valid(MinFilter::LinearMipmapNearest)) => {
+            (Filter::Linear, MipmapMode::Nearest, None)
+        }
+        Some(Checked::Valid(MinFilter::NearestMipmapLinear)) => {
+            (Filter::Nearest, MipmapMode::Linear, None)
+        }
+        _ => (Filter::Linear, MipmapMode::Linear, None),
+    };
+    SamplerDesc {
+        mag_filter: mag,
+        min_filter: min,
+        mipmap_mode: mip,
+        address_u: address(&s.wrap_s),
+        address_v: address(&s.wrap_t),
+        address_w: AddressMode::Repeat,
+        max_anisotropy: (min == Filter::Linear && max_lod.is_none()).then_some(8.0),
+        max_lod,
+    }
+}
+
+impl Textures {
+    /// Upload the textures in `uses` ((glTF texture, sRGB) pairs, see
+    /// [`crate::materials::texture_uses`]) and create the samplers.
+    pub fn build(
+        ctx: &Context,
+        up: &mut StagingUploader,
+        model: &Model,
+        uses: &[(u32, bool)],
+    ) -> Result<Self> {
+        let mut me = Self {
+            images: Vec::new(),
+            samplers: Vec::new(),
+            bindings: Vec::new(),
+            slot_of: HashMap::new(),
+            uses: uses.to_vec(),
+            warnings: Vec::new(),
+            bytes: 0,
+        };
+        if let Err(e) = me.fill(ctx, up, model, uses) {
+            me.destroy(ctx);
+            return Err(e);
+        }
+        Ok(me)
+    }
+
+    fn fill(
+        &mut self,
+        ctx: &Context,
+        up: &mut StagingUploader,
+        model: &Model,
+        uses: &[(u32, bool)],
+    ) -> Result<()> {
+        let doc = &model.doc;
+        for s in &doc.samplers {
+            self.samplers.push(Sampler::create(ctx, &sampler_desc(s))?);
+        }
+        let default_sampler = self.samplers.len();
+        self.samplers
+            .push(Sampler::create(ctx, &SamplerDesc::default())?);
+        if uses.is_empty() {
+            return Ok(());
+        }
+
+        // Image 0: the white fallback.
+        let white = Image::create(
+            ctx,
+            &ImageDesc::new(
+                "white fallback",
+                1,
+                1,
+                vk::Format::R8G8B8A8_UNORM,
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            ),
+        )?;
+        up.write_image(ctx, &white, 0, &[255; 4], TEXTURE_LAYOUT)?;
+        self.images.push(white);
+        self.bytes += 4;
+
+        let mut decoded: HashMap<usize, Option<(u32, u32, Vec<u8>)>> = HashMap::new();
+        let mut image_of: HashMap<(usize, bool), usize> = HashMap::new();
+        let mut to_mip: Vec<usize> = Vec::new();
+        for &(texture, srgb) in uses {
+            let tex = doc.textures.get(texture as usize);
+            let source = tex.map(|t| t.source.value());
+            let sampler = tex
+                .and_then(|t| t.sampler)
+                .map_or(default_sampler, |s| s.value().min(default_sampler));
+            let image_index = match source {
+                None => {
+                    self.warn(format!("texture {texture} does not exist: using white"));
+                    0
+                }
+                Some(src) => match image_of.get(&(src, srgb)) {
+                    Some(&i) => i,
+                    None => {
+                        let pixels = decoded.entry(src).or_insert_with(|| {
+                            match image_bytes(model, src).and_then(decode_rgba) {
+                                Ok(p) => Some(p),
+                                Err(e) => {
+                                    let msg = format!(
+                                        "image {src} could not be decoded ({e}): using white"
+                                    );
+                                    tracing::warn!("{msg}");
+                                    self.warnings.push(msg);
+                                    None
+                                }
+                            }
+                        });
+                        let i = match pixels {
+                            None => 0,
+                            Some((w, h, rgba)) => {
+                                let format = if srgb {
+                                    vk::Format::R8G8B8A8_SRGB
+                                } else {
+                                    vk::Format::R8G8B8A8_UNORM
+                                };
+                                let image = Image::create(
+                                    ctx,
+                                    &ImageDesc::new(
+                                        &format!(
+                                            "texture image {src}{}",
+                                            if srgb { " srgb" } else { "" }
+                                        ),
+                                        *w,
+                                        *h,
+                                        format,
+                                        vk::ImageUsageFlags::SAMPLED
+                                            | vk::ImageUsageFlags::TRANSFER_DST
+                                            | vk::ImageUsageFlags::TRANSFER_SRC,
+                                    )
+                                    .with_mips(full_mip_count(*w, *h)),
+                                )?;
+                                self.images.push(image);
+                                let at = self.images.len() - 1;
+                                // Mip 0 waits as a blit source; the chain is made below.
+                                up.write_image(
+                                    ctx,
+                                    &self.images[at],
+                                    0,
+                                    rgba,
+                                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                                )?;
+                                self.bytes += rgba.len() as u64;
+                                to_mip.push(at);
+                                at
+                            }
+                        };
+                        image_of.insert((src, srgb), i);
+                        i
+                    }
+                },
+            };
+            self.slot_of
+                .insert((texture, srgb), self.bindings.len() as i32);
+            self.bindings.push(TextureBinding {
+                view: self.images[image_index].view(),
+                sampler: self.samplers[sampler].raw(),
+            });
+        }
+        up.flush(ctx)?;
+        generate_mips(ctx, &self.images, &to_mip)?;
+        Ok(())
+    }
+
+    fn warn(&mut self, msg: String) {
+        tracing::warn!("{msg}");
+        self.warnings.push(msg);
+    }
+
+    /// Descriptor-array index of (texture, colour space), -1 when not uploaded.
+    pub fn slot(&self, texture: u32, srgb: bool) -> i32 {
+        self.slot_of.get(&(texture, srgb)).copied().unwrap_or(-1)
+    }
+
+    /// The descriptor array (materials' texture indices point into it).
+    pub fn bindings(&self) -> &[TextureBinding] {
+        &self.bindings
+    }
+
+    /// The (texture, sRGB) pairs this set was built for.
+    pub fn uses(&self) -> &[(u32, bool)] {
+        &self.uses
+    }
+
+    /// Problems met (missing or undecodable images).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// Bytes of mip 0 of every uploaded image.
+    pub fn bytes(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Number of images (including the fallback).
+    pub fn image_count(&self) -> usize {
+        self.images.len()
+    }
+
+    /// Destroy images and samplers.
+    pub fn destroy(self, ctx: &Context) {
+        self.images.into_iter().for_each(|i| i.destroy(ctx));
+        self.samplers.into_iter().for_each(|s| s.destroy(ctx));
+    }
+}
+
+/// Fill mips 1.. of `images[which]` by successive linear blits from mip 0 (which is in
+/// TRANSFER_SRC_OPTIMAL), then move every mip to [`TEXTURE_LAYOUT`]. Level by level across
+/// all images, so each level costs two barriers however many textures there are.
+fn generate_mips(ctx: &Context, images: &[Image], which: &[usize]) -> Result<()> {
+    if which.is_empty() {
+        return Ok(());
+    }
+    let max_levels = which
+        .iter()
+        .map(|&i| images[i].mip_levels())
+        .max()
+        .unwrap_or(1);
+    let level_range = |img: &Image, level: u32, count: u32| vk::ImageSubresourceRange {
+        aspect_mask: img.aspect(),
+        base_mip_level: level,
+        level_count: count,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    ctx.submit_and_wait(|cmd| {
+        for level in 1..max_levels {
+            let at_level: Vec<&Image> = which
+                .iter()
+                .map(|&i| &images[i])
+                .filter(|img| img.mip_levels() > level)
+                .collect();
+            let to_dst: Vec<ImageTransition> = at_level
+                .iter()
+                .map(|img| ImageTransition {
+                    image: img.raw(),
+                    range: level_range(img, level, 1),
+                    old_layout: vk::ImageLayout::UNDEFINED,
+                    new_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    src: Access::NONE,
+                    dst: Access::TRANSFER_WRITE,
+                })
+                .collect();
+            cmd_image_transitions(ctx, cmd, &to_dst);
+            for img in &at_level {
+                let (sw, sh) = img.mip_extent(level - 1);
+                let (dw, dh) = img.mip_extent(level);
+                let layers = |mip_level| vk::ImageSubresourceLayers {
+                    aspect_mask: img.aspect(),
+                    mip_level,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                };
+                let blit = vk::ImageBlit {
+                    src_subresource: layers(level - 1),
+                    src_offsets: [
+                        vk::Offset3D::default(),
+                        vk::Offset3D {
+                            x: sw as i32,
+                            y: sh as i32,
+                            z: 1,
+                        },
+                    ],
+                    dst_subresource: layers(level),
+                    dst_offsets: [
+                        vk::Offset3D::default(),
+                        vk::Offset3D {
+                            x: dw as i32,
+                            y: dh as i32,
+                            z: 1,
+                        },
+                    ],
+                };
+                // SAFETY: `cmd` is recording; the image is live with TRANSFER_SRC|DST usage; the
+                // source mip is in TRANSFER_SRC_OPTIMAL (uploaded, or made so by the barrier
+                // below in the previous level) and the destination mip was just transitioned
+                // to TRANSFER_DST_OPTIMAL; both regions lie inside their mips. RGBA8 UNORM/SRGB
+                // support blits with linear filtering on every Vulkan device (mandatory
+                // format features).
+                unsafe {
+                    ctx.device().cmd_blit_image(
+                        cmd,
+                        img.raw(),
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        img.raw(),
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                        &[blit],
+                        vk::Filter::LINEAR,
+                    )
+                };
+            }
+            let to_src: Vec<ImageTransition> = at_level
+                .iter()
+                .map(|img| ImageTransition {
+                    image: img.raw(),
+                    range: level_range(img, level, 1),
+                    old_layout: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    new_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    src: Access::TRANSFER_WRITE,
+                    dst: Access::TRANSFER_READ,
+                })
+                .collect();
+            cmd_image_transitions(ctx, cmd, &to_src);
+        }
+        let to_read: Vec<ImageTransition> = which
+            .iter()
+            .map(|&i| {
+                let img = &images[i];
+                ImageTransition {
+                    image: img.raw(),
+                    range: level_range(img, 0, img.mip_levels()),
+                    old_layout: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    new_layout: TEXTURE_LAYOUT,
+                    src: Access::new(
+                        vk::PipelineStageFlags2::ALL_TRANSFER,
+                        vk::AccessFlags2::TRANSFER_READ | vk::AccessFlags2::TRANSFER_WRITE,
+                    ),
+                    dst: Access::ALL,
+                }
+            })
+            .collect();
+        cmd_image_transitions(ctx, cmd, &to_read);
+    })?;
+    Ok(())
+}
