@@ -24,6 +24,7 @@ mod sync;
 pub mod textures;
 mod validate;
 pub mod vertex;
+pub mod view;
 
 pub use accel::{material_instance_flags, TlasOp, INSTANCE_MASK};
 pub use bench::{bench_gpu, GpuBenchReport};

@@ -186,6 +186,65 @@ impl Scene {
         (p != crate::validate::NO_PARENT && self.nodes.in_scene(node)).then_some(p as usize)
     }
 
+    /// World-space bounds (min, max) of the visible render nodes, from each primitive's
+    /// POSITION min/max (which glTF requires); `None` when nothing is visible.
+    pub fn world_bounds(&self) -> Option<(glam::Vec3, glam::Vec3)> {
+        let mut lo = glam::Vec3::splat(f32::INFINITY);
+        let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
+        for rn in self.render_nodes().iter().filter(|r| r.is_visible()) {
+            let Some((pmin, pmax)) = self.primitive_bounds(rn.render_prim as usize) else {
+                continue;
+            };
+            let world = rn.world.to_affine3a();
+            for corner in 0..8 {
+                let p = glam::Vec3::new(
+                    if corner & 1 == 0 { pmin.x } else { pmax.x },
+                    if corner & 2 == 0 { pmin.y } else { pmax.y },
+                    if corner & 4 == 0 { pmin.z } else { pmax.z },
+                );
+                let w = world.transform_point3(p);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+        }
+        lo.cmple(hi).all().then_some((lo, hi))
+    }
+
+    /// Object-space bounds of a render primitive from its POSITION accessor's min/max
+    /// (decoding the positions when the file omits them).
+    pub fn primitive_bounds(&self, render_prim: usize) -> Option<(glam::Vec3, glam::Vec3)> {
+        let p = self.primitives.get(render_prim)?;
+        let (_, accessor) = p
+            .key
+            .attributes
+            .iter()
+            .find(|(name, _)| name == "POSITION")?;
+        let acc = self.model.doc.accessors.get(*accessor as usize)?;
+        let as_vec3 = |v: &Option<serde_json::Value>| -> Option<glam::Vec3> {
+            let a = v.as_ref()?.as_array()?;
+            Some(glam::Vec3::new(
+                a.first()?.as_f64()? as f32,
+                a.get(1)?.as_f64()? as f32,
+                a.get(2)?.as_f64()? as f32,
+            ))
+        };
+        if let (Some(lo), Some(hi)) = (as_vec3(&acc.min), as_vec3(&acc.max)) {
+            return Some((lo, hi));
+        }
+        let positions = crate::accessor::read_vecs::<3>(&self.model, *accessor as usize).ok()?;
+        let lo = positions
+            .iter()
+            .fold(glam::Vec3::splat(f32::INFINITY), |m, p| {
+                m.min(glam::Vec3::from(*p))
+            });
+        let hi = positions
+            .iter()
+            .fold(glam::Vec3::splat(f32::NEG_INFINITY), |m, p| {
+                m.max(glam::Vec3::from(*p))
+            });
+        lo.cmple(hi).all().then_some((lo, hi))
+    }
+
     /// The render primitive (BLAS index) of primitive `primitive` of mesh `mesh`.
     pub fn render_primitive_of(&self, mesh: usize, primitive: usize) -> Option<usize> {
         let first = *self.prim_table.mesh_first.get(mesh)? as usize;

@@ -48,10 +48,15 @@ pub fn run(args: &EditArgs) -> Result<()> {
     }
     let mut edits: Vec<(String, ScriptEdit)> = Vec::new();
     if let Some(path) = &args.script {
-        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let list: Vec<ScriptEdit> =
-            serde_json::from_str(&text).with_context(|| format!("{}: not a valid edit script", path.display()))?;
-        edits.extend(list.into_iter().enumerate().map(|(i, e)| (format!("{} edit {}", path.display(), i + 1), e)));
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read {}", path.display()))?;
+        let list: Vec<ScriptEdit> = serde_json::from_str(&text)
+            .with_context(|| format!("{}: not a valid edit script", path.display()))?;
+        edits.extend(
+            list.into_iter()
+                .enumerate()
+                .map(|(i, e)| (format!("{} edit {}", path.display(), i + 1), e)),
+        );
     }
     for op in &args.ops {
         let edit = script::parse_op(op).map_err(|e| anyhow::anyhow!("--op {op:?}: {e}"))?;
@@ -67,12 +72,16 @@ pub fn run(args: &EditArgs) -> Result<()> {
             eprintln!("lucent: note: {label}: {note}");
         }
     }
-    let mut options = SaveOptions { write_generated_tangents: args.write_generated_tangents, ..Default::default() };
+    let mut options = SaveOptions {
+        write_generated_tangents: args.write_generated_tangents,
+        ..Default::default()
+    };
     if args.write_generated_tangents {
         options.generated_tangents = generated_tangents(&scene);
     }
     // Nothing is written unless every edit succeeded.
-    let saved = save::save(scene.model(), &args.output, &options).with_context(|| args.output.display().to_string())?;
+    let saved = save::save(scene.model(), &args.output, &options)
+        .with_context(|| args.output.display().to_string())?;
     for w in saved.warnings {
         eprintln!("lucent: warning: {w}");
     }
@@ -91,7 +100,9 @@ fn generated_tangents(scene: &lucent_scene::Scene) -> save::GeneratedTangents {
     let mut out = save::GeneratedTangents::new();
     for (m, mesh) in doc.meshes.iter().enumerate() {
         for p in 0..mesh.primitives.len() {
-            let Some(id) = scene.render_primitive_of(m, p) else { continue };
+            let Some(id) = scene.render_primitive_of(m, p) else {
+                continue;
+            };
             if let Some(g) = scene.generated_geometry(id) {
                 if g.generated_tangents && !g.generated_normals {
                     out.insert((m, p), g.tangents.clone());
