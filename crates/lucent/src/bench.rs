@@ -121,6 +121,7 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
     } else {
         median(edit_times)
     };
+    let edits = structural_edits(&mut scene)?;
     let peak = peak_rss();
 
     let result = json!({
@@ -136,6 +137,14 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
         "leaf_edits": leaves.len(),
         "render_nodes_marked_per_edit": marked as f64 / leaves.len().max(1) as f64,
         "bytes_per_render_node": std::mem::size_of::<RenderNode>(),
+        "duplicate_subtree_nodes": edits.duplicate_nodes,
+        "duplicate_ms": ms(edits.duplicate),
+        "delete_ms": ms(edits.delete),
+        "undo_duplicate_ms": ms(edits.undo_duplicate),
+        "undo_delete_ms": ms(edits.undo_delete),
+        "reparent_subtree_nodes": edits.reparent_nodes,
+        "reparent_ms": ms(edits.reparent),
+        "undo_bytes_per_1000_trs_edits": edits.undo_bytes_1000_trs,
         "peak_memory_bytes": peak,
         "threads": rayon_threads(),
     });
@@ -171,12 +180,165 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
             "bytes per render node: {}",
             std::mem::size_of::<RenderNode>()
         );
+        println!(
+            "duplicate {}-node subtree: {:.2} ms (undo {:.2} ms)   delete it: {:.2} ms (undo {:.2} ms)   vs parse {:.2} ms",
+            edits.duplicate_nodes,
+            ms(edits.duplicate),
+            ms(edits.undo_duplicate),
+            ms(edits.delete),
+            ms(edits.undo_delete),
+            ms(parse)
+        );
+        println!(
+            "reparent {}-node subtree: {:.3} ms",
+            edits.reparent_nodes,
+            ms(edits.reparent)
+        );
+        println!(
+            "undo history for 1000 TRS edits: {:.1} KiB",
+            edits.undo_bytes_1000_trs as f64 / 1024.0
+        );
         match peak {
             Some(p) => println!("peak memory: {:.0} MiB", p as f64 / (1u64 << 20) as f64),
             None => println!("peak memory: unknown"),
         }
     }
     Ok(())
+}
+
+struct EditTimes {
+    duplicate_nodes: usize,
+    duplicate: Duration,
+    undo_duplicate: Duration,
+    delete: Duration,
+    undo_delete: Duration,
+    reparent_nodes: usize,
+    reparent: Duration,
+    undo_bytes_1000_trs: usize,
+}
+
+/// Subtree sizes of every node of the flattened scene (post-order, without recursion).
+fn subtree_sizes(scene: &Scene) -> Vec<usize> {
+    let doc = &scene.model().doc;
+    let mut size = vec![1usize; doc.nodes.len()];
+    let mut order = Vec::with_capacity(doc.nodes.len());
+    let roots = scene
+        .scene_index()
+        .map(|s| doc.scenes[s].nodes.clone())
+        .unwrap_or_default();
+    let mut stack: Vec<usize> = roots.iter().map(|r| r.value()).collect();
+    while let Some(n) = stack.pop() {
+        order.push(n);
+        stack.extend(doc.nodes[n].children.iter().flatten().map(|c| c.value()));
+    }
+    for &n in order.iter().rev() {
+        size[n] += doc.nodes[n]
+            .children
+            .iter()
+            .flatten()
+            .map(|c| size[c.value()])
+            .sum::<usize>();
+    }
+    size
+}
+
+/// Duplicate and delete of a ~10-node subtree, reparent of a ~1000-node subtree (each
+/// including the flattening it needs), and the undo history's size for 1000 TRS edits.
+fn structural_edits(scene: &mut Scene) -> Result<EditTimes> {
+    use lucent_scene::editor::Edit;
+    let sizes = subtree_sizes(scene);
+    let closest = |target: usize| {
+        (0..sizes.len())
+            .min_by_key(|&n| sizes[n].abs_diff(target))
+            .unwrap_or(0)
+    };
+    let small = closest(10);
+    let (duplicate, r) = time(|| scene.apply(Edit::Duplicate { node: small }));
+    r?;
+    let (undo_duplicate, r) = time(|| scene.undo());
+    r?;
+    let (delete, r) = time(|| scene.apply(Edit::Delete { node: small }));
+    r?;
+    let (undo_delete, r) = time(|| scene.undo());
+    r?;
+    let mut big = closest(1000);
+    if sizes[big] < 900 {
+        // The synthetic hierarchy has no subtree that large: gather whole root subtrees
+        // under one new node until it holds about 1000 nodes (not timed).
+        let group = scene
+            .apply(Edit::AddNode {
+                parent: None,
+                name: Some("BenchGroup".into()),
+            })?
+            .created_node
+            .unwrap_or(0);
+        let roots: Vec<usize> = scene.model().doc.scenes[scene.scene_index().unwrap_or(0)]
+            .nodes
+            .iter()
+            .map(|r| r.value())
+            .collect();
+        let mut gathered = 1;
+        for r in roots.into_iter().filter(|&r| r != group) {
+            if gathered >= 1000 {
+                break;
+            }
+            gathered += sizes.get(r).copied().unwrap_or(1);
+            scene.apply(Edit::Reparent {
+                node: r,
+                parent: Some(group),
+                keep_world: false,
+            })?;
+        }
+        big = group;
+    }
+    let big_size = subtree_sizes(scene)[big];
+    // A new parent outside the moved subtree: a root of another subtree.
+    let roots = &scene.model().doc.scenes[scene.scene_index().unwrap_or(0)].nodes;
+    let target = roots
+        .iter()
+        .map(|r| r.value())
+        .find(|&r| r != big && !is_ancestor(scene, big, r))
+        .unwrap_or(0);
+    let (reparent, r) = time(|| {
+        scene.apply(Edit::Reparent {
+            node: big,
+            parent: Some(target),
+            keep_world: false,
+        })
+    });
+    r?;
+    scene.undo()?;
+    let before = scene.history().approx_bytes();
+    let n = scene.model().doc.nodes.len();
+    for k in 0..1000 {
+        scene.apply(Edit::Translate {
+            node: (k * 7919) % n,
+            offset: [0.01, 0.0, 0.0],
+        })?;
+    }
+    let undo_bytes_1000_trs = scene.history().approx_bytes() - before;
+    Ok(EditTimes {
+        duplicate_nodes: sizes[small],
+        duplicate,
+        undo_duplicate,
+        delete,
+        undo_delete,
+        reparent_nodes: big_size,
+        reparent,
+        undo_bytes_1000_trs,
+    })
+}
+
+/// Whether `node` lies in the subtree of `root`.
+fn is_ancestor(scene: &Scene, node: usize, root: usize) -> bool {
+    let mut at = Some(node);
+    while let Some(n) = at {
+        if n == root {
+            return true;
+        }
+        at = scene.node_parent(n);
+    }
+    false
 }
 
 fn rayon_threads() -> usize {

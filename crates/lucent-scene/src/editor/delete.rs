@@ -105,13 +105,19 @@ impl Scene {
         }
         doc.skins = kept_skins;
 
-        // Nodes: take out the subtree, remap children and skins of the rest.
-        let old_nodes = std::mem::take(&mut doc.nodes);
-        let mut kept = Vec::with_capacity(n - members.len());
-        for (i, mut nd) in old_nodes.into_iter().enumerate() {
-            if map[i] == REMOVED {
-                undo.removed.push((i, nd));
-                continue;
+        // Nodes: take out the subtree in place (no new allocation of the node array), and
+        // remap children and skins of the rest.
+        let mut i = 0;
+        let removed = &mut undo.removed;
+        doc.nodes.retain_mut(|nd| {
+            let index = i;
+            i += 1;
+            if map[index] == REMOVED {
+                removed.push((
+                    index,
+                    std::mem::replace(nd, crate::builder::empty_node(None)),
+                ));
+                return false;
             }
             if let Some(children) = nd.children.as_mut() {
                 children.retain(|c| map[c.value()] != REMOVED);
@@ -126,9 +132,8 @@ impl Scene {
                 nd.skin =
                     (skin_map[s.value()] != REMOVED).then(|| json::Index::new(skin_map[s.value()]));
             }
-            kept.push(nd);
-        }
-        doc.nodes = kept;
+            true
+        });
         for scene in &mut doc.scenes {
             scene.nodes.retain(|r| map[r.value()] != REMOVED);
             for r in scene.nodes.iter_mut() {
@@ -185,24 +190,25 @@ impl Scene {
         let old_of: Vec<u32> = (0..total as u32)
             .filter(|&i| !is_removed[i as usize])
             .collect();
-        let kept = std::mem::take(&mut doc.nodes);
-        let mut removed = u.removed.into_iter().peekable();
-        let mut kept = kept.into_iter();
-        let mut nodes = Vec::with_capacity(total);
-        for i in 0..total {
-            if removed.peek().is_some_and(|(r, _)| *r == i) {
-                nodes.push(removed.next().expect("peeked").1);
-            } else {
-                let mut nd = kept.next().expect("kept node");
-                if let Some(children) = nd.children.as_mut() {
-                    for c in children.iter_mut() {
-                        *c = json::Index::new(old_of[c.value()]);
-                    }
+        // Map the kept nodes' children back to old indices, then put the removed nodes back
+        // run by run (a subtree is usually one contiguous run: one memmove).
+        for nd in doc.nodes.iter_mut() {
+            if let Some(children) = nd.children.as_mut() {
+                for c in children.iter_mut() {
+                    *c = json::Index::new(old_of[c.value()]);
                 }
-                nd.skin = None;
-                nodes.push(nd);
             }
+            nd.skin = None;
         }
+        let mut removed = u.removed.into_iter().peekable();
+        while let Some((start, first)) = removed.next() {
+            let mut run = vec![first];
+            while removed.peek().is_some_and(|(i, _)| *i == start + run.len()) {
+                run.push(removed.next().expect("peeked").1);
+            }
+            doc.nodes.splice(start..start, run);
+        }
+        let nodes = &mut doc.nodes;
         for (i, s) in u.node_skins {
             nodes[i].skin = Some(s);
         }
@@ -213,7 +219,6 @@ impl Scene {
                 Some(children)
             };
         }
-        doc.nodes = nodes;
         doc.scenes = u.scenes;
         doc.animations = u.animations;
         doc.skins = u.skins;

@@ -1,0 +1,115 @@
+// Shared declarations of the path tracer's stages: bindings, payloads, the random numbers.
+// The Rust side of every binding and of the Globals block lives in src/descriptors.rs and
+// src/settings.rs (GpuGlobals); keep both in step.
+#ifndef LUCENT_PT_COMMON_GLSL
+#define LUCENT_PT_COMMON_GLSL
+
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
+#extension GL_EXT_nonuniform_qualifier : require
+
+#include "scene_types.glsl"
+
+const float PI = 3.14159265358979;
+const float INV_PI = 0.31830988618379;
+const float TWO_PI = 6.28318530717959;
+const float T_INFINITE = 1.0e30;
+
+// Environment kinds (Globals.env.x), see src/environment.rs.
+const uint ENV_SKY = 0u;
+const uint ENV_UNIFORM = 1u;
+const uint ENV_EQUIRECT = 2u;
+
+// Values written to the AOV buffer where a primary ray missed.
+const uint NO_HIT = 0xFFFFFFFFu;
+const uint DEFAULT_MATERIAL_ID = 0xFFFFFFFEu;
+
+// Hit groups / miss shaders (SBT offsets): 0 = path rays, 1 = shadow rays.
+const uint SBT_PATH = 0u;
+const uint SBT_SHADOW = 1u;
+
+layout(set = 0, binding = 0) uniform accelerationStructureEXT tlas;
+layout(set = 0, binding = 1, rgba32f) uniform image2D accumImage;
+
+struct Aov {
+    uint id;
+    uint material;
+    uint primitive;
+    float depth;
+    vec4 normal;   // xyz
+    vec4 albedo;   // xyz
+};
+layout(set = 0, binding = 2, std430) writeonly buffer Aovs { Aov aovs[]; };
+
+layout(set = 0, binding = 3, std140) uniform Globals {
+    mat4 clipToWorld;      // inverse(projection(w/h) * view)
+    vec4 cameraPosition;   // xyz
+    vec4 cameraForward;    // xyz: the camera's -Z in world space
+    vec4 envColor;         // Uniform environment radiance (rgb)
+    uvec4 size;            // width, height, total samples, seed
+    uvec4 env;             // kind, equirect width, equirect height, max bounces
+    vec4 params;           // firefly clamp (0 = off), 1 / env CDF total, 0, 0
+} g;
+
+layout(set = 0, binding = 4, std430) readonly buffer SceneTable { GltfSceneTable scene; };
+
+// Per material (index = materialID, the default material at materialCount): what the scene
+// mirror's GltfMaterial lacks. x = transmission factor, y = ior, z, w unused.
+layout(set = 0, binding = 5, std430) readonly buffer MaterialExtras { vec4 materialExtras[]; };
+
+layout(set = 0, binding = 6) uniform sampler2D textures[];
+layout(set = 0, binding = 7) uniform sampler2D envMap;
+// Equirect importance sampling: [0, H] marginal CDF over rows (H + 1 entries), then H rows of
+// conditional CDFs (W + 1 entries each). Unnormalised running sums; see src/environment.rs.
+layout(set = 0, binding = 8, std430) readonly buffer EnvCdf { float envCdf[]; };
+
+layout(push_constant) uniform Push {
+    uint sampleBase;   // index of the first sample of this dispatch
+    uint sampleCount;  // samples per pixel in this dispatch
+} pc;
+
+// What a path ray brings back from its closest hit (location 0).
+struct PathPayload {
+    uint seed;         // in: key of the stochastic alpha test of BLEND materials
+    float t;           // out: hit distance, < 0 on a miss
+    uint instance;     // gl_InstanceID
+    uint material;     // materialID or DEFAULT_MATERIAL_ID
+    uint primitive;    // gl_InstanceCustomIndexEXT
+    uint flags;        // HIT_* bits
+    vec3 position;
+    vec3 normal;       // shading normal, facing the incoming ray
+    vec3 geometric;    // geometric normal, facing the incoming ray
+    vec3 baseColor;    // factor x texture x vertex colour
+    vec3 emission;
+    float metallic;
+    float roughness;
+    float transmission;
+    float ior;
+};
+
+const uint HIT_UNLIT = 1u;
+
+// What a shadow ray brings back (location 1).
+struct ShadowPayload {
+    uint seed;
+    uint visible;
+};
+
+// PCG hash (O'Neill's permuted congruential generator, one round as a hash).
+uint pcg(uint v) {
+    uint state = v * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+// Uniform in [0, 1): 24 random bits.
+float rand(inout uint state) {
+    state = pcg(state);
+    return float(state >> 8) * (1.0 / 16777216.0);
+}
+
+float luminance(vec3 c) {
+    return dot(c, vec3(0.2126, 0.7152, 0.0722));
+}
+
+#endif

@@ -1,0 +1,89 @@
+// Punctual lights (KHR_lights_punctual) and pre-filtered environment light. No shadows.
+#ifndef LUCENT_RASTER_LIGHTING_GLSL
+#define LUCENT_RASTER_LIGHTING_GLSL
+
+#include "brdf.glsl"
+
+layout(set = 0, binding = 2) uniform sampler2D envMap;       // unfiltered equirect (background)
+layout(set = 0, binding = 3) uniform sampler2D specularMap;  // GGX pre-filtered, roughness per mip
+layout(set = 0, binding = 4) uniform sampler2D brdfLut;      // split-sum (A, B) by (NoV, roughness)
+
+vec3 punctualLights(vec3 P, vec3 N, vec3 V, vec3 baseColor, float metallic, float roughness) {
+    vec3 sum = vec3(0.0);
+    uint count = frame.scene.lightCount;
+    for (uint i = 0u; i < count; ++i) {
+        GltfLight l = frame.scene.lights.lights[i];
+        if (l.visible == 0) {
+            continue;
+        }
+        vec3 L;
+        float attenuation;
+        if (l.type == 0) {
+            // Directional: illuminance in lux along -direction.
+            L = -l.direction;
+            attenuation = 1.0;
+        } else {
+            vec3 d = l.position - P;
+            float dist2 = max(dot(d, d), 1e-12);
+            float dist = sqrt(dist2);
+            L = d / dist;
+            // Intensity in candela, inverse square law, with the spec's range window.
+            attenuation = 1.0 / dist2;
+            if (l.range > 0.0) {
+                float r = dist / l.range;
+                attenuation *= clamp(1.0 - r * r * r * r, 0.0, 1.0);
+            }
+            if (l.type == 2) {
+                float cosOuter = cos(l.outerConeAngle);
+                float cosInner = cos(l.innerConeAngle);
+                float scale = 1.0 / max(1e-3, cosInner - cosOuter);
+                float t = clamp((dot(l.direction, -L) - cosOuter) * scale, 0.0, 1.0);
+                attenuation *= t * t;
+            }
+        }
+        if (attenuation <= 0.0) {
+            continue;
+        }
+        sum += brdfCos(baseColor, metallic, roughness, N, V, L) * l.color * (l.intensity * attenuation);
+    }
+    return sum;
+}
+
+vec3 shIrradiance(vec3 n) {
+    vec3 e = frame.sh[0].rgb * 0.282095;
+    e += frame.sh[1].rgb * (0.488603 * n.y);
+    e += frame.sh[2].rgb * (0.488603 * n.z);
+    e += frame.sh[3].rgb * (0.488603 * n.x);
+    e += frame.sh[4].rgb * (1.092548 * n.x * n.y);
+    e += frame.sh[5].rgb * (1.092548 * n.y * n.z);
+    e += frame.sh[6].rgb * (0.315392 * (3.0 * n.z * n.z - 1.0));
+    e += frame.sh[7].rgb * (1.092548 * n.x * n.z);
+    e += frame.sh[8].rgb * (0.546274 * (n.x * n.x - n.y * n.y));
+    return max(e, vec3(0.0));
+}
+
+// Split-sum image-based light: SH irradiance for the diffuse lobe, the pre-filtered map and the
+// BRDF LUT for the specular one.
+vec3 environmentLight(vec3 N, vec3 V, vec3 baseColor, float metallic, float roughness) {
+    float NoV = clamp(dot(N, V), 1e-4, 1.0);
+    vec3 f0 = mix(vec3(0.04), baseColor, metallic);
+    vec2 ab = texture(brdfLut, vec2(NoV, roughness)).rg;
+    vec3 specWeight = f0 * ab.x + ab.y;
+    vec3 R = reflect(-V, N);
+    vec3 prefiltered = textureLod(specularMap, equirectUv(R), roughness * frame.specularMaxLod).rgb;
+    vec3 diffuse = (1.0 - specWeight) * (1.0 - metallic) * baseColor / PI * shIrradiance(N);
+    return diffuse + prefiltered * specWeight;
+}
+
+// The unfiltered environment in direction `dir` (background).
+vec3 environmentRadiance(vec3 dir) {
+    if (frame.envKind == ENV_SKY) {
+        return lucent_sky(dir);
+    }
+    if (frame.envKind == ENV_UNIFORM) {
+        return frame.envConstant.rgb;
+    }
+    return textureLod(envMap, equirectUv(dir), 0.0).rgb;
+}
+
+#endif
