@@ -87,7 +87,8 @@ struct PathPayload {
     float ior;
 };
 
-const uint HIT_UNLIT = 1u;
+const uint HIT_UNLIT = 1u;   // KHR_materials_unlit: base colour is the radiance
+const uint HIT_CULLED = 2u;  // back face of a single-sided material: not seen
 
 // What a shadow ray brings back (location 1).
 struct ShadowPayload {
@@ -110,6 +111,28 @@ float rand(inout uint state) {
 
 float luminance(vec3 c) {
     return dot(c, vec3(0.2126, 0.7152, 0.0722));
+}
+
+// Orthonormal basis around a unit vector (Duff et al., "Building an Orthonormal Basis,
+// Revisited").
+void basis(vec3 n, out vec3 t, out vec3 b) {
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float c = n.x * n.y * a;
+    t = vec3(1.0 + s * n.x * n.x * a, s * c, -s * n.x);
+    b = vec3(c, s + n.y * n.y * a, -n.y);
+}
+
+vec3 toWorld(vec3 v, vec3 n) {
+    vec3 t, b;
+    basis(n, t, b);
+    return v.x * t + v.y * b + v.z * n;
+}
+
+vec3 cosineHemisphere(vec2 u) {
+    float r = sqrt(u.x);
+    float phi = TWO_PI * u.y;
+    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
 }
 
 #endif

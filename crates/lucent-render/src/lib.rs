@@ -23,6 +23,7 @@ pub mod materials;
 mod sync;
 pub mod textures;
 mod validate;
+pub mod output;
 pub mod vertex;
 pub mod view;
 

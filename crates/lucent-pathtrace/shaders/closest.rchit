@@ -1,0 +1,114 @@
+#version 460
+#extension GL_EXT_ray_tracing : require
+// Closest hit of a path ray: reconstructs the surface (position, geometric and shading
+// normals with normal mapping, UVs, vertex colour) from the render primitive's streams and
+// evaluates the material's textures. Lighting happens in the ray generation shader, which
+// keeps the pipeline at recursion depth 1.
+#include "surface.glsl"
+
+layout(location = 0) rayPayloadInEXT PathPayload payload;
+hitAttributeEXT vec2 bary;
+
+vec3 safeNormalize(vec3 v, vec3 fallback) {
+    float l2 = dot(v, v);
+    return (l2 > 1e-30 && !isinf(l2)) ? v * inversesqrt(l2) : fallback;
+}
+
+// An orthonormal tangent for normal mapping when the primitive has no TANGENT stream: from
+// the triangle's UV parametrisation (the same construction MikkTSpace starts from).
+vec4 uvTangent(vec3 e1, vec3 e2, vec2 d1, vec2 d2, vec3 n) {
+    float r = d1.x * d2.y - d2.x * d1.y;
+    if (abs(r) < 1e-20) {
+        vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+        return vec4(normalize(cross(a, n)), 1.0);
+    }
+    vec3 t = (e1 * d2.y - e2 * d1.y) / r;
+    vec3 b = (e2 * d1.x - e1 * d2.x) / r;
+    return vec4(t, dot(cross(n, t), b) < 0.0 ? -1.0 : 1.0);
+}
+
+void main() {
+    GltfRenderNode node = scene.renderNodes.renderNodes[gl_InstanceID];
+    GltfMaterial m = loadMaterial(node.materialID);
+    GltfRenderPrimitive prim = scene.primitives.renderPrimitives[gl_InstanceCustomIndexEXT];
+    uvec3 idx = triangleIndices(prim, uint(gl_PrimitiveID));
+    vec3 w = barycentricWeights(bary);
+
+    mat3 objToWorld = mat3(node.objectToWorld);
+    // Normals transform with the inverse transpose; for a mirroring matrix this keeps the
+    // glTF front side (counter-clockwise) as the positive side.
+    mat3 normalToWorld = transpose(mat3(node.worldToObject));
+    vec3 p0 = load3(prim.positions, idx.x);
+    vec3 p1 = load3(prim.positions, idx.y);
+    vec3 p2 = load3(prim.positions, idx.z);
+    vec3 pObj = p0 * w.x + p1 * w.y + p2 * w.z;
+    vec3 dir = gl_WorldRayDirectionEXT;
+    vec3 ng = safeNormalize(normalToWorld * cross(p1 - p0, p2 - p0), -dir);
+    vec3 n = present(prim.normals)
+        ? safeNormalize(normalToWorld * interp3(prim.normals, idx, w), ng)
+        : ng;
+
+    vec2 uv0, uv1;
+    vec4 base = surfaceBaseColor(m, prim, idx, w, uv0, uv1);
+    float metallic = m.metallicFactor;
+    float roughness = m.roughnessFactor;
+    if (m.metallicRoughnessTexture.index >= 0) {
+        vec4 mr = sampleTexture(m.metallicRoughnessTexture, uv0, uv1);
+        roughness *= mr.g;
+        metallic *= mr.b;
+    }
+    if (m.normalTexture.index >= 0) {
+        vec4 t;
+        if (present(prim.tangents)) {
+            t = interp4(prim.tangents, idx, w);
+            t = vec4(objToWorld * t.xyz, t.w < 0.0 ? -1.0 : 1.0);
+        } else {
+            bool second = m.normalTexture.texCoord == 1 && present(prim.uv1);
+            LucentFloats uvs = second ? prim.uv1 : prim.uv0;
+            vec2 a = present(uvs) ? load2(uvs, idx.x) : vec2(0.0);
+            vec2 b = present(uvs) ? load2(uvs, idx.y) : vec2(1.0, 0.0);
+            vec2 c = present(uvs) ? load2(uvs, idx.z) : vec2(0.0, 1.0);
+            t = uvTangent(objToWorld * (p1 - p0), objToWorld * (p2 - p0), b - a, c - a, n);
+        }
+        vec3 tw = safeNormalize(t.xyz - n * dot(n, t.xyz), vec3(0.0));
+        if (dot(tw, tw) > 0.0) {
+            vec3 bw = cross(n, tw) * t.w;
+            vec3 tn = sampleTexture(m.normalTexture, uv0, uv1).xyz * 2.0 - 1.0;
+            tn.xy *= m.normalScale;
+            n = safeNormalize(tn.x * tw + tn.y * bw + tn.z * n, n);
+        }
+    }
+    vec3 emission = m.emissiveFactor * m.emissiveStrength;
+    if (m.emissiveTexture.index >= 0 && any(greaterThan(emission, vec3(0.0)))) {
+        emission *= sampleTexture(m.emissiveTexture, uv0, uv1).rgb;
+    }
+    // Shade the side the ray sees. A back face of a single-sided material is culled, as the
+    // rasterizer does: the ray generation shader continues the ray past it. (Facing is decided
+    // here from the glTF winding and the determinant rule rather than by ray flags, so it does
+    // not depend on the TLAS's facing convention.) Transmission and volume materials are seen
+    // from both sides, like the mirror's CULL_DISABLE instances.
+    uint flags = (m.flags & 1) != 0 ? HIT_UNLIT : 0u;
+    if (dot(ng, dir) > 0.0) {
+        ng = -ng;
+        n = -n;
+        if (m.doubleSided == 0 && (m.flags & 6) == 0) {
+            flags |= HIT_CULLED;
+        }
+    }
+    vec4 extra = materialExtras[materialIndex(node.materialID)];
+
+    payload.t = gl_HitTEXT;
+    payload.instance = uint(gl_InstanceID);
+    payload.material = node.materialID < 0 ? DEFAULT_MATERIAL_ID : uint(node.materialID);
+    payload.primitive = uint(gl_InstanceCustomIndexEXT);
+    payload.flags = flags;
+    payload.position = (node.objectToWorld * vec4(pObj, 1.0)).xyz;
+    payload.normal = n;
+    payload.geometric = ng;
+    payload.baseColor = base.rgb;
+    payload.emission = emission;
+    payload.metallic = clamp(metallic, 0.0, 1.0);
+    payload.roughness = clamp(roughness, 0.0, 1.0);
+    payload.transmission = clamp(extra.x, 0.0, 1.0);
+    payload.ior = extra.y;
+}
