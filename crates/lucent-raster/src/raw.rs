@@ -359,3 +359,13 @@ impl<'a> Recorder<'a> {
         unsafe { self.ctx.device().cmd_draw(self.cmd, vertex_count, 1, 0, 0) };
     }
 }
+
+/// Sample counts usable for both colour and depth attachments.
+pub(crate) fn framebuffer_sample_counts(ctx: &Context) -> vk::SampleCountFlags {
+    // SAFETY: a query on the context's live physical device.
+    let props = unsafe {
+        ctx.instance()
+            .get_physical_device_properties(ctx.physical_device())
+    };
+    props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts
+}

@@ -11,6 +11,49 @@ use serde_json::json;
 pub enum BenchCommand {
     /// Flattening and transform-edit costs on a synthetic scene built in memory.
     Scene(SceneBenchArgs),
+    /// GPU mirror costs: BLAS build, TLAS build and update, surgical vs full uploads.
+    Gpu(GpuBenchArgs),
+    /// Raster ms per frame and path-tracing samples per second.
+    Render(crate::bench_render::RenderBenchArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GpuBenchArgs {
+    /// Instance (render-node) counts to measure, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "10000,100000,1000000")]
+    pub instances: Vec<usize>,
+    /// Print JSON lines instead of text.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub gpu: crate::gpu::GpuArgs,
+}
+
+fn gpu(args: &GpuBenchArgs) -> Result<()> {
+    let ctx = args.gpu.context()?;
+    let mut failed = 0;
+    for &n in &args.instances {
+        match lucent_render::bench_gpu(&ctx, n) {
+            Ok(report) if args.json => println!("{}", serde_json::to_string(&report)?),
+            Ok(r) => {
+                println!("{} — {} render nodes ({} requested), {} BLAS, {} triangles", r.device, r.render_nodes, r.requested_instances, r.blas_count, r.blas_triangles);
+                println!("  BLAS build {:.2} ms ({:.2} Mtri/s)   TLAS build {:.3} ms   TLAS update {:.3} ms", r.blas_build_ms, r.blas_triangles_per_s / 1e6, r.tlas_build_ms, r.tlas_update_ms);
+                println!(
+                    "  full upload {} bytes in {:.3} ms   surgical ({} edits) {} bytes in {:.3} ms",
+                    r.full_upload.bytes, r.full_upload.ms, r.surgical_edits, r.surgical_upload.bytes, r.surgical_upload.ms
+                );
+            }
+            Err(e) => {
+                failed += 1;
+                eprintln!("lucent: {n} instances: {e}");
+            }
+        }
+    }
+    crate::gpu::check_validation(&ctx).or_else(|e| if args.gpu.validate { Err(e) } else { Ok(()) })?;
+    if failed == args.instances.len() {
+        bail!("every size failed");
+    }
+    Ok(())
 }
 
 #[derive(clap::Args, Debug)]
@@ -32,6 +75,8 @@ pub struct SceneBenchArgs {
 pub fn run(cmd: &BenchCommand) -> Result<()> {
     match cmd {
         BenchCommand::Scene(args) => scene(args),
+        BenchCommand::Gpu(args) => gpu(args),
+        BenchCommand::Render(args) => crate::bench_render::run(args),
     }
 }
 

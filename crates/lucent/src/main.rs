@@ -1,8 +1,12 @@
 //! `lucent`: inspect, edit and render glTF 2.0 scenes from the command line.
 
 mod bench;
+mod bench_render;
+mod devices;
 mod edit;
+mod gpu;
 mod info;
+mod render;
 mod source;
 
 use std::process::ExitCode;
@@ -25,6 +29,10 @@ struct Cli {
 enum Command {
     /// Show what a glTF file contains and how it flattens into render nodes.
     Info(info::InfoArgs),
+    /// Render a scene headless to PNG or EXR (the built-in demo when no file is given).
+    Render(Box<render::RenderArgs>),
+    /// List the Vulkan devices and what they support.
+    Devices(devices::DevicesArgs),
     /// Apply edits to a glTF file and save the result.
     Edit(edit::EditArgs),
     /// Measure Lucent's own performance.
@@ -44,6 +52,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Edit(args) => edit::run(&args),
+        Command::Render(args) => render::run(&args),
+        Command::Devices(args) => devices::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     };
     match result {

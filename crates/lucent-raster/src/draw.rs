@@ -1,0 +1,131 @@
+//! The draw lists of a frame, built on the CPU: one draw per visible render node (draw of node
+//! `i` has `firstInstance = i`), opaque and masked first, blended ones after, sorted back to
+//! front by the view depth of their world-bounds centre.
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+use lucent_render::gpu_types::topology;
+use lucent_render::GpuScene;
+use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::Scene;
+use lucent_vk::vk;
+
+use crate::error::{RasterError, Result};
+use crate::uniforms::CameraMatrices;
+
+/// One `vkCmdDrawIndexed` of one render node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Draw {
+    /// Render node index = firstInstance = `gl_InstanceIndex`.
+    pub node: u32,
+    /// 0 points, 1 lines, 2 triangles (pipeline index).
+    pub topology: usize,
+    pub index_count: u32,
+    /// Geometry chunk holding the primitive's indices, and their offset.
+    pub index_buffer: vk::Buffer,
+    pub index_offset: u64,
+    pub cull: vk::CullModeFlags,
+    pub front: vk::FrontFace,
+}
+
+/// The frame's draws.
+#[derive(Debug, Default)]
+pub(crate) struct DrawLists {
+    pub opaque: Vec<Draw>,
+    /// Back to front.
+    pub blend: Vec<Draw>,
+}
+
+/// Alpha mode and double-sidedness of a render node's material (glTF's default material is
+/// opaque and single-sided).
+fn material_class(doc: &json::Root, material: Option<u32>) -> (bool, bool) {
+    let Some(m) = material.and_then(|m| doc.materials.get(m as usize)) else {
+        return (false, false);
+    };
+    let blend = matches!(
+        m.alpha_mode,
+        Checked::Valid(json::material::AlphaMode::Blend)
+    );
+    (blend, m.double_sided)
+}
+
+impl DrawLists {
+    pub fn build(scene: &Scene, gpu: &GpuScene, camera: &CameraMatrices) -> Result<Self> {
+        let nodes = scene.render_nodes();
+        let table = gpu.scene_table_contents();
+        if table.render_node_count as usize != nodes.len() {
+            return Err(RasterError::OutOfSync(format!(
+                "{} render nodes on the GPU, {} in the scene",
+                table.render_node_count,
+                nodes.len()
+            )));
+        }
+        let geometry = gpu.geometry();
+        let layouts = geometry.layouts();
+        let doc = &scene.model().doc;
+        let mut lists = DrawLists::default();
+        let mut blend_depth: Vec<(f32, Draw)> = Vec::new();
+        let mut centres: HashMap<u32, Vec3> = HashMap::new();
+        for (i, rn) in nodes.iter().enumerate() {
+            if !rn.is_visible() {
+                continue;
+            }
+            let Some(layout) = layouts.get(rn.render_prim as usize) else {
+                return Err(RasterError::OutOfSync(format!(
+                    "render node {i} uses render primitive {} of {}",
+                    rn.render_prim,
+                    layouts.len()
+                )));
+            };
+            let min_indices = match layout.topology {
+                topology::POINTS => 1,
+                topology::LINES => 2,
+                _ => 3,
+            };
+            if layout.index_count < min_indices || layout.vertex_count == 0 {
+                continue;
+            }
+            let Some(chunk) = geometry.chunk(layout.chunk as usize) else {
+                continue;
+            };
+            let (blend, double_sided) = material_class(doc, rn.material());
+            let triangles = layout.topology == topology::TRIANGLES;
+            let draw = Draw {
+                node: i as u32,
+                topology: (layout.topology as usize).min(2),
+                index_count: layout.index_count,
+                index_buffer: chunk.raw(),
+                index_offset: layout.indices,
+                cull: if double_sided || !triangles {
+                    vk::CullModeFlags::NONE
+                } else {
+                    vk::CullModeFlags::BACK
+                },
+                // Facing is decided in object space: a mirroring world matrix turns glTF's
+                // counter-clockwise front faces clockwise on screen.
+                front: if rn.world.determinant() < 0.0 {
+                    vk::FrontFace::CLOCKWISE
+                } else {
+                    vk::FrontFace::COUNTER_CLOCKWISE
+                },
+            };
+            if blend {
+                let local = *centres.entry(rn.render_prim).or_insert_with(|| {
+                    scene
+                        .primitive_bounds(rn.render_prim as usize)
+                        .map_or(Vec3::ZERO, |(lo, hi)| (lo + hi) * 0.5)
+                });
+                let world = rn.world.to_affine3a().transform_point3(local);
+                blend_depth.push((camera.depth(world), draw));
+            } else {
+                lists.opaque.push(draw);
+            }
+        }
+        // Fewer pipeline switches; stable, so render-node order is kept within a topology.
+        lists.opaque.sort_by_key(|d| d.topology);
+        blend_depth.sort_by(|a, b| b.0.total_cmp(&a.0));
+        lists.blend = blend_depth.into_iter().map(|(_, d)| d).collect();
+        Ok(lists)
+    }
+}

@@ -1,0 +1,403 @@
+//! [`RasterRenderer`]: owns pipelines, targets, environment maps and descriptors, and records a
+//! frame: background, opaque/masked draws, blended draws (colour pass, optionally 4x MSAA),
+//! then the same draws again into the AOV attachments.
+
+use std::time::Instant;
+
+use lucent_render::view::{Camera, Environment, Frame};
+use lucent_render::GpuScene;
+use lucent_scene::Scene;
+use lucent_vk::{vk, Buffer, BufferDesc, Context, Image, MemLocation, Sampler, StagingUploader};
+
+use crate::aov;
+use crate::draw::{Draw, DrawLists};
+use crate::environment::{self, EnvResources};
+use crate::error::{RasterError, Result};
+use crate::pipeline::{BindingKey, Bindings, ColorPipelines, Pipelines};
+use crate::raw::Recorder;
+use crate::targets::{aov_clear_values, Targets};
+use crate::uniforms::{CameraMatrices, FrameUniforms};
+
+/// What to render.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RasterSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// The camera (its projection is fitted to width / height).
+    pub camera: Camera,
+    /// Background and ambient light.
+    pub environment: Environment,
+    /// Colour-pass samples: 1 (no anti-aliasing) or 4 (MSAA, resolved). 2 and 8 work where the
+    /// device supports them.
+    pub msaa_samples: u32,
+}
+
+impl RasterSettings {
+    /// `width` x `height` through `camera`, under the procedural sky, with 4x MSAA.
+    pub fn new(width: u32, height: u32, camera: Camera) -> Self {
+        Self {
+            width,
+            height,
+            camera,
+            environment: Environment::Sky,
+            msaa_samples: 4,
+        }
+    }
+}
+
+/// The rasterizer. Create once per context; call [`RasterRenderer::render`] per frame and
+/// [`RasterRenderer::destroy`] before the context goes.
+pub struct RasterRenderer {
+    pipelines: Pipelines,
+    uniforms: Buffer,
+    uploader: StagingUploader,
+    env_sampler: Sampler,
+    lut_sampler: Sampler,
+    brdf_lut: Image,
+    env: Option<EnvResources>,
+    targets: Option<Targets>,
+    bindings: Option<Bindings>,
+}
+
+/// Parts of [`RasterRenderer::new`] made so far, freed together on failure.
+#[derive(Default)]
+struct Partial {
+    pipelines: Option<Pipelines>,
+    uniforms: Option<Buffer>,
+    uploader: Option<StagingUploader>,
+    samplers: Option<(Sampler, Sampler)>,
+}
+
+impl Partial {
+    fn destroy(self, ctx: &Context) {
+        if let Some(p) = self.pipelines {
+            p.destroy(ctx);
+        }
+        if let Some(u) = self.uniforms {
+            u.destroy(ctx);
+        }
+        if let Some(u) = self.uploader {
+            u.destroy(ctx);
+        }
+        if let Some((a, b)) = self.samplers {
+            a.destroy(ctx);
+            b.destroy(ctx);
+        }
+    }
+}
+
+impl RasterRenderer {
+    /// Create the pipelines, the BRDF LUT and the per-frame buffers.
+    pub fn new(ctx: &Context) -> Result<Self> {
+        let mut parts = Partial::default();
+        let lut = match Self::build(ctx, &mut parts) {
+            Ok(lut) => lut,
+            Err(e) => {
+                parts.destroy(ctx);
+                return Err(e);
+            }
+        };
+        let (env_sampler, lut_sampler) = parts.samplers.expect("built");
+        Ok(Self {
+            pipelines: parts.pipelines.expect("built"),
+            uniforms: parts.uniforms.expect("built"),
+            uploader: parts.uploader.expect("built"),
+            env_sampler,
+            lut_sampler,
+            brdf_lut: lut,
+            env: None,
+            targets: None,
+            bindings: None,
+        })
+    }
+
+    fn build(ctx: &Context, parts: &mut Partial) -> Result<Image> {
+        parts.pipelines = Some(Pipelines::new(ctx)?);
+        parts.uniforms = Some(Buffer::create(
+            ctx,
+            &BufferDesc::new(
+                "raster frame uniforms",
+                std::mem::size_of::<FrameUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemLocation::CpuToGpu,
+            ),
+        )?);
+        // Environment uploads are small (pre-filtered maps) except equirect backgrounds, which
+        // the uploader streams in chunks.
+        let up = parts
+            .uploader
+            .insert(StagingUploader::new(ctx, 4 << 20)?);
+        parts.samplers = Some(environment::create_samplers(ctx)?);
+        environment::brdf_lut_image(ctx, up)
+    }
+
+    /// Render one frame and read it back. The GPU scene must be in sync with `scene`
+    /// (`GpuScene::update_scene_changes` after edits); its buffers are re-read every call.
+    pub fn render(
+        &mut self,
+        ctx: &Context,
+        gpu: &GpuScene,
+        scene: &Scene,
+        settings: &RasterSettings,
+    ) -> Result<Frame> {
+        let recorded = self.prepare(ctx, gpu, scene, settings)?;
+        ctx.submit_and_wait(|cmd| self.record(ctx, cmd, &recorded))?;
+        aov::read_frame(ctx, self.targets.as_ref().expect("prepared"))
+    }
+
+    /// Render the same frame `frames` times (one submission and fence wait each, no readback
+    /// in between), then read the last one back. Returns it with the median wall time per
+    /// frame in milliseconds (submission to fence signal; CPU-side preparation excluded).
+    pub fn render_timed(
+        &mut self,
+        ctx: &Context,
+        gpu: &GpuScene,
+        scene: &Scene,
+        settings: &RasterSettings,
+        frames: u32,
+    ) -> Result<(Frame, f64)> {
+        let recorded = self.prepare(ctx, gpu, scene, settings)?;
+        let mut times = Vec::with_capacity(frames.max(1) as usize);
+        for _ in 0..frames.max(1) {
+            let start = Instant::now();
+            ctx.submit_and_wait(|cmd| self.record(ctx, cmd, &recorded))?;
+            times.push(start.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        let frame = aov::read_frame(ctx, self.targets.as_ref().expect("prepared"))?;
+        Ok((frame, median))
+    }
+
+    /// Everything before recording: settings checked, environment, targets, descriptors,
+    /// uniforms and draw lists up to date.
+    fn prepare(
+        &mut self,
+        ctx: &Context,
+        gpu: &GpuScene,
+        scene: &Scene,
+        settings: &RasterSettings,
+    ) -> Result<Prepared> {
+        let (w, h, samples) = (settings.width, settings.height, settings.msaa_samples);
+        if w == 0 || h == 0 {
+            return Err(RasterError::Settings(format!("image size {w}x{h}")));
+        }
+        self.check_samples(ctx, samples)?;
+        if self.env.as_ref().map(|e| &e.key) != Some(&settings.environment) {
+            let fresh = EnvResources::build(ctx, &mut self.uploader, &settings.environment)?;
+            // The set still points at the old maps: drop it with them.
+            if let Some(b) = self.bindings.take() {
+                b.destroy(ctx);
+            }
+            if let Some(old) = self.env.replace(fresh) {
+                old.destroy(ctx);
+            }
+        }
+        let stale = self
+            .targets
+            .as_ref()
+            .is_none_or(|t| (t.width, t.height, t.samples) != (w, h, samples));
+        if stale {
+            let fresh = Targets::new(ctx, w, h, samples)?;
+            if let Some(old) = self.targets.replace(fresh) {
+                old.destroy(ctx);
+            }
+        }
+        let env = self.env.as_ref().expect("built above");
+        let key = BindingKey {
+            uniforms: self.uniforms.raw(),
+            textures: gpu.textures().to_vec(),
+            env: [
+                (env.background.view(), self.env_sampler.raw()),
+                (env.specular.view(), self.env_sampler.raw()),
+                (self.brdf_lut.view(), self.lut_sampler.raw()),
+            ],
+        };
+        if self.bindings.as_ref().map(|b| &b.key) != Some(&key) {
+            let fresh = Bindings::new(ctx, &self.pipelines.set_layout, &self.uniforms, key)?;
+            if let Some(old) = self.bindings.replace(fresh) {
+                old.destroy(ctx);
+            }
+        }
+
+        let camera = CameraMatrices::new(&settings.camera, w, h);
+        let u = FrameUniforms {
+            scene: *gpu.scene_table_contents(),
+            view_proj: camera.view_proj.to_cols_array(),
+            inv_view_proj: camera.view_proj.inverse().to_cols_array(),
+            camera_pos: camera
+                .position
+                .extend(if camera.orthographic { 1.0 } else { 0.0 })
+                .to_array(),
+            camera_forward: camera.forward.extend(0.0).to_array(),
+            env_constant: env.constant,
+            sh: env.sh,
+            env_kind: env.kind,
+            specular_max_lod: env.max_lod(),
+            _pad: [0; 2],
+        };
+        self.uniforms.write_pod(0, &[u])?;
+        let draws = DrawLists::build(scene, gpu, &camera)?;
+        let color = *self.pipelines.color(ctx, samples)?;
+        Ok(Prepared { draws, color })
+    }
+
+    fn check_samples(&self, ctx: &Context, samples: u32) -> Result<()> {
+        if !matches!(samples, 1 | 2 | 4 | 8) {
+            return Err(RasterError::Settings(format!(
+                "msaa_samples must be 1 or 4 (got {samples})"
+            )));
+        }
+        let limits = crate::raw::framebuffer_sample_counts(ctx);
+        if samples > 1 && !limits.contains(vk::SampleCountFlags::from_raw(samples)) {
+            return Err(RasterError::Settings(format!(
+                "{samples}x MSAA is not supported by this device"
+            )));
+        }
+        Ok(())
+    }
+
+    fn record(&self, ctx: &Context, cmd: vk::CommandBuffer, p: &Prepared) {
+        let t = self.targets.as_ref().expect("prepared");
+        let set = self.bindings.as_ref().expect("prepared").set;
+        let layout = self.pipelines.layout.raw();
+        let rec = Recorder::new(ctx, cmd);
+        t.cmd_begin_frame(ctx, cmd);
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: vk::Extent2D {
+                width: t.width,
+                height: t.height,
+            },
+        };
+        let depth_clear = vk::ClearValue {
+            depth_stencil: vk::ClearDepthStencilValue {
+                depth: 1.0,
+                stencil: 0,
+            },
+        };
+        let transparent = vk::ClearValue {
+            color: vk::ClearColorValue { float32: [0.0; 4] },
+        };
+
+        // Colour pass: render into the MSAA image and resolve into `color`, or straight into it.
+        let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let mut color = vk::RenderingAttachmentInfo::default()
+            .image_layout(attach)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .clear_value(transparent);
+        color = match &t.msaa_color {
+            Some(m) => color
+                .image_view(m.view)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(t.color.view())
+                .resolve_image_layout(attach),
+            None => color
+                .image_view(t.color.view())
+                .store_op(vk::AttachmentStoreOp::STORE),
+        };
+        let colors = [color];
+        let depth = vk::RenderingAttachmentInfo::default()
+            .image_view(t.depth.view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(depth_clear);
+        rec.begin_rendering(
+            &vk::RenderingInfo::default()
+                .render_area(area)
+                .layer_count(1)
+                .color_attachments(&colors)
+                .depth_attachment(&depth),
+        );
+        rec.set_viewport(t.width, t.height);
+        rec.bind_set(layout, set);
+        rec.bind_pipeline(p.color.background);
+        rec.set_raster_state(vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE);
+        rec.draw(3);
+        draw_list(&rec, &p.draws.opaque, &p.color.opaque);
+        draw_list(&rec, &p.draws.blend, &p.color.blend);
+        rec.end_rendering();
+
+        // AOV pass: not multisampled; blended surfaces count where alpha >= 0.5 (aov.frag).
+        let clears = aov_clear_values();
+        let aovs: Vec<vk::RenderingAttachmentInfo> = t
+            .aovs
+            .iter()
+            .zip(clears)
+            .map(|(img, clear)| {
+                vk::RenderingAttachmentInfo::default()
+                    .image_view(img.view())
+                    .image_layout(attach)
+                    .load_op(vk::AttachmentLoadOp::CLEAR)
+                    .store_op(vk::AttachmentStoreOp::STORE)
+                    .clear_value(clear)
+            })
+            .collect();
+        let aov_depth = depth.image_view(t.aov_depth.view());
+        rec.begin_rendering(
+            &vk::RenderingInfo::default()
+                .render_area(area)
+                .layer_count(1)
+                .color_attachments(&aovs)
+                .depth_attachment(&aov_depth),
+        );
+        rec.set_viewport(t.width, t.height);
+        draw_list(&rec, &p.draws.opaque, &self.pipelines.aov);
+        draw_list(&rec, &p.draws.blend, &self.pipelines.aov);
+        rec.end_rendering();
+        t.cmd_end_frame(ctx, cmd);
+    }
+
+    /// Destroy every GPU object. Waits for the GPU first.
+    pub fn destroy(self, ctx: &Context) {
+        let _ = ctx.wait_idle();
+        if let Some(b) = self.bindings {
+            b.destroy(ctx);
+        }
+        if let Some(t) = self.targets {
+            t.destroy(ctx);
+        }
+        if let Some(e) = self.env {
+            e.destroy(ctx);
+        }
+        self.brdf_lut.destroy(ctx);
+        self.env_sampler.destroy(ctx);
+        self.lut_sampler.destroy(ctx);
+        self.uploader.destroy(ctx);
+        self.uniforms.destroy(ctx);
+        self.pipelines.destroy(ctx);
+    }
+}
+
+/// A frame ready to record.
+struct Prepared {
+    draws: DrawLists,
+    color: ColorPipelines,
+}
+
+/// Record `draws` with the pipeline of each draw's topology, skipping redundant state changes.
+fn draw_list(rec: &Recorder<'_>, draws: &[Draw], pipelines: &[vk::Pipeline; 3]) {
+    let mut pipeline = vk::Pipeline::null();
+    let mut state = None;
+    let mut index = None;
+    for d in draws {
+        let p = pipelines[d.topology];
+        if p != pipeline {
+            rec.bind_pipeline(p);
+            pipeline = p;
+        }
+        if state != Some((d.cull, d.front)) {
+            rec.set_raster_state(d.cull, d.front);
+            state = Some((d.cull, d.front));
+        }
+        if index != Some((d.index_buffer, d.index_offset)) {
+            rec.bind_index_buffer(d.index_buffer, d.index_offset);
+            index = Some((d.index_buffer, d.index_offset));
+        }
+        rec.draw_indexed(d.index_count, d.node);
+    }
+}
