@@ -108,6 +108,10 @@ else
 fi
 
 # glTF-Validator for the save round-trip tests (npm package gltf-validator).
+if ! command -v npm >/dev/null 2>&1; then
+  apt_update
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends nodejs npm
+fi
 if command -v npm >/dev/null 2>&1; then
   if [ ! -f tools/validator/node_modules/gltf-validator/package.json ] && [ -f tools/validator/package.json ]; then
     (cd tools/validator && npm ci --silent --no-audit --no-fund)

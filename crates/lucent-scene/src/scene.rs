@@ -37,6 +37,8 @@ pub(crate) struct PrimTable {
 pub(crate) const IN_SCENE: u8 = 1;
 /// `NodeTable::flags` bit: the node is visible (inherited from its ancestors).
 pub(crate) const VISIBLE: u8 = 2;
+/// `NodeTable::flags` bit: the node has a mesh and `EXT_mesh_gpu_instancing`.
+pub(crate) const INSTANCED: u8 = 4;
 
 /// Per-node derived state of the last flattening. Entries of nodes outside the scene (flags
 /// without `IN_SCENE`) are stale and never read.
@@ -44,6 +46,9 @@ pub(crate) const VISIBLE: u8 = 2;
 pub(crate) struct NodeTable {
     pub world: Vec<Affine>,
     pub parent: Vec<u32>,
+    /// Mesh and skin of each node (`NONE` when absent), as of the last flattening.
+    pub mesh: Vec<u32>,
+    pub skin: Vec<u32>,
     pub flags: Vec<u8>,
 }
 

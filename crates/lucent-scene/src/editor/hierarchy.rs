@@ -133,6 +133,8 @@ impl Scene {
         doc.nodes.truncate(node);
         self.nodes.world.truncate(node);
         self.nodes.parent.truncate(node);
+        self.nodes.mesh.truncate(node);
+        self.nodes.skin.truncate(node);
         self.nodes.flags.truncate(node);
         self.registry.node_start.truncate(node);
         self.registry.node_count.truncate(node);

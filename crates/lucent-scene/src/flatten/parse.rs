@@ -200,6 +200,8 @@ impl Scene {
         let nodes = &mut self.nodes;
         nodes.world.resize(node_count, Affine::IDENTITY);
         nodes.parent.resize(node_count, NO_PARENT);
+        nodes.mesh.resize(node_count, NONE);
+        nodes.skin.resize(node_count, NONE);
         nodes.flags.clear();
         nodes.flags.resize(node_count, 0);
         self.material_class = (0..self.model.doc.materials.len() as u32)

@@ -26,7 +26,7 @@ use super::render::{Affine, CameraInstance, LightInstance, RenderNode, NONE};
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::model::Model;
-use crate::scene::{NodeTable, PrimTable, IN_SCENE, VISIBLE};
+use crate::scene::{NodeTable, PrimTable, INSTANCED, IN_SCENE, VISIBLE};
 use crate::validate::NO_PARENT;
 
 /// Splitting the top of the hierarchy stops once there are this many tasks per thread…
@@ -52,7 +52,11 @@ struct Task {
 struct Visit {
     node: u32,
     parent: u32,
+    /// Mesh and skin (`NONE` when absent), so later passes never read the node again.
+    mesh: u32,
+    skin: u32,
     visible: bool,
+    instanced: bool,
     world: Affine,
 }
 
@@ -121,7 +125,10 @@ fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<(
             out.visits.push(Visit {
                 node: n,
                 parent,
+                mesh: node.mesh.map_or(NONE, |m| m.value() as u32),
+                skin: node.skin.map_or(NONE, |s| s.value() as u32),
                 visible,
+                instanced: node.mesh.is_some() && extensions::gpu_instancing(node).is_some(),
                 world: world_affine,
             });
             if let Some(light) = extensions::node_light(node) {
@@ -214,13 +221,23 @@ fn split(doc: &json::Root, roots: &[json::Index<json::Node>]) -> Vec<Task> {
 
 /// Pass 2: copies the visits whose node lies in `first..first + world.len()` into the
 /// per-node table slices.
-fn scatter_range(
-    outputs: &[GroupOutput],
-    first: usize,
-    world: &mut [Affine],
-    parent: &mut [u32],
-    flags: &mut [u8],
-) -> Result<()> {
+/// One thread's node-index range of the node table.
+struct TableSlice<'a> {
+    world: &'a mut [Affine],
+    parent: &'a mut [u32],
+    mesh: &'a mut [u32],
+    skin: &'a mut [u32],
+    flags: &'a mut [u8],
+}
+
+fn scatter_range(outputs: &[GroupOutput], first: usize, t: TableSlice<'_>) -> Result<()> {
+    let TableSlice {
+        world,
+        parent,
+        mesh,
+        skin,
+        flags,
+    } = t;
     let end = first + world.len();
     for out in outputs {
         for v in &out.visits {
@@ -235,9 +252,13 @@ fn scatter_range(
                     problem: "is reached twice in the scene (two parents or a cycle)".into(),
                 });
             }
-            flags[k] = IN_SCENE | if v.visible { VISIBLE } else { 0 };
+            flags[k] = IN_SCENE
+                | if v.visible { VISIBLE } else { 0 }
+                | if v.instanced { INSTANCED } else { 0 };
             world[k] = v.world;
             parent[k] = v.parent;
+            mesh[k] = v.mesh;
+            skin[k] = v.skin;
         }
     }
     Ok(())
@@ -283,7 +304,16 @@ fn put(
     }
 }
 
-/// Render nodes of node `n`: primitive-major, then instance.
+/// A node with a mesh, as the emit pass sees it (from the node table).
+struct NodeAt<'a> {
+    n: u32,
+    mesh: usize,
+    skin: u32,
+    world: &'a Affine,
+    visible: bool,
+}
+
+/// Render nodes of one node: primitive-major, then instance.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn emit_node(
@@ -291,19 +321,20 @@ fn emit_node(
     base: usize,
     mut cursor: usize,
     table: &PrimTable,
-    node: &json::Node,
-    n: u32,
-    world: &Affine,
-    visible: bool,
+    at: &NodeAt<'_>,
     instances: Option<&[Affine3A]>,
     prev: &Previous<'_>,
     changed: &mut Vec<(u32, bool, bool)>,
 ) -> usize {
-    let Some(mesh) = node.mesh else { return cursor };
-    let m = mesh.value();
+    let NodeAt {
+        n,
+        mesh: m,
+        skin,
+        world,
+        visible,
+    } = *at;
     let first = table.mesh_first[m] as usize;
     let last = table.mesh_first[m + 1] as usize;
-    let skin = node.skin.map_or(NONE, |s| s.value() as u32);
     let world3a = instances.map(|_| world.to_affine3a());
     for k in first..last {
         let rn = RenderNode {
@@ -385,10 +416,19 @@ pub(crate) fn traverse(
         .world
         .par_chunks_mut(range_len)
         .zip(nodes.parent.par_chunks_mut(range_len))
+        .zip(nodes.mesh.par_chunks_mut(range_len))
+        .zip(nodes.skin.par_chunks_mut(range_len))
         .zip(nodes.flags.par_chunks_mut(range_len))
         .enumerate()
-        .filter_map(|(i, ((world, parent), flags))| {
-            scatter_range(outputs, i * range_len, world, parent, flags).err()
+        .filter_map(|(i, ((((world, parent), mesh), skin), flags))| {
+            let slice = TableSlice {
+                world,
+                parent,
+                mesh,
+                skin,
+                flags,
+            };
+            scatter_range(outputs, i * range_len, slice).err()
         })
         .reduce_with(|a, _| a);
     if let Some(e) = error {
@@ -400,15 +440,15 @@ pub(crate) fn traverse(
     // Render-node ranges by node index.
     let mut total = 0u32;
     for n in 0..node_total {
-        let node = &doc.nodes[n];
         let mut count = 0;
-        if nodes.flags[n] & IN_SCENE != 0 {
-            if let Some(mesh) = node.mesh {
-                let m = mesh.value();
+        let m = nodes.mesh[n];
+        if nodes.flags[n] & IN_SCENE != 0 && m != NONE {
+            {
+                let m = m as usize;
                 let prims = table.mesh_first[m + 1] - table.mesh_first[m];
-                let instances = match extensions::gpu_instancing(node) {
-                    None => 1,
-                    Some(_) => match instance_transforms(model, n)? {
+                let instances = match nodes.flags[n] & INSTANCED {
+                    0 => 1,
+                    _ => match instance_transforms(model, n)? {
                         Some(list) => {
                             let c = list.len() as u32;
                             instancing.push((n as u32, list));
@@ -454,17 +494,18 @@ pub(crate) fn traverse(
     let instancing_ref = &instancing;
     let flags = &nodes.flags;
     let world = &nodes.world;
+    let meshes = &nodes.mesh;
+    let skins = &nodes.skin;
     let node_start_ref: &[u32] = node_start;
     let changed: Vec<Vec<(u32, bool, bool)>> = slices
         .into_par_iter()
         .map(|(first, last, base, dst)| {
             let mut changed = Vec::new();
             for n in first..last {
-                if flags[n] & IN_SCENE == 0 {
+                if flags[n] & IN_SCENE == 0 || meshes[n] == NONE {
                     continue;
                 }
-                let node = &doc.nodes[n];
-                let instances = if extensions::gpu_instancing(node).is_some() {
+                let instances = if flags[n] & INSTANCED != 0 {
                     // Built in node order, so a binary search finds it.
                     instancing_ref
                         .binary_search_by_key(&(n as u32), |(i, _)| *i)
@@ -474,15 +515,19 @@ pub(crate) fn traverse(
                     None
                 };
                 let cursor = node_start_ref[n] as usize - base;
+                let at = NodeAt {
+                    n: n as u32,
+                    mesh: meshes[n] as usize,
+                    skin: skins[n],
+                    world: &world[n],
+                    visible: flags[n] & VISIBLE != 0,
+                };
                 emit_node(
                     dst,
                     base,
                     cursor,
                     table,
-                    node,
-                    n as u32,
-                    &world[n],
-                    flags[n] & VISIBLE != 0,
+                    &at,
                     instances,
                     &prev,
                     &mut changed,
