@@ -35,6 +35,27 @@ fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
                     ("skins", scene.model().doc.skins.len()),
                     ("animations", scene.model().doc.animations.len()),
                     ("cameras", scene.model().doc.cameras.len()),
+                    (
+                        "primitives",
+                        scene
+                            .model()
+                            .doc
+                            .meshes
+                            .iter()
+                            .map(|m| m.primitives.len())
+                            .sum(),
+                    ),
+                    (
+                        "lights",
+                        scene
+                            .model()
+                            .doc
+                            .extensions
+                            .as_ref()
+                            .and_then(|e| e.khr_lights_punctual.as_ref())
+                            .map_or(0, |l| l.lights.len()),
+                    ),
+                    ("scenes", scene.model().doc.scenes.len()),
                 ];
                 for (key, got) in counts {
                     let want = m.entry[key].as_u64().unwrap() as usize;
@@ -70,5 +91,45 @@ fn unknown_required_extension_is_refused_with_its_name() {
             assert_eq!(name, "FAKE_materials_quantumRendering")
         }
         other => panic!("expected an unsupported-extension error, got {other:?}"),
+    }
+}
+
+#[test]
+fn models_kept_in_the_repository_load_with_their_expected_counts() {
+    // These run everywhere, with or without ../shared/corpus.
+    let dir = common::data_dir();
+    let expected: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("expected.json")).unwrap()).unwrap();
+    let models = expected.as_object().unwrap();
+    assert!(models.len() >= 6);
+    for (name, e) in models {
+        let scene = Scene::load(
+            dir.join(e["path"].as_str().unwrap()),
+            &LoadOptions::default(),
+        )
+        .unwrap_or_else(|err| panic!("{name}: {err}"));
+        assert_eq!(
+            scene.render_nodes().len() as u64,
+            e["render_nodes"].as_u64().unwrap(),
+            "{name}"
+        );
+        assert_eq!(
+            scene.model().doc.nodes.len() as u64,
+            e["nodes"].as_u64().unwrap(),
+            "{name}"
+        );
+        assert_eq!(
+            scene.model().doc.meshes.len() as u64,
+            e["meshes"].as_u64().unwrap(),
+            "{name}"
+        );
+        let prims: usize = scene
+            .model()
+            .doc
+            .meshes
+            .iter()
+            .map(|m| m.primitives.len())
+            .sum();
+        assert_eq!(prims as u64, e["primitives"].as_u64().unwrap(), "{name}");
     }
 }
