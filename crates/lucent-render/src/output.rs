@@ -34,11 +34,17 @@ impl std::str::FromStr for ToneMapper {
 /// The AOVs a frame carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Aov {
+    /// Render-node index.
     Id,
+    /// Material index.
     Material,
+    /// Render-primitive index.
     Primitive,
+    /// World-space shading normal.
     Normal,
+    /// Base colour.
     Albedo,
+    /// Distance along the view axis.
     Depth,
 }
 
@@ -57,10 +63,18 @@ impl std::str::FromStr for Aov {
     }
 }
 
+/// Why an image could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
+    /// The encoder or the file system failed.
     #[error("cannot write {path}: {message}")]
-    Write { path: String, message: String },
+    Write {
+        /// The output path.
+        path: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// The path's extension is neither `.png` nor `.exr`.
     #[error("{0}: unsupported output format (use .png or .exr)")]
     Format(String),
 }

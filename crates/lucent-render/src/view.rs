@@ -10,15 +10,22 @@ use lucent_scene::{json, Scene};
 pub enum Projection {
     /// Vertical field of view in radians; `zfar: None` is an infinite far plane.
     Perspective {
+        /// Vertical field of view, radians.
         yfov: f32,
+        /// Near plane distance.
         znear: f32,
+        /// Far plane distance (`None`: infinite).
         zfar: Option<f32>,
     },
     /// Half extents of the view volume.
     Orthographic {
+        /// Horizontal half extent.
         xmag: f32,
+        /// Vertical half extent.
         ymag: f32,
+        /// Near plane distance.
         znear: f32,
+        /// Far plane distance.
         zfar: f32,
     },
 }
@@ -28,6 +35,7 @@ pub enum Projection {
 pub struct Camera {
     /// Camera-to-world transform (no scale expected).
     pub world_from_camera: Mat4,
+    /// How it projects.
     pub projection: Projection,
 }
 
@@ -37,6 +45,7 @@ impl Camera {
         self.world_from_camera.inverse()
     }
 
+    /// The camera's position in the world.
     pub fn position(&self) -> Vec3 {
         self.world_from_camera.w_axis.truncate()
     }
@@ -193,8 +202,11 @@ pub enum Environment {
     Uniform([f32; 3]),
     /// An equirectangular radiance image (+Y up; u = 0.5 looks down −Z), linear RGB.
     Equirect {
+        /// Image width in texels.
         width: u32,
+        /// Image height in texels.
         height: u32,
+        /// Row-major linear RGBA texels from the top (+Y) row.
         texels: Vec<[f32; 4]>,
     },
 }
@@ -205,7 +217,9 @@ pub const NO_HIT: u32 = u32::MAX;
 /// What a renderer produces: linear radiance plus the AOVs, row-major from the top-left.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Frame {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
     /// Linear scene-referred radiance (before exposure and tone mapping); alpha = coverage.
     pub color: Vec<[f32; 4]>,
