@@ -28,7 +28,14 @@ fn rgba_half(texels: &[Vec3]) -> Vec<u8> {
     half_bytes(texels.iter().flat_map(|t| [t.x, t.y, t.z, 1.0]))
 }
 
-fn sampled_image(ctx: &Context, name: &str, w: u32, h: u32, f: vk::Format, mips: u32) -> Result<Image> {
+fn sampled_image(
+    ctx: &Context,
+    name: &str,
+    w: u32,
+    h: u32,
+    f: vk::Format,
+    mips: u32,
+) -> Result<Image> {
     Ok(Image::create(
         ctx,
         &ImageDesc::new(
@@ -63,8 +70,7 @@ impl EnvResources {
             texels,
         } = env
         {
-            if *width == 0 || *height == 0 || texels.len() != (*width as usize * *height as usize)
-            {
+            if *width == 0 || *height == 0 || texels.len() != (*width as usize * *height as usize) {
                 return Err(RasterError::Environment(format!(
                     "equirect of {width}x{height} has {} texels",
                     texels.len()
@@ -89,7 +95,11 @@ impl EnvResources {
                 width,
                 height,
                 texels,
-            } => (*width, *height, half_bytes(texels.iter().flatten().copied())),
+            } => (
+                *width,
+                *height,
+                half_bytes(texels.iter().flatten().copied()),
+            ),
             _ => (1, 1, half_bytes([0.0f32; 4].into_iter())),
         };
         let background = sampled_image(ctx, "environment", bw, bh, FORMAT, 1)?;
@@ -118,7 +128,13 @@ impl EnvResources {
         let upload = (|| -> Result<()> {
             up.write_image(ctx, &me.background, 0, &bytes, SAMPLED)?;
             for (m, img) in mips.iter().enumerate() {
-                up.write_image(ctx, &me.specular, m as u32, &rgba_half(&img.texels), SAMPLED)?;
+                up.write_image(
+                    ctx,
+                    &me.specular,
+                    m as u32,
+                    &rgba_half(&img.texels),
+                    SAMPLED,
+                )?;
             }
             up.flush(ctx)?;
             Ok(())

@@ -272,7 +272,11 @@ pub(crate) fn specular_mips(base: &EnvImage, uniform: Option<Vec3>) -> Vec<EnvIm
                     sum += radiance * wgt;
                     weight += wgt;
                 }
-                img.texels.push(if weight > 0.0 { sum / weight } else { Vec3::ZERO });
+                img.texels.push(if weight > 0.0 {
+                    sum / weight
+                } else {
+                    Vec3::ZERO
+                });
             }
         }
         mips.push(img);
@@ -383,7 +387,10 @@ mod tests {
         let sh = sh_irradiance(&img);
         for n in [Vec3::Y, Vec3::NEG_X, Vec3::new(0.6, 0.0, 0.8)] {
             let e = eval_sh(&sh, n);
-            assert!((e - Vec3::splat(2.0 * PI)).abs().max_element() < 1e-2, "{e}");
+            assert!(
+                (e - Vec3::splat(2.0 * PI)).abs().max_element() < 1e-2,
+                "{e}"
+            );
         }
     }
 

@@ -69,8 +69,7 @@ impl RawImage {
             req.memory_type_bits,
             vk::MemoryPropertyFlags::DEVICE_LOCAL,
         )
-        .or_else(|| memory_type(ctx, req.memory_type_bits, vk::MemoryPropertyFlags::empty()))
-        else {
+        .or_else(|| memory_type(ctx, req.memory_type_bits, vk::MemoryPropertyFlags::empty())) else {
             // SAFETY: never bound nor used.
             unsafe { d.destroy_image(image, None) };
             return Err(RasterError::Settings(format!(
@@ -262,10 +261,6 @@ impl<'a> Recorder<'a> {
         Self { ctx, cmd }
     }
 
-    pub fn cmd(&self) -> vk::CommandBuffer {
-        self.cmd
-    }
-
     pub fn begin_rendering(&self, info: &vk::RenderingInfo<'_>) {
         // SAFETY: recording (module contract); attachments are live and in the layouts the
         // info names (the caller transitioned them).
@@ -301,11 +296,9 @@ impl<'a> Recorder<'a> {
     pub fn bind_pipeline(&self, pipeline: vk::Pipeline) {
         // SAFETY: recording; the pipeline is live.
         unsafe {
-            self.ctx.device().cmd_bind_pipeline(
-                self.cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                pipeline,
-            )
+            self.ctx
+                .device()
+                .cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, pipeline)
         };
     }
 

@@ -126,9 +126,7 @@ impl RasterRenderer {
         )?);
         // Environment uploads are small (pre-filtered maps) except equirect backgrounds, which
         // the uploader streams in chunks.
-        let up = parts
-            .uploader
-            .insert(StagingUploader::new(ctx, 4 << 20)?);
+        let up = parts.uploader.insert(StagingUploader::new(ctx, 4 << 20)?);
         parts.samplers = Some(environment::create_samplers(ctx)?);
         environment::brdf_lut_image(ctx, up)
     }
@@ -149,7 +147,8 @@ impl RasterRenderer {
 
     /// Render the same frame `frames` times (one submission and fence wait each, no readback
     /// in between), then read the last one back. Returns it with the median wall time per
-    /// frame in milliseconds (submission to fence signal; CPU-side preparation excluded).
+    /// frame in milliseconds (command recording, submission and fence wait; draw lists,
+    /// uniforms and environment pre-filtering are prepared once, before the loop).
     pub fn render_timed(
         &mut self,
         ctx: &Context,

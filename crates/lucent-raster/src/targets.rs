@@ -1,9 +1,7 @@
 //! Offscreen render targets: the colour pass (RGBA16F, optionally 4x multisampled and resolved,
 //! D32 depth) and the non-multisampled AOV pass (integer ids, normal, albedo, view depth).
 
-use lucent_vk::{
-    cmd_image_transitions, vk, Access, Context, Image, ImageDesc, ImageTransition,
-};
+use lucent_vk::{cmd_image_transitions, vk, Access, Context, Image, ImageDesc, ImageTransition};
 
 use crate::error::Result;
 use crate::raw::RawImage;
@@ -31,9 +29,7 @@ pub(crate) fn aov_clear_values() -> [vk::ClearValue; 6] {
         },
     };
     let zero = vk::ClearValue {
-        color: vk::ClearColorValue {
-            float32: [0.0; 4],
-        },
+        color: vk::ClearColorValue { float32: [0.0; 4] },
     };
     let inf = vk::ClearValue {
         color: vk::ClearColorValue {
@@ -62,7 +58,10 @@ const WRITE_DEPTH: Access = Access::new(
 );
 /// An execution dependency on everything before (previous frames' readback copies), no
 /// memory to make available: old contents are discarded.
-const AFTER_ALL: Access = Access::new(vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::NONE);
+const AFTER_ALL: Access = Access::new(
+    vk::PipelineStageFlags2::ALL_COMMANDS,
+    vk::AccessFlags2::NONE,
+);
 
 /// The images of one (width, height, samples) configuration.
 pub(crate) struct Targets {
@@ -112,7 +111,13 @@ impl Targets {
         raw: &mut Vec<RawImage>,
     ) -> Result<Self> {
         let sample_flags = vk::SampleCountFlags::from_raw(samples);
-        made.push(attachment(ctx, "raster colour", width, height, COLOR_FORMAT)?);
+        made.push(attachment(
+            ctx,
+            "raster colour",
+            width,
+            height,
+            COLOR_FORMAT,
+        )?);
         if samples > 1 {
             raw.push(RawImage::create(
                 ctx,
@@ -133,7 +138,13 @@ impl Targets {
             sample_flags,
         )?);
         for (i, f) in AOV_FORMATS.iter().enumerate() {
-            made.push(attachment(ctx, &format!("raster aov {i}"), width, height, *f)?);
+            made.push(attachment(
+                ctx,
+                &format!("raster aov {i}"),
+                width,
+                height,
+                *f,
+            )?);
         }
         made.push(Image::create(
             ctx,
