@@ -49,12 +49,13 @@ GltfMaterial loadMaterial(int materialID) {
     return scene.materials.materials[materialIndex(materialID)];
 }
 
-// KHR_texture_transform: uv' = T * R * S * uv, R as in the extension's reference GLSL.
+// KHR_texture_transform: uv' = T * R * S * uv, with R = [[c, s], [-s, c]] (rows): the
+// rotation sense that the Khronos TextureTransformTest model marks as correct.
 vec2 transformUv(GltfTextureInfo info, vec2 uv) {
     vec2 s = uv * info.scale;
     float c = cos(info.rotation);
     float n = sin(info.rotation);
-    return vec2(c * s.x - n * s.y, n * s.x + c * s.y) + info.offset;
+    return vec2(c * s.x + n * s.y, c * s.y - n * s.x) + info.offset;
 }
 
 // Rays have no screen-space derivatives: textures are read at their finest level.

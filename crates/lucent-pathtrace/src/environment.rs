@@ -72,13 +72,19 @@ pub fn equirect_cdf(width: u32, height: u32, texels: &[[f32; 4]]) -> Vec<f32> {
     }
     let mut marginal = Vec::with_capacity(h + 1);
     let mut conditional = Vec::with_capacity(h * (w + 1));
-    let row_sums: Vec<f64> = (0..h).map(|r| weights[r * w..(r + 1) * w].iter().sum()).collect();
+    let row_sums: Vec<f64> = (0..h)
+        .map(|r| weights[r * w..(r + 1) * w].iter().sum())
+        .collect();
     let grand: f64 = row_sums.iter().sum();
     let mut acc = 0.0;
     marginal.push(0.0);
     for (r, &row_sum) in row_sums.iter().enumerate() {
         acc += row_sum;
-        marginal.push(if r + 1 == h { 1.0 } else { (acc / grand) as f32 });
+        marginal.push(if r + 1 == h {
+            1.0
+        } else {
+            (acc / grand) as f32
+        });
         let mut racc = 0.0;
         conditional.push(0.0);
         for c in 0..w {
@@ -130,7 +136,12 @@ impl EnvResources {
                     )));
                 }
                 let cdf = equirect_cdf(*width, *height, texels);
-                (ENV_EQUIRECT, [0.0; 3], (*width, *height), (texels.clone(), cdf))
+                (
+                    ENV_EQUIRECT,
+                    [0.0; 3],
+                    (*width, *height),
+                    (texels.clone(), cdf),
+                )
             }
         };
         let image = Image::create(

@@ -20,10 +20,16 @@ fn extras_of(m: &json::Material) -> [f32; 4] {
     let transmission = ext
         .and_then(|e| e.transmission.as_ref())
         .map_or(0.0, |t| t.transmission_factor.0);
-    let ior = ext.and_then(|e| e.ior.as_ref()).map_or(DEFAULT_IOR, |i| i.ior.0);
+    let ior = ext
+        .and_then(|e| e.ior.as_ref())
+        .map_or(DEFAULT_IOR, |i| i.ior.0);
     // ior 0 is allowed by the spec (meaning "no refraction"); anything below 1 is treated as
     // 1, which makes F0 zero rather than negative nonsense.
-    let ior = if ior.is_finite() { ior.max(1.0) } else { DEFAULT_IOR };
+    let ior = if ior.is_finite() {
+        ior.max(1.0)
+    } else {
+        DEFAULT_IOR
+    };
     [transmission.clamp(0.0, 1.0), ior, 0.0, 0.0]
 }
 

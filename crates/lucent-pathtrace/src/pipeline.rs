@@ -112,7 +112,12 @@ impl TracePipeline {
         ctx: &Context,
         set_layout: &DescriptorSetLayout,
         layout: &PipelineLayout,
-    ) -> Result<(RtPipeline, ShaderBindingTable, DescriptorPool, vk::DescriptorSet)> {
+    ) -> Result<(
+        RtPipeline,
+        ShaderBindingTable,
+        DescriptorPool,
+        vk::DescriptorSet,
+    )> {
         let rgen = spirv_words(spirv!("pathtrace.rgen"))?;
         let rchit = spirv_words(spirv!("closest.rchit"))?;
         let rahit = spirv_words(spirv!("alpha.rahit"))?;

@@ -10,8 +10,8 @@ use lucent_render::view::{Frame, NO_HIT};
 use lucent_render::{GpuScene, TEXTURE_LAYOUT};
 use lucent_scene::Scene;
 use lucent_vk::{
-    cmd_memory_barrier, cmd_transition_image, vk, write_descriptor_set, Access, Buffer,
-    BufferDesc, Context, DescriptorWrite, Image, ImageDesc, MemLocation,
+    cmd_memory_barrier, cmd_transition_image, vk, write_descriptor_set, Access, Buffer, BufferDesc,
+    Context, DescriptorWrite, Image, ImageDesc, MemLocation,
 };
 
 use crate::environment::EnvResources;

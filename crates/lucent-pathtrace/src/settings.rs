@@ -75,7 +75,7 @@ impl PathTraceSettings {
             return bad("samples_per_batch must be at least 1".into());
         }
         if let Some(c) = self.firefly_clamp {
-            if !(c > 0.0) {
+            if c.is_nan() || c <= 0.0 {
                 return bad(format!("firefly clamp {c} must be positive"));
             }
         }
@@ -88,7 +88,9 @@ impl PathTraceSettings {
             let pixels = self.width as u64 * self.height as u64;
             (AUTO_BATCH_PATHS / pixels.max(1)).clamp(1, u32::MAX as u64) as u32
         };
-        self.samples_per_batch.unwrap_or_else(auto).clamp(1, self.spp)
+        self.samples_per_batch
+            .unwrap_or_else(auto)
+            .clamp(1, self.spp)
     }
 }
 

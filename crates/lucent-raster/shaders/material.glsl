@@ -34,7 +34,9 @@ vec2 transformedUv(GltfTextureInfo t) {
     float c = cos(t.rotation);
     float s = sin(t.rotation);
     mat3 translation = mat3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, t.offset.x, t.offset.y, 1.0);
-    mat3 rotation = mat3(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0);
+    // uv' = (c·u + s·v, −s·u + c·v): the sense the Khronos TextureTransformTest model marks
+    // as correct (the extension README's GLSL snippet has it transposed); the path tracer agrees.
+    mat3 rotation = mat3(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
     mat3 scale = mat3(t.scale.x, 0.0, 0.0, 0.0, t.scale.y, 0.0, 0.0, 0.0, 1.0);
     return (translation * rotation * scale * vec3(uv, 1.0)).xy;
 }

@@ -1,0 +1,156 @@
+//! Furnace tests: a sphere inside a uniform environment, no lights.
+//!
+//! Derivation of the expected value. A convex object sees nothing but the environment from
+//! any of its points: every ray leaving its surface escapes. So the radiance reflected toward
+//! the camera at a point whose normal makes cos θ = μ with the view is
+//!     L(μ) = ∫ f(v, l) cos θ_l L_env dω_l = L_env · E(μ),
+//! the BSDF's directional albedo E(μ), whatever the number of bounces: with 32 allowed
+//! bounces the answer is still one bounce, which also means Russian roulette (which only
+//! starts at bounce 3) cannot bias it — and with L_env = 1 the image *is* E(μ).
+//!
+//! For an ideal Lambertian white sphere E = 1 (the classic furnace: the object vanishes), and
+//! for albedo a, E = a. Lucent's material model is glTF's metallic-roughness BSDF, shared with
+//! the rasterizer: Lambert × (1 − F) plus single-scattering GGX, with F0 = 0.04 for a
+//! dielectric. It is not exactly energy conserving: single-scattering GGX loses energy at
+//! roughness 1 and the (1 − F) factor removes what the specular lobe does not return. So the
+//! test compares each pixel with E(μ) of *that* BSDF, integrated numerically on the CPU
+//! (`common::directional_albedo`) at the pixel's AOV normal (each interior pixel within 8 %
+//! at 64 spp, the mean within 1 %), and separately checks how close
+//! to the ideal 1 (or a) the image is: within 4 % on average for the white sphere.
+
+mod common;
+
+use glam::{Mat4, Vec3};
+use lucent_pathtrace::PathTraceSettings;
+use lucent_render::view::{Camera, Environment, Projection, NO_HIT};
+use lucent_scene::builder::ModelBuilder;
+use lucent_scene::flatten::Trs;
+use lucent_scene::Scene;
+
+const SIZE: u32 = 32;
+const SPP: u32 = 64;
+
+fn sphere_scene(albedo: f32) -> Scene {
+    let mut b = ModelBuilder::new();
+    let mat = b.add_material("Diffuse", [albedo, albedo, albedo, 1.0], 0.0, 1.0);
+    let geo = b.add_mesh_geometry(&common::uv_sphere(1.0, 48, 96));
+    let mesh = b.add_mesh("Sphere", &[(geo, Some(mat))]);
+    let node = b.add_node("Sphere", Some(mesh), Trs::default());
+    b.add_scene("Furnace", &[node]);
+    Scene::new(b.build()).unwrap()
+}
+
+fn ortho_camera() -> Camera {
+    Camera {
+        world_from_camera: Mat4::from_translation(Vec3::new(0.0, 0.0, 5.0)),
+        projection: Projection::Orthographic {
+            xmag: 1.1,
+            ymag: 1.1,
+            znear: 0.1,
+            zfar: 10.0,
+        },
+    }
+}
+
+struct Outcome {
+    mean: f32,
+    mean_expected: f32,
+    worst: f32,
+}
+
+fn furnace(albedo: f32) -> Outcome {
+    let ctx = common::context();
+    let mut rig = common::Rig::new(&ctx, sphere_scene(albedo));
+    let settings = PathTraceSettings {
+        width: SIZE,
+        height: SIZE,
+        camera: ortho_camera(),
+        environment: Environment::Uniform([1.0, 1.0, 1.0]),
+        spp: SPP,
+        max_bounces: 32,
+        firefly_clamp: None,
+        seed: 7,
+        samples_per_batch: None,
+    };
+    let frame = rig.render(&ctx, &settings);
+    common::dump(&frame, &format!("furnace-{albedo}"));
+
+    // E(μ) tabulated at 65 values of μ, interpolated linearly.
+    let table: Vec<f32> = (0..=64)
+        .map(|i| common::directional_albedo(albedo, 0.0, 1.0, (i as f32 / 64.0).max(1e-3)))
+        .collect();
+    let expected = |mu: f32| {
+        let x = mu.clamp(0.0, 1.0) * 64.0;
+        let i = (x as usize).min(63);
+        let t = x - i as f32;
+        table[i] * (1.0 - t) + table[i + 1] * t
+    };
+    let (mut sum, mut sum_expected, mut n, mut worst) = (0.0, 0.0, 0, 0f32);
+    for (i, c) in frame.color.iter().enumerate() {
+        if frame.id[i] == NO_HIT {
+            // Background: the environment itself.
+            if c[3] == 0.0 {
+                assert!(
+                    c[..3].iter().all(|v| (v - 1.0).abs() < 1e-6),
+                    "background pixel {i}: {c:?}"
+                );
+            }
+            continue;
+        }
+        // Skip the silhouette: pixels partly covered, or seen at grazing angles where the
+        // footprint spans very different μ.
+        let mu = frame.normal[i][2];
+        if c[3] < 1.0 || mu < 0.35 {
+            continue;
+        }
+        let want = expected(mu);
+        for (k, v) in c[..3].iter().enumerate() {
+            let rel = (v - want).abs() / want;
+            worst = worst.max(rel);
+            assert!(
+                rel < 0.08,
+                "albedo {albedo}: pixel {i} (μ {mu:.3}) channel {k}: {v} vs E(μ) {want}"
+            );
+        }
+        sum += c[0];
+        sum_expected += want;
+        n += 1;
+    }
+    assert!(n > 300, "{n} interior pixels");
+    let out = Outcome {
+        mean: sum / n as f32,
+        mean_expected: sum_expected / n as f32,
+        worst,
+    };
+    eprintln!(
+        "albedo {albedo}: {n} px, mean {:.4}, mean E(μ) {:.4}, worst pixel {:.2} %",
+        out.mean,
+        out.mean_expected,
+        out.worst * 100.0
+    );
+    assert!(
+        (out.mean - out.mean_expected).abs() / out.mean_expected < 0.01,
+        "mean {} vs {}",
+        out.mean,
+        out.mean_expected
+    );
+    common::assert_clean_so_far(&ctx);
+    rig.destroy(&ctx);
+    common::finish(ctx);
+    out
+}
+
+#[test]
+fn white_sphere_in_a_white_furnace() {
+    let o = furnace(1.0);
+    // The ideal answer is 1; the shared material model keeps 96-100 % of it here.
+    assert!((o.mean - 1.0).abs() < 0.04, "white furnace mean {}", o.mean);
+}
+
+#[test]
+fn grey_sphere_reflects_its_albedo() {
+    let o = furnace(0.5);
+    // Ideal Lambert would give exactly 0.5; the specular layer (F0 = 0.04, not scaled by the
+    // albedo) adds a few percent.
+    assert!((o.mean - 0.5).abs() < 0.05, "grey furnace mean {}", o.mean);
+}
