@@ -69,6 +69,10 @@ layout(push_constant) uniform Push {
 } pc;
 
 // What a path ray brings back from its closest hit (location 0).
+// The alpha-test key of the AOV ray: BLEND surfaces count where alpha >= 0.5 (as in the
+// rasterizer's AOV pass) instead of stochastically.
+const uint BLEND_AOV_KEY = 0xFFFFFFFFu;
+
 struct PathPayload {
     uint seed;         // in: key of the stochastic alpha test of BLEND materials
     float t;           // out: hit distance, < 0 on a miss

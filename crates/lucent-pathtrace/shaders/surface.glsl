@@ -86,6 +86,9 @@ bool alphaAccepts(GltfMaterial m, float alpha, uint key) {
     if (m.alphaMode == 1) {
         return alpha >= m.alphaCutoff;
     }
+    if (m.alphaMode == 2 && key == BLEND_AOV_KEY) {
+        return alpha >= 0.5;
+    }
     if (m.alphaMode == 2) {
         uint h = pcg(key ^ pcg(uint(gl_InstanceID) * 9781u + uint(gl_PrimitiveID) * 6271u));
         return float(h >> 8) * (1.0 / 16777216.0) < alpha;

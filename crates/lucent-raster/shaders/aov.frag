@@ -1,6 +1,7 @@
 #version 460
 // AOV pass (not multisampled): ids, world normal, albedo and view depth of the nearest surface.
 // MASK surfaces discard below their cutoff; BLEND surfaces are recorded where alpha >= 0.5.
+#define LUCENT_BASE_LOD
 #include "material.glsl"
 
 layout(location = 0) out uint outId;

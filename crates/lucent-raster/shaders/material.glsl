@@ -28,7 +28,7 @@ struct Surface {
     float alphaCutoff;
 };
 
-// KHR_texture_transform: uv' = T * R * S * uv, with the extension's rotation convention.
+// KHR_texture_transform: uv' = T * R * S * uv.
 vec2 transformedUv(GltfTextureInfo t) {
     vec2 uv = t.texCoord == 1 ? vUv.zw : vUv.xy;
     float c = cos(t.rotation);
@@ -45,7 +45,13 @@ vec4 sampleSlot(GltfTextureInfo t) {
     if (t.index < 0) {
         return vec4(1.0);
     }
+#ifdef LUCENT_BASE_LOD
+    // The AOV pass reads the finest level, as the path tracer's rays do, so alpha cut-outs
+    // (and with them the id AOV) agree between the two renderers.
+    return textureLod(textures[nonuniformEXT(t.index)], transformedUv(t), 0.0);
+#else
     return texture(textures[nonuniformEXT(t.index)], transformedUv(t));
+#endif
 }
 
 Surface evalSurface(bool frontFacing) {

@@ -20,10 +20,10 @@ mod gpu_scene;
 pub mod gpu_types;
 pub mod lights;
 pub mod materials;
+pub mod output;
 mod sync;
 pub mod textures;
 mod validate;
-pub mod output;
 pub mod vertex;
 pub mod view;
 

@@ -26,7 +26,9 @@ impl std::str::FromStr for ToneMapper {
             "neutral" | "pbr-neutral" | "khronos" => Ok(ToneMapper::PbrNeutral),
             "agx" => Ok(ToneMapper::Agx),
             "aces" | "aces-fit" => Ok(ToneMapper::AcesFit),
-            other => Err(format!("unknown tone mapper {other:?} (neutral, agx, aces)")),
+            other => Err(format!(
+                "unknown tone mapper {other:?} (neutral, agx, aces)"
+            )),
         }
     }
 }
@@ -58,7 +60,11 @@ impl std::str::FromStr for Aov {
             "normal" => Aov::Normal,
             "albedo" => Aov::Albedo,
             "depth" => Aov::Depth,
-            other => return Err(format!("unknown AOV {other:?} (id, material, primitive, normal, albedo, depth)")),
+            other => {
+                return Err(format!(
+                    "unknown AOV {other:?} (id, material, primitive, normal, albedo, depth)"
+                ))
+            }
         })
     }
 }
@@ -104,19 +110,39 @@ fn aces_fit(c: Vec3) -> Vec3 {
 fn agx(c: Vec3) -> Vec3 {
     // Inset matrix, log2 encoding over [-12.47, 4.03] EV, the sigmoid's polynomial fit, outset.
     let inset = Mat3::from_cols_array(&[
-        0.842_479_06, 0.042_328_24, 0.042_375_654, 0.078_433_6, 0.878_468_6, 0.078_433_6, 0.079_223_745, 0.079_166_13, 0.879_143,
+        0.842_479_06,
+        0.042_328_24,
+        0.042_375_654,
+        0.078_433_6,
+        0.878_468_6,
+        0.078_433_6,
+        0.079_223_745,
+        0.079_166_13,
+        0.879_143,
     ]);
     let outset = Mat3::from_cols_array(&[
-        1.196_879, -0.052_896_85, -0.052_971_635, -0.098_020_88, 1.151_903_1, -0.098_043_45, -0.099_029_74, -0.098_961_18, 1.151_073_7,
+        1.196_879,
+        -0.052_896_85,
+        -0.052_971_635,
+        -0.098_020_88,
+        1.151_903_1,
+        -0.098_043_45,
+        -0.099_029_74,
+        -0.098_961_18,
+        1.151_073_7,
     ]);
     const MIN_EV: f32 = -12.473_93;
     const MAX_EV: f32 = 4.026_069;
     let v = inset * c.max(Vec3::splat(1e-10));
-    let v = (Vec3::new(v.x.log2(), v.y.log2(), v.z.log2()).clamp(Vec3::splat(MIN_EV), Vec3::splat(MAX_EV)) - MIN_EV) / (MAX_EV - MIN_EV);
+    let v = (Vec3::new(v.x.log2(), v.y.log2(), v.z.log2())
+        .clamp(Vec3::splat(MIN_EV), Vec3::splat(MAX_EV))
+        - MIN_EV)
+        / (MAX_EV - MIN_EV);
     let curve = |x: f32| {
         let x2 = x * x;
         let x4 = x2 * x2;
-        15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x - 0.00232
+        15.5 * x4 * x2 - 40.14 * x4 * x + 31.96 * x4 - 6.868 * x2 * x + 0.4298 * x2 + 0.1191 * x
+            - 0.00232
     };
     let v = outset * Vec3::new(curve(v.x), curve(v.y), curve(v.z));
     v.max(Vec3::ZERO).powf(2.2)
@@ -136,7 +162,11 @@ pub fn tone_map(c: Vec3, mapper: ToneMapper, exposure_ev: f32) -> Vec3 {
 /// The sRGB transfer function, to an 8-bit value.
 pub fn srgb8(linear: f32) -> u8 {
     let l = linear.clamp(0.0, 1.0);
-    let v = if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
+    let v = if l <= 0.003_130_8 {
+        l * 12.92
+    } else {
+        1.055 * l.powf(1.0 / 2.4) - 0.055
+    };
     (v * 255.0 + 0.5) as u8
 }
 
@@ -161,11 +191,19 @@ pub fn id_colour(id: u32) -> [u8; 4] {
     h ^= h >> 15;
     h = h.wrapping_mul(0x2C1B_3C6D);
     h ^= h >> 12;
-    [(h & 0xFF) as u8 | 0x30, ((h >> 8) & 0xFF) as u8 | 0x30, ((h >> 16) & 0xFF) as u8 | 0x30, 255]
+    [
+        (h & 0xFF) as u8 | 0x30,
+        ((h >> 8) & 0xFF) as u8 | 0x30,
+        ((h >> 16) & 0xFF) as u8 | 0x30,
+        255,
+    ]
 }
 
 fn write_err(path: &Path, e: impl std::fmt::Display) -> OutputError {
-    OutputError::Write { path: path.display().to_string(), message: e.to_string() }
+    OutputError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
 }
 
 fn extension(path: &Path) -> Result<String, OutputError> {
@@ -176,8 +214,15 @@ fn extension(path: &Path) -> Result<String, OutputError> {
 }
 
 fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<(), OutputError> {
-    image::save_buffer_with_format(path, rgba, width, height, image::ExtendedColorType::Rgba8, image::ImageFormat::Png)
-        .map_err(|e| write_err(path, e))
+    image::save_buffer_with_format(
+        path,
+        rgba,
+        width,
+        height,
+        image::ExtendedColorType::Rgba8,
+        image::ImageFormat::Png,
+    )
+    .map_err(|e| write_err(path, e))
 }
 
 fn write_exr(path: &Path, width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<(), OutputError> {
@@ -187,17 +232,39 @@ fn write_exr(path: &Path, width: u32, height: u32, rgba: &[[f32; 4]]) -> Result<
         let p = rgba[pos.y() * w + pos.x()];
         (p[0], p[1], p[2], p[3])
     };
-    let layer = Layer::new((w, height as usize), LayerAttributes::named("rgba"), Encoding::SMALL_LOSSLESS, SpecificChannels::rgba(pixels));
-    Image::from_layer(layer).write().to_file(path).map_err(|e| write_err(path, e))
+    let layer = Layer::new(
+        (w, height as usize),
+        LayerAttributes::named("rgba"),
+        Encoding::SMALL_LOSSLESS,
+        SpecificChannels::rgba(pixels),
+    );
+    Image::from_layer(layer)
+        .write()
+        .to_file(path)
+        .map_err(|e| write_err(path, e))
 }
 
 /// Writes the beauty image: `.png` tone-mapped 8-bit sRGB, `.exr` linear float.
-pub fn write_color(frame: &Frame, path: &Path, mapper: ToneMapper, exposure_ev: f32) -> Result<(), OutputError> {
+pub fn write_color(
+    frame: &Frame,
+    path: &Path,
+    mapper: ToneMapper,
+    exposure_ev: f32,
+) -> Result<(), OutputError> {
     match extension(path)?.as_str() {
-        "png" => write_png(path, frame.width, frame.height, &to_rgba8(frame, mapper, exposure_ev)),
+        "png" => write_png(
+            path,
+            frame.width,
+            frame.height,
+            &to_rgba8(frame, mapper, exposure_ev),
+        ),
         _ => {
             let scale = exposure_ev.exp2();
-            let px: Vec<[f32; 4]> = frame.color.iter().map(|c| [c[0] * scale, c[1] * scale, c[2] * scale, c[3]]).collect();
+            let px: Vec<[f32; 4]> = frame
+                .color
+                .iter()
+                .map(|c| [c[0] * scale, c[1] * scale, c[2] * scale, c[3]])
+                .collect();
             write_exr(path, frame.width, frame.height, &px)
         }
     }
@@ -218,29 +285,65 @@ pub fn write_aov(frame: &Frame, aov: Aov, path: &Path) -> Result<(), OutputError
             let rgba: Vec<u8> = ids.iter().flat_map(|&i| id_colour(i)).collect();
             write_png(path, frame.width, frame.height, &rgba)
         } else {
-            let px: Vec<[f32; 4]> = ids.iter().map(|&i| if i == NO_HIT { [-1.0, -1.0, -1.0, 0.0] } else { [i as f32; 4] }).collect();
+            let px: Vec<[f32; 4]> = ids
+                .iter()
+                .map(|&i| {
+                    if i == NO_HIT {
+                        [-1.0, -1.0, -1.0, 0.0]
+                    } else {
+                        [i as f32; 4]
+                    }
+                })
+                .collect();
             write_exr(path, frame.width, frame.height, &px)
         };
     }
     let float: Vec<[f32; 4]> = match aov {
-        Aov::Normal => frame.normal.iter().map(|n| [n[0], n[1], n[2], 1.0]).collect(),
-        Aov::Albedo => frame.albedo.iter().map(|a| [a[0], a[1], a[2], 1.0]).collect(),
+        Aov::Normal => frame
+            .normal
+            .iter()
+            .map(|n| [n[0], n[1], n[2], 1.0])
+            .collect(),
+        Aov::Albedo => frame
+            .albedo
+            .iter()
+            .map(|a| [a[0], a[1], a[2], 1.0])
+            .collect(),
         _ => frame.depth.iter().map(|&d| [d, d, d, 1.0]).collect(),
     };
     if ext == "exr" {
         return write_exr(path, frame.width, frame.height, &float);
     }
     let rgba: Vec<u8> = match aov {
-        Aov::Normal => float.iter().flat_map(|n| [0, 1, 2].map(|k| ((n[k] * 0.5 + 0.5) * 255.0 + 0.5) as u8).into_iter().chain([255])).collect(),
-        Aov::Albedo => float.iter().flat_map(|a| [srgb8(a[0]), srgb8(a[1]), srgb8(a[2]), 255]).collect(),
+        Aov::Normal => float
+            .iter()
+            .flat_map(|n| {
+                [0, 1, 2]
+                    .map(|k| ((n[k] * 0.5 + 0.5) * 255.0 + 0.5) as u8)
+                    .into_iter()
+                    .chain([255])
+            })
+            .collect(),
+        Aov::Albedo => float
+            .iter()
+            .flat_map(|a| [srgb8(a[0]), srgb8(a[1]), srgb8(a[2]), 255])
+            .collect(),
         _ => {
             let finite = frame.depth.iter().copied().filter(|d| d.is_finite());
-            let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), d| (a.min(d), b.max(d)));
+            let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), d| {
+                (a.min(d), b.max(d))
+            });
             frame
                 .depth
                 .iter()
                 .flat_map(|&d| {
-                    let v = if d.is_finite() && hi > lo { 255 - ((d - lo) / (hi - lo) * 235.0) as u8 } else if d.is_finite() { 255 } else { 0 };
+                    let v = if d.is_finite() && hi > lo {
+                        255 - ((d - lo) / (hi - lo) * 235.0) as u8
+                    } else if d.is_finite() {
+                        255
+                    } else {
+                        0
+                    };
                     [v, v, v, 255]
                 })
                 .collect()
@@ -258,13 +361,19 @@ mod tests {
         for m in [ToneMapper::PbrNeutral, ToneMapper::Agx, ToneMapper::AcesFit] {
             assert!(tone_map(Vec3::ZERO, m, 0.0).max_element() < 0.01, "{m:?}");
             let bright = tone_map(Vec3::splat(100.0), m, 0.0);
-            assert!(bright.min_element() > 0.9 && bright.max_element() <= 1.0, "{m:?}: {bright}");
+            assert!(
+                bright.min_element() > 0.9 && bright.max_element() <= 1.0,
+                "{m:?}: {bright}"
+            );
             let mid = tone_map(Vec3::splat(0.18), m, 0.0);
             assert!(mid.x > 0.05 && mid.x < 0.5, "{m:?}: {mid}");
         }
         // PBR Neutral leaves low values nearly unchanged (its purpose).
         let c = tone_map(Vec3::new(0.5, 0.3, 0.2), ToneMapper::PbrNeutral, 0.0);
-        assert!((c - Vec3::new(0.46, 0.26, 0.16)).abs().max_element() < 0.01, "{c}");
+        assert!(
+            (c - Vec3::new(0.46, 0.26, 0.16)).abs().max_element() < 0.01,
+            "{c}"
+        );
         assert_eq!(srgb8(1.0), 255);
         assert_eq!(srgb8(0.0), 0);
         assert_eq!(srgb8(0.2159), 128, "mid grey in sRGB");
@@ -293,10 +402,16 @@ mod tests {
         let exr = exr::prelude::read_first_rgba_layer_from_file(
             dir.join("c.exr"),
             |size, _| vec![[0f32; 4]; size.width() * size.height()],
-            |px: &mut Vec<[f32; 4]>, pos, (r, g, b, a): (f32, f32, f32, f32)| px[pos.y() * 2 + pos.x()] = [r, g, b, a],
+            |px: &mut Vec<[f32; 4]>, pos, (r, g, b, a): (f32, f32, f32, f32)| {
+                px[pos.y() * 2 + pos.x()] = [r, g, b, a]
+            },
         )
         .unwrap();
-        assert_eq!(exr.layer_data.channel_data.pixels[1], [0.0, 4.0, 0.0, 1.0], "linear, exposure +1 EV");
+        assert_eq!(
+            exr.layer_data.channel_data.pixels[1],
+            [0.0, 4.0, 0.0, 1.0],
+            "linear, exposure +1 EV"
+        );
         assert!(std::fs::metadata(dir.join("c.exr")).unwrap().len() > 0);
         write_aov(&frame, Aov::Id, &dir.join("id.png")).unwrap();
         let id = image::open(dir.join("id.png")).unwrap().to_rgba8();

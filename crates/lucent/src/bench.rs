@@ -36,11 +36,18 @@ fn gpu(args: &GpuBenchArgs) -> Result<()> {
         match lucent_render::bench_gpu(&ctx, n) {
             Ok(report) if args.json => println!("{}", serde_json::to_string(&report)?),
             Ok(r) => {
-                println!("{} — {} render nodes ({} requested), {} BLAS, {} triangles", r.device, r.render_nodes, r.requested_instances, r.blas_count, r.blas_triangles);
+                println!(
+                    "{} — {} render nodes ({} requested), {} BLAS, {} triangles",
+                    r.device, r.render_nodes, r.requested_instances, r.blas_count, r.blas_triangles
+                );
                 println!("  BLAS build {:.2} ms ({:.2} Mtri/s)   TLAS build {:.3} ms   TLAS update {:.3} ms", r.blas_build_ms, r.blas_triangles_per_s / 1e6, r.tlas_build_ms, r.tlas_update_ms);
                 println!(
                     "  full upload {} bytes in {:.3} ms   surgical ({} edits) {} bytes in {:.3} ms",
-                    r.full_upload.bytes, r.full_upload.ms, r.surgical_edits, r.surgical_upload.bytes, r.surgical_upload.ms
+                    r.full_upload.bytes,
+                    r.full_upload.ms,
+                    r.surgical_edits,
+                    r.surgical_upload.bytes,
+                    r.surgical_upload.ms
                 );
             }
             Err(e) => {
@@ -49,7 +56,8 @@ fn gpu(args: &GpuBenchArgs) -> Result<()> {
             }
         }
     }
-    crate::gpu::check_validation(&ctx).or_else(|e| if args.gpu.validate { Err(e) } else { Ok(()) })?;
+    crate::gpu::check_validation(&ctx)
+        .or_else(|e| if args.gpu.validate { Err(e) } else { Ok(()) })?;
     if failed == args.instances.len() {
         bail!("every size failed");
     }

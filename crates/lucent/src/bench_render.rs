@@ -40,18 +40,36 @@ pub struct RenderBenchArgs {
 }
 
 fn scenes(args: &RenderBenchArgs) -> Vec<(String, Result<Scene>)> {
-    let mut out: Vec<(String, Result<Scene>)> = vec![("demo".into(), Scene::new(lucent_scene::demo::demo_model()).map_err(Into::into))];
+    let mut out: Vec<(String, Result<Scene>)> = vec![(
+        "demo".into(),
+        Scene::new(lucent_scene::demo::demo_model()).map_err(Into::into),
+    )];
     for (name, rel) in [
-        ("DamagedHelmet", "DamagedHelmet/glTF-Binary/DamagedHelmet.glb"),
-        ("2CylinderEngine", "2CylinderEngine/glTF-Binary/2CylinderEngine.glb"),
-        ("SimpleInstancing", "SimpleInstancing/glTF-Binary/SimpleInstancing.glb"),
+        (
+            "DamagedHelmet",
+            "DamagedHelmet/glTF-Binary/DamagedHelmet.glb",
+        ),
+        (
+            "2CylinderEngine",
+            "2CylinderEngine/glTF-Binary/2CylinderEngine.glb",
+        ),
+        (
+            "SimpleInstancing",
+            "SimpleInstancing/glTF-Binary/SimpleInstancing.glb",
+        ),
     ] {
         let path = args.corpus.join(rel);
-        out.push((name.into(), Scene::load(&path, &Default::default()).with_context(|| path.display().to_string())));
+        out.push((
+            name.into(),
+            Scene::load(&path, &Default::default()).with_context(|| path.display().to_string()),
+        ));
     }
     let nodes = (args.synthetic_instances as f64 / 1.28) as usize;
     let model = synthetic_scene(&SyntheticParams::with_nodes(nodes.max(1)));
-    out.push((format!("synthetic-{}", args.synthetic_instances), Scene::new(model).map_err(Into::into)));
+    out.push((
+        format!("synthetic-{}", args.synthetic_instances),
+        Scene::new(model).map_err(Into::into),
+    ));
     out
 }
 
@@ -67,10 +85,19 @@ pub fn run(args: &RenderBenchArgs) -> Result<()> {
                 continue;
             }
         };
-        let camera = Camera::from_scene(&scene, 0).unwrap_or_else(|| Camera::framing(&scene, width as f32 / height as f32));
-        let mut gpu = GpuScene::new(&ctx, &mut scene)?;
-        let settings = lucent_raster::RasterSettings { width, height, camera, environment: Environment::Sky, msaa_samples: 4 };
-        let raster_ms = raster.render_timed(&ctx, &gpu, &scene, &settings, args.frames).map(|(_, ms)| ms);
+        let camera = Camera::from_scene(&scene, 0)
+            .unwrap_or_else(|| Camera::framing(&scene, width as f32 / height as f32));
+        let gpu = GpuScene::new(&ctx, &mut scene)?;
+        let settings = lucent_raster::RasterSettings {
+            width,
+            height,
+            camera,
+            environment: Environment::Sky,
+            msaa_samples: 4,
+        };
+        let raster_ms = raster
+            .render_timed(&ctx, &gpu, &scene, &settings, args.frames)
+            .map(|(_, ms)| ms);
         let mut pt_rate = None;
         if !args.raster_only && ctx.ray_tracing() {
             let mut pt = lucent_pathtrace::PathTracer::new(&ctx, &gpu)?;
@@ -83,23 +110,32 @@ pub fn run(args: &RenderBenchArgs) -> Result<()> {
                 max_bounces: 4,
                 firefly_clamp: None,
                 seed: 1,
+                ..Default::default()
             };
             // One sample first so pipeline creation stays out of the timing.
-            let warm = lucent_pathtrace::PathTraceSettings { spp: 1, ..pt_settings.clone() };
+            let warm = lucent_pathtrace::PathTraceSettings {
+                spp: 1,
+                ..pt_settings.clone()
+            };
             pt.render(&ctx, &gpu, &scene, &warm, &mut |_, _| {})?;
             let t = Instant::now();
             pt.render(&ctx, &gpu, &scene, &pt_settings, &mut |_, _| {})?;
-            pt_rate = Some(width as f64 * height as f64 * args.spp as f64 / t.elapsed().as_secs_f64());
+            pt_rate =
+                Some(width as f64 * height as f64 * args.spp as f64 / t.elapsed().as_secs_f64());
             pt.destroy(&ctx);
         }
         let render_nodes = scene.render_nodes().len();
         gpu.destroy(&ctx);
         let raster_ms = raster_ms?;
         if args.json {
-            println!("{}", json!({"scene": name, "device": ctx.info().name, "width": width, "height": height, "render_nodes": render_nodes,
-                "raster_ms_per_frame": raster_ms, "pathtrace_samples_per_s": pt_rate, "pathtrace_spp": args.spp, "max_bounces": 4}));
+            println!(
+                "{}",
+                json!({"scene": name, "device": ctx.info().name, "width": width, "height": height, "render_nodes": render_nodes,
+                "raster_ms_per_frame": raster_ms, "pathtrace_samples_per_s": pt_rate, "pathtrace_spp": args.spp, "max_bounces": 4})
+            );
         } else {
-            let pt = pt_rate.map_or_else(|| "—".to_owned(), |r| format!("{:.2} Msamples/s", r / 1e6));
+            let pt =
+                pt_rate.map_or_else(|| "—".to_owned(), |r| format!("{:.2} Msamples/s", r / 1e6));
             println!("{name:<20} {render_nodes:>8} render nodes   raster {raster_ms:>9.2} ms/frame   path tracing {pt}");
         }
     }

@@ -12,7 +12,9 @@ pub struct DevicesArgs {
 pub fn run(args: &DevicesArgs) -> Result<()> {
     let devices = lucent_vk::list_devices().context("cannot list Vulkan devices")?;
     if devices.is_empty() {
-        anyhow::bail!("no Vulkan device found (install a driver, or run scripts/setup.sh for lavapipe)");
+        anyhow::bail!(
+            "no Vulkan device found (install a driver, or run scripts/setup.sh for lavapipe)"
+        );
     }
     if args.json {
         let list: Vec<serde_json::Value> = devices

@@ -26,7 +26,11 @@ impl GpuArgs {
     }
 
     pub fn context(&self) -> Result<Context> {
-        let config = ContextConfig { validation: self.validate, device: self.selector(), ..Default::default() };
+        let config = ContextConfig {
+            validation: self.validate,
+            device: self.selector(),
+            ..Default::default()
+        };
         let ctx = Context::new(&config).context("cannot start Vulkan")?;
         if let Some(why) = ctx.ray_tracing_unavailable_reason() {
             tracing::info!("ray tracing is off on {}: {why}", ctx.info().name);
@@ -37,9 +41,18 @@ impl GpuArgs {
 
 /// Fails when the validation layer reported warnings or errors (with `--validate`).
 pub fn check_validation(ctx: &Context) -> Result<()> {
-    let problems: Vec<String> = ctx.validation_messages().into_iter().filter(|m| m.is_problem()).map(|m| format!("{} {}", m.id_name, m.text)).collect();
+    let problems: Vec<String> = ctx
+        .validation_messages()
+        .into_iter()
+        .filter(|m| m.is_problem())
+        .map(|m| format!("{} {}", m.id_name, m.text))
+        .collect();
     if !problems.is_empty() {
-        anyhow::bail!("the validation layer reported {} problem(s); first: {}", problems.len(), problems[0]);
+        anyhow::bail!(
+            "the validation layer reported {} problem(s); first: {}",
+            problems.len(),
+            problems[0]
+        );
     }
     Ok(())
 }

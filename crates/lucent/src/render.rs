@@ -77,7 +77,9 @@ pub struct RenderArgs {
 }
 
 pub fn parse_size_arg(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or("expected WIDTHxHEIGHT, e.g. 640x400")?;
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or("expected WIDTHxHEIGHT, e.g. 640x400")?;
     let w: u32 = w.trim().parse().map_err(|_| format!("bad width {w:?}"))?;
     let h: u32 = h.trim().parse().map_err(|_| format!("bad height {h:?}"))?;
     if w == 0 || h == 0 || w > 16384 || h > 16384 {
@@ -87,7 +89,14 @@ pub fn parse_size_arg(s: &str) -> Result<(u32, u32), String> {
 }
 
 fn parse_look_at(s: &str) -> Result<(Vec3, Vec3), String> {
-    let v: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>().map_err(|_| format!("bad number {p:?}"))).collect::<Result<_, _>>()?;
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| {
+            p.trim()
+                .parse::<f32>()
+                .map_err(|_| format!("bad number {p:?}"))
+        })
+        .collect::<Result<_, _>>()?;
     if v.len() != 6 {
         return Err("expected six numbers: eye x,y,z then target x,y,z".into());
     }
@@ -95,9 +104,20 @@ fn parse_look_at(s: &str) -> Result<(Vec3, Vec3), String> {
 }
 
 /// The camera the options ask for.
-pub fn choose_camera(scene: &Scene, index: Option<usize>, look_at: Option<(Vec3, Vec3)>, fov: Option<f32>, aspect: f32) -> Result<Camera> {
+pub fn choose_camera(
+    scene: &Scene,
+    index: Option<usize>,
+    look_at: Option<(Vec3, Vec3)>,
+    fov: Option<f32>,
+    aspect: f32,
+) -> Result<Camera> {
     let mut camera = match index {
-        Some(i) => Camera::from_scene(scene, i).with_context(|| format!("the scene has no camera {i} (it has {})", scene.cameras().len()))?,
+        Some(i) => Camera::from_scene(scene, i).with_context(|| {
+            format!(
+                "the scene has no camera {i} (it has {})",
+                scene.cameras().len()
+            )
+        })?,
         None => Camera::from_scene(scene, 0).unwrap_or_else(|| Camera::framing(scene, aspect)),
     };
     if let Some((eye, target)) = look_at {
@@ -107,13 +127,23 @@ pub fn choose_camera(scene: &Scene, index: Option<usize>, look_at: Option<(Vec3,
             Projection::Orthographic { znear, zfar, .. } => (znear, Some(zfar)),
         };
         let distance = (target - eye).length().max(1e-3);
-        camera = Camera::look_at(eye, target, 45f32.to_radians(), (distance * 1e-3).min(znear), zfar.map(|f| f.max(distance * 4.0)));
+        camera = Camera::look_at(
+            eye,
+            target,
+            45f32.to_radians(),
+            (distance * 1e-3).min(znear),
+            zfar.map(|f| f.max(distance * 4.0)),
+        );
     }
     if let (Some(deg), Projection::Perspective { znear, zfar, .. }) = (fov, camera.projection) {
         if !(1.0..179.0).contains(&deg) {
             bail!("--fov must be between 1 and 179 degrees");
         }
-        camera.projection = Projection::Perspective { yfov: deg.to_radians(), znear, zfar };
+        camera.projection = Projection::Perspective {
+            yfov: deg.to_radians(),
+            znear,
+            zfar,
+        };
     }
     Ok(camera)
 }
@@ -129,54 +159,90 @@ pub fn environment(spec: &str) -> Result<Environment> {
 }
 
 fn load_equirect(path: &Path) -> Result<Environment> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
     let (width, height, texels) = match ext.as_str() {
         "hdr" => {
-            let img = image::open(path).context("cannot read the .hdr image")?.to_rgba32f();
-            (img.width(), img.height(), img.pixels().map(|p| p.0).collect())
+            let img = image::open(path)
+                .context("cannot read the .hdr image")?
+                .to_rgba32f();
+            (
+                img.width(),
+                img.height(),
+                img.pixels().map(|p| p.0).collect(),
+            )
         }
         "exr" => {
             let img = exr::prelude::read_first_rgba_layer_from_file(
                 path,
                 |size, _| (size.width(), vec![[0f32; 4]; size.width() * size.height()]),
-                |(w, px): &mut (usize, Vec<[f32; 4]>), pos, (r, g, b, a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = [r, g, b, a],
+                |(w, px): &mut (usize, Vec<[f32; 4]>), pos, (r, g, b, a): (f32, f32, f32, f32)| {
+                    px[pos.y() * *w + pos.x()] = [r, g, b, a]
+                },
             )
             .context("cannot read the .exr image")?;
             let size = img.layer_data.size;
-            (size.width() as u32, size.height() as u32, img.layer_data.channel_data.pixels.1)
+            (
+                size.width() as u32,
+                size.height() as u32,
+                img.layer_data.channel_data.pixels.1,
+            )
         }
         _ => bail!("not an environment: use sky, black, white, or an .hdr/.exr file"),
     };
-    Ok(Environment::Equirect { width, height, texels })
+    Ok(Environment::Equirect {
+        width,
+        height,
+        texels,
+    })
 }
 
 fn apply_edits(scene: &mut Scene, path: &Path) -> Result<()> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let edits: Vec<ScriptEdit> = serde_json::from_str(&text).with_context(|| format!("{}: not a valid edit script", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let edits: Vec<ScriptEdit> = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a valid edit script", path.display()))?;
     for (i, e) in edits.iter().enumerate() {
-        scene.apply_script(e).with_context(|| format!("{} edit {}", path.display(), i + 1))?;
+        scene
+            .apply_script(e)
+            .with_context(|| format!("{} edit {}", path.display(), i + 1))?;
     }
     Ok(())
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let output_ext = args.output.extension().map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let output_ext = args
+        .output
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
     if !matches!(output_ext.as_deref(), Some("png" | "exr")) {
-        bail!("{}: the output must end in .png or .exr", args.output.display());
+        bail!(
+            "{}: the output must end in .png or .exr",
+            args.output.display()
+        );
     }
     let mut scene = args.scene.load()?;
     if let Some(edits) = &args.edits {
         apply_edits(&mut scene, edits)?;
     }
     let (width, height) = args.size;
-    let camera = choose_camera(&scene, args.camera, args.look_at, args.fov, width as f32 / height as f32)?;
+    let camera = choose_camera(
+        &scene,
+        args.camera,
+        args.look_at,
+        args.fov,
+        width as f32 / height as f32,
+    )?;
     let environment = environment(&args.env)?;
     let ctx = args.gpu.context()?;
     if args.renderer == Renderer::Pathtrace && !ctx.ray_tracing() {
         bail!(
             "{} has no ray tracing ({}); use --renderer raster or choose another --device",
             ctx.info().name,
-            ctx.ray_tracing_unavailable_reason().unwrap_or("unsupported")
+            ctx.ray_tracing_unavailable_reason()
+                .unwrap_or("unsupported")
         );
     }
     let started = Instant::now();
@@ -211,18 +277,33 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 }
 
 /// Renders one frame; returns it and the samples per pixel it took.
-fn render_frame(ctx: &lucent_vk::Context, gpu: &mut GpuScene, scene: &mut Scene, args: &RenderArgs, camera: Camera, environment: Environment) -> Result<(Frame, u32)> {
+fn render_frame(
+    ctx: &lucent_vk::Context,
+    gpu: &mut GpuScene,
+    scene: &mut Scene,
+    args: &RenderArgs,
+    camera: Camera,
+    environment: Environment,
+) -> Result<(Frame, u32)> {
     let (width, height) = args.size;
     match args.renderer {
         Renderer::Raster => {
-            let mut raster = lucent_raster::RasterRenderer::new(ctx).context("cannot create the rasterizer")?;
-            let settings = lucent_raster::RasterSettings { width, height, camera, environment, msaa_samples: args.msaa };
+            let mut raster =
+                lucent_raster::RasterRenderer::new(ctx).context("cannot create the rasterizer")?;
+            let settings = lucent_raster::RasterSettings {
+                width,
+                height,
+                camera,
+                environment,
+                msaa_samples: args.msaa,
+            };
             let frame = raster.render(ctx, gpu, scene, &settings);
             raster.destroy(ctx);
             Ok((frame?, 1))
         }
         Renderer::Pathtrace => {
-            let mut pt = lucent_pathtrace::PathTracer::new(ctx, gpu).context("cannot create the path tracer")?;
+            let mut pt = lucent_pathtrace::PathTracer::new(ctx, gpu)
+                .context("cannot create the path tracer")?;
             let settings = lucent_pathtrace::PathTraceSettings {
                 width,
                 height,
@@ -232,13 +313,18 @@ fn render_frame(ctx: &lucent_vk::Context, gpu: &mut GpuScene, scene: &mut Scene,
                 max_bounces: args.bounces,
                 firefly_clamp: args.clamp,
                 seed: args.seed,
+                ..Default::default()
             };
             let bar = indicatif::ProgressBar::new(settings.spp as u64);
             bar.set_style(
-                indicatif::ProgressStyle::with_template("{spinner} path tracing [{bar:32}] {pos}/{len} spp, {eta} left")
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                indicatif::ProgressStyle::with_template(
+                    "{spinner} path tracing [{bar:32}] {pos}/{len} spp, {eta} left",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
             );
-            let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| bar.set_position(done as u64));
+            let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| {
+                bar.set_position(done as u64)
+            });
             bar.finish_and_clear();
             pt.destroy(ctx);
             Ok((frame?, settings.spp))

@@ -1,0 +1,334 @@
+//! The two renderers over one GPU mirror: their `id` AOVs agree (render node i ↔ draw i ↔
+//! TLAS instance i, renderPrimID ↔ BLAS) on every corpus model and after random edits, and
+//! their images match the golden images kept in `tests/golden`.
+//!
+//! Set `LUCENT_UPDATE_GOLDEN=1` to rewrite the golden images; look at every changed one and
+//! say why in the commit.
+
+use std::path::PathBuf;
+
+use lucent_render::view::{Camera, Environment, Frame, NO_HIT};
+use lucent_render::GpuScene;
+use lucent_scene::synthetic::SplitMix;
+use lucent_scene::{Scene, Trs};
+use lucent_vk::{Context, ContextConfig};
+
+fn context() -> Context {
+    Context::new(&ContextConfig {
+        validation: true,
+        ..Default::default()
+    })
+    .expect("Vulkan context (run scripts/setup.sh)")
+}
+
+fn assert_clean(ctx: Context) {
+    let messages = ctx.finish();
+    let problems: Vec<_> = messages
+        .iter()
+        .filter(|m| m.is_problem())
+        .map(|m| format!("{} {}", m.id_name, m.text))
+        .collect();
+    assert!(
+        problems.is_empty(),
+        "validation messages:\n{}",
+        problems.join("\n")
+    );
+}
+
+fn corpus() -> Option<PathBuf> {
+    let p = std::env::var_os("LUCENT_CORPUS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus")
+        });
+    p.join("manifest.json").exists().then_some(p)
+}
+
+fn corpus_models(dir: &std::path::Path) -> Vec<(String, PathBuf)> {
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
+    manifest["models"]
+        .as_object()
+        .unwrap()
+        .iter()
+        .filter(|(_, m)| m["expect_load"] == "ok")
+        .map(|(name, m)| (name.clone(), dir.join(m["path"].as_str().unwrap())))
+        .collect()
+}
+
+struct Renderers {
+    raster: lucent_raster::RasterRenderer,
+    pt: Option<lucent_pathtrace::PathTracer>,
+}
+
+fn raster_frame(
+    ctx: &Context,
+    r: &mut Renderers,
+    gpu: &GpuScene,
+    scene: &Scene,
+    camera: Camera,
+    size: (u32, u32),
+    msaa: u32,
+) -> Frame {
+    let settings = lucent_raster::RasterSettings {
+        width: size.0,
+        height: size.1,
+        camera,
+        environment: Environment::Sky,
+        msaa_samples: msaa,
+    };
+    r.raster
+        .render(ctx, gpu, scene, &settings)
+        .expect("raster render")
+}
+
+fn traced_frame(
+    ctx: &Context,
+    r: &mut Renderers,
+    gpu: &GpuScene,
+    scene: &Scene,
+    camera: Camera,
+    size: (u32, u32),
+    spp: u32,
+) -> Frame {
+    let pt = r
+        .pt
+        .get_or_insert_with(|| lucent_pathtrace::PathTracer::new(ctx, gpu).expect("path tracer"));
+    let settings = lucent_pathtrace::PathTraceSettings {
+        width: size.0,
+        height: size.1,
+        camera,
+        environment: Environment::Sky,
+        spp,
+        max_bounces: 4,
+        firefly_clamp: Some(10.0),
+        seed: 7,
+        ..Default::default()
+    };
+    pt.render(ctx, gpu, scene, &settings, &mut |_, _| {})
+        .expect("path-traced render")
+}
+
+/// Share of covered pixels (either renderer hit something) where both saw the same render
+/// node. Pixels where the rasterizer drew points or lines are left out: those have no BLAS.
+fn id_agreement(scene: &Scene, a: &Frame, b: &Frame) -> (f64, usize) {
+    let triangles = |id: u32| {
+        let rp = scene.render_nodes()[id as usize].render_prim as usize;
+        matches!(scene.render_primitives()[rp].key.mode, 4..=6)
+    };
+    let mut covered = 0usize;
+    let mut same = 0usize;
+    for (x, y) in a.id.iter().zip(&b.id) {
+        if *x != NO_HIT && !triangles(*x) {
+            continue;
+        }
+        if *x != NO_HIT || *y != NO_HIT {
+            covered += 1;
+            if x == y {
+                same += 1;
+            }
+        }
+    }
+    (
+        if covered == 0 {
+            1.0
+        } else {
+            same as f64 / covered as f64
+        },
+        covered,
+    )
+}
+
+const AGREEMENT: f64 = 0.99;
+const SIZE: (u32, u32) = (64, 64);
+
+#[test]
+fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
+    let Some(dir) = corpus() else {
+        eprintln!("skipped: no corpus");
+        return;
+    };
+    let ctx = context();
+    if !ctx.ray_tracing() {
+        eprintln!("skipped: the device has no ray tracing");
+        return;
+    }
+    let mut r = Renderers {
+        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
+        pt: None,
+    };
+    let mut failures = Vec::new();
+    let mut rng = SplitMix::new(42);
+    for (k, (name, path)) in corpus_models(&dir).into_iter().enumerate() {
+        let mut scene = Scene::load(&path, &Default::default()).unwrap();
+        let camera = Camera::framing(&scene, 1.0);
+        let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+        let check = |label: &str,
+                     r: &mut Renderers,
+                     gpu: &GpuScene,
+                     scene: &Scene,
+                     failures: &mut Vec<String>| {
+            let a = raster_frame(&ctx, r, gpu, scene, camera, SIZE, 1);
+            let b = traced_frame(&ctx, r, gpu, scene, camera, SIZE, 1);
+            let (share, covered) = id_agreement(scene, &a, &b);
+            if share < AGREEMENT {
+                failures.push(format!(
+                    "{name} ({label}): ids agree on {:.2}% of {covered} covered pixels",
+                    share * 100.0
+                ));
+            }
+        };
+        check("as loaded", &mut r, &gpu, &scene, &mut failures);
+        // A few models again after random transform/visibility edits, synced through the one path.
+        if k % 6 == 0 {
+            let nodes = scene.model().doc.nodes.len();
+            for _ in 0..5 {
+                let n = rng.below(nodes as u64) as usize;
+                let t = [
+                    rng.range(-0.2, 0.2),
+                    rng.range(-0.2, 0.2),
+                    rng.range(-0.2, 0.2),
+                ];
+                let base = lucent_scene::flatten::Trs::of_node(&scene.model().doc.nodes[n]);
+                scene
+                    .set_node_trs(
+                        n,
+                        Trs {
+                            translation: [
+                                base.translation[0] + t[0],
+                                base.translation[1] + t[1],
+                                base.translation[2] + t[2],
+                            ],
+                            ..base
+                        },
+                    )
+                    .unwrap();
+                if rng.below(4) == 0 {
+                    scene.set_node_visible(n, false).unwrap();
+                }
+            }
+            scene.update_world_matrices();
+            gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+            check("after edits", &mut r, &gpu, &scene, &mut failures);
+        }
+        gpu.destroy(&ctx);
+    }
+    r.raster.destroy(&ctx);
+    if let Some(pt) = r.pt.take() {
+        pt.destroy(&ctx);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert_clean(ctx);
+}
+
+fn rmse(a: &[u8], b: &[u8]) -> f64 {
+    let sum: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (*x as f64 - *y as f64).powi(2))
+        .sum();
+    (sum / a.len().max(1) as f64).sqrt()
+}
+
+fn golden_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
+}
+
+/// Compares an image with its golden file (or writes it with LUCENT_UPDATE_GOLDEN=1).
+fn check_golden(name: &str, frame: &Frame, tolerance: f64, failures: &mut Vec<String>) {
+    let rgba = lucent_render::output::to_rgba8(frame, Default::default(), 0.0);
+    let path = golden_dir().join(format!("{name}.png"));
+    if std::env::var_os("LUCENT_UPDATE_GOLDEN").is_some() {
+        image::save_buffer(
+            &path,
+            &rgba,
+            frame.width,
+            frame.height,
+            image::ExtendedColorType::Rgba8,
+        )
+        .unwrap();
+        return;
+    }
+    let Ok(golden) = image::open(&path) else {
+        failures.push(format!(
+            "{name}: no golden image at {} (run with LUCENT_UPDATE_GOLDEN=1)",
+            path.display()
+        ));
+        return;
+    };
+    let golden = golden.to_rgba8();
+    if golden.dimensions() != (frame.width, frame.height) {
+        failures.push(format!(
+            "{name}: golden is {:?}, render is {}x{}",
+            golden.dimensions(),
+            frame.width,
+            frame.height
+        ));
+        return;
+    }
+    let e = rmse(golden.as_raw(), &rgba);
+    if e > tolerance {
+        let actual = std::env::temp_dir().join(format!("lucent-{name}-actual.png"));
+        let _ = image::save_buffer(
+            &actual,
+            &rgba,
+            frame.width,
+            frame.height,
+            image::ExtendedColorType::Rgba8,
+        );
+        failures.push(format!(
+            "{name}: RMSE {e:.2} > {tolerance} (8-bit); actual image at {}",
+            actual.display()
+        ));
+    }
+}
+
+/// Models whose licenses allow committing renders of them (CC0 / CC-BY / MIT).
+const GOLDEN_MODELS: &[&str] = &[
+    "Box",
+    "MetalRoughSpheresNoTextures",
+    "AlphaBlendModeTest",
+    "NormalTangentTest",
+    "TextureTransformTest",
+    "SimpleInstancing",
+];
+
+#[test]
+fn images_match_the_golden_images() {
+    let ctx = context();
+    let mut r = Renderers {
+        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
+        pt: None,
+    };
+    let mut failures = Vec::new();
+    let mut scenes: Vec<(String, Scene)> = vec![(
+        "demo".into(),
+        Scene::new(lucent_scene::demo::demo_model()).unwrap(),
+    )];
+    if let Some(dir) = corpus() {
+        for (name, path) in corpus_models(&dir) {
+            if GOLDEN_MODELS.contains(&name.as_str()) {
+                scenes.push((name, Scene::load(&path, &Default::default()).unwrap()));
+            }
+        }
+    }
+    for (name, mut scene) in scenes {
+        let size = (128, 96);
+        let camera = Camera::from_scene(&scene, 0)
+            .unwrap_or_else(|| Camera::framing(&scene, size.0 as f32 / size.1 as f32));
+        let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+        let raster = raster_frame(&ctx, &mut r, &gpu, &scene, camera, size, 4);
+        check_golden(&format!("{name}-raster"), &raster, 3.0, &mut failures);
+        if ctx.ray_tracing() {
+            let traced = traced_frame(&ctx, &mut r, &gpu, &scene, camera, size, 4);
+            check_golden(&format!("{name}-pathtrace"), &traced, 3.0, &mut failures);
+        }
+        gpu.destroy(&ctx);
+    }
+    r.raster.destroy(&ctx);
+    if let Some(pt) = r.pt.take() {
+        pt.destroy(&ctx);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert_clean(ctx);
+}
