@@ -316,7 +316,7 @@ fn images_match_the_golden_images() {
         let size = (128, 96);
         let camera = Camera::from_scene(&scene, 0)
             .unwrap_or_else(|| Camera::framing(&scene, size.0 as f32 / size.1 as f32));
-        let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+        let gpu = GpuScene::new(&ctx, &mut scene).unwrap();
         let raster = raster_frame(&ctx, &mut r, &gpu, &scene, camera, size, 4);
         check_golden(&format!("{name}-raster"), &raster, 3.0, &mut failures);
         if ctx.ray_tracing() {
