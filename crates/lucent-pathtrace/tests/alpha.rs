@@ -159,9 +159,9 @@ fn blend_plane_is_hit_with_probability_alpha() {
         (coverage - 0.5).abs() < 0.05,
         "mean coverage {coverage} for alpha 0.5"
     );
-    let hits = frame.id.iter().filter(|&&id| id != NO_HIT).count() as f32;
-    let frac = hits / frame.id.len() as f32;
-    assert!((frac - 0.5).abs() < 0.1, "AOV hit fraction {frac}");
+    // The AOVs record BLEND surfaces where alpha >= 0.5 (the rasterizer's rule), not by chance.
+    let hits = frame.id.iter().filter(|&&id| id != NO_HIT).count();
+    assert_eq!(hits, frame.id.len(), "alpha 0.5 counts as covered in the AOVs");
     rig.destroy(&ctx);
     common::finish(ctx);
 }
