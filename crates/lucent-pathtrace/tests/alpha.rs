@@ -161,7 +161,11 @@ fn blend_plane_is_hit_with_probability_alpha() {
     );
     // The AOVs record BLEND surfaces where alpha >= 0.5 (the rasterizer's rule), not by chance.
     let hits = frame.id.iter().filter(|&&id| id != NO_HIT).count();
-    assert_eq!(hits, frame.id.len(), "alpha 0.5 counts as covered in the AOVs");
+    assert_eq!(
+        hits,
+        frame.id.len(),
+        "alpha 0.5 counts as covered in the AOVs"
+    );
     rig.destroy(&ctx);
     common::finish(ctx);
 }
