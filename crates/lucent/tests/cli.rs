@@ -201,3 +201,127 @@ fn bench_scene_reports_json() {
     assert!(v["parse_scene_ms"].as_f64().unwrap() > 0.0);
     assert!(v["render_nodes_marked_per_edit"].as_f64().unwrap() >= 1.0);
 }
+
+#[test]
+fn render_writes_png_exr_and_aovs_and_refuses_bad_requests() {
+    let dir = std::env::temp_dir().join(format!("lucent-render-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("demo.png");
+    let out = lucent(&[
+        "render",
+        "--size",
+        "64x40",
+        "--validate",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let img = image::open(&png).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (64, 40));
+    let summary = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        summary.contains("raster") && summary.contains("64x40"),
+        "{summary}"
+    );
+
+    let exr = dir.join("pt.exr");
+    let out = lucent(&[
+        "render",
+        "--renderer",
+        "pathtrace",
+        "--spp",
+        "2",
+        "--size",
+        "32x20",
+        "-o",
+        exr.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::metadata(&exr).unwrap().len() > 0);
+
+    let id = dir.join("id.png");
+    let out = lucent(&[
+        "render",
+        "--aov",
+        "id",
+        "--size",
+        "32x20",
+        "-o",
+        id.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let ids = image::open(&id).unwrap().to_rgba8();
+    let distinct: std::collections::HashSet<[u8; 4]> = ids.pixels().map(|p| p.0).collect();
+    assert!(
+        distinct.len() >= 3,
+        "sky, ground and car have different id colours"
+    );
+
+    for (args, needle) in [
+        (vec!["render", "-o", "x.jpg"], ".png or .exr"),
+        (
+            vec!["render", "--camera", "9", "-o", "x.png"],
+            "no camera 9",
+        ),
+        (
+            vec!["render", "/nonexistent.glb", "-o", "x.png"],
+            "No such file",
+        ),
+        (
+            vec!["render", "--env", "nope.txt", "-o", "x.png"],
+            "environment",
+        ),
+    ] {
+        let out = lucent(&args);
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert_eq!(lucent(&["render", "--size", "0x10"]).status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn edit_applies_ops_and_writes_nothing_on_error() {
+    let dir = std::env::temp_dir().join(format!("lucent-edit-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out_path = dir.join("car.glb");
+    let out = lucent(&[
+        "edit",
+        "-o",
+        out_path.to_str().unwrap(),
+        "--op",
+        r#"duplicate "WheelFront""#,
+        "--op",
+        "translate WheelFront.001 0 0 1",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let info = lucent(&["info", "--json", out_path.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(v["counts"]["render_nodes"], 7);
+
+    let bad = dir.join("bad.glb");
+    let out = lucent(&[
+        "edit",
+        "-o",
+        bad.to_str().unwrap(),
+        "--op",
+        "delete Nowhere",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("\"Nowhere\""));
+    assert!(!bad.exists(), "nothing is written when an edit fails");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
