@@ -18,6 +18,7 @@ mod readback;
 pub mod rt;
 pub mod staging;
 pub mod sync;
+pub mod testing;
 pub mod validation;
 
 pub use accel::{

@@ -11,29 +11,13 @@ use lucent_render::view::{Camera, Environment, Frame, NO_HIT};
 use lucent_render::GpuScene;
 use lucent_scene::synthetic::SplitMix;
 use lucent_scene::{Scene, Trs};
-use lucent_vk::{Context, ContextConfig};
+use lucent_vk::Context;
 
 fn context() -> Context {
-    Context::new(&ContextConfig {
-        validation: true,
-        ..Default::default()
-    })
-    .expect("Vulkan context (run scripts/setup.sh)")
+    lucent_vk::testing::validated_context(lucent_vk::testing::validated_config("lucent-tests"))
 }
 
-fn assert_clean(ctx: Context) {
-    let messages = ctx.finish();
-    let problems: Vec<_> = messages
-        .iter()
-        .filter(|m| m.is_problem())
-        .map(|m| format!("{} {}", m.id_name, m.text))
-        .collect();
-    assert!(
-        problems.is_empty(),
-        "validation messages:\n{}",
-        problems.join("\n")
-    );
-}
+use lucent_vk::testing::finish_clean as assert_clean;
 
 fn corpus() -> Option<PathBuf> {
     let p = std::env::var_os("LUCENT_CORPUS")

@@ -1,6 +1,6 @@
 //! Helpers shared by the integration tests: a validated ray-tracing context, the clean
 //! teardown check, rendering, a UV sphere, the CPU sky, the corpus location.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -13,58 +13,16 @@ use lucent_scene::builder::MeshData;
 use lucent_scene::Scene;
 use lucent_vk::{Context, ContextConfig, ValidationMessage};
 
-/// A context with validation (and synchronization validation unless LUCENT_SYNC_VALIDATE=0)
-/// and ray tracing.
+/// A validated context (synchronization validation too unless LUCENT_SYNC_VALIDATE=0).
 pub fn context() -> Context {
-    let config = ContextConfig {
-        app_name: "lucent-pathtrace-tests".into(),
-        validation: true,
-        sync_validation: std::env::var("LUCENT_SYNC_VALIDATE").map_or(true, |v| v != "0"),
-        ray_tracing: true,
-        ..Default::default()
-    };
-    let ctx = Context::new(&config).expect("create Vulkan context");
-    assert!(ctx.validation_enabled());
-    assert!(
-        ctx.ray_tracing(),
-        "ray tracing unavailable: {:?}",
-        ctx.ray_tracing_unavailable_reason()
-    );
-    ctx
+    lucent_vk::testing::validated_context(lucent_vk::testing::validated_config(
+        "lucent-pathtrace-tests",
+    ))
 }
 
-fn render_messages(bad: &[&ValidationMessage]) -> String {
-    bad.iter()
-        .map(|m| m.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
-}
+pub use lucent_vk::testing::assert_clean_so_far;
 
-/// Assert no validation warning/error so far.
-pub fn assert_clean_so_far(ctx: &Context) {
-    let msgs = ctx.validation_messages();
-    let bad: Vec<_> = msgs.iter().filter(|m| m.is_problem()).collect();
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        render_messages(&bad)
-    );
-}
-
-/// Destroy the context; assert no live resources and no validation problem, teardown included.
-pub fn finish(ctx: Context) {
-    let live = ctx.live_resources();
-    let msgs = ctx.finish();
-    let bad: Vec<_> = msgs.iter().filter(|m| m.is_problem()).collect();
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        render_messages(&bad)
-    );
-    assert_eq!(live, 0, "resources leaked");
-}
+pub use lucent_vk::testing::finish_clean as finish;
 
 /// A scene mirrored on the GPU with a path tracer, torn down together.
 pub struct Rig {

@@ -1,6 +1,6 @@
 //! Helpers shared by the rasterizer's integration tests: validated contexts, the clean-teardown
 //! check, the corpus, small scene builders.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::path::PathBuf;
 
@@ -12,51 +12,16 @@ use lucent_scene::builder::{MeshData, ModelBuilder};
 use lucent_scene::{json, Model, Scene};
 use lucent_vk::{Context, ContextConfig, ValidationMessage};
 
-/// A context with validation on (and synchronization validation unless LUCENT_SYNC_VALIDATE=0).
+/// A validated context (synchronization validation too unless LUCENT_SYNC_VALIDATE=0).
 pub fn context() -> Context {
-    let config = ContextConfig {
-        app_name: "lucent-raster-tests".into(),
-        validation: true,
-        sync_validation: std::env::var("LUCENT_SYNC_VALIDATE").map_or(true, |v| v != "0"),
-        ..Default::default()
-    };
-    let ctx = Context::new(&config).expect("create Vulkan context");
-    assert!(ctx.validation_enabled());
-    ctx
+    lucent_vk::testing::validated_context(lucent_vk::testing::validated_config(
+        "lucent-raster-tests",
+    ))
 }
 
-fn render_messages(bad: &[&ValidationMessage]) -> String {
-    bad.iter()
-        .map(|m| m.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
-}
+pub use lucent_vk::testing::assert_clean_so_far;
 
-/// Assert no warning/error message so far.
-pub fn assert_clean_so_far(ctx: &Context) {
-    let msgs = ctx.validation_messages();
-    let bad: Vec<_> = msgs.iter().filter(|m| m.is_problem()).collect();
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        render_messages(&bad)
-    );
-}
-
-/// Destroy the context; assert no live resources and no validation problem, teardown included.
-pub fn finish(ctx: Context) {
-    let live = ctx.live_resources();
-    let msgs = ctx.finish();
-    let bad: Vec<_> = msgs.iter().filter(|m| m.is_problem()).collect();
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        render_messages(&bad)
-    );
-    assert_eq!(live, 0, "resources leaked");
-}
+pub use lucent_vk::testing::finish_clean as finish;
 
 /// The shared corpus (`<workspace>/../shared/corpus`), or `LUCENT_CORPUS`.
 pub fn corpus_dir() -> Option<PathBuf> {

@@ -1,23 +1,18 @@
 //! Helpers shared by the integration tests: validated contexts, a clean-teardown check, the
 //! corpus, a small RNG.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
 use std::path::PathBuf;
 
 use lucent_vk::{Context, ContextConfig, ValidationMessage};
 
-/// A context with validation on (and synchronization validation unless LUCENT_SYNC_VALIDATE=0).
+/// A validated context (synchronization validation too unless LUCENT_SYNC_VALIDATE=0).
 pub fn context_with(ray_tracing: bool) -> Context {
-    let config = ContextConfig {
-        app_name: "lucent-render-tests".into(),
-        validation: true,
-        sync_validation: std::env::var("LUCENT_SYNC_VALIDATE").map_or(true, |v| v != "0"),
+    let config = lucent_vk::ContextConfig {
         ray_tracing,
-        ..Default::default()
+        ..lucent_vk::testing::validated_config("lucent-render-tests")
     };
-    let ctx = Context::new(&config).expect("create Vulkan context");
-    assert!(ctx.validation_enabled());
-    ctx
+    lucent_vk::testing::validated_context(config)
 }
 
 /// A validated context with ray tracing (the tests need it; lavapipe has it).
@@ -31,42 +26,9 @@ pub fn context() -> Context {
     ctx
 }
 
-fn problems(msgs: &[ValidationMessage]) -> Vec<&ValidationMessage> {
-    msgs.iter().filter(|m| m.is_problem()).collect()
-}
+pub use lucent_vk::testing::assert_clean_so_far;
 
-fn render(bad: &[&ValidationMessage]) -> String {
-    bad.iter()
-        .map(|m| m.to_string())
-        .collect::<Vec<_>>()
-        .join("\n")
-}
-
-/// Assert no warning/error message so far.
-pub fn assert_clean_so_far(ctx: &Context) {
-    let msgs = ctx.validation_messages();
-    let bad = problems(&msgs);
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        render(&bad)
-    );
-}
-
-/// Destroy the context; assert no live resources and no validation problem, teardown included.
-pub fn finish(ctx: Context) {
-    let live = ctx.live_resources();
-    let msgs = ctx.finish();
-    let bad = problems(&msgs);
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        render(&bad)
-    );
-    assert_eq!(live, 0, "resources leaked");
-}
+pub use lucent_vk::testing::finish_clean as finish;
 
 /// SPIR-V words of a shader compiled by build.rs.
 #[macro_export]

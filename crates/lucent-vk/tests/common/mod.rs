@@ -1,18 +1,11 @@
 //! Shared helpers of the integration tests: validated contexts and a clean-teardown check.
-#![allow(dead_code)]
+#![allow(dead_code, unused_imports)]
 
-use lucent_vk::{Context, ContextConfig, ValidationMessage};
+use lucent_vk::{Context, ContextConfig};
 
 /// Config with validation on (the tests always run under the Khronos layer).
 pub fn validated_config() -> ContextConfig {
-    ContextConfig {
-        app_name: "lucent-vk-tests".into(),
-        validation: true,
-        // Synchronization validation too, unless LUCENT_SYNC_VALIDATE=0.
-        sync_validation: std::env::var("LUCENT_SYNC_VALIDATE").map_or(true, |v| v != "0"),
-        validation_verbose: std::env::var("LUCENT_VALIDATE_VERBOSE").is_ok_and(|v| v == "1"),
-        ..Default::default()
-    }
+    lucent_vk::testing::validated_config("lucent-vk-tests")
 }
 
 /// A validated context with default settings.
@@ -21,49 +14,13 @@ pub fn context() -> Context {
 }
 
 /// A validated context from `config` (validation forced on).
-pub fn context_with(mut config: ContextConfig) -> Context {
-    config.validation = true;
-    let ctx = Context::new(&config).expect("create Vulkan context");
-    assert!(ctx.validation_enabled());
-    ctx
+pub fn context_with(config: ContextConfig) -> Context {
+    lucent_vk::testing::validated_context(config)
 }
 
-fn problems(msgs: &[ValidationMessage]) -> Vec<&ValidationMessage> {
-    msgs.iter().filter(|m| m.is_problem()).collect()
-}
+pub use lucent_vk::testing::assert_clean_so_far;
 
-/// Assert no warning/error message has been collected so far.
-pub fn assert_clean_so_far(ctx: &Context) {
-    let msgs = ctx.validation_messages();
-    let bad = problems(&msgs);
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        bad.iter()
-            .map(|m| m.to_string())
-            .collect::<Vec<_>>()
-            .join("\n")
-    );
-}
-
-/// Destroy the context and assert: no live lucent-vk resources and no warning/error message,
-/// including those raised while destroying the device (leaked objects).
-pub fn finish(ctx: Context) {
-    let live = ctx.live_resources();
-    let msgs = ctx.finish();
-    let bad = problems(&msgs);
-    assert!(
-        bad.is_empty(),
-        "{} validation problem(s):\n{}",
-        bad.len(),
-        bad.iter()
-            .map(|m| m.to_string())
-            .collect::<Vec<_>>()
-            .join("\n")
-    );
-    assert_eq!(live, 0, "resources leaked");
-}
+pub use lucent_vk::testing::finish_clean as finish;
 
 /// SPIR-V words of a shader compiled by build.rs.
 #[macro_export]
