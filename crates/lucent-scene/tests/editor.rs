@@ -4,7 +4,6 @@
 mod common;
 
 use lucent_scene::editor::{Edit, EditOp, NodeRef, ScriptEdit};
-use lucent_scene::json;
 use lucent_scene::synthetic::SplitMix;
 use lucent_scene::{demo, validate, Model, Scene};
 use serde_json::json as js;
@@ -13,23 +12,9 @@ fn node_named(scene: &Scene, name: &str) -> usize {
     scene.resolve_node(&NodeRef::Name(name.into())).unwrap()
 }
 
-/// The car plus twenty extra bodies, so a few changed render nodes stay under the all-dirty share.
+/// The car plus twenty extra bodies, flattened, with the load's dirty flags taken.
 fn big_car() -> Scene {
-    let mut model = demo::car_model();
-    let body = model
-        .doc
-        .nodes
-        .iter()
-        .position(|n| n.name.as_deref() == Some("Body"))
-        .unwrap();
-    for k in 0..20 {
-        let mut copy = model.doc.nodes[body].clone();
-        copy.name = Some(format!("Extra{k}"));
-        model.doc.nodes.push(copy);
-        let idx = model.doc.nodes.len() as u32 - 1;
-        model.doc.scenes[0].nodes.push(json::Index::new(idx));
-    }
-    let mut scene = Scene::new(model).unwrap();
+    let mut scene = Scene::new(common::car_with_extra_bodies(20)).unwrap();
     scene.take_dirty();
     scene
 }

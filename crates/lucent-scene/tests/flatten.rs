@@ -1,6 +1,8 @@
 //! Flattening on hand-built models: the car of the design, primitive registration order and
 //! deduplication, scenes, variants, visibility, instancing, lights and cameras.
 
+mod common;
+
 use lucent_scene::builder::{MeshData, ModelBuilder};
 use lucent_scene::json;
 use lucent_scene::{demo, FlattenOptions, Scene, Trs};
@@ -156,12 +158,7 @@ fn scene_choice_defaults_to_the_scene_property() {
 #[test]
 fn visibility_is_inherited_from_hidden_parents() {
     let mut model = demo::car_model();
-    let car = model
-        .doc
-        .nodes
-        .iter()
-        .position(|n| n.name.as_deref() == Some("Car"))
-        .unwrap();
+    let car = common::node_index(&model, "Car");
     model.doc.nodes[car].extensions =
         Some(serde_json::from_value(js!({"KHR_node_visibility": {"visible": false}})).unwrap());
     let mut scene = Scene::new(model).unwrap();
@@ -258,12 +255,7 @@ fn gpu_instancing_gives_one_render_node_per_primitive_and_instance() {
         .unwrap(),
     );
     let acc = model.doc.accessors.len() - 1;
-    let engine = model
-        .doc
-        .nodes
-        .iter()
-        .position(|n| n.name.as_deref() == Some("Engine"))
-        .unwrap();
+    let engine = common::node_index(&model, "Engine");
     model.doc.nodes[engine].extensions = Some(
         serde_json::from_value(
             js!({"EXT_mesh_gpu_instancing": {"attributes": {"TRANSLATION": acc}}}),
@@ -298,18 +290,8 @@ fn gpu_instancing_gives_one_render_node_per_primitive_and_instance() {
 #[test]
 fn lights_and_cameras_carry_world_transforms() {
     let mut model = demo::demo_model();
-    let sun = model
-        .doc
-        .nodes
-        .iter()
-        .position(|n| n.name.as_deref() == Some("Sun"))
-        .unwrap();
-    let car = model
-        .doc
-        .nodes
-        .iter()
-        .position(|n| n.name.as_deref() == Some("Car"))
-        .unwrap();
+    let sun = common::node_index(&model, "Sun");
+    let car = common::node_index(&model, "Car");
     // Move the sun under the car and move the car: the light follows.
     let roots = &mut model.doc.scenes[0].nodes;
     roots.retain(|r| r.value() != sun);
@@ -375,20 +357,8 @@ fn primitives_changed_is_set_on_reorder_and_content_changes() {
 
 #[test]
 fn material_edits_flag_materials_and_only_affected_tlas_instances() {
-    // The car plus ten more bodies, so that two changed instances stay under the all-dirty share.
-    let mut model = demo::car_model();
-    let body = model
-        .doc
-        .nodes
-        .iter()
-        .position(|n| n.name.as_deref() == Some("Body"))
-        .unwrap();
-    for _ in 0..10 {
-        let copy = model.doc.nodes[body].clone();
-        model.doc.nodes.push(copy);
-        let idx = model.doc.nodes.len() as u32 - 1;
-        model.doc.scenes[0].nodes.push(json::Index::new(idx));
-    }
+    // Ten extra bodies keep two changed instances under the all-dirty share.
+    let model = common::car_with_extra_bodies(10);
     let mut scene = Scene::new(model).unwrap();
     scene.take_dirty();
     scene.model_mut().doc.materials[1]

@@ -314,21 +314,6 @@ impl Scene {
                 .insert(pos, json::Index::new(u.node as u32));
         }
         u.old_transform.write(&mut doc.nodes[u.node]);
-        let parent = u.old_parent.map(|(p, _)| p);
-        let now_in_scene = match parent {
-            Some(p) => self.nodes.in_scene(p),
-            None => u
-                .old_roots
-                .iter()
-                .any(|&(s, _)| Some(s) == self.flattened_scene),
-        };
-        if was_in_scene && now_in_scene {
-            self.nodes.parent[u.node] = parent.map_or(NO_PARENT, |p| p as u32);
-            self.mark_node_dirty(u.node);
-            self.update_world_matrices();
-            Ok(())
-        } else {
-            self.parse_scene()
-        }
+        self.refresh_after_move(u.node, u.old_parent.map(|(p, _)| p), was_in_scene)
     }
 }
