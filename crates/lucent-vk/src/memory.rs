@@ -596,6 +596,31 @@ impl Image {
         format_aspect(self.format)
     }
 
+    /// Checks that mip `mip_level` exists and that the image has `usage` (for a copy to or
+    /// from it), and returns the mip's width, height and bytes per texel.
+    pub(crate) fn copy_extent(
+        &self,
+        mip_level: u32,
+        usage: vk::ImageUsageFlags,
+    ) -> VkResult<(u32, u32, u64)> {
+        if mip_level >= self.mip_levels {
+            return Err(VkError::InvalidArgument(format!(
+                "image '{}' has no mip {mip_level}",
+                self.name
+            )));
+        }
+        if !self.usage.contains(usage) {
+            return Err(VkError::InvalidArgument(format!(
+                "image '{}' lacks {usage:?} usage",
+                self.name
+            )));
+        }
+        let texel =
+            format_texel_size(self.format).ok_or(VkError::UnsupportedFormat(self.format))? as u64;
+        let (w, h) = self.mip_extent(mip_level);
+        Ok((w, h, texel))
+    }
+
     /// Extent of one mip level.
     pub fn mip_extent(&self, level: u32) -> (u32, u32) {
         ((self.width >> level).max(1), (self.height >> level).max(1))

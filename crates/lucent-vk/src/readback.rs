@@ -4,7 +4,7 @@ use ash::vk;
 
 use crate::context::Context;
 use crate::error::{VkError, VkResult};
-use crate::memory::{format_texel_size, Buffer, BufferDesc, Image, MemLocation};
+use crate::memory::{Buffer, BufferDesc, Image, MemLocation};
 use crate::sync::{
     cmd_buffer_barrier, cmd_image_transitions, cmd_memory_barrier, Access, ImageTransition,
 };
@@ -32,16 +32,7 @@ impl Context {
                 buffer.name()
             )));
         }
-        let host = Buffer::create(
-            self,
-            &BufferDesc::new(
-                "readback",
-                size,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                MemLocation::GpuToCpu,
-            ),
-        )?;
-        let r = self.submit_and_wait(|cmd| {
+        self.read_through_host("readback", size, |cmd, host| {
             cmd_memory_barrier(self, cmd, Access::ALL, Access::TRANSFER_READ);
             let region = [vk::BufferCopy {
                 src_offset: offset,
@@ -53,19 +44,7 @@ impl Context {
                 self.device()
                     .cmd_copy_buffer(cmd, buffer.raw(), host.raw(), &region)
             };
-            cmd_buffer_barrier(
-                self,
-                cmd,
-                host.raw(),
-                0,
-                vk::WHOLE_SIZE,
-                Access::TRANSFER_WRITE,
-                Access::HOST_READ,
-            );
-        });
-        let out = r.and_then(|()| host.read_bytes(0, size));
-        host.destroy(self);
-        out
+        })
     }
 
     /// Read one mip level of `image` (tightly packed rows). The image must have `TRANSFER_SRC`
@@ -76,31 +55,8 @@ impl Context {
         mip_level: u32,
         layout: vk::ImageLayout,
     ) -> VkResult<Vec<u8>> {
-        if mip_level >= image.mip_levels() {
-            return Err(VkError::InvalidArgument(format!(
-                "image '{}' has no mip {mip_level}",
-                image.name()
-            )));
-        }
-        if !image.usage().contains(vk::ImageUsageFlags::TRANSFER_SRC) {
-            return Err(VkError::InvalidArgument(format!(
-                "image '{}' lacks TRANSFER_SRC usage",
-                image.name()
-            )));
-        }
-        let texel = format_texel_size(image.format())
-            .ok_or(VkError::UnsupportedFormat(image.format()))? as u64;
-        let (w, h) = image.mip_extent(mip_level);
+        let (w, h, texel) = image.copy_extent(mip_level, vk::ImageUsageFlags::TRANSFER_SRC)?;
         let size = w as u64 * h as u64 * texel;
-        let host = Buffer::create(
-            self,
-            &BufferDesc::new(
-                "image readback",
-                size,
-                vk::BufferUsageFlags::TRANSFER_DST,
-                MemLocation::GpuToCpu,
-            ),
-        )?;
         let range = vk::ImageSubresourceRange {
             aspect_mask: image.aspect(),
             base_mip_level: mip_level,
@@ -108,7 +64,7 @@ impl Context {
             base_array_layer: 0,
             layer_count: 1,
         };
-        let r = self.submit_and_wait(|cmd| {
+        self.read_through_host("image readback", size, |cmd, host| {
             let src = ImageTransition {
                 image: image.raw(),
                 range,
@@ -159,6 +115,28 @@ impl Context {
                 };
                 cmd_image_transitions(self, cmd, &[back]);
             }
+        })
+    }
+
+    /// Records `copy` (GPU → `host`) into one submission, makes the writes visible to the
+    /// host, waits, and returns the `size` bytes of a temporary host buffer.
+    fn read_through_host(
+        &self,
+        name: &str,
+        size: u64,
+        copy: impl FnOnce(vk::CommandBuffer, &Buffer),
+    ) -> VkResult<Vec<u8>> {
+        let host = Buffer::create(
+            self,
+            &BufferDesc::new(
+                name,
+                size,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemLocation::GpuToCpu,
+            ),
+        )?;
+        let r = self.submit_and_wait(|cmd| {
+            copy(cmd, &host);
             cmd_buffer_barrier(
                 self,
                 cmd,

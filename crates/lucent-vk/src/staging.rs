@@ -6,7 +6,7 @@ use ash::vk;
 
 use crate::context::Context;
 use crate::error::{VkError, VkResult};
-use crate::memory::{format_texel_size, Buffer, BufferDesc, Image, MemLocation};
+use crate::memory::{Buffer, BufferDesc, Image, MemLocation};
 use crate::sync::{cmd_image_transitions, cmd_memory_barrier, Access, ImageTransition};
 
 /// Counters of what an uploader did (cumulative until [`StagingUploader::reset_stats`]).
@@ -188,21 +188,7 @@ impl StagingUploader {
         bytes: &[u8],
         final_layout: vk::ImageLayout,
     ) -> VkResult<()> {
-        if mip_level >= image.mip_levels() {
-            return Err(VkError::InvalidArgument(format!(
-                "image '{}' has no mip {mip_level}",
-                image.name()
-            )));
-        }
-        if !image.usage().contains(vk::ImageUsageFlags::TRANSFER_DST) {
-            return Err(VkError::InvalidArgument(format!(
-                "image '{}' lacks TRANSFER_DST usage",
-                image.name()
-            )));
-        }
-        let texel = format_texel_size(image.format())
-            .ok_or(VkError::UnsupportedFormat(image.format()))? as u64;
-        let (w, h) = image.mip_extent(mip_level);
+        let (w, h, texel) = image.copy_extent(mip_level, vk::ImageUsageFlags::TRANSFER_DST)?;
         let row_bytes = w as u64 * texel;
         if bytes.len() as u64 != row_bytes * h as u64 {
             return Err(VkError::InvalidArgument(format!(
