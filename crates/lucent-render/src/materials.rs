@@ -111,6 +111,11 @@ pub fn gpu_material(m: &json::Material, textures: &Textures) -> GltfMaterial {
             )
         })
     };
+    // Normal and occlusion slots have types of their own (with scale/strength), but the same
+    // index, UV set and untyped extensions; both are linear data.
+    let linear = |index: u32, tex_coord: u32, others| {
+        texture_info(textures, index, tex_coord, false, untyped_transform(others))
+    };
     GltfMaterial {
         base_color_factor: pbr.base_color_factor.0,
         emissive_factor: m.emissive_factor.0,
@@ -135,24 +140,20 @@ pub fn gpu_material(m: &json::Material, textures: &Textures) -> GltfMaterial {
             .normal_texture
             .as_ref()
             .map_or(GltfTextureInfo::NONE, |t| {
-                texture_info(
-                    textures,
+                linear(
                     t.index.value() as u32,
                     t.tex_coord,
-                    false,
-                    untyped_transform(t.extensions.as_ref().map(|e| &e.others)),
+                    t.extensions.as_ref().map(|e| &e.others),
                 )
             }),
         occlusion_texture: m
             .occlusion_texture
             .as_ref()
             .map_or(GltfTextureInfo::NONE, |t| {
-                texture_info(
-                    textures,
+                linear(
                     t.index.value() as u32,
                     t.tex_coord,
-                    false,
-                    untyped_transform(t.extensions.as_ref().map(|e| &e.others)),
+                    t.extensions.as_ref().map(|e| &e.others),
                 )
             }),
         emissive_texture: info(&m.emissive_texture, true),
