@@ -199,7 +199,7 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
         "reparent_ms": ms(edits.reparent),
         "undo_bytes_per_1000_trs_edits": edits.undo_bytes_1000_trs,
         "peak_memory_bytes": peak,
-        "threads": rayon_threads(),
+        "threads": available_threads(),
     });
     if args.json {
         println!("{result}");
@@ -394,6 +394,6 @@ fn is_ancestor(scene: &Scene, node: usize, root: usize) -> bool {
     false
 }
 
-fn rayon_threads() -> usize {
+fn available_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use lucent_scene::{FlattenOptions, LoadOptions, Model, Scene};
+use lucent_scene::{FlattenOptions, LoadOptions, Scene};
 
 /// Common arguments naming the input scene.
 #[derive(clap::Args, Debug, Clone)]
@@ -49,10 +49,6 @@ impl SceneArgs {
                 }
             }
         };
-        flatten(model, options).with_context(|| self.label())
+        Scene::with_options(model, options).with_context(|| self.label())
     }
-}
-
-fn flatten(model: Model, options: FlattenOptions) -> lucent_scene::Result<Scene> {
-    Scene::with_options(model, options)
 }
