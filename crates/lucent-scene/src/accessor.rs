@@ -2,7 +2,7 @@
 //! interleaved strides, matrix column padding, sparse substitution — with bounds checks
 //! that turn a malformed file into an error instead of a panic.
 
-use gltf::json::{self, accessor::ComponentType, validation::Checked};
+use crate::doc::{self, ComponentType};
 
 use crate::error::{Result, SceneError};
 use crate::model::Model;
@@ -35,24 +35,7 @@ fn err(index: usize, problem: impl Into<String>) -> SceneError {
 }
 
 pub fn component_size(c: ComponentType) -> usize {
-    match c {
-        ComponentType::I8 | ComponentType::U8 => 1,
-        ComponentType::I16 | ComponentType::U16 => 2,
-        ComponentType::U32 | ComponentType::F32 => 4,
-    }
-}
-
-fn dims(t: json::accessor::Type) -> (usize, usize) {
-    use json::accessor::Type::*;
-    match t {
-        Scalar => (1, 1),
-        Vec2 => (2, 2),
-        Vec3 => (3, 3),
-        Vec4 => (4, 4),
-        Mat2 => (4, 2),
-        Mat3 => (9, 3),
-        Mat4 => (16, 4),
-    }
+    c.size()
 }
 
 /// Checks an accessor's bounds against its buffer view and buffer, and returns its layout.
@@ -62,14 +45,8 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
         .accessors
         .get(index)
         .ok_or_else(|| err(index, "does not exist"))?;
-    let component = match acc.component_type {
-        Checked::Valid(c) => c.0,
-        Checked::Invalid => return Err(err(index, "invalid componentType")),
-    };
-    let (components, rows) = match acc.type_ {
-        Checked::Valid(t) => dims(t),
-        Checked::Invalid => return Err(err(index, "invalid type")),
-    };
+    let component = acc.component_type;
+    let (components, rows) = acc.type_.dims();
     let cs = component_size(component);
     let columns = components / rows;
     let column_stride = if columns > 1 {
@@ -78,10 +55,12 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
         rows * cs
     };
     let element_size = column_stride * columns;
-    let count = acc.count.0 as usize;
+    // The last column's padding need not exist: the last element may end at its last byte.
+    let read_size = column_stride * (columns - 1) + rows * cs;
+    let count = acc.count as usize;
     let mut layout = Layout {
         component,
-        normalized: acc.normalized,
+        normalized: acc.is_normalized(),
         components,
         rows,
         count,
@@ -91,8 +70,8 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
     };
     match acc.buffer_view {
         None => {
-            if acc.count.0 > MAX_SYNTHETIC_ELEMENTS {
-                return Err(err(index, format!("count {} is too large", acc.count.0)));
+            if acc.count > MAX_SYNTHETIC_ELEMENTS {
+                return Err(err(index, format!("count {} is too large", acc.count)));
             }
         }
         Some(view_index) => {
@@ -104,11 +83,11 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
                     format!("byteStride {stride} is smaller than the element size {element_size}"),
                 ));
             }
-            let offset = acc.byte_offset.map(|o| o.0).unwrap_or(0);
+            let offset = acc.byte_offset.unwrap_or(0);
             if count > 0 {
                 let end = offset
                     .checked_add((stride as u64).saturating_mul(count as u64 - 1))
-                    .and_then(|v| v.checked_add(element_size as u64));
+                    .and_then(|v| v.checked_add(read_size as u64));
                 if end.is_none_or(|e| e > view_len) {
                     return Err(err(
                         index,
@@ -145,8 +124,13 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
         .buffers
         .get(buffer)
         .ok_or_else(|| view_err(format!("refers to missing buffer {buffer}")))?;
-    let start = view.byte_offset.map(|o| o.0).unwrap_or(0);
-    let len = view.byte_length.0;
+    if let Some(why) = model.buffer_missing(buffer) {
+        return Err(view_err(format!(
+            "reads buffer {buffer}, which is unavailable: {why}"
+        )));
+    }
+    let start = view.byte_offset.unwrap_or(0);
+    let len = view.byte_length;
     if start
         .checked_add(len)
         .is_none_or(|end| end > data.len() as u64)
@@ -157,7 +141,7 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
             data.len()
         )));
     }
-    let stride = view.byte_stride.map(|s| s.0);
+    let stride = view.byte_stride.map(|s| s as usize);
     if let Some(s) = stride {
         if !(4..=252).contains(&s) || s % 4 != 0 {
             return Err(view_err(format!(
@@ -171,21 +155,18 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
 fn check_sparse(
     model: &Model,
     index: usize,
-    sparse: &json::accessor::sparse::Sparse,
+    sparse: &doc::Sparse,
     count: usize,
     element_size: usize,
 ) -> Result<()> {
-    let n = sparse.count.0;
+    let n = sparse.count;
     if n > count as u64 {
         return Err(err(
             index,
             format!("sparse count {n} exceeds the accessor count {count}"),
         ));
     }
-    let index_type = match sparse.indices.component_type {
-        Checked::Valid(c) => c.0,
-        Checked::Invalid => return Err(err(index, "invalid sparse index componentType")),
-    };
+    let index_type = sparse.indices.component_type;
     let fits = |view: usize, offset: u64, bytes: u64, what: &str| -> Result<()> {
         let (_, _, len, _) = view_bounds(model, view)?;
         if offset.checked_add(bytes).is_none_or(|e| e > len) {
@@ -198,13 +179,13 @@ fn check_sparse(
     };
     fits(
         sparse.indices.buffer_view.value(),
-        sparse.indices.byte_offset.0,
+        sparse.indices.byte_offset.unwrap_or(0),
         n * component_size(index_type) as u64,
         "indices",
     )?;
     fits(
         sparse.values.buffer_view.value(),
-        sparse.values.byte_offset.0,
+        sparse.values.byte_offset.unwrap_or(0),
         n * element_size as u64,
         "values",
     )?;
@@ -316,20 +297,17 @@ fn read_with<T: Copy + Default>(
 fn apply_sparse<T: Copy>(
     model: &Model,
     index: usize,
-    sparse: &json::accessor::sparse::Sparse,
+    sparse: &doc::Sparse,
     l: &Layout,
     out: &mut [T],
     decode: impl Fn(&[u8], ComponentType) -> T + Copy,
 ) -> Result<()> {
-    let n = sparse.count.0 as usize;
-    let index_type = match sparse.indices.component_type {
-        Checked::Valid(c) => c.0,
-        Checked::Invalid => return Err(err(index, "invalid sparse index componentType")),
-    };
+    let n = sparse.count as usize;
+    let index_type = sparse.indices.component_type;
     let (ib, istart, _, _) = view_bounds(model, sparse.indices.buffer_view.value())?;
     let (vb, vstart, _, _) = view_bounds(model, sparse.values.buffer_view.value())?;
-    let istart = (istart + sparse.indices.byte_offset.0) as usize;
-    let vstart = (vstart + sparse.values.byte_offset.0) as usize;
+    let istart = (istart + sparse.indices.byte_offset.unwrap_or(0)) as usize;
+    let vstart = (vstart + sparse.values.byte_offset.unwrap_or(0)) as usize;
     let ics = component_size(index_type);
     let packed = Layout {
         stride: l.column_stride * (l.components / l.rows),
@@ -366,7 +344,11 @@ pub fn read_f32(model: &Model, index: usize) -> Result<(Vec<f32>, usize)> {
 }
 
 fn is_normalized(model: &Model, index: usize) -> bool {
-    model.doc.accessors.get(index).is_some_and(|a| a.normalized)
+    model
+        .doc
+        .accessors
+        .get(index)
+        .is_some_and(|a| a.is_normalized())
 }
 
 /// All components of an accessor as u32 (for indices and joints).
@@ -399,5 +381,5 @@ pub fn count(model: &Model, index: usize) -> usize {
         .doc
         .accessors
         .get(index)
-        .map_or(0, |a| a.count.0 as usize)
+        .map_or(0, |a| a.count as usize)
 }

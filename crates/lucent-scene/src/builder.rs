@@ -1,6 +1,6 @@
 //! Building models in memory: the demo scene, synthetic benchmark scenes and tests.
 
-use gltf::json;
+use crate::doc;
 use serde_json::json;
 
 use crate::flatten::Trs;
@@ -18,7 +18,7 @@ pub struct GeometryAccessors {
 /// Appends geometry, materials, meshes and nodes to a document with one binary buffer.
 #[derive(Debug, Default)]
 pub struct ModelBuilder {
-    doc: json::Root,
+    doc: doc::Root,
     bin: Vec<u8>,
 }
 
@@ -27,26 +27,13 @@ fn from_json<T: serde::de::DeserializeOwned>(v: serde_json::Value) -> T {
 }
 
 /// A node with only a name: no mesh, no transform, no children.
-pub fn empty_node(name: Option<String>) -> json::Node {
-    json::Node {
-        camera: None,
-        children: None,
-        extensions: None,
-        extras: Default::default(),
-        matrix: None,
-        mesh: None,
-        name,
-        rotation: None,
-        scale: None,
-        translation: None,
-        skin: None,
-        weights: None,
-    }
+pub fn empty_node(name: Option<String>) -> doc::Node {
+    doc::Node::named(name)
 }
 
 impl ModelBuilder {
     pub fn new() -> Self {
-        let mut doc: json::Root =
+        let mut doc: doc::Root =
             from_json(json!({ "asset": { "version": "2.0", "generator": "Lucent" } }));
         doc.buffers.push(from_json(json!({ "byteLength": 0 })));
         ModelBuilder {
@@ -55,7 +42,7 @@ impl ModelBuilder {
         }
     }
 
-    pub fn doc_mut(&mut self) -> &mut json::Root {
+    pub fn doc_mut(&mut self) -> &mut doc::Root {
         &mut self.doc
     }
 
@@ -179,16 +166,16 @@ impl ModelBuilder {
     /// Adds a node with an optional mesh and a TRS (identity TRS is left implicit).
     pub fn add_node(&mut self, name: &str, mesh: Option<u32>, trs: Trs) -> u32 {
         let mut node = empty_node(Some(name.to_owned()));
-        node.mesh = mesh.map(json::Index::new);
+        node.mesh = mesh.map(doc::Index::new);
         let d = Trs::default();
         if trs.translation != d.translation {
-            node.translation = Some(trs.translation);
+            node.translation = Some(doc::number::f64s(trs.translation));
         }
         if trs.rotation != d.rotation {
-            node.rotation = Some(json::scene::UnitQuaternion(trs.rotation));
+            node.rotation = Some(doc::number::f64s(trs.rotation));
         }
         if trs.scale != d.scale {
-            node.scale = Some(trs.scale);
+            node.scale = Some(doc::number::f64s(trs.scale));
         }
         self.doc.nodes.push(node);
         (self.doc.nodes.len() - 1) as u32
@@ -197,8 +184,7 @@ impl ModelBuilder {
     pub fn add_child(&mut self, parent: u32, child: u32) {
         self.doc.nodes[parent as usize]
             .children
-            .get_or_insert_with(Vec::new)
-            .push(json::Index::new(child));
+            .push(doc::Index::new(child));
     }
 
     pub fn add_scene(&mut self, name: &str, roots: &[u32]) -> u32 {
@@ -206,13 +192,13 @@ impl ModelBuilder {
             .scenes
             .push(from_json(json!({ "name": name, "nodes": roots })));
         if self.doc.scene.is_none() {
-            self.doc.scene = Some(json::Index::new(0));
+            self.doc.scene = Some(doc::Index::new(0));
         }
         (self.doc.scenes.len() - 1) as u32
     }
 
     pub fn build(mut self) -> Model {
-        self.doc.buffers[0].byte_length = json::validation::USize64(self.bin.len() as u64);
+        self.doc.buffers[0].byte_length = self.bin.len() as u64;
         Model::from_parts(self.doc, vec![self.bin])
     }
 }

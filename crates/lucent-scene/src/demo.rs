@@ -1,8 +1,8 @@
 //! The built-in demo scene: a small car (the design's canonical flattening example), and
 //! for rendering the same car on a ground plane with a sun and a camera.
 
+use crate::doc;
 use glam::{Quat, Vec3};
-use gltf::json;
 use serde_json::json;
 
 use crate::builder::{MeshData, ModelBuilder};
@@ -101,7 +101,7 @@ pub fn demo_model() -> Model {
         }))
         .expect("valid camera"),
     );
-    doc.nodes[camera_node as usize].camera = Some(json::Index::new(0));
+    doc.nodes[camera_node as usize].camera = Some(doc::Index::new(0));
     doc.extensions = Some(
         serde_json::from_value(json!({ "KHR_lights_punctual": { "lights": [
             { "name": "Sun", "type": "directional", "color": [1.0, 0.96, 0.9], "intensity": 3.0 }

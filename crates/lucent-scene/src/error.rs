@@ -14,6 +14,10 @@ pub enum SceneError {
     Json(#[from] serde_json::Error),
     #[error("invalid GLB container: {0}")]
     Glb(String),
+    #[error("asset: {0}")]
+    Asset(String),
+    #[error("{name}: {problem}")]
+    Extension { name: &'static str, problem: String },
     #[error("required extension {0} is not supported")]
     UnsupportedExtension(String),
     #[error("buffer {index}: {problem}")]

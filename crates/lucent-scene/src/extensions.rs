@@ -1,34 +1,63 @@
-//! Extensions the scene crate understands, and typed views of the untyped ones that
-//! `gltf-json` keeps in `extensions.others` maps.
+//! The extensions Lucent understands, decoded from the JSON payloads the document keeps
+//! verbatim. Each extension's shape is defined here once; everything else asks these
+//! functions. Validation ([`crate::validate`]) decodes every payload once at load, so a
+//! payload that reaches a renderer is known to be well formed.
 
-use gltf::json;
+use serde::de::DeserializeOwned;
 use serde::Deserialize;
+
+use crate::doc::{self, Extensions, Material, Node, Primitive, Root, TextureInfo, Value};
 
 /// Extensions a file may list in `extensionsRequired` and still be loaded. Material
 /// extensions beyond the metallic-roughness core degrade gracefully in the renderers and
 /// are always preserved on save.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
-    "KHR_texture_transform",
-    "KHR_lights_punctual",
-    "KHR_node_visibility",
-    "KHR_materials_emissive_strength",
-    "KHR_materials_ior",
+    KHR_TEXTURE_TRANSFORM,
+    KHR_LIGHTS_PUNCTUAL,
+    KHR_NODE_VISIBILITY,
+    KHR_MATERIALS_EMISSIVE_STRENGTH,
+    KHR_MATERIALS_IOR,
     "KHR_materials_specular",
-    "KHR_materials_transmission",
-    "KHR_materials_unlit",
-    "KHR_materials_variants",
-    "KHR_materials_volume",
+    KHR_MATERIALS_TRANSMISSION,
+    KHR_MATERIALS_UNLIT,
+    KHR_MATERIALS_VARIANTS,
+    KHR_MATERIALS_VOLUME,
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
     "KHR_materials_iridescence",
     "KHR_materials_anisotropy",
     "KHR_materials_dispersion",
-    "EXT_mesh_gpu_instancing",
+    EXT_MESH_GPU_INSTANCING,
 ];
 
 pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
 pub const KHR_NODE_VISIBILITY: &str = "KHR_node_visibility";
+pub const KHR_LIGHTS_PUNCTUAL: &str = "KHR_lights_punctual";
+pub const KHR_MATERIALS_VARIANTS: &str = "KHR_materials_variants";
+pub const KHR_TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
+pub const KHR_ANIMATION_POINTER: &str = "KHR_animation_pointer";
+pub const KHR_MATERIALS_EMISSIVE_STRENGTH: &str = "KHR_materials_emissive_strength";
+pub const KHR_MATERIALS_IOR: &str = "KHR_materials_ior";
+pub const KHR_MATERIALS_TRANSMISSION: &str = "KHR_materials_transmission";
+pub const KHR_MATERIALS_UNLIT: &str = "KHR_materials_unlit";
+pub const KHR_MATERIALS_VOLUME: &str = "KHR_materials_volume";
+
+/// Decodes extension `name` of an `extensions` object: `None` when absent, `Some(Err)`
+/// when present but malformed.
+pub fn decode<T: DeserializeOwned>(
+    extensions: &Option<Extensions>,
+    name: &str,
+) -> Option<Result<T, serde_json::Error>> {
+    doc::extension(extensions, name).map(|v| T::deserialize(v))
+}
+
+/// Like [`decode`], for payloads validation has already checked: malformed reads as absent.
+fn decoded<T: DeserializeOwned>(extensions: &Option<Extensions>, name: &str) -> Option<T> {
+    decode(extensions, name).and_then(Result::ok)
+}
+
+// --- EXT_mesh_gpu_instancing -------------------------------------------------------------
 
 /// `EXT_mesh_gpu_instancing` on a node: accessors of per-instance TRS.
 #[derive(Debug, Clone, Deserialize, PartialEq, Eq)]
@@ -39,56 +68,337 @@ pub struct GpuInstancing {
 
 #[derive(Debug, Clone, Default, Deserialize, PartialEq, Eq)]
 pub struct GpuInstancingAttributes {
-    #[serde(rename = "TRANSLATION")]
+    #[serde(
+        rename = "TRANSLATION",
+        default,
+        deserialize_with = "doc::number::opt_u32"
+    )]
     pub translation: Option<u32>,
-    #[serde(rename = "ROTATION")]
+    #[serde(
+        rename = "ROTATION",
+        default,
+        deserialize_with = "doc::number::opt_u32"
+    )]
     pub rotation: Option<u32>,
-    #[serde(rename = "SCALE")]
+    #[serde(rename = "SCALE", default, deserialize_with = "doc::number::opt_u32")]
     pub scale: Option<u32>,
 }
 
-/// The node's `EXT_mesh_gpu_instancing` extension, if present and well formed.
+/// The node's `EXT_mesh_gpu_instancing` extension, if present (and whether well formed).
 #[inline]
-pub fn gpu_instancing(node: &json::Node) -> Option<Result<GpuInstancing, serde_json::Error>> {
-    let value = node
-        .extensions
-        .as_ref()?
-        .others
-        .get(EXT_MESH_GPU_INSTANCING)?;
-    Some(GpuInstancing::deserialize(value))
+pub fn gpu_instancing(node: &Node) -> Option<Result<GpuInstancing, serde_json::Error>> {
+    decode(&node.extensions, EXT_MESH_GPU_INSTANCING)
 }
+
+// --- KHR_node_visibility -----------------------------------------------------------------
 
 /// `KHR_node_visibility`: the node's own `visible` flag (default true).
 #[inline]
-pub fn node_visible(node: &json::Node) -> bool {
-    node.extensions
-        .as_ref()
-        .and_then(|e| e.others.get(KHR_NODE_VISIBILITY))
+pub fn node_visible(node: &Node) -> bool {
+    doc::extension(&node.extensions, KHR_NODE_VISIBILITY)
         .and_then(|v| v.get("visible"))
-        .and_then(|v| v.as_bool())
+        .and_then(Value::as_bool)
         .unwrap_or(true)
 }
 
 /// Sets `KHR_node_visibility.visible` on a node, keeping any other fields of the extension.
-pub fn set_node_visible(node: &mut json::Node, visible: bool) {
-    let ext = node.extensions.get_or_insert_with(Default::default);
-    let entry = ext
-        .others
-        .entry(KHR_NODE_VISIBILITY.to_owned())
-        .or_insert_with(|| serde_json::Value::Object(Default::default()));
-    if let serde_json::Value::Object(map) = entry {
-        map.insert("visible".to_owned(), serde_json::Value::Bool(visible));
-    } else {
-        *entry = serde_json::json!({ "visible": visible });
+pub fn set_node_visible(node: &mut Node, visible: bool) {
+    doc::extension_mut(&mut node.extensions, KHR_NODE_VISIBILITY)
+        .insert("visible".to_owned(), Value::Bool(visible));
+}
+
+// --- KHR_lights_punctual -----------------------------------------------------------------
+
+/// The kind of a punctual light.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LightType {
+    Directional,
+    #[default]
+    Point,
+    Spot,
+}
+
+/// One `KHR_lights_punctual` light definition.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+pub struct Light {
+    pub name: Option<String>,
+    #[serde(rename = "type")]
+    pub type_: LightType,
+    pub color: Option<[f64; 3]>,
+    pub intensity: Option<f64>,
+    pub range: Option<f64>,
+    pub spot: Option<Spot>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Spot {
+    pub inner_cone_angle: Option<f64>,
+    pub outer_cone_angle: Option<f64>,
+}
+
+impl Light {
+    pub fn color(&self) -> [f64; 3] {
+        self.color.unwrap_or([1.0; 3])
+    }
+    pub fn intensity(&self) -> f64 {
+        self.intensity.unwrap_or(1.0)
+    }
+    /// Inner and outer cone angles of a spot light (defaults 0 and π/4).
+    pub fn cone(&self) -> (f64, f64) {
+        let s = self.spot.clone().unwrap_or_default();
+        (
+            s.inner_cone_angle.unwrap_or(0.0),
+            s.outer_cone_angle.unwrap_or(std::f64::consts::FRAC_PI_4),
+        )
     }
 }
 
-/// The light a node carries through `KHR_lights_punctual`.
+#[derive(Debug, Clone, Default, Deserialize)]
+struct LightsRoot {
+    #[serde(default)]
+    lights: Vec<Light>,
+}
+
+/// The document's light definitions (empty without the extension), and whether they are
+/// well formed.
+pub fn decode_lights(root: &Root) -> Result<Vec<Light>, serde_json::Error> {
+    Ok(decode::<LightsRoot>(&root.extensions, KHR_LIGHTS_PUNCTUAL)
+        .transpose()?
+        .map(|l| l.lights)
+        .unwrap_or_default())
+}
+
+/// The document's light definitions (validated at load).
+pub fn lights(root: &Root) -> Vec<Light> {
+    decode_lights(root).unwrap_or_default()
+}
+
+/// The number of light definitions, without decoding them.
+pub fn light_count(root: &Root) -> usize {
+    doc::extension(&root.extensions, KHR_LIGHTS_PUNCTUAL)
+        .and_then(|v| v.get("lights"))
+        .and_then(Value::as_array)
+        .map_or(0, Vec::len)
+}
+
+/// The raw JSON of light definition `index`, for change detection and copies.
+pub fn light_json(root: &Root, index: usize) -> Option<&Value> {
+    doc::extension(&root.extensions, KHR_LIGHTS_PUNCTUAL)?
+        .get("lights")?
+        .as_array()?
+        .get(index)
+}
+
+/// The light array itself, created when absent (for edits that append lights).
+pub fn lights_json_mut(root: &mut Root) -> &mut Vec<Value> {
+    let ext = doc::extension_mut(&mut root.extensions, KHR_LIGHTS_PUNCTUAL);
+    let lights = ext
+        .entry("lights".to_owned())
+        .or_insert_with(|| Value::Array(Vec::new()));
+    if !lights.is_array() {
+        *lights = Value::Array(Vec::new());
+    }
+    lights.as_array_mut().expect("just made an array")
+}
+
+/// The light a node carries through `KHR_lights_punctual`, if any.
 #[inline]
-pub fn node_light(node: &json::Node) -> Option<usize> {
-    node.extensions
-        .as_ref()?
-        .khr_lights_punctual
-        .as_ref()
-        .map(|l| l.light.value())
+pub fn node_light(node: &Node) -> Option<usize> {
+    doc::extension(&node.extensions, KHR_LIGHTS_PUNCTUAL)?
+        .get("light")?
+        .as_u64()
+        .map(|l| l as usize)
+}
+
+/// Points a node's light reference at `light` (or removes it).
+pub fn set_node_light(node: &mut Node, light: Option<usize>) {
+    match light {
+        Some(l) => {
+            doc::extension_mut(&mut node.extensions, KHR_LIGHTS_PUNCTUAL)
+                .insert("light".to_owned(), Value::from(l));
+        }
+        None => {
+            doc::remove_extension(&mut node.extensions, KHR_LIGHTS_PUNCTUAL);
+        }
+    }
+}
+
+// --- KHR_materials_variants --------------------------------------------------------------
+
+/// The document's variant names, in order.
+pub fn variant_names(root: &Root) -> Vec<Option<String>> {
+    doc::extension(&root.extensions, KHR_MATERIALS_VARIANTS)
+        .and_then(|v| v.get("variants"))
+        .and_then(Value::as_array)
+        .map(|vs| {
+            vs.iter()
+                .map(|v| v.get("name").and_then(Value::as_str).map(str::to_owned))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// The variant array itself, created when absent.
+pub fn variants_json_mut(root: &mut Root) -> &mut Vec<Value> {
+    let ext = doc::extension_mut(&mut root.extensions, KHR_MATERIALS_VARIANTS);
+    let variants = ext
+        .entry("variants".to_owned())
+        .or_insert_with(|| Value::Array(Vec::new()));
+    if !variants.is_array() {
+        *variants = Value::Array(Vec::new());
+    }
+    variants.as_array_mut().expect("just made an array")
+}
+
+/// One mapping of a primitive: under these variants, use this material.
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+pub struct VariantMapping {
+    #[serde(deserialize_with = "doc::number::u32")]
+    pub material: u32,
+    pub variants: Vec<doc::Index<()>>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+struct PrimitiveVariants {
+    #[serde(default)]
+    mappings: Vec<VariantMapping>,
+}
+
+/// A primitive's variant mappings, and whether they are well formed.
+pub fn decode_variant_mappings(prim: &Primitive) -> Result<Vec<VariantMapping>, serde_json::Error> {
+    Ok(
+        decode::<PrimitiveVariants>(&prim.extensions, KHR_MATERIALS_VARIANTS)
+            .transpose()?
+            .map(|p| p.mappings)
+            .unwrap_or_default(),
+    )
+}
+
+/// The material a primitive uses under `variant`, if one of its mappings names it.
+pub fn variant_material(prim: &Primitive, variant: usize) -> Option<u32> {
+    decode_variant_mappings(prim)
+        .ok()?
+        .into_iter()
+        .find(|m| m.variants.iter().any(|v| v.value() == variant))
+        .map(|m| m.material)
+}
+
+/// The mapping objects of a primitive, for edits that renumber materials.
+pub fn variant_mappings_json_mut(prim: &mut Primitive) -> Option<&mut Vec<Value>> {
+    prim.extensions
+        .as_mut()?
+        .get_mut(KHR_MATERIALS_VARIANTS)?
+        .get_mut("mappings")?
+        .as_array_mut()
+}
+
+// --- KHR_texture_transform ---------------------------------------------------------------
+
+/// `KHR_texture_transform` of a texture reference.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct TextureTransform {
+    pub offset: Option<[f64; 2]>,
+    pub rotation: Option<f64>,
+    pub scale: Option<[f64; 2]>,
+    #[serde(default, deserialize_with = "doc::number::opt_u32")]
+    pub tex_coord: Option<u32>,
+}
+
+pub fn texture_transform(info: &TextureInfo) -> Option<TextureTransform> {
+    decoded(&info.extensions, KHR_TEXTURE_TRANSFORM)
+}
+
+/// The UV set a texture reference samples: the transform's `texCoord` overrides the
+/// reference's own.
+pub fn effective_tex_coord(info: &TextureInfo) -> u32 {
+    texture_transform(info)
+        .and_then(|t| t.tex_coord)
+        .unwrap_or_else(|| info.tex_coord())
+}
+
+// --- Material extensions the renderers read ----------------------------------------------
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Transmission {
+    pub transmission_factor: Option<f64>,
+    pub transmission_texture: Option<TextureInfo>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Volume {
+    pub thickness_factor: Option<f64>,
+    pub thickness_texture: Option<TextureInfo>,
+    pub attenuation_distance: Option<f64>,
+    pub attenuation_color: Option<[f64; 3]>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+pub struct Ior {
+    pub ior: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct EmissiveStrength {
+    pub emissive_strength: Option<f64>,
+}
+
+/// The material extensions the renderers read, decoded once.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MaterialExtensions {
+    pub unlit: bool,
+    pub transmission: Option<Transmission>,
+    pub volume: Option<Volume>,
+    pub ior: Option<f64>,
+    pub emissive_strength: Option<f64>,
+}
+
+/// Decodes the material extensions the renderers read; an error names the malformed one.
+pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, String> {
+    fn get<T: DeserializeOwned>(m: &Material, name: &str) -> Result<Option<T>, String> {
+        decode(&m.extensions, name)
+            .transpose()
+            .map_err(|e| format!("malformed {name}: {e}"))
+    }
+    Ok(MaterialExtensions {
+        unlit: doc::extension(&m.extensions, KHR_MATERIALS_UNLIT).is_some(),
+        transmission: get(m, KHR_MATERIALS_TRANSMISSION)?,
+        volume: get(m, KHR_MATERIALS_VOLUME)?,
+        ior: get::<Ior>(m, KHR_MATERIALS_IOR)?.and_then(|i| i.ior),
+        emissive_strength: get::<EmissiveStrength>(m, KHR_MATERIALS_EMISSIVE_STRENGTH)?
+            .and_then(|e| e.emissive_strength),
+    })
+}
+
+/// The material extensions of a validated material.
+pub fn material_extensions(m: &Material) -> MaterialExtensions {
+    decode_material_extensions(m).unwrap_or_default()
+}
+
+/// Every texture reference of a material: the core slots and those inside the extensions
+/// Lucent reads, with a name for messages.
+pub fn material_textures(m: &Material) -> Vec<(String, TextureInfo)> {
+    let mut out: Vec<(String, TextureInfo)> = m
+        .core_textures()
+        .into_iter()
+        .filter_map(|(name, t)| Some((name.to_owned(), t?.clone())))
+        .collect();
+    for (ext, payload) in m.extensions.iter().flatten() {
+        let Value::Object(fields) = payload else {
+            continue;
+        };
+        for (key, value) in fields {
+            if key.ends_with("Texture") {
+                if let Ok(info) = TextureInfo::deserialize(value) {
+                    out.push((format!("{ext}.{key}"), info));
+                }
+            }
+        }
+    }
+    out
 }

@@ -2,7 +2,7 @@
 //! strips and fans turned into lists, and generated flat normals and MikkTSpace tangents
 //! where the file has none. All of it is derived; none of it is written back to the file.
 
-use gltf::json::{self, mesh::Semantic, validation::Checked};
+use crate::doc;
 
 use crate::accessor;
 use crate::error::{Result, SceneError};
@@ -40,45 +40,36 @@ impl PrimitiveGeometry {
     }
 }
 
-fn mode(prim: &json::mesh::Primitive) -> json::mesh::Mode {
-    match prim.mode {
-        Checked::Valid(m) => m,
-        Checked::Invalid => json::mesh::Mode::Triangles,
-    }
+fn mode(prim: &doc::Primitive) -> doc::Mode {
+    prim.mode()
 }
 
-pub fn is_triangles(prim: &json::mesh::Primitive) -> bool {
-    use json::mesh::Mode::*;
+pub fn is_triangles(prim: &doc::Primitive) -> bool {
+    use doc::Mode::*;
     matches!(mode(prim), Triangles | TriangleStrip | TriangleFan)
 }
 
 /// The attribute accessor of a semantic, if the primitive has it.
-pub fn attribute(prim: &json::mesh::Primitive, semantic: Semantic) -> Option<usize> {
-    prim.attributes
-        .get(&Checked::Valid(semantic))
-        .map(|a| a.value())
+pub fn attribute(prim: &doc::Primitive, semantic: &str) -> Option<usize> {
+    prim.attributes.get(semantic).map(|a| a.value())
 }
 
 /// Whether the material of `prim` samples a normal texture while the primitive has no
 /// TANGENT attribute, so tangents must be generated.
-pub fn needs_tangents(
-    doc: &json::Root,
-    prim: &json::mesh::Primitive,
-    material: Option<usize>,
-) -> bool {
+pub fn needs_tangents(doc: &doc::Root, prim: &doc::Primitive, material: Option<usize>) -> bool {
     is_triangles(prim)
-        && attribute(prim, Semantic::Tangents).is_none()
+        && attribute(prim, "TANGENT").is_none()
         && material
             .and_then(|m| doc.materials.get(m))
             .is_some_and(|m| m.normal_texture.is_some())
 }
 
 /// The UV set a material's normal texture reads.
-fn normal_uv_set(doc: &json::Root, material: Option<usize>) -> u32 {
+fn normal_uv_set(doc: &doc::Root, material: Option<usize>) -> u32 {
     material
         .and_then(|m| doc.materials.get(m))
         .and_then(|m| m.normal_texture.as_ref())
-        .map_or(0, |t| t.tex_coord)
+        .map_or(0, crate::extensions::effective_tex_coord)
 }
 
 /// Decodes a primitive. `tangent_material` names the material whose normal texture decides
@@ -110,15 +101,15 @@ pub fn decode(
             .transpose()
     };
     let mut g = PrimitiveGeometry {
-        positions: read3(Semantic::Positions)?.unwrap_or_default(),
-        normals: read3(Semantic::Normals)?.unwrap_or_default(),
-        tangents: attribute(prim, Semantic::Tangents)
+        positions: read3("POSITION")?.unwrap_or_default(),
+        normals: read3("NORMAL")?.unwrap_or_default(),
+        tangents: attribute(prim, "TANGENT")
             .map(|a| accessor::read_vecs::<4>(model, a))
             .transpose()?
             .unwrap_or_default(),
-        uv0: read2(Semantic::TexCoords(0))?.unwrap_or_default(),
-        uv1: read2(Semantic::TexCoords(1))?.unwrap_or_default(),
-        colors: match attribute(prim, Semantic::Colors(0)) {
+        uv0: read2("TEXCOORD_0")?.unwrap_or_default(),
+        uv1: read2("TEXCOORD_1")?.unwrap_or_default(),
+        colors: match attribute(prim, "COLOR_0") {
             None => Vec::new(),
             Some(a) => {
                 let (flat, comps) = accessor::read_f32(model, a)?;
@@ -164,8 +155,8 @@ pub fn decode(
 }
 
 /// Converts strips, fans and loops into plain lists.
-fn to_list(mode: json::mesh::Mode, idx: &[u32]) -> (Topology, Vec<u32>) {
-    use json::mesh::Mode::*;
+fn to_list(mode: doc::Mode, idx: &[u32]) -> (Topology, Vec<u32>) {
+    use doc::Mode::*;
     match mode {
         Points => (Topology::Points, idx.to_vec()),
         Lines => (Topology::Lines, idx[..idx.len() / 2 * 2].to_vec()),
@@ -312,7 +303,7 @@ pub fn generate_tangents(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use json::mesh::Mode;
+    use doc::Mode;
 
     #[test]
     fn strips_and_fans_become_lists() {

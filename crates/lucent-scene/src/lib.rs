@@ -7,6 +7,7 @@
 pub mod accessor;
 pub mod builder;
 pub mod demo;
+pub mod doc;
 pub mod editor;
 pub mod error;
 pub mod extensions;
@@ -25,7 +26,6 @@ pub use flatten::{
     Affine, CameraInstance, DirtyFlags, DirtySet, LightInstance, RenderNode, RenderNodeRegistry,
     RenderPrimitive, Trs, ALL_DIRTY_FRACTION,
 };
-pub use gltf::json;
 pub use load::{load, load_from_slice, LoadOptions};
 pub use model::{Container, ImageBytes, Model};
 pub use scene::{FlattenOptions, Scene};

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use gltf::json;
+use crate::doc;
 
 use crate::error::{Result, SceneError};
 use crate::extensions::SUPPORTED_EXTENSIONS;
@@ -49,11 +49,17 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
     } else {
         (bytes, None, Container::Gltf)
     };
-    let doc: json::Root = serde_json::from_slice(json_bytes)?;
+    let doc: doc::Root = serde_json::from_slice(json_bytes)?;
+    validate::check_asset(&doc)?;
     check_required_extensions(&doc)?;
-    let buffers = load_buffers(&doc, bin, base_dir, options)?;
     let mut warnings = Vec::new();
+    let (buffers, missing_buffers) = load_buffers(&doc, bin, base_dir, options, &mut warnings)?;
     let images = load_images(&doc, base_dir, options, &mut warnings)?;
+    let loaded_extensions = if doc.extensions_used.is_empty() {
+        Default::default()
+    } else {
+        crate::save::extension_names(&doc)?
+    };
     let model = Model {
         doc,
         buffers,
@@ -62,12 +68,14 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
         base_dir: base_dir.to_owned(),
         container,
         warnings,
+        missing_buffers,
+        loaded_extensions,
     };
     validate::validate_model(&model)?;
     Ok(model)
 }
 
-fn check_required_extensions(doc: &json::Root) -> Result<()> {
+fn check_required_extensions(doc: &doc::Root) -> Result<()> {
     for ext in &doc.extensions_required {
         if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
             return Err(SceneError::UnsupportedExtension(ext.clone()));
@@ -117,67 +125,62 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
     Ok((json_chunk, bin_chunk))
 }
 
-fn read_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|error| SceneError::Io {
-        path: path.to_owned(),
-        error,
-    })
-}
-
+/// Each buffer's bytes. A buffer whose bytes cannot be had (a file absent on purpose, a
+/// buffer without URI outside a GLB) is not an error until something reads it: it gets no
+/// bytes, a warning, and an entry in the returned reasons.
 fn load_buffers(
-    doc: &json::Root,
+    doc: &doc::Root,
     bin: Option<&[u8]>,
     base_dir: &Path,
     options: &LoadOptions,
-) -> Result<Vec<Vec<u8>>> {
+    warnings: &mut Vec<String>,
+) -> Result<(Vec<Vec<u8>>, Vec<Option<String>>)> {
     let mut out = Vec::with_capacity(doc.buffers.len());
+    let mut missing = Vec::with_capacity(doc.buffers.len());
     for (index, buffer) in doc.buffers.iter().enumerate() {
         let data = match (&buffer.uri, index, bin) {
-            (None, 0, Some(bin)) => bin.to_vec(),
-            (None, _, _) => {
-                return Err(SceneError::Buffer {
-                    index,
-                    problem: "has no uri and is not the GLB binary chunk".into(),
-                })
-            }
-            (Some(u), _, _) => match uri::resolve(u, base_dir, options.allow_outside_uris)
-                .map_err(|e| reindex_buffer(e, index))?
-            {
-                UriTarget::Data { bytes, .. } => bytes,
-                UriTarget::File(path) => read_file(&path)?,
+            (None, 0, Some(bin)) => Ok(bin.to_vec()),
+            (None, _, _) => Err("has no uri and is not the GLB binary chunk".to_owned()),
+            (Some(u), _, _) => match uri::resolve(u, base_dir, options.allow_outside_uris) {
+                Ok(UriTarget::Data { bytes, .. }) => Ok(bytes),
+                Ok(UriTarget::File(path)) => {
+                    std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+                }
+                Err(e @ SceneError::UriOutsideFolder { .. }) => return Err(e),
+                Err(e) => Err(e.to_string()),
             },
         };
-        let declared = buffer.byte_length.0;
-        if (data.len() as u64) < declared {
-            return Err(SceneError::Buffer {
-                index,
-                problem: format!(
-                    "byteLength is {declared} but only {} bytes exist",
-                    data.len()
-                ),
-            });
+        match data {
+            Ok(data) => {
+                let declared = buffer.byte_length;
+                if (data.len() as u64) < declared {
+                    warnings.push(format!(
+                        "buffer {index}: byteLength is {declared} but only {} bytes exist",
+                        data.len()
+                    ));
+                }
+                out.push(data);
+                missing.push(None);
+            }
+            Err(why) => {
+                warnings.push(format!("buffer {index}: {why}"));
+                out.push(Vec::new());
+                missing.push(Some(why));
+            }
         }
-        out.push(data);
     }
-    Ok(out)
-}
-
-fn reindex_buffer(e: SceneError, index: usize) -> SceneError {
-    match e {
-        SceneError::Buffer { problem, .. } => SceneError::Buffer { index, problem },
-        other => other,
-    }
+    Ok((out, missing))
 }
 
 fn load_images(
-    doc: &json::Root,
+    doc: &doc::Root,
     base_dir: &Path,
     options: &LoadOptions,
     warnings: &mut Vec<String>,
 ) -> Result<Vec<ImageBytes>> {
     let mut out = Vec::with_capacity(doc.images.len());
     for (index, image) in doc.images.iter().enumerate() {
-        let mime = image.mime_type.as_ref().map(|m| m.0.clone());
+        let mime = image.mime_type.clone();
         let Some(u) = &image.uri else {
             out.push(ImageBytes { bytes: None, mime });
             continue;

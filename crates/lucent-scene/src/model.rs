@@ -1,9 +1,10 @@
 //! The glTF model: the one source of truth. The JSON document stays mutable; buffer and
 //! image bytes are kept as loaded, so that a later save loses nothing.
 
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-use gltf::json;
+use crate::doc;
 
 /// How the model was stored when it was loaded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,7 +31,7 @@ pub struct ImageBytes {
 #[derive(Debug, Clone)]
 pub struct Model {
     /// The document itself; every edit changes this.
-    pub doc: json::Root,
+    pub doc: doc::Root,
     /// One byte vector per `doc.buffers` entry.
     pub buffers: Vec<Vec<u8>>,
     /// One entry per `doc.images` entry.
@@ -42,11 +43,17 @@ pub struct Model {
     pub container: Container,
     /// Problems that did not stop the load (an image file that could not be read, say).
     pub warnings: Vec<String>,
+    /// Per buffer: why its bytes are unavailable (a file absent on purpose, say), for the
+    /// error when something reads it. Empty or `None` when loaded.
+    pub missing_buffers: Vec<Option<String>>,
+    /// The extensions whose objects appeared in the document when it was loaded: saving
+    /// drops a listed extension only when edits removed its last use.
+    pub loaded_extensions: BTreeSet<String>,
 }
 
 impl Model {
     /// Wraps a document built in memory; `buffers` must match `doc.buffers`.
-    pub fn from_parts(doc: json::Root, buffers: Vec<Vec<u8>>) -> Self {
+    pub fn from_parts(doc: doc::Root, buffers: Vec<Vec<u8>>) -> Self {
         let images = vec![ImageBytes::default(); doc.images.len()];
         Model {
             doc,
@@ -56,6 +63,8 @@ impl Model {
             base_dir: PathBuf::from("."),
             container: Container::Memory,
             warnings: Vec::new(),
+            missing_buffers: Vec::new(),
+            loaded_extensions: BTreeSet::new(),
         }
     }
 
@@ -74,5 +83,12 @@ impl Model {
             .as_ref()
             .map(|p| p.display().to_string())
             .unwrap_or_else(|| "<memory>".to_owned())
+    }
+}
+
+impl Model {
+    /// Why buffer `index`'s bytes are unavailable, if they are.
+    pub fn buffer_missing(&self, index: usize) -> Option<&str> {
+        self.missing_buffers.get(index)?.as_deref()
     }
 }

@@ -17,20 +17,18 @@ mod extension_lists;
 mod external;
 mod glb;
 mod images;
-mod invalid;
 mod tangents;
 
 use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use gltf::json;
+use crate::doc;
 
 use crate::model::Model;
 
-pub use extension_lists::update_extension_lists;
+pub use extension_lists::{extension_names, update_extension_lists};
 pub use external::{GltfFiles, Resource};
-pub use invalid::invalid_values;
 
 /// Tangents supplied by the caller, per `(mesh, primitive)`: one `[x, y, z, w]` per vertex.
 pub type GeneratedTangents = HashMap<(usize, usize), Vec<[f32; 4]>>;
@@ -47,9 +45,6 @@ pub enum SaveError {
     UnknownFormat { path: PathBuf },
     #[error("cannot save {path}: the file name is not valid UTF-8")]
     NonUtf8Path { path: PathBuf },
-    /// Values that failed to parse (`Checked::Invalid`) cannot be written back.
-    #[error("the document holds values that cannot be written: {}", .0.join("; "))]
-    InvalidValues(Vec<String>),
     #[error("the model is inconsistent: {0}")]
     Inconsistent(String),
     #[error("the GLB would be {0} bytes; a GLB holds at most 4 GiB")]
@@ -191,17 +186,15 @@ fn save_gltf(model: &Model, path: &Path, options: &SaveOptions) -> Result<Saved,
 /// The document and buffers both containers start from: checked, cloned, with the
 /// generated tangents appended when asked.
 struct Prepared<'a> {
-    doc: json::Root,
+    doc: doc::Root,
+    /// The extensions present when the model was loaded (see [`update_extension_lists`]).
+    loaded_extensions: &'a std::collections::BTreeSet<String>,
     /// One entry per `doc.buffers`, cut to the bytes the document can reference.
     buffers: Vec<Cow<'a, [u8]>>,
     warnings: Vec<String>,
 }
 
 fn prepare<'a>(model: &'a Model, options: &SaveOptions) -> Result<Prepared<'a>, SaveError> {
-    let problems = invalid_values(&model.doc);
-    if !problems.is_empty() {
-        return Err(SaveError::InvalidValues(problems));
-    }
     if model.buffers.len() != model.doc.buffers.len() {
         return Err(SaveError::Inconsistent(format!(
             "the document lists {} buffers but {} are loaded",
@@ -211,6 +204,7 @@ fn prepare<'a>(model: &'a Model, options: &SaveOptions) -> Result<Prepared<'a>, 
     }
     let mut prepared = Prepared {
         doc: model.doc.clone(),
+        loaded_extensions: &model.loaded_extensions,
         buffers: referenced_buffer_bytes(model)?,
         warnings: Vec::new(),
     };
@@ -223,7 +217,7 @@ fn prepare<'a>(model: &'a Model, options: &SaveOptions) -> Result<Prepared<'a>, 
 /// Each buffer's bytes up to `byteLength`, or further when a buffer view reaches past it
 /// (so no byte a view can address is lost), never past the loaded data.
 fn referenced_buffer_bytes(model: &Model) -> Result<Vec<Cow<'_, [u8]>>, SaveError> {
-    let mut ends: Vec<u64> = model.doc.buffers.iter().map(|b| b.byte_length.0).collect();
+    let mut ends: Vec<u64> = model.doc.buffers.iter().map(|b| b.byte_length).collect();
     for (index, view) in model.doc.buffer_views.iter().enumerate() {
         let end = view_end(view);
         let slot = ends.get_mut(view.buffer.value()).ok_or_else(|| {
@@ -245,8 +239,6 @@ fn referenced_buffer_bytes(model: &Model) -> Result<Vec<Cow<'_, [u8]>>, SaveErro
         .collect())
 }
 
-fn view_end(view: &json::buffer::View) -> u64 {
-    view.byte_offset
-        .map_or(0, |o| o.0)
-        .saturating_add(view.byte_length.0)
+fn view_end(view: &doc::BufferView) -> u64 {
+    view.offset().saturating_add(view.byte_length)
 }

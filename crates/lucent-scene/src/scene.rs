@@ -89,10 +89,13 @@ pub struct Scene {
     /// Per-thread traversal buffers, reused between flattenings.
     pub(crate) traversal_pool: Vec<crate::flatten::GroupOutput>,
     pub(crate) history: crate::editor::History,
+    /// The model may have changed outside the editor ([`Scene::model_mut`]) or was never
+    /// checked: the next flattening validates it first.
+    pub(crate) unvalidated: bool,
 }
 
 impl Scene {
-    /// Wraps a model and flattens its default scene.
+    /// Validates a model ([`crate::validate::validate_model`]) and flattens its default scene.
     pub fn new(model: Model) -> Result<Scene> {
         Self::with_options(model, FlattenOptions::default())
     }
@@ -119,6 +122,7 @@ impl Scene {
             flattened_scene: None,
             traversal_pool: Vec::new(),
             history: Default::default(),
+            unvalidated: true,
         };
         scene.parse_scene()?;
         Ok(scene)
@@ -133,8 +137,10 @@ impl Scene {
         &self.model
     }
 
-    /// Mutable access to the model. After changing it, call [`Scene::parse_scene`].
+    /// Mutable access to the model. After changing it, call [`Scene::parse_scene`], which
+    /// validates the model again before deriving anything from it.
     pub fn model_mut(&mut self) -> &mut Model {
+        self.unvalidated = true;
         &mut self.model
     }
 
@@ -188,7 +194,7 @@ impl Scene {
     /// The parent of a node in the flattened scene (`None` for roots and nodes outside it).
     pub fn node_parent(&self, node: usize) -> Option<usize> {
         let p = *self.nodes.parent.get(node)?;
-        (p != crate::validate::NO_PARENT && self.nodes.in_scene(node)).then_some(p as usize)
+        (p != crate::flatten::NONE && self.nodes.in_scene(node)).then_some(p as usize)
     }
 
     /// World-space bounds (min, max) of the visible render nodes, from each primitive's
@@ -225,13 +231,11 @@ impl Scene {
             .iter()
             .find(|(name, _)| name == "POSITION")?;
         let acc = self.model.doc.accessors.get(*accessor as usize)?;
-        let as_vec3 = |v: &Option<serde_json::Value>| -> Option<glam::Vec3> {
-            let a = v.as_ref()?.as_array()?;
-            Some(glam::Vec3::new(
-                a.first()?.as_f64()? as f32,
-                a.get(1)?.as_f64()? as f32,
-                a.get(2)?.as_f64()? as f32,
-            ))
+        let as_vec3 = |v: &Option<Vec<f64>>| -> Option<glam::Vec3> {
+            match v.as_deref()? {
+                [x, y, z] => Some(glam::DVec3::new(*x, *y, *z).as_vec3()),
+                _ => None,
+            }
         };
         if let (Some(lo), Some(hi)) = (as_vec3(&acc.min), as_vec3(&acc.max)) {
             return Some((lo, hi));

@@ -1,7 +1,7 @@
 //! Synthetic scenes for benchmarks and tests: many nodes of mixed depth, shared meshes of
 //! one to three primitives, about 60% of nodes with a mesh. Deterministic for a seed.
 
-use gltf::json;
+use crate::doc;
 
 use crate::builder::{empty_node, MeshData, ModelBuilder};
 use crate::model::Model;
@@ -111,7 +111,7 @@ pub fn synthetic_scene(p: &SyntheticParams) -> Model {
         path.truncate(depth);
         let mut node = empty_node(None);
         if rng.unit() < p.mesh_fraction {
-            node.mesh = Some(json::Index::new(
+            node.mesh = Some(doc::Index::new(
                 meshes[rng.below(meshes.len() as u64) as usize],
             ));
         }
@@ -125,24 +125,21 @@ pub fn synthetic_scene(p: &SyntheticParams) -> Model {
                     rng.range(-5.0, 5.0),
                 ),
             );
-            node.matrix = Some(m.to_cols_array());
+            node.matrix = Some(Box::new(doc::number::f64s(m.to_cols_array())));
         } else {
-            node.translation = Some([
+            node.translation = Some(doc::number::f64s([
                 rng.range(-5.0, 5.0),
                 rng.range(-5.0, 5.0),
                 rng.range(-5.0, 5.0),
-            ]);
-            node.rotation = Some(json::scene::UnitQuaternion(rng.unit_quat()));
-            let s = rng.range(0.5, 1.5);
+            ]));
+            node.rotation = Some(doc::number::f64s(rng.unit_quat()));
+            let s = doc::number::f64_of(rng.range(0.5, 1.5));
             node.scale = Some([s, s, s]);
         }
         doc.nodes.push(node);
         match path.last() {
             None => roots.push(i),
-            Some(&parent) => doc.nodes[parent as usize]
-                .children
-                .get_or_insert_with(Vec::new)
-                .push(json::Index::new(i)),
+            Some(&parent) => doc.nodes[parent as usize].children.push(doc::Index::new(i)),
         }
         path.push(i);
     }

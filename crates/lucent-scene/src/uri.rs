@@ -17,6 +17,14 @@ pub enum UriTarget {
 
 /// Parses `uri` relative to `base_dir`. Relative paths that leave `base_dir` (through `..`,
 /// an absolute path or a symbolic link) are refused unless `allow_outside` is set.
+/// A base64 `data:` URI of `bytes` with the given media type.
+pub fn data_uri(media_type: &str, bytes: &[u8]) -> String {
+    format!(
+        "data:{media_type};base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(bytes)
+    )
+}
+
 pub fn resolve(uri: &str, base_dir: &Path, allow_outside: bool) -> Result<UriTarget> {
     if let Some(rest) = uri.strip_prefix("data:") {
         return decode_data_uri(uri, rest);

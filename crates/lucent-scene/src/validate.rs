@@ -1,84 +1,124 @@
-//! Checks of what flattening and the renderers rely on, run once at load: every index in
-//! range, accessor bounds, primitive consistency, and a node graph that is a forest.
-
-use gltf::json::{self, validation::Checked};
+//! Checks of what flattening, saving and the renderers rely on, run on every model before
+//! a [`crate::Scene`] derives anything from it: the glTF version, every index in range
+//! (also inside the extensions Lucent decodes), accessor bounds, primitive consistency,
+//! well-formed extension payloads, and a node graph that is a forest.
 
 use crate::accessor;
+use crate::doc::{self, AccessorType, ComponentType, Root};
 use crate::error::{Result, SceneError};
 use crate::extensions;
+use crate::flatten::NONE;
 use crate::model::Model;
 
-pub const NO_PARENT: u32 = u32::MAX;
+/// The newest glTF version this crate reads (`asset.minVersion` may not exceed it).
+pub const SUPPORTED_VERSION: (u32, u32) = (2, 0);
 
 pub fn validate_model(model: &Model) -> Result<()> {
     let doc = &model.doc;
+    check_asset(doc)?;
     for index in 0..doc.accessors.len() {
         accessor::layout(model, index)?;
     }
     check_references(doc)?;
-    node_parents(doc)?;
+    check_materials(doc)?;
+    check_animations(doc)?;
     check_scenes(doc)?;
     check_primitives(model)?;
     check_instancing(model)?;
     Ok(())
 }
 
-fn reference(what: &'static str, index: usize, problem: String) -> SceneError {
-    SceneError::Reference {
-        what,
-        index,
-        problem,
+/// `major.minor`, as `asset.version` and `asset.minVersion` write it.
+fn parse_version(text: &str) -> Option<(u32, u32)> {
+    let (major, minor) = text.split_once('.')?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !digits(major) || !digits(minor) {
+        return None;
     }
+    Some((major.parse().ok()?, minor.parse().ok()?))
 }
 
-fn in_range(
-    len: usize,
-    value: usize,
-    what: &'static str,
-    owner: &'static str,
-    index: usize,
-) -> Result<()> {
-    if value >= len {
-        return Err(reference(
-            owner,
-            index,
-            format!("refers to {what} {value}, but there are {len}"),
-        ));
+pub(crate) fn check_asset(doc: &Root) -> Result<()> {
+    let asset_err = |problem: String| SceneError::Asset(problem);
+    let version = parse_version(&doc.asset.version).ok_or_else(|| {
+        asset_err(format!(
+            "version {:?} is not of the form major.minor",
+            doc.asset.version
+        ))
+    })?;
+    if version.0 != SUPPORTED_VERSION.0 {
+        return Err(asset_err(format!(
+            "glTF version {} is not supported (only 2.x)",
+            doc.asset.version
+        )));
+    }
+    if let Some(min) = &doc.asset.min_version {
+        let parsed = parse_version(min).ok_or_else(|| {
+            asset_err(format!("minVersion {min:?} is not of the form major.minor"))
+        })?;
+        if parsed > SUPPORTED_VERSION {
+            return Err(asset_err(format!(
+                "minVersion {min} is newer than the supported glTF {}.{}",
+                SUPPORTED_VERSION.0, SUPPORTED_VERSION.1
+            )));
+        }
+        if parsed > version {
+            return Err(asset_err(format!(
+                "minVersion {min} is above version {}",
+                doc.asset.version
+            )));
+        }
     }
     Ok(())
 }
 
-fn check_references(doc: &json::Root) -> Result<()> {
-    let lights = doc
-        .extensions
-        .as_ref()
-        .and_then(|e| e.khr_lights_punctual.as_ref())
-        .map_or(0, |l| l.lights.len());
+fn in_range(len: usize, value: usize, what: &str, owner: &'static str, index: usize) -> Result<()> {
+    if value >= len {
+        return Err(SceneError::Reference {
+            what: owner,
+            index,
+            problem: format!("refers to {what} {value}, but there are {len}"),
+        });
+    }
+    Ok(())
+}
+
+fn check_references(doc: &Root) -> Result<()> {
+    let lights = extensions::decode_lights(doc).map_err(|e| SceneError::Extension {
+        name: extensions::KHR_LIGHTS_PUNCTUAL,
+        problem: e.to_string(),
+    })?;
     for (i, node) in doc.nodes.iter().enumerate() {
         let node_err = |problem: String| SceneError::Node { index: i, problem };
         if let Some(m) = node.mesh {
             if m.value() >= doc.meshes.len() {
-                return Err(node_err(format!("mesh {} does not exist", m.value())));
+                return Err(node_err(format!("mesh {m} does not exist")));
             }
         }
         if let Some(s) = node.skin {
             if s.value() >= doc.skins.len() {
-                return Err(node_err(format!("skin {} does not exist", s.value())));
+                return Err(node_err(format!("skin {s} does not exist")));
             }
         }
         if let Some(c) = node.camera {
             if c.value() >= doc.cameras.len() {
-                return Err(node_err(format!("camera {} does not exist", c.value())));
+                return Err(node_err(format!("camera {c} does not exist")));
             }
         }
-        if let Some(l) = extensions::node_light(node) {
-            if l >= lights {
-                return Err(node_err(format!("light {l} does not exist")));
+        if let Some(payload) = doc::extension(&node.extensions, extensions::KHR_LIGHTS_PUNCTUAL) {
+            match extensions::node_light(node) {
+                Some(l) if l < lights.len() => {}
+                Some(l) => return Err(node_err(format!("light {l} does not exist"))),
+                None => {
+                    return Err(node_err(format!(
+                        "malformed KHR_lights_punctual: {payload}"
+                    )))
+                }
             }
         }
-        for c in node.children.iter().flatten() {
+        for c in &node.children {
             if c.value() >= doc.nodes.len() {
-                return Err(node_err(format!("child {} does not exist", c.value())));
+                return Err(node_err(format!("child {c} does not exist")));
             }
             if c.value() == i {
                 return Err(node_err("is its own child".into()));
@@ -100,34 +140,88 @@ fn check_references(doc: &json::Root) -> Result<()> {
         if let Some(s) = texture.sampler {
             in_range(doc.samplers.len(), s.value(), "sampler", "texture", i)?;
         }
-        in_range(
-            doc.images.len(),
-            texture.source.value(),
-            "image",
-            "texture",
-            i,
-        )?;
+        if let Some(s) = texture.source {
+            in_range(doc.images.len(), s.value(), "image", "texture", i)?;
+        }
     }
     for (i, image) in doc.images.iter().enumerate() {
         if let Some(v) = image.buffer_view {
             in_range(doc.buffer_views.len(), v.value(), "buffer view", "image", i)?;
         }
     }
-    for (i, m) in doc.materials.iter().enumerate() {
-        let pbr = &m.pbr_metallic_roughness;
-        let textures = [
-            pbr.base_color_texture.as_ref().map(|t| t.index.value()),
-            pbr.metallic_roughness_texture
-                .as_ref()
-                .map(|t| t.index.value()),
-            m.normal_texture.as_ref().map(|t| t.index.value()),
-            m.occlusion_texture.as_ref().map(|t| t.index.value()),
-            m.emissive_texture.as_ref().map(|t| t.index.value()),
-        ];
-        for t in textures.into_iter().flatten() {
-            in_range(doc.textures.len(), t, "texture", "material", i)?;
+    for (i, view) in doc.buffer_views.iter().enumerate() {
+        in_range(
+            doc.buffers.len(),
+            view.buffer.value(),
+            "buffer",
+            "buffer view",
+            i,
+        )?;
+    }
+    for (i, sampler) in doc.samplers.iter().enumerate() {
+        check_sampler(sampler).map_err(|problem| SceneError::Reference {
+            what: "sampler",
+            index: i,
+            problem,
+        })?;
+    }
+    if let Some(s) = doc.scene {
+        if s.value() >= doc.scenes.len() {
+            return Err(SceneError::NoSuchScene(s.value()));
         }
     }
+    Ok(())
+}
+
+/// Sampler filters and wraps must be the GL values glTF allows.
+fn check_sampler(s: &doc::Sampler) -> std::result::Result<(), String> {
+    use doc::material::*;
+    let check = |name: &str, value: Option<u32>, allowed: &[u32]| match value {
+        Some(v) if !allowed.contains(&v) => Err(format!("{name} {v} is not allowed")),
+        _ => Ok(()),
+    };
+    check("magFilter", s.mag_filter, &[NEAREST, LINEAR])?;
+    check(
+        "minFilter",
+        s.min_filter,
+        &[NEAREST, LINEAR, 9984, 9985, 9986, 9987],
+    )?;
+    check("wrapS", s.wrap_s, &[REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT])?;
+    check("wrapT", s.wrap_t, &[REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT])
+}
+
+/// Texture references (core slots and those of the extensions Lucent reads), well-formed
+/// material extensions and texture transforms.
+fn check_materials(doc: &Root) -> Result<()> {
+    for (i, m) in doc.materials.iter().enumerate() {
+        let material_err = |problem: String| SceneError::Reference {
+            what: "material",
+            index: i,
+            problem,
+        };
+        extensions::decode_material_extensions(m).map_err(material_err)?;
+        for (slot, info) in extensions::material_textures(m) {
+            if info.index.value() >= doc.textures.len() {
+                return Err(material_err(format!(
+                    "{slot} refers to texture {}, but there are {}",
+                    info.index,
+                    doc.textures.len()
+                )));
+            }
+            if let Some(Err(e)) = extensions::decode::<extensions::TextureTransform>(
+                &info.extensions,
+                extensions::KHR_TEXTURE_TRANSFORM,
+            ) {
+                return Err(material_err(format!(
+                    "{slot}: malformed KHR_texture_transform: {e}"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn check_animations(doc: &Root) -> Result<()> {
     for (i, anim) in doc.animations.iter().enumerate() {
         for s in &anim.samplers {
             in_range(
@@ -153,30 +247,21 @@ fn check_references(doc: &json::Root) -> Result<()> {
                 "animation",
                 i,
             )?;
-            in_range(
-                doc.nodes.len(),
-                c.target.node.value(),
-                "node",
-                "animation",
-                i,
-            )?;
-        }
-    }
-    if let Some(s) = doc.scene {
-        if s.value() >= doc.scenes.len() {
-            return Err(SceneError::NoSuchScene(s.value()));
+            if let Some(node) = c.target.node {
+                in_range(doc.nodes.len(), node.value(), "node", "animation", i)?;
+            }
         }
     }
     Ok(())
 }
 
-/// The parent of every node (`NO_PARENT` for roots and orphans); errors name a node with
+/// The parent of every node (`NONE` for roots and orphans); errors name a node with
 /// two parents or a node on a cycle. Iterative, so any depth works.
-pub fn node_parents(doc: &json::Root) -> Result<Vec<u32>> {
+pub fn node_parents(doc: &Root) -> Result<Vec<u32>> {
     let n = doc.nodes.len();
-    let mut parent = vec![NO_PARENT; n];
+    let mut parent = vec![NONE; n];
     for (i, node) in doc.nodes.iter().enumerate() {
-        for c in node.children.iter().flatten() {
+        for c in &node.children {
             let c = c.value();
             if c >= n {
                 return Err(SceneError::Node {
@@ -184,7 +269,7 @@ pub fn node_parents(doc: &json::Root) -> Result<Vec<u32>> {
                     problem: format!("child {c} does not exist"),
                 });
             }
-            if parent[c] != NO_PARENT {
+            if parent[c] != NONE {
                 return Err(SceneError::Node {
                     index: c,
                     problem: format!("has two parents (nodes {} and {i})", parent[c]),
@@ -201,12 +286,12 @@ pub fn node_parents(doc: &json::Root) -> Result<Vec<u32>> {
     let mut path = Vec::new();
     for start in 0..n {
         let mut at = start;
-        while at != NO_PARENT as usize && state[at] == UNSEEN {
+        while at != NONE as usize && state[at] == UNSEEN {
             state[at] = ON_PATH;
             path.push(at);
             at = parent[at] as usize;
         }
-        if at != NO_PARENT as usize && state[at] == ON_PATH {
+        if at != NONE as usize && state[at] == ON_PATH {
             return Err(SceneError::Node {
                 index: at,
                 problem: "is part of a cycle in the node hierarchy".into(),
@@ -219,29 +304,24 @@ pub fn node_parents(doc: &json::Root) -> Result<Vec<u32>> {
     Ok(parent)
 }
 
-fn check_scenes(doc: &json::Root) -> Result<()> {
+fn check_scenes(doc: &Root) -> Result<()> {
     let parents = node_parents(doc)?;
     let mut seen = vec![u32::MAX; doc.nodes.len()];
     for (s, scene) in doc.scenes.iter().enumerate() {
         for root in &scene.nodes {
             let r = root.value();
+            let scene_err = |problem: String| SceneError::Scene { index: s, problem };
             if r >= doc.nodes.len() {
-                return Err(SceneError::Scene {
-                    index: s,
-                    problem: format!("root node {r} does not exist"),
-                });
+                return Err(scene_err(format!("root node {r} does not exist")));
             }
-            if parents[r] != NO_PARENT {
-                return Err(SceneError::Scene {
-                    index: s,
-                    problem: format!("root node {r} is also a child of node {}", parents[r]),
-                });
+            if parents[r] != NONE {
+                return Err(scene_err(format!(
+                    "root node {r} is also a child of node {}",
+                    parents[r]
+                )));
             }
             if seen[r] == s as u32 {
-                return Err(SceneError::Scene {
-                    index: s,
-                    problem: format!("lists root node {r} twice"),
-                });
+                return Err(scene_err(format!("lists root node {r} twice")));
             }
             seen[r] = s as u32;
         }
@@ -251,6 +331,7 @@ fn check_scenes(doc: &json::Root) -> Result<()> {
 
 fn check_primitives(model: &Model) -> Result<()> {
     let doc = &model.doc;
+    let variant_count = extensions::variant_names(doc).len();
     for (m, mesh) in doc.meshes.iter().enumerate() {
         for (p, prim) in mesh.primitives.iter().enumerate() {
             let perr = |problem: String| SceneError::Primitive {
@@ -258,19 +339,14 @@ fn check_primitives(model: &Model) -> Result<()> {
                 primitive: p,
                 problem,
             };
-            if matches!(prim.mode, Checked::Invalid) {
-                return Err(perr("invalid mode".into()));
-            }
             if let Some(mat) = prim.material {
                 if mat.value() >= doc.materials.len() {
-                    return Err(perr(format!("material {} does not exist", mat.value())));
+                    return Err(perr(format!("material {mat} does not exist")));
                 }
             }
+            check_variant_mappings(doc, prim, variant_count).map_err(perr)?;
             let mut vertex_count: Option<usize> = None;
             for (semantic, acc) in &prim.attributes {
-                if matches!(semantic, Checked::Invalid) {
-                    return Err(perr("has an invalid attribute semantic".into()));
-                }
                 let a = acc.value();
                 if a >= doc.accessors.len() {
                     return Err(perr(format!("attribute accessor {a} does not exist")));
@@ -287,58 +363,76 @@ fn check_primitives(model: &Model) -> Result<()> {
                     _ => {}
                 }
             }
-            for target in prim.targets.iter().flatten() {
-                for a in [target.positions, target.normals, target.tangents]
-                    .into_iter()
-                    .flatten()
-                {
-                    if a.value() >= doc.accessors.len() {
+            for target in &prim.targets {
+                for (semantic, a) in target {
+                    let a = a.value();
+                    if a >= doc.accessors.len() {
                         return Err(perr(format!(
-                            "morph target accessor {} does not exist",
-                            a.value()
+                            "morph target {semantic} accessor {a} does not exist"
                         )));
                     }
-                    let count = accessor::count(model, a.value());
+                    let count = accessor::count(model, a);
                     if vertex_count.is_some_and(|v| v != count) {
                         return Err(perr(format!(
-                            "morph target accessor {} has {count} elements",
-                            a.value()
+                            "morph target {semantic} accessor {a} has {count} elements"
                         )));
                     }
                 }
             }
             if let Some(ind) = prim.indices {
-                let i = ind.value();
-                if i >= doc.accessors.len() {
-                    return Err(perr(format!("index accessor {i} does not exist")));
-                }
-                let acc = &doc.accessors[i];
-                let scalar = matches!(acc.type_, Checked::Valid(json::accessor::Type::Scalar));
-                let unsigned = matches!(
-                    acc.component_type,
-                    Checked::Valid(json::accessor::GenericComponentType(
-                        json::accessor::ComponentType::U8
-                            | json::accessor::ComponentType::U16
-                            | json::accessor::ComponentType::U32
-                    ))
-                );
-                if !scalar || !unsigned {
-                    return Err(perr(format!(
-                        "index accessor {i} is not unsigned-integer SCALAR"
-                    )));
-                }
-                let vertices = vertex_count.unwrap_or(0);
-                let indices = accessor::read_u32(model, i)?;
-                if let Some((k, &bad)) = indices
-                    .iter()
-                    .enumerate()
-                    .find(|(_, &v)| v as usize >= vertices)
-                {
-                    return Err(perr(format!(
-                        "index {k} is {bad}, but there are {vertices} vertices"
-                    )));
-                }
+                check_indices(model, ind.value(), vertex_count.unwrap_or(0)).map_err(perr)?;
             }
+        }
+    }
+    Ok(())
+}
+
+fn check_indices(model: &Model, i: usize, vertices: usize) -> std::result::Result<(), String> {
+    let acc = model
+        .doc
+        .accessors
+        .get(i)
+        .ok_or_else(|| format!("index accessor {i} does not exist"))?;
+    let unsigned = matches!(
+        acc.component_type,
+        ComponentType::U8 | ComponentType::U16 | ComponentType::U32
+    );
+    if acc.type_ != AccessorType::Scalar || !unsigned {
+        return Err(format!("index accessor {i} is not unsigned-integer SCALAR"));
+    }
+    let indices = accessor::read_u32(model, i).map_err(|e| e.to_string())?;
+    if let Some((k, &bad)) = indices
+        .iter()
+        .enumerate()
+        .find(|(_, &v)| v as usize >= vertices)
+    {
+        return Err(format!(
+            "index {k} is {bad}, but there are {vertices} vertices"
+        ));
+    }
+    Ok(())
+}
+
+/// `KHR_materials_variants` mappings: well formed, existing materials and variants.
+fn check_variant_mappings(
+    doc: &Root,
+    prim: &doc::Primitive,
+    variant_count: usize,
+) -> std::result::Result<(), String> {
+    let mappings = extensions::decode_variant_mappings(prim)
+        .map_err(|e| format!("malformed KHR_materials_variants: {e}"))?;
+    for m in &mappings {
+        if m.material as usize >= doc.materials.len() {
+            return Err(format!(
+                "a variant mapping refers to material {}, but there are {}",
+                m.material,
+                doc.materials.len()
+            ));
+        }
+        if let Some(v) = m.variants.iter().find(|v| v.value() >= variant_count) {
+            return Err(format!(
+                "a variant mapping refers to variant {v}, but there are {variant_count}"
+            ));
         }
     }
     Ok(())
@@ -346,48 +440,37 @@ fn check_primitives(model: &Model) -> Result<()> {
 
 /// The accessor types the renderers read for each standard attribute.
 fn check_attribute_type(
-    doc: &json::Root,
-    semantic: &Checked<json::mesh::Semantic>,
+    doc: &Root,
+    semantic: &str,
     accessor: usize,
 ) -> std::result::Result<(), String> {
-    use json::accessor::Type::*;
-    use json::mesh::Semantic::*;
-    let (name, allowed): (String, &[json::accessor::Type]) = match semantic {
-        Checked::Valid(Positions) => ("POSITION".into(), &[Vec3]),
-        Checked::Valid(Normals) => ("NORMAL".into(), &[Vec3]),
-        Checked::Valid(Tangents) => ("TANGENT".into(), &[Vec4]),
-        Checked::Valid(TexCoords(n)) => (format!("TEXCOORD_{n}"), &[Vec2]),
-        Checked::Valid(Colors(n)) => (format!("COLOR_{n}"), &[Vec3, Vec4]),
-        Checked::Valid(Joints(n)) => (format!("JOINTS_{n}"), &[Vec4]),
-        Checked::Valid(Weights(n)) => (format!("WEIGHTS_{n}"), &[Vec4]),
+    use AccessorType::*;
+    let set = |prefix: &str| {
+        semantic
+            .strip_prefix(prefix)
+            .is_some_and(|n| !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()))
+    };
+    let allowed: &[AccessorType] = match semantic {
+        "POSITION" | "NORMAL" => &[Vec3],
+        "TANGENT" => &[Vec4],
+        _ if set("TEXCOORD_") => &[Vec2],
+        _ if set("COLOR_") => &[Vec3, Vec4],
+        _ if set("JOINTS_") || set("WEIGHTS_") => &[Vec4],
         _ => return Ok(()),
     };
-    match doc.accessors[accessor].type_ {
-        Checked::Valid(t) if allowed.contains(&t) => Ok(()),
-        Checked::Valid(t) => Err(format!(
-            "{name} accessor {accessor} is {}, expected {}",
-            type_name(t),
-            allowed
-                .iter()
-                .map(|t| type_name(*t))
-                .collect::<Vec<_>>()
-                .join(" or ")
-        )),
-        Checked::Invalid => Err(format!("{name} accessor {accessor} has an invalid type")),
+    let t = doc.accessors[accessor].type_;
+    if allowed.contains(&t) {
+        return Ok(());
     }
-}
-
-fn type_name(t: json::accessor::Type) -> &'static str {
-    use json::accessor::Type::*;
-    match t {
-        Scalar => "SCALAR",
-        Vec2 => "VEC2",
-        Vec3 => "VEC3",
-        Vec4 => "VEC4",
-        Mat2 => "MAT2",
-        Mat3 => "MAT3",
-        Mat4 => "MAT4",
-    }
+    Err(format!(
+        "{semantic} accessor {accessor} is {}, expected {}",
+        t.name(),
+        allowed
+            .iter()
+            .map(|t| t.name())
+            .collect::<Vec<_>>()
+            .join(" or ")
+    ))
 }
 
 fn check_instancing(model: &Model) -> Result<()> {
@@ -426,4 +509,18 @@ fn check_instancing(model: &Model) -> Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_version;
+
+    #[test]
+    fn versions() {
+        assert_eq!(parse_version("2.0"), Some((2, 0)));
+        assert_eq!(parse_version("2.10"), Some((2, 10)));
+        assert_eq!(parse_version("2"), None);
+        assert_eq!(parse_version("2.0.1"), None);
+        assert_eq!(parse_version("v2.0"), None);
+    }
 }

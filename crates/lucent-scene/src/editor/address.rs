@@ -73,7 +73,7 @@ impl Scene {
                 for part in &parts[1..] {
                     current = current
                         .iter()
-                        .flat_map(|&i| doc.nodes[i].children.iter().flatten().map(|c| c.value()))
+                        .flat_map(|&i| doc.nodes[i].children.iter().map(|c| c.value()))
                         .filter(|&c| named(c, part))
                         .collect();
                 }

@@ -4,6 +4,7 @@
 use serde_json::Value;
 
 use super::indices::{remap_document, IndexMaps};
+use super::pointer;
 use super::{EditReport, Undo};
 use crate::error::{Result, SceneError};
 use crate::extensions;
@@ -63,6 +64,22 @@ impl Scene {
                 }
             }
         }
+        // An animated material or mesh is referenced by its animation.
+        for c in doc.animations.iter().flat_map(|a| &a.channels) {
+            match pointer::channel_pointer(c).and_then(pointer::parse) {
+                Some((pointer::Kind::Mesh, m, _)) => {
+                    if let Some(k) = keep_mesh.get_mut(m) {
+                        *k = true;
+                    }
+                }
+                Some((pointer::Kind::Material, m, _)) => {
+                    if let Some(k) = keep_material.get_mut(m) {
+                        *k = true;
+                    }
+                }
+                _ => {}
+            }
+        }
         for (m, mesh) in doc.meshes.iter().enumerate() {
             if !keep_mesh[m] {
                 continue;
@@ -74,19 +91,14 @@ impl Scene {
                 if let Some(i) = prim.indices {
                     keep_accessor[i.value()] = true;
                 }
-                for t in prim.targets.iter().flatten() {
-                    for a in [t.positions, t.normals, t.tangents].into_iter().flatten() {
-                        keep_accessor[a.value()] = true;
-                    }
+                for a in prim.targets.iter().flat_map(|t| t.values()) {
+                    keep_accessor[a.value()] = true;
                 }
                 if let Some(mat) = prim.material {
                     keep_material[mat.value()] = true;
                 }
-                let variants = prim
-                    .extensions
-                    .as_ref()
-                    .and_then(|e| e.khr_materials_variants.as_ref());
-                for mapping in variants.iter().flat_map(|v| &v.mappings) {
+                let mappings = extensions::decode_variant_mappings(prim).unwrap_or_default();
+                for mapping in &mappings {
                     if let Some(k) = keep_material.get_mut(mapping.material as usize) {
                         *k = true;
                     }
@@ -121,7 +133,9 @@ impl Scene {
             if !keep_texture[t] {
                 continue;
             }
-            keep_image[texture.source.value()] = true;
+            if let Some(source) = texture.source {
+                keep_image[source.value()] = true;
+            }
             if let Some(s) = texture.sampler {
                 keep_sampler[s.value()] = true;
             }
@@ -168,8 +182,8 @@ impl Scene {
                 continue;
             }
             let b = view.buffer.value();
-            let start = view.byte_offset.map_or(0, |o| o.0) as usize;
-            let len = view.byte_length.0 as usize;
+            let start = view.offset() as usize;
+            let len = view.byte_length as usize;
             let out = &mut new_buffers[b];
             while out.len() % 16 != start % 16 {
                 out.push(0);

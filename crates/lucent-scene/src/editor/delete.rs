@@ -1,10 +1,11 @@
 //! Deleting a subtree: nodes are removed and every reference to a node index is remapped or
 //! removed. Undo puts the nodes back and maps indices back.
 
-use gltf::json;
+use crate::doc;
 
 use super::duplicate::subtree;
 use super::ops::check_node;
+use super::pointer;
 use super::{EditReport, Undo};
 use crate::error::Result;
 use crate::scene::Scene;
@@ -14,20 +15,20 @@ const REMOVED: u32 = u32::MAX;
 #[derive(Debug, Clone)]
 pub(crate) struct DeleteUndo {
     /// Removed nodes with their indices, ascending.
-    removed: Vec<(usize, json::Node)>,
+    removed: Vec<(usize, doc::Node)>,
     /// The deleted root's parent and its children list before.
-    parent_children: Option<(usize, Vec<json::Index<json::Node>>)>,
-    scenes: Vec<json::Scene>,
-    animations: Vec<json::Animation>,
-    skins: Vec<json::Skin>,
+    parent_children: Option<(usize, Vec<doc::Index<doc::Node>>)>,
+    scenes: Vec<doc::Scene>,
+    animations: Vec<doc::Animation>,
+    skins: Vec<doc::Skin>,
     /// Kept nodes' skin references before (by old index), for those that had one.
-    node_skins: Vec<(usize, json::Index<json::Skin>)>,
+    node_skins: Vec<(usize, doc::Index<doc::Skin>)>,
 }
 
 impl DeleteUndo {
     pub fn approx_bytes(&self) -> usize {
         std::mem::size_of::<Self>()
-            + self.removed.len() * (std::mem::size_of::<json::Node>() + 8)
+            + self.removed.len() * (std::mem::size_of::<doc::Node>() + 8)
             + self
                 .scenes
                 .iter()
@@ -69,7 +70,7 @@ impl Scene {
         let mut report = EditReport::default();
         let mut undo = DeleteUndo {
             removed: Vec::with_capacity(members.len()),
-            parent_children: parent.map(|p| (p, doc.nodes[p].children.clone().unwrap_or_default())),
+            parent_children: parent.map(|p| (p, doc.nodes[p].children.clone())),
             scenes: doc.scenes.clone(),
             animations: doc.animations.clone(),
             skins: doc.skins.clone(),
@@ -95,11 +96,11 @@ impl Scene {
             skin.joints = skin
                 .joints
                 .iter()
-                .map(|j| json::Index::new(remap(j.value())))
+                .map(|j| doc::Index::new(remap(j.value())))
                 .collect();
-            skin.skeleton = skin.skeleton.and_then(|k| {
-                (map[k.value()] != REMOVED).then(|| json::Index::new(map[k.value()]))
-            });
+            skin.skeleton = skin
+                .skeleton
+                .and_then(|k| (map[k.value()] != REMOVED).then(|| doc::Index::new(map[k.value()])));
             skin_map[s] = kept_skins.len() as u32;
             kept_skins.push(skin);
         }
@@ -119,38 +120,29 @@ impl Scene {
                 ));
                 return false;
             }
-            if let Some(children) = nd.children.as_mut() {
-                children.retain(|c| map[c.value()] != REMOVED);
-                for c in children.iter_mut() {
-                    *c = json::Index::new(map[c.value()]);
-                }
-            }
-            if nd.children.as_ref().is_some_and(Vec::is_empty) {
-                nd.children = None;
+            nd.children.retain(|c| map[c.value()] != REMOVED);
+            for c in nd.children.iter_mut() {
+                *c = doc::Index::new(map[c.value()]);
             }
             if let Some(s) = nd.skin {
                 nd.skin =
-                    (skin_map[s.value()] != REMOVED).then(|| json::Index::new(skin_map[s.value()]));
+                    (skin_map[s.value()] != REMOVED).then(|| doc::Index::new(skin_map[s.value()]));
             }
             true
         });
         for scene in &mut doc.scenes {
             scene.nodes.retain(|r| map[r.value()] != REMOVED);
             for r in scene.nodes.iter_mut() {
-                *r = json::Index::new(map[r.value()]);
+                *r = doc::Index::new(map[r.value()]);
             }
         }
 
         // Animations: drop channels into the subtree (and samplers left unused), then
         // animations left empty.
         for anim in &mut doc.animations {
-            // (gltf-json 1.4 keeps no channel-target extensions, so there is no
-            // KHR_animation_pointer path to rewrite here.)
+            let kept = |i: usize| (map[i] != REMOVED).then_some(map[i] as usize);
             anim.channels
-                .retain(|c| map[c.target.node.value()] != REMOVED);
-            for c in anim.channels.iter_mut() {
-                c.target.node = json::Index::new(map[c.target.node.value()]);
-            }
+                .retain_mut(|c| pointer::remap_channel(c, pointer::Kind::Node, &kept));
             let mut used = vec![false; anim.samplers.len()];
             for c in &anim.channels {
                 used[c.sampler.value()] = true;
@@ -171,7 +163,7 @@ impl Scene {
                 .map(|(s, _)| s)
                 .collect();
             for c in anim.channels.iter_mut() {
-                c.sampler = json::Index::new(sampler_map[c.sampler.value()]);
+                c.sampler = doc::Index::new(sampler_map[c.sampler.value()]);
             }
         }
         doc.animations.retain(|a| !a.channels.is_empty());
@@ -193,10 +185,8 @@ impl Scene {
         // Map the kept nodes' children back to old indices, then put the removed nodes back
         // run by run (a subtree is usually one contiguous run: one memmove).
         for nd in doc.nodes.iter_mut() {
-            if let Some(children) = nd.children.as_mut() {
-                for c in children.iter_mut() {
-                    *c = json::Index::new(old_of[c.value()]);
-                }
+            for c in nd.children.iter_mut() {
+                *c = doc::Index::new(old_of[c.value()]);
             }
             nd.skin = None;
         }
@@ -213,11 +203,7 @@ impl Scene {
             nodes[i].skin = Some(s);
         }
         if let Some((p, children)) = u.parent_children {
-            nodes[p].children = if children.is_empty() {
-                None
-            } else {
-                Some(children)
-            };
+            nodes[p].children = children;
         }
         doc.scenes = u.scenes;
         doc.animations = u.animations;

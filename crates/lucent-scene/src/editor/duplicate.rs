@@ -1,8 +1,9 @@
 //! Duplicating a subtree: every addition is an append, so undo is a truncation.
 
-use gltf::json;
+use crate::doc;
 
 use super::ops::check_node;
+use super::pointer;
 use super::{EditReport, Undo};
 use crate::error::Result;
 use crate::scene::Scene;
@@ -14,11 +15,11 @@ pub(crate) struct AppendUndo {
     model_buffers: usize,
     model_images: usize,
     /// Root extensions (lights, variants) before: restored whole, so undo is exact.
-    root_extensions: Option<json::extensions::root::Root>,
+    root_extensions: Option<doc::Extensions>,
     /// (channels, samplers) per animation that existed before.
     animations: Vec<(usize, usize)>,
-    /// Children count of the node the copy was linked under (`None` when it had none).
-    parent_children: Option<(usize, Option<usize>)>,
+    /// Children count of the node the copy was linked under.
+    parent_children: Option<(usize, usize)>,
     /// Root counts of the scenes the copy was added to.
     roots: Vec<(usize, usize)>,
     extensions_used: Vec<String>,
@@ -60,13 +61,7 @@ impl AppendUndo {
 
     /// Records the children count of `parent` before a child is appended to it.
     pub fn note_parent(&mut self, scene: &Scene, parent: usize) {
-        self.parent_children = Some((
-            parent,
-            scene.model.doc.nodes[parent]
-                .children
-                .as_ref()
-                .map(Vec::len),
-        ));
+        self.parent_children = Some((parent, scene.model.doc.nodes[parent].children.len()));
     }
 
     pub fn note_root(&mut self, scene: &Scene, s: usize) {
@@ -87,7 +82,7 @@ impl AppendUndo {
 }
 
 /// A name not used by any node: `name.001`, `name.002`, … (or `None` stays `None`).
-pub(crate) fn unique_name(doc: &json::Root, name: Option<&str>) -> Option<String> {
+pub(crate) fn unique_name(doc: &doc::Root, name: Option<&str>) -> Option<String> {
     let name = name?;
     let stem = match name.rsplit_once('.') {
         Some((stem, digits)) if digits.len() == 3 && digits.bytes().all(|b| b.is_ascii_digit()) => {
@@ -103,7 +98,7 @@ pub(crate) fn unique_name(doc: &json::Root, name: Option<&str>) -> Option<String
 }
 
 /// The subtree of `root` in pre-order (children in array order), without recursion.
-pub(crate) fn subtree(doc: &json::Root, root: usize) -> Vec<usize> {
+pub(crate) fn subtree(doc: &doc::Root, root: usize) -> Vec<usize> {
     let mut out = Vec::new();
     let mut stack = vec![root];
     while let Some(n) = stack.pop() {
@@ -111,7 +106,7 @@ pub(crate) fn subtree(doc: &json::Root, root: usize) -> Vec<usize> {
             break; // a cycle; validation refuses those, so this is only a guard
         }
         out.push(n);
-        if let Some(children) = &doc.nodes[n].children {
+        if let children @ [_, ..] = doc.nodes[n].children.as_slice() {
             stack.extend(children.iter().rev().map(|c| c.value()));
         }
     }
@@ -161,11 +156,11 @@ impl Scene {
                     copy.joints = copy
                         .joints
                         .iter()
-                        .map(|j| json::Index::new(remap(j.value()) as u32))
+                        .map(|j| doc::Index::new(remap(j.value()) as u32))
                         .collect();
                     copy.skeleton = copy
                         .skeleton
-                        .map(|k| json::Index::new(remap(k.value()) as u32));
+                        .map(|k| doc::Index::new(remap(k.value()) as u32));
                     doc.skins.push(copy);
                     skin_map.insert(s, doc.skins.len() - 1);
                 } else {
@@ -175,14 +170,12 @@ impl Scene {
         }
         for &m in &members {
             let mut copy = doc.nodes[m].clone();
-            if let Some(children) = copy.children.as_mut() {
-                for c in children.iter_mut() {
-                    *c = json::Index::new(remap(c.value()) as u32);
-                }
+            for c in copy.children.iter_mut() {
+                *c = doc::Index::new(remap(c.value()) as u32);
             }
             copy.skin = copy
                 .skin
-                .map(|s| json::Index::new(skin_map[&s.value()] as u32));
+                .map(|s| doc::Index::new(skin_map[&s.value()] as u32));
             doc.nodes.push(copy);
         }
         let copy_root = base;
@@ -191,13 +184,13 @@ impl Scene {
 
         // Animation channels that target the subtree are duplicated onto the copies.
         for anim in &mut doc.animations {
-            let extra: Vec<json::animation::Channel> = anim
+            let extra: Vec<doc::Channel> = anim
                 .channels
                 .iter()
-                .filter(|c| map.contains_key(&c.target.node.value()))
+                .filter(|c| pointer::channel_node(c).is_some_and(|n| map.contains_key(&n)))
                 .map(|c| {
                     let mut c = c.clone();
-                    c.target.node = json::Index::new(remap(c.target.node.value()) as u32);
+                    pointer::remap_channel(&mut c, pointer::Kind::Node, &|n| Some(remap(n)));
                     c
                 })
                 .collect();
@@ -207,11 +200,10 @@ impl Scene {
         match parent {
             Some(p) => doc.nodes[p]
                 .children
-                .get_or_insert_with(Vec::new)
-                .push(json::Index::new(copy_root as u32)),
+                .push(doc::Index::new(copy_root as u32)),
             None => {
                 for &(s, _) in &undo.roots {
-                    doc.scenes[s].nodes.push(json::Index::new(copy_root as u32));
+                    doc.scenes[s].nodes.push(doc::Index::new(copy_root as u32));
                 }
             }
         }
@@ -250,14 +242,7 @@ impl Scene {
         model.buffers.truncate(u.model_buffers);
         model.images.truncate(u.model_images);
         if let Some((p, len)) = u.parent_children {
-            match len {
-                Some(len) => {
-                    if let Some(c) = d.nodes[p].children.as_mut() {
-                        c.truncate(len);
-                    }
-                }
-                None => d.nodes[p].children = None,
-            }
+            d.nodes[p].children.truncate(len);
         }
         for (s, len) in u.roots {
             d.scenes[s].nodes.truncate(len);

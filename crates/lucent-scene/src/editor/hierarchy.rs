@@ -1,8 +1,9 @@
 //! Adding empty nodes and reparenting: both keep the node list's order, so render nodes keep
 //! their indices and only moved subtrees are marked dirty.
 
+use crate::doc::{self, number::f64s};
+use crate::flatten::NONE;
 use glam::Mat4;
-use gltf::json;
 
 use super::ops::{check_node, decompose, world_of, NodeTransform};
 use super::{EditReport, Undo};
@@ -10,7 +11,6 @@ use crate::builder::empty_node;
 use crate::error::{Result, SceneError};
 use crate::flatten::Affine;
 use crate::scene::{Scene, IN_SCENE, VISIBLE};
-use crate::validate::NO_PARENT;
 
 #[derive(Debug, Clone)]
 pub(crate) struct ReparentUndo {
@@ -37,7 +37,7 @@ impl Scene {
             .doc
             .scenes
             .push(serde_json::from_value(serde_json::json!({ "nodes": [] })).expect("valid scene"));
-        self.model.doc.scene = Some(json::Index::new(0));
+        self.model.doc.scene = Some(doc::Index::new(0));
         0
     }
 
@@ -46,13 +46,13 @@ impl Scene {
     pub(crate) fn parent_of(&self, node: usize) -> Option<usize> {
         if self.nodes.in_scene(node) {
             let p = self.nodes.parent[node];
-            return (p != NO_PARENT).then_some(p as usize);
+            return (p != NONE).then_some(p as usize);
         }
         self.model
             .doc
             .nodes
             .iter()
-            .position(|n| n.children.iter().flatten().any(|c| c.value() == node))
+            .position(|n| n.children.iter().any(|c| c.value() == node))
     }
 
     pub(super) fn edit_add_node(
@@ -69,13 +69,12 @@ impl Scene {
         match parent {
             Some(p) => self.model.doc.nodes[p]
                 .children
-                .get_or_insert_with(Vec::new)
-                .push(json::Index::new(node as u32)),
+                .push(doc::Index::new(node as u32)),
             None => {
                 let s = self.edit_scene_index();
                 self.model.doc.scenes[s]
                     .nodes
-                    .push(json::Index::new(node as u32));
+                    .push(doc::Index::new(node as u32));
                 scenes.push(s);
             }
         }
@@ -87,9 +86,7 @@ impl Scene {
         let world = world_of(self, parent);
         let visible = parent.is_none_or(|p| self.nodes.visible(p));
         self.nodes.world.push(Affine::from_affine3a(&world));
-        self.nodes
-            .parent
-            .push(parent.map_or(NO_PARENT, |p| p as u32));
+        self.nodes.parent.push(parent.map_or(NONE, |p| p as u32));
         self.nodes.flags.push(if in_scene {
             IN_SCENE | if visible { VISIBLE } else { 0 }
         } else {
@@ -120,12 +117,7 @@ impl Scene {
     ) -> Result<()> {
         let doc = &mut self.model.doc;
         if let Some(p) = parent {
-            if let Some(c) = doc.nodes[p].children.as_mut() {
-                c.retain(|c| c.value() != node);
-                if c.is_empty() {
-                    doc.nodes[p].children = None;
-                }
-            }
+            doc.nodes[p].children.retain(|c| c.value() != node);
         }
         for s in scenes {
             doc.scenes[s].nodes.retain(|r| r.value() != node);
@@ -181,19 +173,13 @@ impl Scene {
         let mut old_parent = None;
         let mut old_children = Vec::new();
         if let Some(op) = old_parent_index {
-            let children = doc.nodes[op]
-                .children
-                .as_mut()
-                .expect("parent has children");
-            old_children = children.iter().map(|c| c.value() as u32).collect();
+            let children = &mut doc.nodes[op].children;
+            old_children = children.iter().map(|c| c.get()).collect();
             let pos = children
                 .iter()
                 .position(|c| c.value() == node)
                 .expect("child is listed");
             children.remove(pos);
-            if children.is_empty() {
-                doc.nodes[op].children = None;
-            }
             old_parent = Some((op, pos));
         }
         let mut old_roots = Vec::new();
@@ -205,15 +191,12 @@ impl Scene {
         }
         let mut new_root_scene = None;
         match parent {
-            Some(p) => doc.nodes[p]
-                .children
-                .get_or_insert_with(Vec::new)
-                .push(json::Index::new(node as u32)),
+            Some(p) => doc.nodes[p].children.push(doc::Index::new(node as u32)),
             None => {
                 let s = self.edit_scene_index();
                 self.model.doc.scenes[s]
                     .nodes
-                    .push(json::Index::new(node as u32));
+                    .push(doc::Index::new(node as u32));
                 new_root_scene = Some(s);
             }
         }
@@ -226,12 +209,12 @@ impl Scene {
                 match decompose(&local) {
                     Some(trs) => {
                         n.matrix = None;
-                        n.translation = Some(trs.translation);
-                        n.rotation = Some(json::scene::UnitQuaternion(trs.rotation));
-                        n.scale = Some(trs.scale);
+                        n.translation = Some(f64s(trs.translation));
+                        n.rotation = Some(f64s(trs.rotation));
+                        n.scale = Some(f64s(trs.scale));
                     }
                     None => {
-                        n.matrix = Some(local.to_cols_array());
+                        n.matrix = Some(Box::new(f64s(local.to_cols_array())));
                         n.translation = None;
                         n.rotation = None;
                         n.scale = None;
@@ -273,7 +256,7 @@ impl Scene {
                 .is_some_and(|s| s.nodes.iter().any(|r| r.value() == node)),
         };
         if was_in_scene && now_in_scene {
-            self.nodes.parent[node] = parent.map_or(NO_PARENT, |p| p as u32);
+            self.nodes.parent[node] = parent.map_or(NONE, |p| p as u32);
             self.mark_node_dirty(node);
             self.update_world_matrices();
             Ok(())
@@ -287,12 +270,7 @@ impl Scene {
         let doc = &mut self.model.doc;
         match u.new_parent {
             Some(p) => {
-                if let Some(c) = doc.nodes[p].children.as_mut() {
-                    c.retain(|c| c.value() != u.node);
-                    if c.is_empty() {
-                        doc.nodes[p].children = None;
-                    }
-                }
+                doc.nodes[p].children.retain(|c| c.value() != u.node);
             }
             None => {
                 if let Some(s) = u.new_root_scene {
@@ -301,17 +279,12 @@ impl Scene {
             }
         }
         if let Some((op, _)) = u.old_parent {
-            doc.nodes[op].children = Some(
-                u.old_children
-                    .iter()
-                    .map(|&c| json::Index::new(c))
-                    .collect(),
-            );
+            doc.nodes[op].children = u.old_children.iter().map(|&c| doc::Index::new(c)).collect();
         }
         for &(s, pos) in &u.old_roots {
             doc.scenes[s]
                 .nodes
-                .insert(pos, json::Index::new(u.node as u32));
+                .insert(pos, doc::Index::new(u.node as u32));
         }
         u.old_transform.write(&mut doc.nodes[u.node]);
         self.refresh_after_move(u.node, u.old_parent.map(|(p, _)| p), was_in_scene)

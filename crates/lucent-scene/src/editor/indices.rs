@@ -187,22 +187,19 @@ pub(crate) fn remap_document(doc: &mut Value, m: &IndexMaps<'_>) {
     }
 }
 
-/// Rewrites the leading `/kind/N` of a JSON pointer used by KHR_animation_pointer.
+/// Rewrites the `/kind/N` index of a JSON pointer used by KHR_animation_pointer.
 fn remap_pointer(pointer: &str, m: &IndexMaps<'_>) -> Option<String> {
-    let mut parts = pointer.splitn(4, '/');
-    let (_, kind, index) = (parts.next()?, parts.next()?, parts.next()?);
-    let rest = parts.next();
-    let i: usize = index.parse().ok()?;
+    use super::pointer::{self, Kind};
+    let (kind, index, rest) = pointer::parse(pointer)?;
     let f = match kind {
-        "nodes" => m.node,
-        "meshes" => m.mesh,
-        "materials" => m.material,
-        "cameras" => m.camera,
-        _ => return None,
+        Kind::Node => m.node,
+        Kind::Mesh => m.mesh,
+        Kind::Material => m.material,
+        Kind::Camera => m.camera,
+        Kind::Light => m.light,
     };
-    let n = f(i)?;
-    Some(match rest {
-        Some(r) => format!("/{kind}/{n}/{r}"),
-        None => format!("/{kind}/{n}"),
-    })
+    let n = f(index)?;
+    let prefix = &pointer[..pointer.len() - rest.len()];
+    let prefix = prefix.strip_suffix(&index.to_string())?;
+    Some(format!("{prefix}{n}{rest}"))
 }

@@ -1,7 +1,7 @@
 //! Material edits: parameters (a JSON merge patch), per-node assignment by splitting a
 //! shared mesh, and merging a split mesh back.
 
-use gltf::json;
+use crate::doc;
 use serde_json::Value;
 
 use super::ops::check_node;
@@ -17,9 +17,9 @@ pub(crate) struct MeshUndo {
     /// A mesh was appended by the split.
     appended: bool,
     /// In-place assignment: (mesh, primitive, old material).
-    in_place: Option<(usize, usize, Option<json::Index<json::Material>>)>,
+    in_place: Option<(usize, usize, Option<doc::Index<doc::Material>>)>,
     /// A mesh removed as an orphan by a merge: (index, mesh).
-    pub removed: Option<(usize, json::Mesh)>,
+    pub removed: Option<(usize, doc::Mesh)>,
 }
 
 /// RFC 7386 JSON merge patch.
@@ -80,38 +80,33 @@ impl Scene {
         let mut value = serde_json::to_value(m)
             .map_err(|e| SceneError::Edit(format!("material {material}: {e}")))?;
         merge_patch(&mut value, patch);
-        let new: json::Material = serde_json::from_value(value).map_err(|e| {
+        let new: doc::Material = serde_json::from_value(value).map_err(|e| {
             SceneError::Edit(format!("material {material}: invalid after the patch: {e}"))
         })?;
-        if let json::validation::Checked::Invalid = new.alpha_mode {
-            return Err(SceneError::Edit(format!(
-                "material {material}: invalid alphaMode"
-            )));
-        }
-        for t in [
-            new.pbr_metallic_roughness
-                .base_color_texture
-                .as_ref()
-                .map(|t| t.index.value()),
-            new.pbr_metallic_roughness
-                .metallic_roughness_texture
-                .as_ref()
-                .map(|t| t.index.value()),
-            new.normal_texture.as_ref().map(|t| t.index.value()),
-            new.occlusion_texture.as_ref().map(|t| t.index.value()),
-            new.emissive_texture.as_ref().map(|t| t.index.value()),
-        ]
-        .into_iter()
-        .flatten()
-        {
-            if t >= doc.textures.len() {
+        crate::extensions::decode_material_extensions(&new)
+            .map_err(|e| SceneError::Edit(format!("material {material}: {e}")))?;
+        for (slot, info) in crate::extensions::material_textures(&new) {
+            if info.index.value() >= doc.textures.len() {
                 return Err(SceneError::Edit(format!(
-                    "material {material}: texture {t} does not exist"
+                    "material {material}: {slot}: texture {} does not exist",
+                    info.index
                 )));
             }
         }
+        // Tangents are generated for normal-mapped primitives from the normal texture's UV
+        // set: when that changes, the derived geometry must be regenerated.
+        let normal_uv = |m: &doc::Material| {
+            m.normal_texture
+                .as_ref()
+                .map(crate::extensions::effective_tex_coord)
+        };
+        let geometry_changed = normal_uv(&old) != normal_uv(&new);
         doc.materials[material] = new;
-        self.refresh_material(material);
+        if geometry_changed {
+            self.parse_scene()?;
+        } else {
+            self.refresh_material(material);
+        }
         Ok((
             EditReport::default(),
             Undo::Material {
@@ -121,8 +116,16 @@ impl Scene {
         ))
     }
 
-    pub(super) fn revert_material(&mut self, material: usize, old: json::Material) -> Result<()> {
-        self.model.doc.materials[material] = old;
+    pub(super) fn revert_material(&mut self, material: usize, old: doc::Material) -> Result<()> {
+        let current = std::mem::replace(&mut self.model.doc.materials[material], old);
+        let normal = |m: &doc::Material| {
+            m.normal_texture
+                .as_ref()
+                .map(crate::extensions::effective_tex_coord)
+        };
+        if normal(&current) != normal(&self.model.doc.materials[material]) {
+            return self.parse_scene();
+        }
         self.refresh_material(material);
         Ok(())
     }
@@ -153,7 +156,7 @@ impl Scene {
                 return Err(SceneError::Edit(format!("material {m} does not exist")));
             }
         }
-        let new_material = material.map(|m| json::Index::new(m as u32));
+        let new_material = material.map(|m| doc::Index::new(m as u32));
         let shared = doc
             .nodes
             .iter()
@@ -165,7 +168,7 @@ impl Scene {
             copy.primitives[primitive].material = new_material;
             copy.name = copy.name.as_deref().map(|n| unique_mesh_name(doc, n));
             doc.meshes.push(copy);
-            doc.nodes[node].mesh = Some(json::Index::new(doc.meshes.len() as u32 - 1));
+            doc.nodes[node].mesh = Some(doc::Index::new(doc.meshes.len() as u32 - 1));
             MeshUndo {
                 node,
                 old_mesh: mesh,
@@ -193,7 +196,7 @@ impl Scene {
     pub(super) fn edit_merge_mesh(&mut self, node: usize) -> Result<(EditReport, Undo)> {
         let mesh = self.node_mesh(node)?;
         let doc = &mut self.model.doc;
-        let key = |m: &json::Mesh| serde_json::to_value(&m.primitives).ok();
+        let key = |m: &doc::Mesh| serde_json::to_value(&m.primitives).ok();
         let own = key(&doc.meshes[mesh]);
         let target = (0..doc.meshes.len())
             .find(|&m| m != mesh && key(&doc.meshes[m]) == own)
@@ -202,7 +205,7 @@ impl Scene {
                     "node {node}: no other mesh is equivalent to mesh {mesh}"
                 ))
             })?;
-        doc.nodes[node].mesh = Some(json::Index::new(target as u32));
+        doc.nodes[node].mesh = Some(doc::Index::new(target as u32));
         let orphan = !doc
             .nodes
             .iter()
@@ -219,7 +222,7 @@ impl Scene {
             for n in &mut doc.nodes {
                 if let Some(m) = n.mesh {
                     if m.value() > mesh {
-                        n.mesh = Some(json::Index::new(m.value() as u32 - 1));
+                        n.mesh = Some(doc::Index::new(m.value() as u32 - 1));
                     }
                 }
             }
@@ -235,7 +238,7 @@ impl Scene {
             for n in &mut doc.nodes {
                 if let Some(m) = n.mesh {
                     if m.value() >= index {
-                        n.mesh = Some(json::Index::new(m.value() as u32 + 1));
+                        n.mesh = Some(doc::Index::new(m.value() as u32 + 1));
                     }
                 }
             }
@@ -244,7 +247,7 @@ impl Scene {
         if let Some((mesh, primitive, old)) = u.in_place {
             doc.meshes[mesh].primitives[primitive].material = old;
         }
-        doc.nodes[u.node].mesh = Some(json::Index::new(u.old_mesh as u32));
+        doc.nodes[u.node].mesh = Some(doc::Index::new(u.old_mesh as u32));
         if u.appended {
             doc.meshes.pop();
         }
@@ -252,7 +255,7 @@ impl Scene {
     }
 }
 
-fn unique_mesh_name(doc: &json::Root, name: &str) -> String {
+fn unique_mesh_name(doc: &doc::Root, name: &str) -> String {
     let taken: std::collections::HashSet<&str> = doc
         .meshes
         .iter()

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use gltf::json;
+use crate::doc;
 use serde_json::Value;
 
 use super::duplicate::AppendUndo;
@@ -11,6 +11,7 @@ use super::indices::{remap_document, IndexMaps};
 use super::{EditReport, Undo};
 use crate::builder::empty_node;
 use crate::error::{Result, SceneError};
+use crate::extensions;
 use crate::load::{load, LoadOptions};
 use crate::scene::Scene;
 
@@ -30,7 +31,6 @@ impl Scene {
         let mut undo = AppendUndo::capture(self);
         undo.note_root(self, s);
         let d = &self.model.doc;
-        let root_ext = d.extensions.as_ref();
         let off = |n: usize| move |i: usize| Some(i + n);
         let (nodes, meshes, materials, accessors) = (
             d.nodes.len(),
@@ -45,12 +45,8 @@ impl Scene {
             d.textures.len(),
         );
         let (samplers, skins, cameras) = (d.samplers.len(), d.skins.len(), d.cameras.len());
-        let lights = root_ext
-            .and_then(|e| e.khr_lights_punctual.as_ref())
-            .map_or(0, |l| l.lights.len());
-        let variants = root_ext
-            .and_then(|e| e.khr_materials_variants.as_ref())
-            .map_or(0, |v| v.variants.len());
+        let lights = extensions::light_count(d);
+        let variants = extensions::variant_names(d).len();
         let (f_node, f_mesh, f_mat, f_acc) =
             (off(nodes), off(meshes), off(materials), off(accessors));
         let (f_view, f_buf, f_img, f_tex) = (off(views), off(buffers), off(images), off(textures));
@@ -85,7 +81,7 @@ impl Scene {
             None => {
                 let parents = crate::validate::node_parents(&other.doc)?;
                 (0..other.doc.nodes.len())
-                    .filter(|&n| parents[n] == crate::validate::NO_PARENT)
+                    .filter(|&n| parents[n] == crate::flatten::NONE)
                     .collect()
             }
         };
@@ -94,7 +90,7 @@ impl Scene {
         remap_document(&mut v, &maps);
 
         let doc = &mut self.model.doc;
-        doc.nodes.extend(take_array::<json::Node>(&mut v, "nodes")?);
+        doc.nodes.extend(take_array::<doc::Node>(&mut v, "nodes")?);
         doc.meshes.extend(take_array(&mut v, "meshes")?);
         doc.materials.extend(take_array(&mut v, "materials")?);
         doc.accessors.extend(take_array(&mut v, "accessors")?);
@@ -106,24 +102,20 @@ impl Scene {
         doc.skins.extend(take_array(&mut v, "skins")?);
         doc.cameras.extend(take_array(&mut v, "cameras")?);
         doc.animations.extend(take_array(&mut v, "animations")?);
-        if let Some(ext) = &other.doc.extensions {
-            let mine = doc.extensions.get_or_insert_with(Default::default);
-            if let Some(l) = &ext.khr_lights_punctual {
-                mine.khr_lights_punctual
-                    .get_or_insert_with(|| json::extensions::root::KhrLightsPunctual {
-                        lights: Vec::new(),
-                    })
-                    .lights
-                    .extend(l.lights.iter().cloned());
-            }
-            if let Some(vars) = &ext.khr_materials_variants {
-                mine.khr_materials_variants
-                    .get_or_insert_with(|| json::extensions::root::KhrMaterialsVariants {
-                        variants: Vec::new(),
-                    })
-                    .variants
-                    .extend(vars.variants.iter().cloned());
-            }
+        let other_lights: Vec<_> = (0..extensions::light_count(&other.doc))
+            .filter_map(|l| extensions::light_json(&other.doc, l).cloned())
+            .collect();
+        if !other_lights.is_empty() {
+            extensions::lights_json_mut(doc).extend(other_lights);
+        }
+        let other_variants =
+            doc::extension(&other.doc.extensions, extensions::KHR_MATERIALS_VARIANTS)
+                .and_then(|v| v.get("variants"))
+                .and_then(serde_json::Value::as_array)
+                .cloned()
+                .unwrap_or_default();
+        if !other_variants.is_empty() {
+            extensions::variants_json_mut(doc).extend(other_variants);
         }
         for e in &other.doc.extensions_used {
             if !doc.extensions_used.contains(e) {
@@ -141,17 +133,13 @@ impl Scene {
         let name = path.file_stem().map(|s| s.to_string_lossy().into_owned());
         let doc = &mut self.model.doc;
         let mut root = empty_node(name);
-        root.children = Some(
-            roots
-                .iter()
-                .map(|&r| json::Index::new((r + nodes) as u32))
-                .collect(),
-        );
+        root.children = roots
+            .iter()
+            .map(|&r| doc::Index::new((r + nodes) as u32))
+            .collect();
         doc.nodes.push(root);
         let root_index = doc.nodes.len() - 1;
-        doc.scenes[s]
-            .nodes
-            .push(json::Index::new(root_index as u32));
+        doc.scenes[s].nodes.push(doc::Index::new(root_index as u32));
         self.parse_scene()?;
         Ok((
             EditReport {

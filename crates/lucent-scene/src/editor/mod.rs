@@ -14,6 +14,7 @@ mod indices;
 mod materials;
 mod merge;
 mod ops;
+mod pointer;
 pub mod script;
 
 use serde::{Deserialize, Serialize};
@@ -57,7 +58,7 @@ pub(crate) enum Undo {
     },
     Material {
         material: usize,
-        old: Box<gltf::json::Material>,
+        old: Box<crate::doc::Material>,
     },
     /// Remove the node appended by `AddNode`.
     AddNode {

@@ -2,8 +2,8 @@
 
 use std::path::PathBuf;
 
+use crate::doc;
 use glam::{Affine3A, Mat4, Quat, Vec3};
-use gltf::json;
 use serde::{Deserialize, Serialize};
 
 use super::{EditReport, Undo};
@@ -176,25 +176,25 @@ impl<N> EditOp<N> {
 /// The local-transform fields of a node.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct NodeTransform {
-    pub matrix: Option<[f32; 16]>,
-    pub translation: Option<[f32; 3]>,
-    pub rotation: Option<[f32; 4]>,
-    pub scale: Option<[f32; 3]>,
+    pub matrix: Option<Box<[f64; 16]>>,
+    pub translation: Option<[f64; 3]>,
+    pub rotation: Option<[f64; 4]>,
+    pub scale: Option<[f64; 3]>,
 }
 
 impl NodeTransform {
-    pub fn of(node: &json::Node) -> Self {
+    pub fn of(node: &doc::Node) -> Self {
         NodeTransform {
-            matrix: node.matrix,
+            matrix: node.matrix.clone(),
             translation: node.translation,
-            rotation: node.rotation.map(|r| r.0),
+            rotation: node.rotation,
             scale: node.scale,
         }
     }
-    pub fn write(self, node: &mut json::Node) {
+    pub fn write(self, node: &mut doc::Node) {
         node.matrix = self.matrix;
         node.translation = self.translation;
-        node.rotation = self.rotation.map(json::scene::UnitQuaternion);
+        node.rotation = self.rotation;
         node.scale = self.scale;
     }
 }
@@ -211,17 +211,18 @@ pub(crate) fn undo_heap_bytes(undo: &Undo) -> usize {
         Undo::Delete(u) => u.approx_bytes(),
         Undo::Mesh(u) => std::mem::size_of_val(&**u) + u.removed.as_ref().map_or(0, |_| 256),
         Undo::Snapshot(m) => {
-            m.buffers.iter().map(Vec::len).sum::<usize>() + m.doc.nodes.len() * 264
+            m.buffers.iter().map(Vec::len).sum::<usize>()
+                + m.doc.nodes.len() * std::mem::size_of::<doc::Node>()
         }
     }
 }
 
 /// A node's current local transform as TRS: a `matrix` is decomposed. Returns `None` when the
 /// matrix has no exact TRS form (shear, projection, zero scale).
-pub(crate) fn current_trs(node: &json::Node) -> Option<Trs> {
-    match node.matrix {
+pub(crate) fn current_trs(node: &doc::Node) -> Option<Trs> {
+    match &node.matrix {
         None => Some(Trs::of_node(node)),
-        Some(m) => decompose(&Mat4::from_cols_array(&m)),
+        Some(m) => decompose(&crate::flatten::node_matrix(m)),
     }
 }
 
@@ -269,7 +270,10 @@ impl Scene {
             Some(t) => t,
             None => {
                 // Keep the matrix when the edit cannot be expressed on top of it.
-                let m = Mat4::from_cols_array(&n.matrix.unwrap_or_default());
+                let m = n
+                    .matrix
+                    .as_deref()
+                    .map_or(Mat4::IDENTITY, crate::flatten::node_matrix);
                 if translation.is_some() && rotation.is_none() && scale.is_none() {
                     let mut m = m;
                     m.w_axis = Vec3::from(translation.unwrap_or_default()).extend(1.0);
@@ -324,7 +328,10 @@ impl Scene {
         let n = &self.model.doc.nodes[node];
         let t = match current_trs(n) {
             Some(trs) => trs.translation,
-            None => Mat4::from_cols_array(&n.matrix.unwrap_or_default())
+            None => n
+                .matrix
+                .as_deref()
+                .map_or(Mat4::IDENTITY, crate::flatten::node_matrix)
                 .w_axis
                 .truncate()
                 .to_array(),
@@ -370,11 +377,11 @@ impl Scene {
         visible: bool,
     ) -> Result<(EditReport, Undo)> {
         check_node(self, node)?;
-        let old = self.model.doc.nodes[node]
-            .extensions
-            .as_ref()
-            .and_then(|e| e.others.get(extensions::KHR_NODE_VISIBILITY))
-            .cloned();
+        let old = doc::extension(
+            &self.model.doc.nodes[node].extensions,
+            extensions::KHR_NODE_VISIBILITY,
+        )
+        .cloned();
         let used_before = self
             .model
             .doc
@@ -404,16 +411,10 @@ impl Scene {
             Some(v) => {
                 n.extensions
                     .get_or_insert_with(Default::default)
-                    .others
                     .insert(extensions::KHR_NODE_VISIBILITY.into(), v);
             }
             None => {
-                if let Some(ext) = n.extensions.as_mut() {
-                    ext.others.shift_remove(extensions::KHR_NODE_VISIBILITY);
-                    if ext.others.is_empty() && ext.khr_lights_punctual.is_none() {
-                        n.extensions = None;
-                    }
-                }
+                doc::remove_extension(&mut n.extensions, extensions::KHR_NODE_VISIBILITY);
             }
         }
         if !used_before {

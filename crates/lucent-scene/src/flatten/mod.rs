@@ -10,8 +10,9 @@ mod transform;
 mod traverse;
 
 pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
-pub use local::{local_affine, Trs};
+pub use local::{local_affine, node_matrix, Trs};
 pub(crate) use parse::material_class as parse_material_class;
+pub use parse::{material_class, CLASS_NO_CULL, CLASS_OPAQUE};
 pub use registry::RenderNodeRegistry;
 pub use render::{
     Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE,

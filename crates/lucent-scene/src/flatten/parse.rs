@@ -3,8 +3,8 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 
+use crate::doc;
 use glam::{Affine3A, Quat, Vec3};
-use gltf::json::{self, validation::Checked};
 
 use super::render::{Affine, LightInstance, PrimitiveKey, RenderPrimitive, NONE};
 use super::traverse;
@@ -13,84 +13,52 @@ use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::geometry;
 use crate::scene::{PrimTable, Scene};
-use crate::validate::NO_PARENT;
 
 /// TLAS instance-flag classes a material puts its instances in.
-pub(crate) const CLASS_OPAQUE: u8 = 1;
-pub(crate) const CLASS_NO_CULL: u8 = 2;
+pub const CLASS_OPAQUE: u8 = 1;
+pub const CLASS_NO_CULL: u8 = 2;
 
-/// The instance-flag class of a material (`None` is the default material: opaque, culled).
-pub(crate) fn material_class(doc: &json::Root, material: u32) -> u8 {
+/// The instance-flag class of a material (`None` is the default material: opaque, culled):
+/// opaque (no any-hit: FORCE_OPAQUE) exactly when its alphaMode is OPAQUE, no facing cull
+/// when it is double-sided or transmissive. The GPU's TLAS instance flags are derived from
+/// this one definition, so a change of class is a change of flags and the reverse.
+pub fn material_class(doc: &doc::Root, material: u32) -> u8 {
     let Some(m) = doc.materials.get(material as usize) else {
         return CLASS_OPAQUE;
     };
-    let ext = m.extensions.as_ref();
-    let transmissive = ext.is_some_and(|e| e.transmission.is_some() || e.volume.is_some());
+    let ext = extensions::material_extensions(m);
+    let transmissive = ext.transmission.is_some() || ext.volume.is_some();
     let mut class = 0;
-    if matches!(
-        m.alpha_mode,
-        Checked::Valid(json::material::AlphaMode::Opaque)
-    ) && !transmissive
-    {
+    if m.alpha_mode() == doc::AlphaMode::Opaque {
         class |= CLASS_OPAQUE;
     }
-    if m.double_sided || transmissive {
+    if m.double_sided() || transmissive {
         class |= CLASS_NO_CULL;
     }
     class
 }
 
-fn semantic_name(s: &Checked<json::mesh::Semantic>) -> String {
-    use json::mesh::Semantic::*;
-    match s {
-        Checked::Valid(Positions) => "POSITION".into(),
-        Checked::Valid(Normals) => "NORMAL".into(),
-        Checked::Valid(Tangents) => "TANGENT".into(),
-        Checked::Valid(Colors(n)) => format!("COLOR_{n}"),
-        Checked::Valid(TexCoords(n)) => format!("TEXCOORD_{n}"),
-        Checked::Valid(Joints(n)) => format!("JOINTS_{n}"),
-        Checked::Valid(Weights(n)) => format!("WEIGHTS_{n}"),
-        Checked::Valid(Extras(name)) => format!("_{name}"),
-        Checked::Invalid => "?".into(),
-    }
-}
-
-pub(crate) fn primitive_key(prim: &json::mesh::Primitive) -> PrimitiveKey {
+pub(crate) fn primitive_key(prim: &doc::Primitive) -> PrimitiveKey {
     PrimitiveKey {
         attributes: prim
             .attributes
             .iter()
-            .map(|(s, a)| (semantic_name(s), a.value() as u32))
+            .map(|(s, a)| (s.clone(), a.get()))
             .collect(),
-        indices: prim.indices.map(|i| i.value() as u32),
-        mode: match prim.mode {
-            Checked::Valid(m) => m.as_gl_enum(),
-            Checked::Invalid => u32::MAX,
-        },
+        indices: prim.indices.map(|i| i.get()),
+        mode: prim.mode().gl(),
         targets: prim
             .targets
             .iter()
-            .flatten()
-            .map(|t| [t.positions, t.normals, t.tangents].map(|a| a.map(|a| a.value() as u32)))
+            .map(|t| t.iter().map(|(s, a)| (s.clone(), a.get())).collect())
             .collect(),
     }
 }
 
 /// The material a primitive uses under the active variant.
-fn resolve_material(prim: &json::mesh::Primitive, variant: Option<usize>) -> u32 {
-    if let Some(v) = variant {
-        let mapped = prim
-            .extensions
-            .as_ref()
-            .and_then(|e| e.khr_materials_variants.as_ref())
-            .and_then(|kv| {
-                kv.mappings
-                    .iter()
-                    .find(|m| m.variants.contains(&(v as u32)))
-            });
-        if let Some(m) = mapped {
-            return m.material;
-        }
+fn resolve_material(prim: &doc::Primitive, variant: Option<usize>) -> u32 {
+    if let Some(m) = variant.and_then(|v| extensions::variant_material(prim, v)) {
+        return m;
     }
     prim.material.map_or(NONE, |m| m.value() as u32)
 }
@@ -162,6 +130,10 @@ impl Scene {
     /// flags from a diff against the previous flattening. On error the derived arrays are
     /// left empty (and everything marked dirty); the model is untouched.
     pub fn parse_scene(&mut self) -> Result<()> {
+        if self.unvalidated {
+            crate::validate::validate_model(&self.model)?;
+            self.unvalidated = false;
+        }
         // 1. Keep the previous render-node state (its allocation becomes the snapshot).
         std::mem::swap(&mut self.previous, &mut self.registry.nodes);
         let previous_primitives = std::mem::take(&mut self.primitives);
@@ -199,7 +171,7 @@ impl Scene {
         // Per-node entries are only read for nodes flagged in the scene: only flags are reset.
         let nodes = &mut self.nodes;
         nodes.world.resize(node_count, Affine::IDENTITY);
-        nodes.parent.resize(node_count, NO_PARENT);
+        nodes.parent.resize(node_count, NONE);
         nodes.mesh.resize(node_count, NONE);
         nodes.skin.resize(node_count, NONE);
         nodes.flags.clear();
@@ -223,13 +195,13 @@ impl Scene {
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let material = resolve_material(prim, self.options.active_variant);
                 let material = (material != NONE).then_some(material as usize);
-                let needs_normals = geometry::is_triangles(prim)
-                    && geometry::attribute(prim, json::mesh::Semantic::Normals).is_none();
+                let needs_normals =
+                    geometry::is_triangles(prim) && geometry::attribute(prim, "NORMAL").is_none();
                 if geometry::needs_tangents(doc, prim, material) || needs_normals {
                     let uv_set = material
                         .and_then(|i| doc.materials.get(i))
                         .and_then(|mat| mat.normal_texture.as_ref())
-                        .map_or(0, |t| t.tex_coord);
+                        .map_or(0, extensions::effective_tex_coord);
                     let tangent_material =
                         material.filter(|_| geometry::needs_tangents(doc, prim, material));
                     let tag = if tangent_material.is_some() {
@@ -270,7 +242,7 @@ impl Scene {
                 let key = primitive_key(prim);
                 let next = self.primitives.len() as u32;
                 let id = *ids.entry(key.clone()).or_insert_with(|| {
-                    let vertex_count = geometry::attribute(prim, json::mesh::Semantic::Positions)
+                    let vertex_count = geometry::attribute(prim, "POSITION")
                         .or_else(|| prim.attributes.values().next().map(|a| a.value()))
                         .map_or(0, |a| accessor::count(&self.model, a))
                         as u32;
@@ -307,7 +279,7 @@ impl Scene {
             None => self.model.default_scene(),
         };
         self.flattened_scene = scene_index;
-        let roots: &[json::Index<json::Node>] = match scene_index {
+        let roots: &[doc::Index<doc::Node>] = match scene_index {
             Some(s) => &doc.scenes[s].nodes,
             None => &[],
         };
@@ -369,13 +341,9 @@ impl Scene {
     }
 
     fn diff_lights(&mut self, previous: &[LightInstance]) {
-        let defs = self
-            .model
-            .doc
-            .extensions
-            .as_ref()
-            .and_then(|e| e.khr_lights_punctual.as_ref())
-            .map(|l| serde_json::to_vec(&l.lights).unwrap_or_default())
+        let defs = doc::extension(&self.model.doc.extensions, extensions::KHR_LIGHTS_PUNCTUAL)
+            .and_then(|l| l.get("lights"))
+            .map(|l| serde_json::to_vec(l).unwrap_or_default())
             .unwrap_or_default();
         if defs != self.light_snapshot || self.lights != previous {
             self.dirty.lights = true;

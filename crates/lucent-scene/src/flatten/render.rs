@@ -114,8 +114,8 @@ pub struct PrimitiveKey {
     pub attributes: Vec<(String, u32)>,
     pub indices: Option<u32>,
     pub mode: u32,
-    /// (POSITION, NORMAL, TANGENT) accessors per morph target.
-    pub targets: Vec<[Option<u32>; 3]>,
+    /// (semantic name, accessor) of each morph target.
+    pub targets: Vec<Vec<(String, u32)>>,
 }
 
 /// A distinct geometry; its position in the list is its `renderPrimID` (= BLAS index).

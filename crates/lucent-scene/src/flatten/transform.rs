@@ -5,11 +5,11 @@
 use glam::Affine3A;
 
 use super::local::{local_affine, Trs};
-use super::render::{Affine, RenderNode};
+use super::render::{Affine, RenderNode, NONE};
+use crate::doc::number::f64s;
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::scene::{Scene, IN_SCENE, VISIBLE};
-use crate::validate::NO_PARENT;
 
 impl Scene {
     fn check_node(&self, node: usize) -> Result<()> {
@@ -27,9 +27,9 @@ impl Scene {
         self.check_node(node)?;
         let n = &mut self.model.doc.nodes[node];
         n.matrix = None;
-        n.translation = Some(trs.translation);
-        n.rotation = Some(gltf::json::scene::UnitQuaternion(trs.rotation));
-        n.scale = Some(trs.scale);
+        n.translation = Some(f64s(trs.translation));
+        n.rotation = Some(f64s(trs.rotation));
+        n.scale = Some(f64s(trs.scale));
         self.mark_node_dirty(node);
         Ok(())
     }
@@ -38,7 +38,7 @@ impl Scene {
     pub fn set_node_matrix(&mut self, node: usize, matrix: [f32; 16]) -> Result<()> {
         self.check_node(node)?;
         let n = &mut self.model.doc.nodes[node];
-        n.matrix = Some(matrix);
+        n.matrix = Some(Box::new(f64s(matrix)));
         n.translation = None;
         n.rotation = None;
         n.scale = None;
@@ -89,7 +89,7 @@ impl Scene {
                 continue;
             }
             let parent = self.nodes.parent[start];
-            let (parent_world, parent_visible) = if parent == NO_PARENT {
+            let (parent_world, parent_visible) = if parent == NONE {
                 (Affine3A::IDENTITY, true)
             } else {
                 (
@@ -103,7 +103,7 @@ impl Scene {
                 let n = n as usize;
                 let node = &self.model.doc.nodes[n];
                 let local = local_affine(node);
-                let world3a = if self.nodes.parent[n] == NO_PARENT {
+                let world3a = if self.nodes.parent[n] == NONE {
                     local
                 } else {
                     parent_world * local
@@ -117,7 +117,7 @@ impl Scene {
                 self.nodes.flags[n] = IN_SCENE | if visible { VISIBLE } else { 0 };
                 self.refresh_render_nodes(n, &world3a, visible);
                 lights_changed |= self.refresh_lights_and_cameras(n, &world3a, visible);
-                if let Some(children) = &self.model.doc.nodes[n].children {
+                if let children @ [_, ..] = self.model.doc.nodes[n].children.as_slice() {
                     stack.extend(
                         children
                             .iter()

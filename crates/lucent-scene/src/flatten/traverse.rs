@@ -16,8 +16,8 @@
 
 use std::sync::Arc;
 
+use crate::doc;
 use glam::Affine3A;
-use gltf::json;
 use rayon::prelude::*;
 
 use super::local::local_affine;
@@ -27,7 +27,6 @@ use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::model::Model;
 use crate::scene::{NodeTable, PrimTable, INSTANCED, IN_SCENE, VISIBLE};
-use crate::validate::NO_PARENT;
 
 /// Splitting the top of the hierarchy stops once there are this many tasks per thread…
 const TASKS_PER_THREAD: usize = 16;
@@ -87,7 +86,7 @@ pub(crate) struct Traversal {
     pub changed: Vec<(u32, bool, bool)>,
 }
 
-fn node_at(doc: &json::Root, n: u32) -> Result<&json::Node> {
+fn node_at(doc: &doc::Root, n: u32) -> Result<&doc::Node> {
     doc.nodes.get(n as usize).ok_or_else(|| SceneError::Node {
         index: n as usize,
         problem: "does not exist".into(),
@@ -115,7 +114,7 @@ fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<(
             }
             let node = node_at(doc, n)?;
             let local = local_affine(node);
-            let world = if parent == NO_PARENT {
+            let world = if parent == NONE {
                 local
             } else {
                 parent_world * local
@@ -147,7 +146,7 @@ fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<(
                 });
             }
             if task.descend || n != task.node {
-                if let Some(children) = &node.children {
+                if let children @ [_, ..] = node.children.as_slice() {
                     stack.extend(
                         children
                             .iter()
@@ -163,12 +162,12 @@ fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<(
 
 /// Splits the top of the hierarchy into ordered tasks: a subtree task becomes a visit-only
 /// task for its root followed by one subtree task per child.
-fn split(doc: &json::Root, roots: &[json::Index<json::Node>]) -> Vec<Task> {
+fn split(doc: &doc::Root, roots: &[doc::Index<doc::Node>]) -> Vec<Task> {
     let mut tasks: Vec<Task> = roots
         .iter()
         .map(|r| Task {
             node: r.value() as u32,
-            parent: NO_PARENT,
+            parent: NONE,
             parent_world: Affine3A::IDENTITY,
             parent_visible: true,
             descend: true,
@@ -183,14 +182,12 @@ fn split(doc: &json::Root, roots: &[json::Index<json::Node>]) -> Vec<Task> {
         let mut changed = false;
         for t in tasks {
             let node = doc.nodes.get(t.node as usize);
-            let children = node
-                .and_then(|n| n.children.as_ref())
-                .filter(|c| !c.is_empty());
+            let children = node.map(|n| &n.children).filter(|c| !c.is_empty());
             match (t.descend, node, children) {
                 (true, Some(node), Some(children)) => {
                     changed = true;
                     let local = local_affine(node);
-                    let world = if t.parent == NO_PARENT {
+                    let world = if t.parent == NONE {
                         local
                     } else {
                         t.parent_world * local
@@ -374,7 +371,7 @@ fn emit_node(
 pub(crate) fn traverse(
     model: &Model,
     table: &PrimTable,
-    roots: &[json::Index<json::Node>],
+    roots: &[doc::Index<doc::Node>],
     nodes: &mut NodeTable,
     node_start: &mut [u32],
     node_count: &mut [u32],

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeSet;
 
-use gltf::json::{self, accessor::ComponentType, validation::Checked};
+use crate::doc::{self, ComponentType};
 use serde_json::Value;
 
 use super::SaveError;
@@ -13,13 +13,17 @@ use crate::extensions::gpu_instancing;
 /// Has no `extensions` object anywhere: it is implied by quantized attribute types.
 const KHR_MESH_QUANTIZATION: &str = "KHR_mesh_quantization";
 
-/// Sets `extensionsUsed` to the extensions whose `extensions` objects appear in the
-/// serialized document (already listed ones keep their order, new ones are appended
-/// sorted) and drops `extensionsRequired` entries that are no longer used.
-/// `KHR_mesh_quantization` stays while any mesh attribute is not plain float.
-pub fn update_extension_lists(doc: &mut json::Root) -> Result<(), SaveError> {
-    let mut present = BTreeSet::new();
-    collect_extension_names(&serde_json::to_value(&*doc)?, &mut present);
+/// Brings `extensionsUsed` and `extensionsRequired` in line with the extensions whose
+/// `extensions` objects appear in the document: new ones are appended (sorted), and a
+/// listed one is dropped when edits removed its last use — that is, when it appeared in
+/// `loaded` (the extensions present when the file was read) and appears no more. A listed
+/// extension that had no object already at load is kept, so an unedited file is written
+/// as it was read. `KHR_mesh_quantization` stays while any mesh attribute is not plain float.
+pub fn update_extension_lists(
+    doc: &mut doc::Root,
+    loaded: &BTreeSet<String>,
+) -> Result<(), SaveError> {
+    let mut present = extension_names(doc)?;
     let listed_quantization = doc
         .extensions_used
         .iter()
@@ -27,10 +31,18 @@ pub fn update_extension_lists(doc: &mut json::Root) -> Result<(), SaveError> {
     if listed_quantization && uses_quantized_attributes(doc) {
         present.insert(KHR_MESH_QUANTIZATION.to_owned());
     }
-    doc.extensions_used = ordered_used(&doc.extensions_used, &present);
+    let kept = |e: &String| present.contains(e) || !loaded.contains(e);
+    doc.extensions_used = ordered_used(&doc.extensions_used, &present, kept);
     let used = &doc.extensions_used;
     doc.extensions_required = dedup(&doc.extensions_required, |e| used.contains(e));
     Ok(())
+}
+
+/// The names of every `extensions` object in the document, at any depth.
+pub fn extension_names(doc: &doc::Root) -> Result<BTreeSet<String>, serde_json::Error> {
+    let mut present = BTreeSet::new();
+    collect_extension_names(&serde_json::to_value(doc)?, &mut present);
+    Ok(present)
 }
 
 /// Adds the key of every `extensions` object at any depth. `extras` are skipped: they are
@@ -58,9 +70,13 @@ fn collect_extension_names(value: &Value, out: &mut BTreeSet<String>) {
     }
 }
 
-/// The previously listed extensions that are still present, then the new ones (sorted).
-fn ordered_used(listed: &[String], present: &BTreeSet<String>) -> Vec<String> {
-    let mut used = dedup(listed, |e| present.contains(e));
+/// The previously listed extensions that are kept, then the new ones (sorted).
+fn ordered_used(
+    listed: &[String],
+    present: &BTreeSet<String>,
+    kept: impl Fn(&String) -> bool,
+) -> Vec<String> {
+    let mut used = dedup(listed, kept);
     for name in present {
         if !used.contains(name) {
             used.push(name.clone());
@@ -82,21 +98,16 @@ fn dedup(list: &[String], keep: impl Fn(&String) -> bool) -> Vec<String> {
 
 /// Whether a vertex attribute, morph target or GPU-instancing attribute is stored in a
 /// non-float component type (what KHR_mesh_quantization permits).
-fn uses_quantized_attributes(doc: &json::Root) -> bool {
+fn uses_quantized_attributes(doc: &doc::Root) -> bool {
     let quantized = |index: usize| {
-        doc.accessors.get(index).is_some_and(
-            |a| !matches!(a.component_type, Checked::Valid(c) if c.0 == ComponentType::F32),
-        )
+        doc.accessors
+            .get(index)
+            .is_some_and(|a| a.component_type != ComponentType::F32)
     };
     let primitives = doc.meshes.iter().flat_map(|m| &m.primitives);
     let mut accessors = primitives.flat_map(|p| {
         let base = p.attributes.values().map(|a| a.value());
-        let targets = p.targets.iter().flatten().flat_map(|t| {
-            [t.positions, t.normals, t.tangents]
-                .into_iter()
-                .flatten()
-                .map(|a| a.value())
-        });
+        let targets = p.targets.iter().flat_map(|t| t.values().map(|a| a.value()));
         base.chain(targets).collect::<Vec<_>>()
     });
     accessors.any(quantized)
@@ -106,7 +117,7 @@ fn uses_quantized_attributes(doc: &json::Root) -> bool {
             .any(|n| instancing_quantized(n, &quantized))
 }
 
-fn instancing_quantized(node: &json::Node, quantized: &impl Fn(usize) -> bool) -> bool {
+fn instancing_quantized(node: &doc::Node, quantized: &impl Fn(usize) -> bool) -> bool {
     let Some(Ok(instancing)) = gpu_instancing(node) else {
         return false;
     };
@@ -121,7 +132,7 @@ fn instancing_quantized(node: &json::Node, quantized: &impl Fn(usize) -> bool) -
 mod tests {
     use super::*;
 
-    fn doc(json: &str) -> json::Root {
+    fn doc(json: &str) -> doc::Root {
         serde_json::from_str(json).expect("test document parses")
     }
 
@@ -133,12 +144,16 @@ mod tests {
             "materials":[{"extensions":{"KHR_materials_unlit":{}, "EXT_z":{}, "EXT_a":{
                 "tex":{"index":0,"extensions":{"KHR_texture_transform":{}}}}},
                 "extras":{"extensions":{"NOT_AN_EXTENSION":{}}}}]}"#);
-        update_extension_lists(&mut d).expect("serializes");
+        // EXT_b was used when the file was read and is gone now; EXT_listed never was.
+        let loaded: BTreeSet<String> = ["EXT_b".to_owned()].into();
+        d.extensions_used.push("EXT_listed".into());
+        update_extension_lists(&mut d, &loaded).expect("serializes");
         assert_eq!(
             d.extensions_used,
             [
                 "KHR_materials_unlit",
                 "KHR_texture_transform",
+                "EXT_listed",
                 "EXT_a",
                 "EXT_z"
             ]
@@ -154,10 +169,12 @@ mod tests {
             "accessors":[{"componentType":COMPONENT,"type":"VEC3","count":1}],
             "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}]}"#;
         let mut quantized = doc(&json.replace("COMPONENT", "5122"));
-        update_extension_lists(&mut quantized).expect("serializes");
+        let loaded = BTreeSet::new();
+        update_extension_lists(&mut quantized, &loaded).expect("serializes");
         assert_eq!(quantized.extensions_required, ["KHR_mesh_quantization"]);
         let mut float = doc(&json.replace("COMPONENT", "5126"));
-        update_extension_lists(&mut float).expect("serializes");
+        let loaded: BTreeSet<String> = ["KHR_mesh_quantization".to_owned()].into();
+        update_extension_lists(&mut float, &loaded).expect("serializes");
         assert!(float.extensions_used.is_empty() && float.extensions_required.is_empty());
     }
 }

@@ -1,7 +1,7 @@
-//! The `.gltf` container: the JSON document plus resource files beside it. Buffers become
-//! `<stem>.bin` (or `<stem>_<i>.bin`), images that came from files keep their relative
-//! names, images that were data URIs become `<stem>_image<i>.<ext>`, and images in buffer
-//! views stay there. No two outputs share a name.
+//! The `.gltf` container: the JSON document plus resource files beside it. What came from
+//! a file keeps its relative name; what was a data URI stays a data URI; a buffer that had
+//! no URI (a GLB's binary chunk) becomes `<stem>.bin` (or `<stem>_<i>.bin`); images in
+//! buffer views stay there. No two outputs share a name.
 
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -59,7 +59,11 @@ pub(super) fn encode<'a>(
     names.claim(model_name, None);
     let mut resources = buffer_files(&mut prepared, stem, &mut names);
     resources.extend(image_files(&mut prepared, images, stem, &mut names));
-    let json = document::to_bytes(&mut prepared.doc, options.pretty_json)?;
+    let json = document::to_bytes(
+        &mut prepared.doc,
+        prepared.loaded_extensions,
+        options.pretty_json,
+    )?;
     Ok(GltfFiles {
         json,
         resources,
@@ -67,7 +71,8 @@ pub(super) fn encode<'a>(
     })
 }
 
-/// One file per buffer; every buffer URI is replaced (data URIs included).
+/// One file per buffer that came from a file or from no URI; data URIs are written back as
+/// data URIs of the same media type.
 fn buffer_files<'a>(
     prepared: &mut Prepared<'a>,
     stem: &str,
@@ -77,17 +82,39 @@ fn buffer_files<'a>(
     let buffers = std::mem::take(&mut prepared.buffers);
     let mut out = Vec::with_capacity(buffers.len());
     for (index, (buffer, bytes)) in prepared.doc.buffers.iter_mut().zip(buffers).enumerate() {
-        let wanted = if several {
-            format!("{stem}_{index}.bin")
-        } else {
-            format!("{stem}.bin")
-        };
+        buffer.byte_length = bytes.len() as u64;
+        if let Some(media) = buffer.uri.as_deref().and_then(data_uri_media_type) {
+            buffer.uri = Some(crate::uri::data_uri(media, &bytes));
+            continue;
+        }
+        let wanted = buffer
+            .uri
+            .as_deref()
+            .and_then(kept_name)
+            .unwrap_or_else(|| {
+                if several {
+                    format!("{stem}_{index}.bin")
+                } else {
+                    format!("{stem}.bin")
+                }
+            });
         let name = names.claim(&wanted, None);
         buffer.uri = Some(encode_uri(&name));
-        buffer.byte_length = bytes.len().into();
         out.push(Resource { path: name, bytes });
     }
     out
+}
+
+/// The media type of a `data:` URI (`application/octet-stream` when it names none).
+fn data_uri_media_type(uri: &str) -> Option<&str> {
+    let rest = uri.strip_prefix("data:")?;
+    let header = rest.split(',').next()?;
+    let media = header.split(';').next().unwrap_or("");
+    Some(if media.is_empty() {
+        "application/octet-stream"
+    } else {
+        media
+    })
 }
 
 /// One file per image that has a URI and loaded bytes; images sharing a file and its bytes
@@ -103,6 +130,9 @@ fn image_files<'a>(
         let Some(uri) = image.uri.as_deref() else {
             continue; // in a buffer view: it stays there
         };
+        if uri.starts_with("data:") {
+            continue; // embedded: images are never edited, so the URI is written as read
+        }
         let loaded = images.get(index);
         let Some(bytes) = loaded.and_then(|l| l.bytes.as_deref()) else {
             prepared.warnings.push(format!(

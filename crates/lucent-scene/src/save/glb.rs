@@ -1,7 +1,7 @@
 //! The `.glb` container: every buffer merged into the one BIN chunk (buffer views re-based),
 //! and images that had URIs moved into buffer views of that chunk.
 
-use gltf::json::{self, image::MimeType, validation::USize64, Index};
+use crate::doc::{self, Index};
 use serde_json::Value;
 
 use super::{document, images, Prepared, SaveError};
@@ -34,7 +34,7 @@ pub(super) fn encode(
     let mut bin = merge_buffers(&mut prepared)?;
     embed_images(&mut prepared, images, &mut bin);
     set_single_buffer(&mut prepared.doc, bin.len());
-    let json = document::to_bytes(&mut prepared.doc, false)?;
+    let json = document::to_bytes(&mut prepared.doc, prepared.loaded_extensions, false)?;
     Ok(Encoded {
         bytes: container(json, (!bin.is_empty()).then_some(bin))?,
         warnings: prepared.warnings,
@@ -62,11 +62,11 @@ fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<Vec<u8>, SaveError> {
                 view.buffer.value()
             ))
         })?;
-        let offset = view.byte_offset.map_or(0, |o| o.0).saturating_add(start);
+        let offset = view.offset().saturating_add(start);
         view.buffer = Index::new(0);
-        view.byte_offset = (offset > 0).then_some(USize64(offset));
+        view.byte_offset = (offset > 0).then_some(offset);
         if let Some(ext) = view.extensions.as_mut() {
-            rebase_meshopt(ext.others.get_mut(MESHOPT), &starts);
+            rebase_meshopt(ext.get_mut(MESHOPT), &starts);
         }
     }
     Ok(bin)
@@ -112,38 +112,30 @@ fn embed_images(prepared: &mut Prepared<'_>, images: &[ImageBytes], bin: &mut Ve
         pad(bin, IMAGE_ALIGN, 0);
         let view = Index::push(
             &mut prepared.doc.buffer_views,
-            json::buffer::View {
+            doc::BufferView {
                 buffer: Index::new(0),
-                byte_length: USize64::from(bytes.len()),
-                byte_offset: (!bin.is_empty()).then(|| USize64::from(bin.len())),
-                byte_stride: None,
-                name: None,
-                target: None,
-                extensions: None,
-                extras: None,
+                byte_length: bytes.len() as u64,
+                byte_offset: (!bin.is_empty()).then_some(bin.len() as u64),
+                ..Default::default()
             },
         );
         bin.extend_from_slice(bytes);
         image.buffer_view = Some(view);
-        image.mime_type = Some(MimeType(mime));
+        image.mime_type = Some(mime);
         image.uri = None;
     }
 }
 
-/// Leaves one buffer, the BIN chunk, keeping the first buffer's name, extensions and extras.
-fn set_single_buffer(doc: &mut json::Root, len: usize) {
+/// Leaves one buffer, the BIN chunk, keeping the first buffer's other properties.
+fn set_single_buffer(doc: &mut doc::Root, len: usize) {
     let first = doc.buffers.drain(..).next();
     if len == 0 {
         return;
     }
-    let (name, extensions, extras) =
-        first.map_or((None, None, None), |b| (b.name, b.extensions, b.extras));
-    doc.buffers.push(json::Buffer {
-        byte_length: USize64::from(len),
-        name,
+    doc.buffers.push(doc::Buffer {
+        byte_length: len as u64,
         uri: None,
-        extensions,
-        extras,
+        ..first.unwrap_or_default()
     });
 }
 
@@ -200,7 +192,7 @@ mod tests {
 
     #[test]
     fn merged_buffers_start_16_byte_aligned() {
-        let doc: json::Root = serde_json::from_str(
+        let doc: doc::Root = serde_json::from_str(
             r#"{"asset":{"version":"2.0"},
                 "buffers":[{"byteLength":5},{"byteLength":8}],
                 "bufferViews":[{"buffer":0,"byteLength":5},
@@ -208,8 +200,10 @@ mod tests {
         )
         .expect("parses");
         let data: [&[u8]; 2] = [&[9; 5], &[1, 2, 3, 4, 5, 6, 7, 8]];
+        let loaded = Default::default();
         let mut prepared = Prepared {
             doc,
+            loaded_extensions: &loaded,
             buffers: data
                 .iter()
                 .map(|d| std::borrow::Cow::Borrowed(*d))
@@ -218,10 +212,7 @@ mod tests {
         };
         let bin = merge_buffers(&mut prepared).expect("consistent");
         let view = &prepared.doc.buffer_views[1];
-        assert_eq!(
-            (view.buffer.value(), view.byte_offset.map(|o| o.0)),
-            (0, Some(20))
-        );
+        assert_eq!((view.buffer.value(), view.byte_offset), (0, Some(20)));
         assert_eq!(&bin[20..24], &[5, 6, 7, 8]);
     }
 

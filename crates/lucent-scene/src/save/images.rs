@@ -1,6 +1,6 @@
 //! MIME types and file extensions of image bytes.
 
-use gltf::json;
+use crate::doc;
 
 use crate::model::ImageBytes;
 
@@ -16,11 +16,11 @@ const FORMATS: &[(&str, &str, &[u8])] = &[
 
 /// The MIME type of image `index`: the document's, else the one that came with the data
 /// URI, else one recognized from the bytes.
-pub(super) fn mime_type(image: &json::Image, bytes: &ImageBytes) -> Option<String> {
+pub(super) fn mime_type(image: &doc::Image, bytes: &ImageBytes) -> Option<String> {
     image
         .mime_type
         .as_ref()
-        .map(|m| m.0.clone())
+        .cloned()
         .or_else(|| bytes.mime.clone().filter(|m| m.starts_with("image/")))
         .or_else(|| sniff(bytes.bytes.as_deref()?).map(str::to_owned))
 }

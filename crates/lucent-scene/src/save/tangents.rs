@@ -3,16 +3,12 @@
 
 use std::borrow::Cow;
 
-use gltf::json::{
-    self,
-    accessor::{ComponentType, GenericComponentType, Type},
-    buffer::Target,
-    mesh::Semantic,
-    validation::{Checked, USize64},
-    Index,
-};
+use crate::doc::{self, AccessorType, ComponentType, Index};
 
 use super::{GeneratedTangents, Prepared};
+
+/// `bufferView.target` of vertex data.
+const ARRAY_BUFFER: u32 = 34962;
 
 /// Adds a TANGENT accessor to every primitive of `tangents` that has none and whose vertex
 /// count matches; the others are reported in `prepared.warnings`.
@@ -42,39 +38,28 @@ pub(super) fn append(prepared: &mut Prepared<'_>, tangents: &GeneratedTangents) 
     if bytes.is_empty() {
         return;
     }
-    prepared.doc.buffers.push(json::Buffer {
-        byte_length: USize64::from(bytes.len()),
-        name: None,
-        uri: None,
-        extensions: None,
-        extras: None,
+    prepared.doc.buffers.push(doc::Buffer {
+        byte_length: bytes.len() as u64,
+        ..Default::default()
     });
     prepared.buffers.push(Cow::Owned(bytes));
 }
 
 /// Why `values` cannot become the primitive's TANGENT attribute, if it cannot.
-fn fits(
-    doc: &json::Root,
-    mesh: usize,
-    primitive: usize,
-    values: &[[f32; 4]],
-) -> Result<(), String> {
+fn fits(doc: &doc::Root, mesh: usize, primitive: usize, values: &[[f32; 4]]) -> Result<(), String> {
     let prim = doc
         .meshes
         .get(mesh)
         .and_then(|m| m.primitives.get(primitive))
         .ok_or("no such primitive")?;
-    if prim
-        .attributes
-        .contains_key(&Checked::Valid(Semantic::Tangents))
-    {
+    if prim.attributes.contains_key("TANGENT") {
         return Err("it already has a TANGENT attribute".into());
     }
     let vertices = prim
         .attributes
-        .get(&Checked::Valid(Semantic::Positions))
+        .get("POSITION")
         .and_then(|a| doc.accessors.get(a.value()))
-        .map(|a| a.count.0)
+        .map(|a| a.count)
         .ok_or("it has no POSITION accessor")?;
     if values.is_empty() || values.len() as u64 != vertices {
         return Err(format!(
@@ -89,7 +74,7 @@ fn fits(
 }
 
 fn add_accessor(
-    doc: &mut json::Root,
+    doc: &mut doc::Root,
     bytes: &mut Vec<u8>,
     buffer: usize,
     (mesh, primitive): (usize, usize),
@@ -99,32 +84,22 @@ fn add_accessor(
     bytes.extend(values.iter().flatten().flat_map(|c| c.to_le_bytes()));
     let view = Index::push(
         &mut doc.buffer_views,
-        json::buffer::View {
+        doc::BufferView {
             buffer: Index::new(buffer as u32),
-            byte_length: USize64::from(bytes.len() - offset),
-            byte_offset: (offset > 0).then(|| USize64::from(offset)),
-            byte_stride: None,
-            name: None,
-            target: Some(Checked::Valid(Target::ArrayBuffer)),
-            extensions: None,
-            extras: None,
+            byte_length: (bytes.len() - offset) as u64,
+            byte_offset: (offset > 0).then_some(offset as u64),
+            target: Some(ARRAY_BUFFER),
+            ..Default::default()
         },
     );
     let accessor = Index::push(
         &mut doc.accessors,
-        json::Accessor {
+        doc::Accessor {
             buffer_view: Some(view),
-            byte_offset: None,
-            count: USize64::from(values.len()),
-            component_type: Checked::Valid(GenericComponentType(ComponentType::F32)),
-            extensions: None,
-            extras: None,
-            type_: Checked::Valid(Type::Vec4),
-            min: None,
-            max: None,
-            name: None,
-            normalized: false,
-            sparse: None,
+            count: values.len() as u64,
+            component_type: ComponentType::F32,
+            type_: AccessorType::Vec4,
+            ..Default::default()
         },
     );
     // `fits` checked that the primitive exists.
@@ -133,7 +108,6 @@ fn add_accessor(
         .get_mut(mesh)
         .and_then(|m| m.primitives.get_mut(primitive))
     {
-        prim.attributes
-            .insert(Checked::Valid(Semantic::Tangents), accessor);
+        prim.attributes.insert("TANGENT".to_owned(), accessor);
     }
 }
