@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use glam::Vec3;
 use lucent_render::gpu_types::topology;
 use lucent_render::GpuScene;
-use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::doc;
 use lucent_scene::Scene;
 use lucent_vk::vk;
 
@@ -39,15 +39,11 @@ pub(crate) struct DrawLists {
 
 /// Alpha mode and double-sidedness of a render node's material (glTF's default material is
 /// opaque and single-sided).
-fn material_class(doc: &json::Root, material: Option<u32>) -> (bool, bool) {
+fn material_class(doc: &doc::Root, material: Option<u32>) -> (bool, bool) {
     let Some(m) = material.and_then(|m| doc.materials.get(m as usize)) else {
         return (false, false);
     };
-    let blend = matches!(
-        m.alpha_mode,
-        Checked::Valid(json::material::AlphaMode::Blend)
-    );
-    (blend, m.double_sided)
+    (m.alpha_mode() == doc::AlphaMode::Blend, m.double_sided())
 }
 
 impl DrawLists {

@@ -1,7 +1,8 @@
 //! Acceleration structures of the mirror: one BLAS per render primitive (`blas[renderPrimID]`)
 //! and one TLAS whose instance `i` is render node `i`.
 
-use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::doc;
+use lucent_scene::flatten::{material_class, CLASS_NO_CULL, CLASS_OPAQUE};
 use lucent_scene::{DirtySet, RenderNode, Scene};
 use lucent_vk::{
     build_blases, vk, AccelStruct, AsBuildFlags, BlasBuildOptions, BlasBuildStats, BlasDesc,
@@ -126,35 +127,27 @@ impl BlasSet {
     }
 }
 
-/// Instance flags a material gives its instances: opaque alpha mode → FORCE_OPAQUE (no any-hit);
+/// Instance flags a material gives its instances, from the scene's one definition of a material's
+/// instance class (`lucent_scene::flatten::material_class`): opaque alpha mode → FORCE_OPAQUE (no any-hit);
 /// double-sided, transmission or volume → no facing culling. `None` is glTF's default material
 /// (opaque, single-sided).
 pub fn material_instance_flags(
-    doc: &json::Root,
+    doc: &doc::Root,
     material: Option<u32>,
 ) -> vk::GeometryInstanceFlagsKHR {
-    let Some(m) = material.and_then(|m| doc.materials.get(m as usize)) else {
-        return vk::GeometryInstanceFlagsKHR::FORCE_OPAQUE;
-    };
+    let class = material.map_or(CLASS_OPAQUE, |m| material_class(doc, m));
     let mut flags = vk::GeometryInstanceFlagsKHR::empty();
-    if matches!(
-        m.alpha_mode,
-        Checked::Valid(json::material::AlphaMode::Opaque)
-    ) {
+    if class & CLASS_OPAQUE != 0 {
         flags |= vk::GeometryInstanceFlagsKHR::FORCE_OPAQUE;
     }
-    let see_through = m
-        .extensions
-        .as_ref()
-        .is_some_and(|e| e.transmission.is_some() || e.volume.is_some());
-    if m.double_sided || see_through {
+    if class & CLASS_NO_CULL != 0 {
         flags |= vk::GeometryInstanceFlagsKHR::TRIANGLE_FACING_CULL_DISABLE;
     }
     flags
 }
 
 /// Per-material instance flags, with the default material's at index `materials.len()`.
-pub(crate) fn material_flag_table(doc: &json::Root) -> Vec<vk::GeometryInstanceFlagsKHR> {
+pub(crate) fn material_flag_table(doc: &doc::Root) -> Vec<vk::GeometryInstanceFlagsKHR> {
     (0..doc.materials.len() as u32)
         .map(Some)
         .chain(std::iter::once(None))

@@ -151,10 +151,7 @@ fn measure(
     let doc_nodes = scene.model().doc.nodes.len();
     let leaves: Vec<usize> = (0..doc_nodes)
         .filter(|&n| {
-            scene.model().doc.nodes[n]
-                .children
-                .as_ref()
-                .is_none_or(|c| c.is_empty())
+            scene.model().doc.nodes[n].children.is_empty()
                 && !scene.registry().render_nodes_for_node(n).is_empty()
         })
         .take(EDITS.min(scene.render_nodes().len() / 10).max(1))

@@ -1,45 +1,15 @@
 //! The material SSBO: one [`GltfMaterial`] per glTF material plus glTF's default material at
 //! the end, and the textures they sample.
 
-use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::doc;
+use lucent_scene::extensions::{self, TextureTransform};
 use lucent_scene::Model;
 use lucent_vk::{Context, StagingUploader};
-use serde::Deserialize;
 
 use crate::buffers::GpuArray;
 use crate::error::Result;
 use crate::gpu_types::{alpha_mode, material_flags, GltfMaterial, GltfTextureInfo};
 use crate::textures::Textures;
-
-/// `KHR_texture_transform` as found in the untyped extension maps of normal and occlusion
-/// textures (gltf-json types it only for plain texture infos).
-#[derive(Debug, Default, Deserialize)]
-#[serde(rename_all = "camelCase")]
-struct TextureTransform {
-    offset: Option<[f32; 2]>,
-    rotation: Option<f32>,
-    scale: Option<[f32; 2]>,
-    tex_coord: Option<u32>,
-}
-
-const KHR_TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
-
-fn untyped_transform(
-    others: Option<&serde_json::Map<String, serde_json::Value>>,
-) -> Option<TextureTransform> {
-    let v = others?.get(KHR_TEXTURE_TRANSFORM)?;
-    TextureTransform::deserialize(v).ok()
-}
-
-fn info_transform(info: &json::texture::Info) -> Option<TextureTransform> {
-    let t = info.extensions.as_ref()?.texture_transform.as_ref()?;
-    Some(TextureTransform {
-        offset: Some(t.offset.0),
-        rotation: Some(t.rotation.0),
-        scale: Some(t.scale.0),
-        tex_coord: t.tex_coord,
-    })
-}
 
 fn texture_info(
     textures: &Textures,
@@ -52,33 +22,23 @@ fn texture_info(
     GltfTextureInfo {
         index: textures.slot(index, srgb),
         tex_coord: t.tex_coord.unwrap_or(tex_coord) as i32,
-        rotation: t.rotation.unwrap_or(0.0),
+        rotation: t.rotation.unwrap_or(0.0) as f32,
         _pad: 0.0,
-        offset: t.offset.unwrap_or([0.0, 0.0]),
-        scale: t.scale.unwrap_or([1.0, 1.0]),
+        offset: doc::number::f32s(t.offset.unwrap_or([0.0, 0.0])),
+        scale: doc::number::f32s(t.scale.unwrap_or([1.0, 1.0])),
     }
 }
 
 /// Every (texture, sRGB) pair the materials sample, sorted: base colour and emissive read
 /// sRGB, the others linear data.
-pub fn texture_uses(doc: &json::Root) -> Vec<(u32, bool)> {
+pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
     let mut uses = Vec::new();
     for m in &doc.materials {
-        let pbr = &m.pbr_metallic_roughness;
-        if let Some(t) = &pbr.base_color_texture {
-            uses.push((t.index.value() as u32, true));
-        }
-        if let Some(t) = &m.emissive_texture {
-            uses.push((t.index.value() as u32, true));
-        }
-        if let Some(t) = &pbr.metallic_roughness_texture {
-            uses.push((t.index.value() as u32, false));
-        }
-        if let Some(t) = &m.normal_texture {
-            uses.push((t.index.value() as u32, false));
-        }
-        if let Some(t) = &m.occlusion_texture {
-            uses.push((t.index.value() as u32, false));
+        for (slot, t) in m.core_textures() {
+            if let Some(t) = t {
+                let srgb = matches!(slot, "baseColorTexture" | "emissiveTexture");
+                uses.push((t.index.get(), srgb));
+            }
         }
     }
     uses.sort_unstable();
@@ -87,76 +47,51 @@ pub fn texture_uses(doc: &json::Root) -> Vec<(u32, bool)> {
 }
 
 /// The GPU form of a glTF material.
-pub fn gpu_material(m: &json::Material, textures: &Textures) -> GltfMaterial {
-    let pbr = &m.pbr_metallic_roughness;
-    let ext = m.extensions.as_ref();
+pub fn gpu_material(m: &doc::Material, textures: &Textures) -> GltfMaterial {
+    let pbr = m.pbr();
+    let ext = extensions::material_extensions(m);
     let mut flags = 0;
-    if ext.is_some_and(|e| e.unlit.is_some()) {
+    if ext.unlit {
         flags |= material_flags::UNLIT;
     }
-    if ext.is_some_and(|e| e.transmission.is_some()) {
+    if ext.transmission.is_some() {
         flags |= material_flags::TRANSMISSION;
     }
-    if ext.is_some_and(|e| e.volume.is_some()) {
+    if ext.volume.is_some() {
         flags |= material_flags::VOLUME;
     }
-    let info = |i: &Option<json::texture::Info>, srgb: bool| {
-        i.as_ref().map_or(GltfTextureInfo::NONE, |t| {
+    let info = |i: Option<&doc::TextureInfo>, srgb: bool| {
+        i.map_or(GltfTextureInfo::NONE, |t| {
             texture_info(
                 textures,
-                t.index.value() as u32,
-                t.tex_coord,
+                t.index.get(),
+                t.tex_coord(),
                 srgb,
-                info_transform(t),
+                extensions::texture_transform(t),
             )
         })
     };
-    // Normal and occlusion slots have types of their own (with scale/strength), but the same
-    // index, UV set and untyped extensions; both are linear data.
-    let linear = |index: u32, tex_coord: u32, others| {
-        texture_info(textures, index, tex_coord, false, untyped_transform(others))
-    };
     GltfMaterial {
-        base_color_factor: pbr.base_color_factor.0,
-        emissive_factor: m.emissive_factor.0,
-        emissive_strength: ext
-            .and_then(|e| e.emissive_strength.as_ref())
-            .map_or(1.0, |s| s.emissive_strength.0),
-        metallic_factor: pbr.metallic_factor.0,
-        roughness_factor: pbr.roughness_factor.0,
-        normal_scale: m.normal_texture.as_ref().map_or(1.0, |n| n.scale),
-        occlusion_strength: m.occlusion_texture.as_ref().map_or(1.0, |o| o.strength.0),
-        alpha_cutoff: m.alpha_cutoff.map_or(0.5, |c| c.0),
-        alpha_mode: match m.alpha_mode {
-            Checked::Valid(json::material::AlphaMode::Mask) => alpha_mode::MASK,
-            Checked::Valid(json::material::AlphaMode::Blend) => alpha_mode::BLEND,
-            _ => alpha_mode::OPAQUE,
+        base_color_factor: doc::number::f32s(pbr.base_color_factor()),
+        emissive_factor: doc::number::f32s(m.emissive_factor()),
+        emissive_strength: ext.emissive_strength.unwrap_or(1.0) as f32,
+        metallic_factor: pbr.metallic_factor() as f32,
+        roughness_factor: pbr.roughness_factor() as f32,
+        normal_scale: m.normal_texture.as_ref().map_or(1.0, |n| n.scale() as f32),
+        occlusion_strength: m.occlusion_texture.as_ref().map_or(1.0, |o| o.strength() as f32),
+        alpha_cutoff: m.alpha_cutoff() as f32,
+        alpha_mode: match m.alpha_mode() {
+            doc::AlphaMode::Mask => alpha_mode::MASK,
+            doc::AlphaMode::Blend => alpha_mode::BLEND,
+            doc::AlphaMode::Opaque => alpha_mode::OPAQUE,
         },
-        double_sided: m.double_sided as i32,
+        double_sided: m.double_sided() as i32,
         flags,
-        base_color_texture: info(&pbr.base_color_texture, true),
-        metallic_roughness_texture: info(&pbr.metallic_roughness_texture, false),
-        normal_texture: m
-            .normal_texture
-            .as_ref()
-            .map_or(GltfTextureInfo::NONE, |t| {
-                linear(
-                    t.index.value() as u32,
-                    t.tex_coord,
-                    t.extensions.as_ref().map(|e| &e.others),
-                )
-            }),
-        occlusion_texture: m
-            .occlusion_texture
-            .as_ref()
-            .map_or(GltfTextureInfo::NONE, |t| {
-                linear(
-                    t.index.value() as u32,
-                    t.tex_coord,
-                    t.extensions.as_ref().map(|e| &e.others),
-                )
-            }),
-        emissive_texture: info(&m.emissive_texture, true),
+        base_color_texture: info(pbr.base_color_texture.as_ref(), true),
+        metallic_roughness_texture: info(pbr.metallic_roughness_texture.as_ref(), false),
+        normal_texture: info(m.normal_texture.as_ref(), false),
+        occlusion_texture: info(m.occlusion_texture.as_ref(), false),
+        emissive_texture: info(m.emissive_texture.as_ref(), true),
     }
 }
 

@@ -8,7 +8,7 @@
 
 use std::collections::HashMap;
 
-use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::doc::{self, material as gl};
 use lucent_scene::Model;
 use lucent_vk::{
     cmd_image_transitions, full_mip_count, vk, Access, AddressMode, Context, Filter, Image,
@@ -53,8 +53,8 @@ fn image_bytes(model: &Model, source: usize) -> std::result::Result<&[u8], Strin
             .buffer_views
             .get(view.value())
             .ok_or_else(|| format!("image {source}: buffer view {} missing", view.value()))?;
-        let start = v.byte_offset.map_or(0, |o| o.0) as usize;
-        let end = start + v.byte_length.0 as usize;
+        let start = v.offset() as usize;
+        let end = start + v.byte_length as usize;
         return model
             .buffers
             .get(v.buffer.value())
@@ -78,45 +78,39 @@ fn decode_rgba(bytes: &[u8]) -> std::result::Result<(u32, u32, Vec<u8>), String>
     Ok((w, h, rgba.into_raw()))
 }
 
-fn address(mode: &Checked<json::texture::WrappingMode>) -> AddressMode {
-    use json::texture::WrappingMode as W;
+fn address(mode: Option<u32>) -> AddressMode {
     match mode {
-        Checked::Valid(W::ClampToEdge) => AddressMode::ClampToEdge,
-        Checked::Valid(W::MirroredRepeat) => AddressMode::MirroredRepeat,
+        Some(gl::CLAMP_TO_EDGE) => AddressMode::ClampToEdge,
+        Some(gl::MIRRORED_REPEAT) => AddressMode::MirroredRepeat,
         _ => AddressMode::Repeat,
     }
 }
 
 /// A Vulkan sampler description from a glTF sampler. Plain NEAREST/LINEAR minification means
 /// "no mipmapping" in glTF, so those clamp to mip 0.
-fn sampler_desc(s: &json::texture::Sampler) -> SamplerDesc {
-    use json::texture::{MagFilter, MinFilter};
+fn sampler_desc(s: &doc::Sampler) -> SamplerDesc {
+    // GL's NEAREST_MIPMAP_NEAREST, LINEAR_MIPMAP_NEAREST and NEAREST_MIPMAP_LINEAR.
+    const NEAREST_MIPMAP_NEAREST: u32 = 9984;
+    const LINEAR_MIPMAP_NEAREST: u32 = 9985;
+    const NEAREST_MIPMAP_LINEAR: u32 = 9986;
     let mag = match s.mag_filter {
-        Some(Checked::Valid(MagFilter::Nearest)) => Filter::Nearest,
+        Some(gl::NEAREST) => Filter::Nearest,
         _ => Filter::Linear,
     };
     let (min, mip, max_lod) = match s.min_filter {
-        Some(Checked::Valid(MinFilter::Nearest)) => {
-            (Filter::Nearest, MipmapMode::Nearest, Some(0.0))
-        }
-        Some(Checked::Valid(MinFilter::Linear)) => (Filter::Linear, MipmapMode::Nearest, Some(0.0)),
-        Some(Checked::Valid(MinFilter::NearestMipmapNearest)) => {
-            (Filter::Nearest, MipmapMode::Nearest, None)
-        }
-        Some(Checked::Valid(MinFilter::LinearMipmapNearest)) => {
-            (Filter::Linear, MipmapMode::Nearest, None)
-        }
-        Some(Checked::Valid(MinFilter::NearestMipmapLinear)) => {
-            (Filter::Nearest, MipmapMode::Linear, None)
-        }
+        Some(gl::NEAREST) => (Filter::Nearest, MipmapMode::Nearest, Some(0.0)),
+        Some(gl::LINEAR) => (Filter::Linear, MipmapMode::Nearest, Some(0.0)),
+        Some(NEAREST_MIPMAP_NEAREST) => (Filter::Nearest, MipmapMode::Nearest, None),
+        Some(LINEAR_MIPMAP_NEAREST) => (Filter::Linear, MipmapMode::Nearest, None),
+        Some(NEAREST_MIPMAP_LINEAR) => (Filter::Nearest, MipmapMode::Linear, None),
         _ => (Filter::Linear, MipmapMode::Linear, None),
     };
     SamplerDesc {
         mag_filter: mag,
         min_filter: min,
         mipmap_mode: mip,
-        address_u: address(&s.wrap_s),
-        address_v: address(&s.wrap_t),
+        address_u: address(s.wrap_s),
+        address_v: address(s.wrap_t),
         address_w: AddressMode::Repeat,
         max_anisotropy: (min == Filter::Linear && max_lod.is_none()).then_some(8.0),
         max_lod,
@@ -186,13 +180,15 @@ impl Textures {
         let mut to_mip: Vec<usize> = Vec::new();
         for &(texture, srgb) in uses {
             let tex = doc.textures.get(texture as usize);
-            let source = tex.map(|t| t.source.value());
+            let source = tex.and_then(|t| t.source).map(doc::Index::value);
             let sampler = tex
                 .and_then(|t| t.sampler)
                 .map_or(default_sampler, |s| s.value().min(default_sampler));
             let image_index = match source {
                 None => {
-                    self.warn(format!("texture {texture} does not exist: using white"));
+                    self.warn(format!(
+                        "texture {texture} has no image source Lucent reads: using white"
+                    ));
                     0
                 }
                 Some(src) => match image_of.get(&(src, srgb)) {

@@ -3,7 +3,7 @@
 //! convention); Vulkan clip space (y down, depth 0..1).
 
 use glam::{Mat4, Vec3};
-use lucent_scene::{json, Scene};
+use lucent_scene::{doc, Scene};
 
 /// How a camera projects.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -145,18 +145,16 @@ impl Camera {
         let (_, rotation, translation) = world.to_scale_rotation_translation();
         let world_from_camera = Mat4::from_rotation_translation(rotation, translation);
         let projection = match (&def.type_, &def.perspective, &def.orthographic) {
-            (json::validation::Checked::Valid(json::camera::Type::Orthographic), _, Some(o)) => {
-                Projection::Orthographic {
-                    xmag: o.xmag.abs().max(1e-6),
-                    ymag: o.ymag.abs().max(1e-6),
-                    znear: o.znear,
-                    zfar: o.zfar,
-                }
-            }
+            (doc::CameraType::Orthographic, _, Some(o)) => Projection::Orthographic {
+                xmag: (o.xmag.abs() as f32).max(1e-6),
+                ymag: (o.ymag.abs() as f32).max(1e-6),
+                znear: o.znear as f32,
+                zfar: o.zfar as f32,
+            },
             (_, Some(p), _) => Projection::Perspective {
-                yfov: p.yfov,
-                znear: p.znear.max(1e-6),
-                zfar: p.zfar,
+                yfov: p.yfov as f32,
+                znear: (p.znear as f32).max(1e-6),
+                zfar: p.zfar.map(|z| z as f32),
             },
             _ => return None,
         };

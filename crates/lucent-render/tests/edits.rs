@@ -5,7 +5,7 @@ mod common;
 
 use common::Rng;
 use lucent_render::{GltfRenderNode, GpuScene, SyncReport, TlasOp};
-use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::doc::{self, validation::Checked};
 use lucent_scene::{extensions, Scene, Trs, ALL_DIRTY_FRACTION};
 use lucent_vk::{Context, TlasInstance};
 
@@ -31,7 +31,7 @@ fn leaves(scene: &Scene) -> Vec<usize> {
         .collect()
 }
 
-fn nudge(rng: &mut Rng, node: &json::Node) -> Trs {
+fn nudge(rng: &mut Rng, node: &doc::Node) -> Trs {
     let mut trs = Trs::of_node(node);
     trs.translation[rng.below(3) as usize] += 0.1 + rng.unit();
     if rng.below(2) == 0 {
@@ -84,7 +84,7 @@ fn run(ctx: &Context, mut scene: Scene, steps: usize, seed: u64, name: &str) {
     let mut rng = Rng(seed);
     let mut gpu = GpuScene::new(ctx, &mut scene).expect("GpuScene::new");
     common::assert_in_sync(ctx, &gpu, &scene, &format!("{name}: initial"));
-    let mut removed_root: Option<json::Index<json::Node>> = None;
+    let mut removed_root: Option<doc::Index<doc::Node>> = None;
     let mut kinds = [0usize; 7];
     for step in 0..steps {
         let what = format!("{name} step {step}");
@@ -133,11 +133,11 @@ fn run(ctx: &Context, mut scene: Scene, steps: usize, seed: u64, name: &str) {
                     mat.alpha_mode = Checked::Valid(
                         if matches!(
                             mat.alpha_mode,
-                            Checked::Valid(json::material::AlphaMode::Opaque)
+                            Checked::Valid(doc::AlphaMode::Opaque)
                         ) {
-                            json::material::AlphaMode::Mask
+                            doc::AlphaMode::Mask
                         } else {
-                            json::material::AlphaMode::Opaque
+                            doc::AlphaMode::Opaque
                         },
                     );
                 }
@@ -166,8 +166,8 @@ fn run(ctx: &Context, mut scene: Scene, steps: usize, seed: u64, name: &str) {
                 };
                 let prim = &mut mesh.primitives[0];
                 prim.mode = Checked::Valid(match prim.mode {
-                    Checked::Valid(json::mesh::Mode::Points) => json::mesh::Mode::Triangles,
-                    Checked::Valid(json::mesh::Mode::Triangles) => json::mesh::Mode::Points,
+                    Checked::Valid(doc::Mode::Points) => doc::Mode::Triangles,
+                    Checked::Valid(doc::Mode::Triangles) => doc::Mode::Points,
                     _ => continue,
                 });
                 scene.parse_scene().unwrap();

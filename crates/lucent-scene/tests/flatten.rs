@@ -4,7 +4,7 @@
 mod common;
 
 use lucent_scene::builder::{MeshData, ModelBuilder};
-use lucent_scene::json;
+use lucent_scene::doc;
 use lucent_scene::{demo, FlattenOptions, Scene, Trs};
 use serde_json::json as js;
 
@@ -109,8 +109,7 @@ fn primitives_with_the_same_accessors_and_mode_are_one_render_primitive() {
         .collect();
     b.add_scene("S", &nodes);
     let mut model = b.build();
-    model.doc.meshes[2].primitives[0].mode =
-        json::validation::Checked::Valid(json::mesh::Mode::Lines);
+    model.doc.meshes[2].primitives[0].mode = doc::validation::Checked::Valid(doc::Mode::Lines);
     let scene = Scene::new(model).unwrap();
     let ids: Vec<u32> = scene.render_nodes().iter().map(|r| r.render_prim).collect();
     assert_eq!(
@@ -132,7 +131,7 @@ fn scene_choice_defaults_to_the_scene_property() {
     b.add_scene("First", &[a]);
     b.add_scene("Second", &[c, d]);
     let mut model = b.build();
-    model.doc.scene = Some(json::Index::new(1));
+    model.doc.scene = Some(doc::Index::new(1));
     let mut scene = Scene::new(model).unwrap();
     assert_eq!(scene.scene_index(), Some(1));
     assert_eq!(scene.render_nodes().len(), 2);
@@ -243,7 +242,7 @@ fn gpu_instancing_gives_one_render_node_per_primitive_and_instance() {
     let translations: Vec<f32> = vec![0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 20.0, 0.0, 0.0];
     let offset = model.buffers[0].len();
     model.buffers[0].extend(bytemuck::cast_slice::<f32, u8>(&translations));
-    model.doc.buffers[0].byte_length = json::validation::USize64(model.buffers[0].len() as u64);
+    model.doc.buffers[0].byte_length = doc::validation::USize64(model.buffers[0].len() as u64);
     model.doc.buffer_views.push(
         serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 36})).unwrap(),
     );
@@ -299,7 +298,7 @@ fn lights_and_cameras_carry_world_transforms() {
         .children
         .as_mut()
         .unwrap()
-        .push(json::Index::new(sun as u32));
+        .push(doc::Index::new(sun as u32));
     let mut scene = Scene::new(model).unwrap();
     scene.take_dirty();
     scene
@@ -339,7 +338,7 @@ fn primitives_changed_is_set_on_reorder_and_content_changes() {
     let doc = &mut scene.model_mut().doc;
     doc.meshes.swap(0, 1);
     for n in &mut doc.nodes {
-        n.mesh = n.mesh.map(|m| json::Index::new(1 - m.value() as u32));
+        n.mesh = n.mesh.map(|m| doc::Index::new(1 - m.value() as u32));
     }
     scene.parse_scene().unwrap();
     assert!(
@@ -363,7 +362,7 @@ fn material_edits_flag_materials_and_only_affected_tlas_instances() {
     scene.take_dirty();
     scene.model_mut().doc.materials[1]
         .pbr_metallic_roughness
-        .roughness_factor = json::material::StrengthFactor(0.1);
+        .roughness_factor = doc::material::StrengthFactor(0.1);
     scene.parse_scene().unwrap();
     let d = scene.take_dirty();
     assert!(d.materials && d.changed_materials == vec![1]);

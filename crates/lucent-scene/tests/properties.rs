@@ -99,7 +99,7 @@ fn build(spec: &HierarchySpec) -> Model {
     let mut roots = Vec::new();
     for (i, ns) in spec.nodes.iter().enumerate() {
         let node = &mut model_doc_nodes[file_index(i)];
-        node.mesh = ns.mesh.map(|m| json::Index::new(m as u32));
+        node.mesh = ns.mesh.map(|m| doc::Index::new(m as u32));
         if ns.matrix {
             let m = Mat4::from_scale_rotation_translation(
                 Vec3::splat(ns.s),
@@ -109,14 +109,13 @@ fn build(spec: &HierarchySpec) -> Model {
             node.matrix = Some(m.to_cols_array());
         } else {
             node.translation = Some(ns.t);
-            node.rotation = Some(json::scene::UnitQuaternion(quat(ns.r)));
+            node.rotation = Some(quat(ns.r));
             node.scale = Some([ns.s; 3]);
         }
         match ns.parent {
             Some(p) => model_doc_nodes[file_index(p)]
                 .children
-                .get_or_insert_with(Vec::new)
-                .push(json::Index::new(file_index(i) as u32)),
+                .push(doc::Index::new(file_index(i) as u32)),
             None if !spec.excluded_roots[i] => roots.push(file_index(i) as u32),
             None => {}
         }
@@ -126,7 +125,7 @@ fn build(spec: &HierarchySpec) -> Model {
     let mut model = b.build();
     let offset = model.buffers[0].len();
     model.buffers[0].extend(bytemuck::cast_slice::<f32, u8>(&inst));
-    model.doc.buffers[0].byte_length = json::validation::USize64(model.buffers[0].len() as u64);
+    model.doc.buffers[0].byte_length = doc::validation::USize64(model.buffers[0].len() as u64);
     model.doc.buffer_views.push(
         serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 24})).unwrap(),
     );
@@ -149,16 +148,16 @@ fn build(spec: &HierarchySpec) -> Model {
         .doc
         .scenes
         .push(serde_json::from_value(js!({"nodes": roots})).unwrap());
-    model.doc.scene = Some(json::Index::new(0));
+    model.doc.scene = Some(doc::Index::new(0));
     model
 }
 
 /// The naive reference: recursive world matrices from the scene roots.
 fn reference_worlds(model: &Model) -> Vec<Option<Affine3A>> {
-    fn visit(doc: &json::Root, n: usize, parent: Affine3A, out: &mut Vec<Option<Affine3A>>) {
+    fn visit(doc: &doc::Root, n: usize, parent: Affine3A, out: &mut Vec<Option<Affine3A>>) {
         let w = parent * local_affine(&doc.nodes[n]);
         out[n] = Some(w);
-        for c in doc.nodes[n].children.iter().flatten() {
+        for c in doc.nodes[n].children.iter() {
             visit(doc, c.value(), w, out);
         }
     }

@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use lucent_scene::builder::{MeshData, ModelBuilder};
-use lucent_scene::json::{self, validation::Checked};
+use lucent_scene::doc::{self, validation::Checked};
 use lucent_scene::save::{self, SaveError, SaveOptions};
 use lucent_scene::{accessor, load, load_from_slice, LoadOptions, Model, Scene};
 use serde_json::{json, Value};
@@ -24,7 +24,7 @@ fn out_dir(test: &str) -> PathBuf {
 
 /// The document as JSON, without what saving legitimately changes: buffers, buffer-view
 /// placement (views saving appended, for embedded images, are dropped) and image sources.
-fn normalized(doc: &json::Root, views: usize) -> Value {
+fn normalized(doc: &doc::Root, views: usize) -> Value {
     let mut v = serde_json::to_value(doc).expect("serializable");
     let Value::Object(root) = &mut v else {
         unreachable!("a glTF root is an object")
@@ -247,7 +247,7 @@ fn model_with_unknown_data() -> Model {
     b.build()
 }
 
-fn extras_value(extras: &json::Extras) -> Option<Value> {
+fn extras_value(extras: &doc::Extras) -> Option<Value> {
     extras
         .as_ref()
         .map(|raw| serde_json::from_str(raw.get()).expect("extras are JSON"))
@@ -400,7 +400,7 @@ fn several_buffers_and_data_uri_images_get_their_own_files() {
     let mut model = model_with_unknown_data();
     // A second buffer, and an image that was a data URI (a 1×1 PNG's signature suffices
     // to name the file).
-    model.doc.buffers.push(json::Buffer {
+    model.doc.buffers.push(doc::Buffer {
         byte_length: 4u64.into(),
         name: None,
         uri: None,

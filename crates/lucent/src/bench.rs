@@ -148,7 +148,7 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
     // Leaf TRS edits: nodes with a mesh and no children, spread over the scene.
     let doc = &scene.model().doc;
     let leaves: Vec<usize> = (0..doc.nodes.len())
-        .filter(|&n| doc.nodes[n].mesh.is_some() && doc.nodes[n].children.is_none())
+        .filter(|&n| doc.nodes[n].mesh.is_some() && doc.nodes[n].children.is_empty())
         .step_by((doc.nodes.len() / 1000).max(1))
         .collect();
     scene.take_dirty();
@@ -282,13 +282,11 @@ fn subtree_sizes(scene: &Scene) -> Vec<usize> {
     let mut stack: Vec<usize> = roots.iter().map(|r| r.value()).collect();
     while let Some(n) = stack.pop() {
         order.push(n);
-        stack.extend(doc.nodes[n].children.iter().flatten().map(|c| c.value()));
+        stack.extend(doc.nodes[n].children.iter().map(|c| c.value()));
     }
     for &n in order.iter().rev() {
         size[n] += doc.nodes[n]
-            .children
-            .iter()
-            .flatten()
+            .children.iter()
             .map(|c| size[c.value()])
             .sum::<usize>();
     }

@@ -3,7 +3,7 @@
 use std::io::{BufWriter, Write};
 
 use anyhow::Result;
-use lucent_scene::{json, Scene};
+use lucent_scene::{doc, extensions, Scene};
 use serde_json::{json as js, Value};
 
 use crate::source::SceneArgs;
@@ -60,11 +60,7 @@ fn counts(scene: &Scene) -> Counts {
         render_nodes: scene.render_nodes().len(),
         render_primitives: scene.render_primitives().len(),
         materials: doc.materials.len(),
-        lights: doc
-            .extensions
-            .as_ref()
-            .and_then(|e| e.khr_lights_punctual.as_ref())
-            .map_or(0, |l| l.lights.len()),
+        lights: extensions::light_count(doc),
         cameras: doc.cameras.len(),
         animations: doc.animations.len(),
         skins: doc.skins.len(),
@@ -121,7 +117,7 @@ fn walk(scene: &Scene) -> Vec<(usize, usize)> {
         .collect();
     while let Some((n, depth)) = stack.pop() {
         out.push((n, depth));
-        if let Some(children) = &doc.nodes[n].children {
+        if let children @ [_, ..] = doc.nodes[n].children.as_slice() {
             stack.extend(children.iter().rev().map(|c| (c.value(), depth + 1)));
         }
     }
@@ -142,7 +138,7 @@ fn tree_json(scene: &Scene) -> Value {
     )
 }
 
-fn node_label(doc: &json::Root, n: usize) -> String {
+fn node_label(doc: &doc::Root, n: usize) -> String {
     match doc.nodes.get(n).and_then(|node| node.name.as_deref()) {
         Some(name) => format!("{n} {name:?}"),
         None => n.to_string(),

@@ -167,7 +167,7 @@ pub fn px(frame: &Frame, x: u32, y: u32) -> usize {
 }
 
 /// The JSON root type (re-exported for tests that edit documents).
-pub type Root = json::Root;
+pub type Root = doc::Root;
 
 /// With `LUCENT_RASTER_DUMP=dir`, write the frame's colour (clamped, sRGB-ish gamma) as a PNG.
 pub fn dump(frame: &Frame, name: &str) {

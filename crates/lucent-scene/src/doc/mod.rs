@@ -12,7 +12,7 @@ mod index;
 pub mod material;
 mod mesh;
 mod node;
-pub(crate) mod number;
+pub mod number;
 
 pub use animation::{Animation, AnimationSampler, Channel, Interpolation, Target, TargetPath};
 pub use buffers::{

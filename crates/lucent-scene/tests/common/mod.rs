@@ -66,7 +66,7 @@ pub fn car_with_extra_bodies(extra: usize) -> lucent_scene::Model {
         let idx = model.doc.nodes.len() as u32 - 1;
         model.doc.scenes[0]
             .nodes
-            .push(lucent_scene::json::Index::new(idx));
+            .push(lucent_scene::doc::Index::new(idx));
     }
     model
 }
