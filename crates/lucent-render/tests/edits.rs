@@ -5,7 +5,7 @@ mod common;
 
 use common::Rng;
 use lucent_render::{GltfRenderNode, GpuScene, SyncReport, TlasOp};
-use lucent_scene::doc::{self, validation::Checked};
+use lucent_scene::doc;
 use lucent_scene::{extensions, Scene, Trs, ALL_DIRTY_FRACTION};
 use lucent_vk::{Context, TlasInstance};
 
@@ -24,7 +24,7 @@ fn leaves(scene: &Scene) -> Vec<usize> {
         .into_iter()
         .filter(|&n| {
             let node = &scene.model().doc.nodes[n];
-            node.children.as_ref().is_none_or(|c| c.is_empty())
+            node.children.is_empty()
                 && extensions::node_light(node).is_none()
                 && !scene.registry().render_nodes_for_node(n).is_empty()
         })
@@ -125,16 +125,13 @@ fn run(ctx: &Context, mut scene: Scene, steps: usize, seed: u64, name: &str) {
                 let m = rng.below(doc.materials.len() as u64) as usize;
                 let mat = &mut doc.materials[m];
                 if rng.below(2) == 0 {
-                    mat.double_sided = !mat.double_sided;
+                    mat.double_sided = Some(!mat.double_sided());
                 } else {
-                    mat.pbr_metallic_roughness.roughness_factor.0 = rng.unit();
+                    mat.pbr_metallic_roughness.get_or_insert_with(Default::default).roughness_factor = Some(f64::from(rng.unit()));
                 }
                 if rng.below(4) == 0 {
-                    mat.alpha_mode = Checked::Valid(
-                        if matches!(
-                            mat.alpha_mode,
-                            Checked::Valid(doc::AlphaMode::Opaque)
-                        ) {
+                    mat.alpha_mode = Some(
+                        if mat.alpha_mode() == doc::AlphaMode::Opaque {
                             doc::AlphaMode::Mask
                         } else {
                             doc::AlphaMode::Opaque
@@ -165,9 +162,9 @@ fn run(ctx: &Context, mut scene: Scene, steps: usize, seed: u64, name: &str) {
                     continue;
                 };
                 let prim = &mut mesh.primitives[0];
-                prim.mode = Checked::Valid(match prim.mode {
-                    Checked::Valid(doc::Mode::Points) => doc::Mode::Triangles,
-                    Checked::Valid(doc::Mode::Triangles) => doc::Mode::Points,
+                prim.mode = Some(match prim.mode() {
+                    doc::Mode::Points => doc::Mode::Triangles,
+                    doc::Mode::Triangles => doc::Mode::Points,
                     _ => continue,
                 });
                 scene.parse_scene().unwrap();
@@ -295,7 +292,7 @@ fn the_validator_catches_drift() {
     scene.set_node_trs(body, trs).unwrap();
     scene.set_node_visible(body, false).unwrap();
     scene.update_world_matrices();
-    scene.model_mut().doc.materials[0].double_sided = true;
+    scene.model_mut().doc.materials[0].double_sided = Some(true);
     scene.parse_scene().unwrap();
     scene.take_dirty();
     let found = gpu.validate(&ctx, &scene).unwrap();

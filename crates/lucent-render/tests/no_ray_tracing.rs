@@ -34,7 +34,7 @@ fn mirror_works_without_ray_tracing() {
     assert_eq!(report.tlas_instances, 0);
     common::assert_in_sync(&ctx, &gpu, &scene, "after edit");
 
-    scene.model_mut().doc.materials[0].double_sided = true;
+    scene.model_mut().doc.materials[0].double_sided = Some(true);
     scene.parse_scene().unwrap();
     let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
     assert_eq!(report.material_entries, 1);

@@ -47,13 +47,7 @@ fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
                     ),
                     (
                         "lights",
-                        scene
-                            .model()
-                            .doc
-                            .extensions
-                            .as_ref()
-                            .and_then(|e| e.khr_lights_punctual.as_ref())
-                            .map_or(0, |l| l.lights.len()),
+                        lucent_scene::extensions::light_count(&scene.model().doc),
                     ),
                     ("scenes", scene.model().doc.scenes.len()),
                 ];

@@ -5,7 +5,7 @@ mod common;
 
 use lucent_scene::editor::{Edit, EditOp, NodeRef, ScriptEdit};
 use lucent_scene::synthetic::SplitMix;
-use lucent_scene::{demo, validate, Model, Scene};
+use lucent_scene::{demo, doc, validate, Model, Scene};
 use serde_json::json as js;
 
 fn node_named(scene: &Scene, name: &str) -> usize {
@@ -239,10 +239,7 @@ fn material_parameters_upload_materials_and_touch_flags_only_for_cull_or_opacity
         d.materials && d.changed_materials == vec![1] && d.ssbo.is_empty() && d.tlas.is_empty()
     );
     assert_eq!(
-        scene.model().doc.materials[1]
-            .pbr_metallic_roughness
-            .roughness_factor
-            .0,
+        scene.model().doc.materials[1].pbr().roughness_factor(),
         0.2
     );
 
@@ -411,7 +408,7 @@ fn delete_remaps_skins_animations_and_scenes() {
     let animated: Vec<usize> = scene.model().doc.animations[0]
         .channels
         .iter()
-        .map(|c| c.target.node.value())
+        .filter_map(|c| c.target.node.map(doc::Index::value))
         .collect();
     let victim = animated[0];
     scene.apply(Edit::Delete { node: victim }).unwrap();
@@ -420,7 +417,7 @@ fn delete_remaps_skins_animations_and_scenes() {
     for a in &doc.animations {
         assert!(!a.channels.is_empty());
         for c in &a.channels {
-            assert!(c.target.node.value() < doc.nodes.len());
+            assert!(c.target.node.is_some_and(|n| n.value() < doc.nodes.len()));
             assert!(c.sampler.value() < a.samplers.len());
         }
     }
@@ -459,14 +456,7 @@ fn merge_scene_appends_everything_under_a_root_named_after_the_file() {
     assert_eq!(doc.materials.len(), 4 + other.doc.materials.len());
     assert_eq!(doc.images.len(), other.doc.images.len());
     assert!(
-        doc.extensions
-            .as_ref()
-            .unwrap()
-            .khr_materials_variants
-            .as_ref()
-            .unwrap()
-            .variants
-            .len()
+        lucent_scene::extensions::variant_names(doc).len()
             >= 3
     );
     validate::validate_model(scene.model()).unwrap();
@@ -566,6 +556,7 @@ fn a_non_decomposable_matrix_is_kept_and_reported() {
     assert!(r.notes.iter().any(|n| n.contains("kept")));
     let m = scene.model().doc.nodes[body]
         .matrix
+        .clone()
         .expect("still a matrix");
     assert_eq!((m[4], m[13]), (0.5, 3.0));
 }

@@ -109,7 +109,7 @@ fn primitives_with_the_same_accessors_and_mode_are_one_render_primitive() {
         .collect();
     b.add_scene("S", &nodes);
     let mut model = b.build();
-    model.doc.meshes[2].primitives[0].mode = doc::validation::Checked::Valid(doc::Mode::Lines);
+    model.doc.meshes[2].primitives[0].mode = Some(doc::Mode::Lines);
     let scene = Scene::new(model).unwrap();
     let ids: Vec<u32> = scene.render_nodes().iter().map(|r| r.render_prim).collect();
     assert_eq!(
@@ -242,7 +242,7 @@ fn gpu_instancing_gives_one_render_node_per_primitive_and_instance() {
     let translations: Vec<f32> = vec![0.0, 0.0, 0.0, 10.0, 0.0, 0.0, 20.0, 0.0, 0.0];
     let offset = model.buffers[0].len();
     model.buffers[0].extend(bytemuck::cast_slice::<f32, u8>(&translations));
-    model.doc.buffers[0].byte_length = doc::validation::USize64(model.buffers[0].len() as u64);
+    model.doc.buffers[0].byte_length = model.buffers[0].len() as u64;
     model.doc.buffer_views.push(
         serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 36})).unwrap(),
     );
@@ -294,11 +294,7 @@ fn lights_and_cameras_carry_world_transforms() {
     // Move the sun under the car and move the car: the light follows.
     let roots = &mut model.doc.scenes[0].nodes;
     roots.retain(|r| r.value() != sun);
-    model.doc.nodes[car]
-        .children
-        .as_mut()
-        .unwrap()
-        .push(doc::Index::new(sun as u32));
+    model.doc.nodes[car].children.push(doc::Index::new(sun as u32));
     let mut scene = Scene::new(model).unwrap();
     scene.take_dirty();
     scene
@@ -362,7 +358,8 @@ fn material_edits_flag_materials_and_only_affected_tlas_instances() {
     scene.take_dirty();
     scene.model_mut().doc.materials[1]
         .pbr_metallic_roughness
-        .roughness_factor = doc::material::StrengthFactor(0.1);
+        .get_or_insert_with(Default::default)
+        .roughness_factor = Some(0.1);
     scene.parse_scene().unwrap();
     let d = scene.take_dirty();
     assert!(d.materials && d.changed_materials == vec![1]);
@@ -372,7 +369,7 @@ fn material_edits_flag_materials_and_only_affected_tlas_instances() {
     );
 
     // Tyre material becomes double-sided: its two instances (the wheels) change flags.
-    scene.model_mut().doc.materials[1].double_sided = true;
+    scene.model_mut().doc.materials[1].double_sided = Some(true);
     scene.parse_scene().unwrap();
     let d = scene.take_dirty();
     assert!(d.ssbo.is_empty());
@@ -383,16 +380,8 @@ fn material_edits_flag_materials_and_only_affected_tlas_instances() {
 fn light_edits_flag_lights() {
     let mut scene = Scene::new(demo::demo_model()).unwrap();
     scene.take_dirty();
-    let lights = scene
-        .model_mut()
-        .doc
-        .extensions
-        .as_mut()
-        .unwrap()
-        .khr_lights_punctual
-        .as_mut()
-        .unwrap();
-    lights.lights[0].intensity = 9.0;
+    let lights = lucent_scene::extensions::lights_json_mut(&mut scene.model_mut().doc);
+    lights[0]["intensity"] = js!(9.0);
     scene.parse_scene().unwrap();
     let d = scene.take_dirty();
     assert!(d.lights && !d.materials && !d.primitives && d.ssbo.is_empty());

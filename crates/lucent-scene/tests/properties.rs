@@ -5,8 +5,9 @@
 use glam::{Affine3A, Mat4, Quat, Vec3};
 use lucent_scene::builder::{empty_node, MeshData, ModelBuilder};
 use lucent_scene::flatten::local_affine;
-use lucent_scene::{json, Model, RenderNode, Scene, Trs};
+use lucent_scene::{doc, Model, RenderNode, Scene, Trs};
 use proptest::prelude::*;
+use lucent_scene::doc::number::f64s;
 use serde_json::json as js;
 
 #[derive(Debug, Clone)]
@@ -106,11 +107,11 @@ fn build(spec: &HierarchySpec) -> Model {
                 Quat::from_array(quat(ns.r)),
                 Vec3::from(ns.t),
             );
-            node.matrix = Some(m.to_cols_array());
+            node.matrix = Some(Box::new(f64s(m.to_cols_array())));
         } else {
-            node.translation = Some(ns.t);
-            node.rotation = Some(quat(ns.r));
-            node.scale = Some([ns.s; 3]);
+            node.translation = Some(f64s(ns.t));
+            node.rotation = Some(f64s(quat(ns.r)));
+            node.scale = Some(f64s([ns.s; 3]));
         }
         match ns.parent {
             Some(p) => model_doc_nodes[file_index(p)]
@@ -125,7 +126,7 @@ fn build(spec: &HierarchySpec) -> Model {
     let mut model = b.build();
     let offset = model.buffers[0].len();
     model.buffers[0].extend(bytemuck::cast_slice::<f32, u8>(&inst));
-    model.doc.buffers[0].byte_length = doc::validation::USize64(model.buffers[0].len() as u64);
+    model.doc.buffers[0].byte_length = model.buffers[0].len() as u64;
     model.doc.buffer_views.push(
         serde_json::from_value(js!({"buffer": 0, "byteOffset": offset, "byteLength": 24})).unwrap(),
     );

@@ -7,7 +7,7 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use lucent_scene::builder::{MeshData, ModelBuilder};
-use lucent_scene::doc::{self, validation::Checked};
+use lucent_scene::doc;
 use lucent_scene::save::{self, SaveError, SaveOptions};
 use lucent_scene::{accessor, load, load_from_slice, LoadOptions, Model, Scene};
 use serde_json::{json, Value};
@@ -84,7 +84,7 @@ fn element_bytes(model: &Model, layout: &accessor::Layout, k: usize) -> Option<V
 /// The bytes a buffer view holds, from `offset` for `len` bytes.
 fn view_bytes(model: &Model, view: usize, offset: u64, len: u64) -> Option<&[u8]> {
     let v = model.doc.buffer_views.get(view)?;
-    let start = (v.byte_offset.map_or(0, |o| o.0) + offset) as usize;
+    let start = (v.offset() + offset) as usize;
     model
         .buffers
         .get(v.buffer.value())?
@@ -95,22 +95,19 @@ fn sparse_bytes(model: &Model, index: usize) -> Option<(Vec<u8>, Vec<u8>)> {
     let acc = model.doc.accessors.get(index)?;
     let sparse = acc.sparse.as_ref()?;
     let layout = accessor::layout(model, index).ok()?;
-    let n = sparse.count.0;
-    let Checked::Valid(index_type) = sparse.indices.component_type else {
-        return None;
-    };
-    let index_size = accessor::component_size(index_type.0) as u64;
+    let n = sparse.count;
+    let index_size = sparse.indices.component_type.size() as u64;
     let value_size = (layout.column_stride * layout.components / layout.rows) as u64;
     let indices = view_bytes(
         model,
         sparse.indices.buffer_view.value(),
-        sparse.indices.byte_offset.0,
+        sparse.indices.byte_offset.unwrap_or(0),
         n * index_size,
     )?;
     let values = view_bytes(
         model,
         sparse.values.buffer_view.value(),
-        sparse.values.byte_offset.0,
+        sparse.values.byte_offset.unwrap_or(0),
         n * value_size,
     )?;
     Some((indices.to_vec(), values.to_vec()))
@@ -143,7 +140,7 @@ fn image_bytes(model: &Model, index: usize) -> Option<&[u8]> {
         return Some(bytes);
     }
     let view = model.doc.images.get(index)?.buffer_view?.value();
-    let len = model.doc.buffer_views.get(view)?.byte_length.0;
+    let len = model.doc.buffer_views.get(view)?.byte_length;
     view_bytes(model, view, 0, len)
 }
 
@@ -229,28 +226,18 @@ fn model_with_unknown_data() -> Model {
     b.add_scene("scene", &[node]);
     let doc = b.doc_mut();
     let ext = doc.nodes[0].extensions.get_or_insert_with(Default::default);
-    ext.others.insert(
+    ext.insert(
         "EXT_lucent_test".into(),
         json!({ "answer": 42, "list": [1.5, "two", null], "nested": { "deep": true } }),
     );
-    doc.materials[0].extras = Some(
-        serde_json::value::RawValue::from_string(
-            r#"{"note":"keep me","weights":[0.25,0.75]}"#.into(),
-        )
-        .expect("valid JSON"),
-    );
-    doc.extras = Some(
-        serde_json::value::RawValue::from_string(r#"{"root":"extras"}"#.into())
-            .expect("valid JSON"),
-    );
+    doc.materials[0].extras = Some(json!({"note": "keep me", "weights": [0.25, 0.75]}));
+    doc.extras = Some(json!({"root": "extras"}));
     doc.extensions_used = vec!["EXT_lucent_test".into()];
     b.build()
 }
 
-fn extras_value(extras: &doc::Extras) -> Option<Value> {
-    extras
-        .as_ref()
-        .map(|raw| serde_json::from_str(raw.get()).expect("extras are JSON"))
+fn extras_value(extras: &Option<Value>) -> Option<Value> {
+    extras.clone()
 }
 
 #[test]
@@ -263,7 +250,7 @@ fn unknown_extensions_and_extras_survive_both_formats() {
         let node_ext = saved.doc.nodes[0]
             .extensions
             .as_ref()
-            .and_then(|e| e.others.get("EXT_lucent_test"));
+            .and_then(|e| e.get("EXT_lucent_test"));
         assert_eq!(
             node_ext,
             Some(&json!({ "answer": 42, "list": [1.5, "two", null], "nested": { "deep": true } })),
@@ -309,7 +296,8 @@ fn extensions_used_drops_an_extension_whose_data_was_removed() {
     );
     assert_eq!(kept.doc.extensions_required, ["KHR_materials_unlit"]);
 
-    // The edit removes the material extension and the node extension.
+    // The edit (on the loaded file) removes the material extension and the node extension.
+    let mut model = kept;
     model.doc.materials[0].extensions = None;
     model.doc.nodes[0].extensions = None;
     let glb = save::to_glb_bytes(&model, &SaveOptions::default()).expect("saves");
@@ -320,34 +308,6 @@ fn extensions_used_drops_an_extension_whose_data_was_removed() {
         saved.doc.extensions_used
     );
     assert!(saved.doc.extensions_required.is_empty());
-}
-
-#[test]
-fn an_invalid_value_is_an_error_naming_it_not_a_panic() {
-    let mut model = model_with_unknown_data();
-    model.doc.accessors[1].component_type = Checked::Invalid;
-    model.doc.meshes[0].primitives[0].mode = Checked::Invalid;
-    let err = save::to_glb_bytes(&model, &SaveOptions::default()).expect_err("must fail");
-    let SaveError::InvalidValues(paths) = &err else {
-        panic!("expected InvalidValues, got {err:?}");
-    };
-    assert_eq!(
-        paths,
-        &["accessors[1].componentType", "meshes[0].primitives[0].mode"]
-    );
-    assert!(
-        err.to_string().contains("accessors[1].componentType"),
-        "{err}"
-    );
-
-    let dir = out_dir("invalid");
-    let path = dir.join("invalid.gltf");
-    assert!(save::save(&model, &path, &SaveOptions::default()).is_err());
-    assert_eq!(
-        std::fs::read_dir(&dir).expect("folder").count(),
-        0,
-        "nothing written"
-    );
 }
 
 #[test]
@@ -396,16 +356,13 @@ fn resource_names_are_percent_encoded_and_non_ascii_names_work() {
 }
 
 #[test]
-fn several_buffers_and_data_uri_images_get_their_own_files() {
+fn several_buffers_get_their_own_files_and_data_uri_images_stay_embedded() {
     let mut model = model_with_unknown_data();
     // A second buffer, and an image that was a data URI (a 1×1 PNG's signature suffices
     // to name the file).
     model.doc.buffers.push(doc::Buffer {
-        byte_length: 4u64.into(),
-        name: None,
-        uri: None,
-        extensions: None,
-        extras: None,
+        byte_length: 4,
+        ..Default::default()
     });
     model.buffers.push(vec![1, 2, 3, 4]);
     model.doc.images.push(
@@ -418,15 +375,18 @@ fn several_buffers_and_data_uri_images_get_their_own_files() {
     });
     let files = save::to_gltf_files(&model, "multi", &SaveOptions::default()).expect("encodes");
     let names: Vec<&str> = files.resources.iter().map(|r| r.path.as_str()).collect();
-    assert_eq!(names, ["multi_0.bin", "multi_1.bin", "multi_image0.png"]);
+    // The data URI image stays embedded: what was read is written back.
+    assert_eq!(names, ["multi_0.bin", "multi_1.bin"]);
+    let written: Value = serde_json::from_slice(&files.json).expect("JSON");
+    assert_eq!(
+        written["images"][0]["uri"],
+        json!("data:image/png;base64,iVBORw0KGgo=")
+    );
     let glb = save::to_glb_bytes(&model, &SaveOptions::default()).expect("encodes");
     let merged = load_from_slice(&glb, Path::new("."), &LoadOptions::default()).expect("loads");
     assert_eq!(merged.doc.buffers.len(), 1);
     assert_eq!(
-        merged.doc.images[0]
-            .mime_type
-            .as_ref()
-            .map(|m| m.0.as_str()),
+        merged.doc.images[0].mime_type.as_deref(),
         Some("image/png")
     );
     assert_eq!(image_bytes(&merged, 0), Some(&b"\x89PNG\r\n\x1a\n"[..]));

@@ -7,7 +7,6 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
 
 use common::validator::{self, codes_with_prefix};
-use lucent_scene::doc::{mesh::Semantic, validation::Checked};
 use lucent_scene::save::{self, GeneratedTangents, SaveOptions};
 use lucent_scene::{accessor, load, LoadOptions, Model, Scene};
 
@@ -103,7 +102,7 @@ fn generated_tangents(model: &Model) -> GeneratedTangents {
 fn tangent_accessor(model: &Model, mesh: usize, primitive: usize) -> Option<usize> {
     model.doc.meshes[mesh].primitives[primitive]
         .attributes
-        .get(&Checked::Valid("TANGENT"))
+        .get("TANGENT")
         .map(|a| a.value())
 }
 

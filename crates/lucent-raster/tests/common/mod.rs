@@ -9,7 +9,7 @@ use lucent_raster::{RasterRenderer, RasterSettings};
 use lucent_render::view::{Camera, Environment, Frame};
 use lucent_render::GpuScene;
 use lucent_scene::builder::{MeshData, ModelBuilder};
-use lucent_scene::{json, Model, Scene};
+use lucent_scene::{doc, Model, Scene};
 use lucent_vk::{Context, ContextConfig, ValidationMessage};
 
 /// A validated context (synchronization validation too unless LUCENT_SYNC_VALIDATE=0).
