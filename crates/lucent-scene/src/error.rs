@@ -12,6 +12,9 @@ pub enum SceneError {
     },
     #[error("invalid glTF JSON: {0}")]
     Json(#[from] serde_json::Error),
+    /// The document's JSON does not match the glTF schema at `path` (`meshes[0].primitives[0].mode`).
+    #[error("{path}: {problem}")]
+    Schema { path: String, problem: String },
     #[error("invalid GLB container: {0}")]
     Glb(String),
     #[error("asset: {0}")]

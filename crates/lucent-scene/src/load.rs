@@ -49,7 +49,7 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
     } else {
         (bytes, None, Container::Gltf)
     };
-    let doc: doc::Root = serde_json::from_slice(json_bytes)?;
+    let doc = parse_document(json_bytes)?;
     validate::check_asset(&doc)?;
     check_required_extensions(&doc)?;
     let mut warnings = Vec::new();
@@ -73,6 +73,27 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
     };
     validate::validate_model(&model)?;
     Ok(model)
+}
+
+/// Parses the JSON document; a schema error names the JSON path of the offending value.
+fn parse_document(json: &[u8]) -> Result<doc::Root> {
+    let mut de = serde_json::Deserializer::from_slice(json);
+    let doc: doc::Root = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if inner.is_syntax() || inner.is_eof() || path == "." {
+            return SceneError::Json(inner);
+        }
+        // serde_json appends "at line L column C"; the path says where more usefully.
+        let problem = inner.to_string();
+        let problem = match problem.rfind(" at line ") {
+            Some(at) => problem[..at].to_owned(),
+            None => problem,
+        };
+        SceneError::Schema { path, problem }
+    })?;
+    de.end()?;
+    Ok(doc)
 }
 
 fn check_required_extensions(doc: &doc::Root) -> Result<()> {

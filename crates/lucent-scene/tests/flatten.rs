@@ -190,6 +190,12 @@ fn variants_pick_the_mapped_material() {
         )
         .unwrap(),
     );
+    model.doc.extensions = Some(
+        serde_json::from_value(
+            js!({"KHR_materials_variants": {"variants": [{"name": "a"}, {"name": "b"}]}}),
+        )
+        .unwrap(),
+    );
     let mut scene = Scene::new(model).unwrap();
     let body = scene
         .render_nodes()
@@ -343,9 +349,9 @@ fn primitives_changed_is_set_on_reorder_and_content_changes() {
     );
     assert_eq!(scene.dirty().ssbo.count(), 2);
     scene.take_dirty();
-    // Point a primitive at other indices: same count and order, other content.
+    // Draw a primitive without its indices: same count and order, other content.
     let doc = &mut scene.model_mut().doc;
-    doc.meshes[0].primitives[0].indices = doc.meshes[1].primitives[0].indices;
+    doc.meshes[0].primitives[0].indices = None;
     scene.parse_scene().unwrap();
     assert!(scene.dirty().primitives);
 }

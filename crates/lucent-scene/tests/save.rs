@@ -337,19 +337,27 @@ fn resource_names_are_percent_encoded_and_non_ascii_names_work() {
         .find(|m| m.name == "CesiumMilkTruck")
         .expect("in manifest");
     let mut model = load(&truck.path, &LoadOptions::default()).expect("loads");
+    // Saved as it was read, the buffer keeps its own file name, not the model's.
+    let original_uri = model.doc.buffers[0].uri.clone().expect("an external buffer");
+    let kept = out_dir("names-kept");
+    let unchanged = save_and_reload(&model, &kept.join("renamed.gltf")).expect("saves");
+    assert_eq!(unchanged.doc.buffers[0].uri.as_ref(), Some(&original_uri));
+    assert!(kept.join(&original_uri).is_file(), "{original_uri}");
+
     model.doc.images[0].uri = Some("textures/Grüße%20Bild.jpg".into());
+    model.doc.buffers[0].uri = Some("daten/Lkw%20Gr%C3%B6%C3%9Fe.bin".into());
     let dir = out_dir("names");
     let path = dir.join("Lkw Größe.gltf");
     let saved = save_and_reload(&model, &path).expect("saves and reloads");
     assert!(dir.join("textures/Grüße Bild.jpg").is_file());
-    assert!(dir.join("Lkw Größe.bin").is_file());
+    assert!(dir.join("daten/Lkw Größe.bin").is_file());
     assert_eq!(
         saved.doc.images[0].uri.as_deref(),
         Some("textures/Gr%C3%BC%C3%9Fe%20Bild.jpg")
     );
     assert_eq!(
         saved.doc.buffers[0].uri.as_deref(),
-        Some("Lkw%20Gr%C3%B6%C3%9Fe.bin")
+        Some("daten/Lkw%20Gr%C3%B6%C3%9Fe.bin")
     );
     let problems = round_trip_problems(&model, &saved);
     assert!(problems.is_empty(), "{problems:?}");
