@@ -1,11 +1,15 @@
-//! Compiles the GLSL probe shaders of this crate's tests (`tests/shaders/`) to SPIR-V in
-//! `OUT_DIR`, with `shaders/` (scene_types.glsl, sky.glsl) on the include path. Without `-O`:
-//! the layout test reflects on names the optimizer would strip.
+//! Compiles this crate's own compute shaders (`shaders/validate/`: the validator's TLAS probe)
+//! and the GLSL probe shaders of its tests (`tests/shaders/`) to SPIR-V in `OUT_DIR`, with
+//! `shaders/` (scene_types.glsl, sky.glsl) on the include path. The test shaders are built
+//! without `-O`: the layout test reflects on names the optimizer would strip.
 
 use lucent_glsl::Glsl;
 
 fn main() {
     let root = Glsl::manifest_dir();
+    Glsl::new("lucent-render")
+        .include(root.join("shaders"))
+        .compile_dir(root.join("shaders/validate"));
     Glsl::new("lucent-render")
         .include(root.join("shaders"))
         .optimize(false)

@@ -95,6 +95,14 @@ impl BlasSet {
             .map_or(0, |b| b.address())
     }
 
+    /// Every built structure with its slot (render primitive).
+    pub(crate) fn structures(&self) -> impl Iterator<Item = (usize, &AccelStruct)> {
+        self.blas
+            .iter()
+            .enumerate()
+            .filter_map(|(p, b)| b.as_ref().map(|b| (p, b)))
+    }
+
     /// Number of slots (render primitives).
     pub fn len(&self) -> usize {
         self.blas.len()
@@ -369,9 +377,9 @@ impl TlasState {
         self.instances.read(ctx)
     }
 
-    /// Instance count the GPU buffer holds.
-    pub(crate) fn gpu_len(&self) -> usize {
-        self.instances.len()
+    /// The instance buffer the TLAS is built from.
+    pub(crate) fn instance_buffer(&self) -> &lucent_vk::Buffer {
+        self.instances.buffer()
     }
 
     /// Refits since the last full build.

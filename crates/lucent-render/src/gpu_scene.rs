@@ -1,6 +1,8 @@
 //! [`GpuScene`]: the GPU mirror of a [`Scene`] — what it owns, how it is built and destroyed.
 //! Keeping it in sync is `sync.rs`; checking it is `validate.rs`.
 
+use std::sync::OnceLock;
+
 use lucent_scene::Scene;
 use lucent_vk::{vk, Buffer, Context, StagingUploader};
 
@@ -10,6 +12,7 @@ use crate::error::Result;
 use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
 use crate::lights;
 use crate::materials::Materials;
+use crate::probe::TlasProbe;
 use crate::textures::TextureBinding;
 use crate::vertex::GeometryBuffers;
 
@@ -60,6 +63,8 @@ pub struct GpuScene {
     pub(crate) lights: GpuArray,
     pub(crate) scene_table: Buffer,
     pub(crate) table: GltfSceneTable,
+    /// The validator's ray-query probe, made on first use (`None` inside: no ray queries).
+    pub(crate) probe: OnceLock<Option<TlasProbe>>,
 }
 
 /// What [`GpuScene::new`] has created so far, so a failure half-way frees it all.
@@ -140,6 +145,7 @@ impl GpuScene {
             lights: parts.lights.expect("built"),
             scene_table: parts.scene_table.expect("built"),
             table: GltfSceneTable::default(),
+            probe: OnceLock::new(),
         };
         if let Err(e) = me
             .write_scene_table(ctx, scene)
@@ -330,6 +336,11 @@ impl GpuScene {
         self.rt.as_ref().map_or(&[], |r| r.tlas.instances())
     }
 
+    /// The instance buffer the TLAS is built from (`None` without ray tracing).
+    pub fn tlas_instance_buffer(&self) -> Option<&Buffer> {
+        self.rt.as_ref().map(|r| r.tlas.instance_buffer())
+    }
+
     /// Read the TLAS instance buffer back from the GPU (empty without ray tracing).
     pub fn read_tlas_instances(&self, ctx: &Context) -> Result<Vec<lucent_vk::TlasInstance>> {
         match &self.rt {
@@ -356,5 +367,8 @@ impl GpuScene {
         self.materials.destroy(ctx);
         self.lights.destroy(ctx);
         self.scene_table.destroy(ctx);
+        if let Some(probe) = self.probe.into_inner().flatten() {
+            probe.destroy(ctx);
+        }
     }
 }

@@ -21,6 +21,7 @@ pub mod gpu_types;
 pub mod lights;
 pub mod materials;
 pub mod output;
+mod probe;
 mod sync;
 pub mod textures;
 mod validate;

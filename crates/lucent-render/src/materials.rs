@@ -42,7 +42,7 @@ fn info_transform(info: &json::texture::Info) -> Option<TextureTransform> {
 }
 
 fn texture_info(
-    textures: &Textures,
+    slot: &dyn Fn(u32, bool) -> i32,
     index: u32,
     tex_coord: u32,
     srgb: bool,
@@ -50,7 +50,7 @@ fn texture_info(
 ) -> GltfTextureInfo {
     let t = transform.unwrap_or_default();
     GltfTextureInfo {
-        index: textures.slot(index, srgb),
+        index: slot(index, srgb),
         tex_coord: t.tex_coord.unwrap_or(tex_coord) as i32,
         rotation: t.rotation.unwrap_or(0.0),
         _pad: 0.0,
@@ -86,8 +86,9 @@ pub fn texture_uses(doc: &json::Root) -> Vec<(u32, bool)> {
     uses
 }
 
-/// The GPU form of a glTF material.
-pub fn gpu_material(m: &json::Material, textures: &Textures) -> GltfMaterial {
+/// The GPU form of a glTF material; `slot(texture, srgb)` is the descriptor-array index of a
+/// (texture, colour space) pair (-1 when absent).
+pub fn gpu_material(m: &json::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfMaterial {
     let pbr = &m.pbr_metallic_roughness;
     let ext = m.extensions.as_ref();
     let mut flags = 0;
@@ -103,7 +104,7 @@ pub fn gpu_material(m: &json::Material, textures: &Textures) -> GltfMaterial {
     let info = |i: &Option<json::texture::Info>, srgb: bool| {
         i.as_ref().map_or(GltfTextureInfo::NONE, |t| {
             texture_info(
-                textures,
+                slot,
                 t.index.value() as u32,
                 t.tex_coord,
                 srgb,
@@ -114,7 +115,7 @@ pub fn gpu_material(m: &json::Material, textures: &Textures) -> GltfMaterial {
     // Normal and occlusion slots have types of their own (with scale/strength), but the same
     // index, UV set and untyped extensions; both are linear data.
     let linear = |index: u32, tex_coord: u32, others| {
-        texture_info(textures, index, tex_coord, false, untyped_transform(others))
+        texture_info(slot, index, tex_coord, false, untyped_transform(others))
     };
     GltfMaterial {
         base_color_factor: pbr.base_color_factor.0,
@@ -208,7 +209,7 @@ impl Materials {
             .doc
             .materials
             .iter()
-            .map(|m| gpu_material(m, &self.textures))
+            .map(|m| gpu_material(m, &|t, srgb| self.textures.slot(t, srgb)))
             .chain(std::iter::once(GltfMaterial::default()))
             .collect()
     }
@@ -253,11 +254,6 @@ impl Materials {
         }
         self.mirror = expected;
         Ok(result)
-    }
-
-    /// Read the SSBO back.
-    pub(crate) fn read(&self, ctx: &Context) -> Result<Vec<GltfMaterial>> {
-        self.array.read(ctx)
     }
 
     /// The textures.

@@ -58,7 +58,21 @@ pub struct PrimitiveLayout {
 impl PrimitiveLayout {
     /// Whether a BLAS can be built: a non-empty triangle list.
     pub fn traceable(&self) -> bool {
-        self.topology == topology::TRIANGLES && self.index_count >= 3 && self.vertex_count > 0
+        traceable(self.topology, self.vertex_count, self.index_count)
+    }
+}
+
+/// Whether a primitive gets a BLAS: a non-empty triangle list.
+pub(crate) fn traceable(topology: u32, vertex_count: u32, index_count: u32) -> bool {
+    topology == topology::TRIANGLES && index_count >= 3 && vertex_count > 0
+}
+
+/// [`crate::gpu_types::topology`] code of a decoded primitive.
+pub(crate) fn topology_code(t: Topology) -> u32 {
+    match t {
+        Topology::Points => topology::POINTS,
+        Topology::Lines => topology::LINES,
+        Topology::Triangles => topology::TRIANGLES,
     }
 }
 
@@ -73,7 +87,7 @@ pub struct GeometryBuffers {
 }
 
 /// Decoded geometry: shared when the scene generated it, owned when decoded here.
-enum Decoded {
+pub(crate) enum Decoded {
     Shared(Arc<PrimitiveGeometry>),
     Owned(PrimitiveGeometry),
 }
@@ -89,8 +103,9 @@ impl std::ops::Deref for Decoded {
 }
 
 /// The geometry of render primitive `p`: the scene's generated geometry when it has some
-/// (flat normals, MikkTSpace tangents), else the file's attributes.
-fn decode(scene: &Scene, p: usize) -> Result<Decoded> {
+/// (flat normals, MikkTSpace tangents), else the file's attributes. A pure function of the
+/// scene: the validator computes what the GPU must hold with it too.
+pub(crate) fn decode(scene: &Scene, p: usize) -> Result<Decoded> {
     if let Some(g) = scene.generated_geometry(p) {
         return Ok(Decoded::Shared(g.clone()));
     }
@@ -151,11 +166,7 @@ impl GeometryBuffers {
             let uv1 = optional(stream_len(&g.uv1));
             let colors = optional(stream_len(&g.colors));
             let indices = optional(stream_len(&g.indices)).unwrap_or(0);
-            let topo = match g.topology() {
-                Topology::Points => topology::POINTS,
-                Topology::Lines => topology::LINES,
-                Topology::Triangles => topology::TRIANGLES,
-            };
+            let topo = topology_code(g.topology());
             if topo == topology::TRIANGLES {
                 triangles += g.indices.len() as u64 / 3;
             }

@@ -309,12 +309,21 @@ fn the_validator_catches_drift() {
             .collect::<Vec<_>>()
             .join("\n")
     );
-    for k in ["RenderNode", "TlasInstance", "Material"] {
+    for k in ["RenderNode", "TlasInstance", "Tlas", "Material"] {
         assert!(kinds.contains(k), "{k} drift not reported: {kinds:?}");
     }
     assert!(
-        found.iter().any(|m| m.message.contains("BLAS address")),
-        "hidden node still active"
+        found
+            .iter()
+            .any(|m| m.message.contains("references the BLAS")
+                && m.message.contains("expected none")),
+        "hidden node still active in the instance buffer"
+    );
+    assert!(
+        found
+            .iter()
+            .any(|m| m.message.contains("hits this render node, which is hidden")),
+        "hidden node still hit in the built TLAS"
     );
     assert!(
         found.iter().any(|m| m.message.contains("flags")),

@@ -212,9 +212,25 @@ impl AccelStruct {
         self.raw
     }
 
-    /// Device address (for TLAS instances or shaders).
+    /// Device address (for TLAS instances or shaders), as queried when the structure was
+    /// created.
     pub fn address(&self) -> vk::DeviceAddress {
         self.address
+    }
+
+    /// Ask the driver for the structure's device address now
+    /// (`vkGetAccelerationStructureDeviceAddressKHR`), e.g. to check what a TLAS instance
+    /// references against the structure itself rather than against a stored copy.
+    pub fn query_address(&self, ctx: &Context) -> VkResult<vk::DeviceAddress> {
+        let loader = ctx.accel_loader()?;
+        // SAFETY: `self.raw` is a live acceleration structure of this device (it is destroyed
+        // only by `destroy`, which consumes `self`).
+        Ok(unsafe {
+            loader.get_acceleration_structure_device_address(
+                &vk::AccelerationStructureDeviceAddressInfoKHR::default()
+                    .acceleration_structure(self.raw),
+            )
+        })
     }
 
     /// Size of the structure's storage.
