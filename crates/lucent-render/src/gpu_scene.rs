@@ -111,8 +111,9 @@ impl Partial {
 }
 
 impl GpuScene {
-    /// Build the whole mirror of `scene` with default options. The scene's dirty flags are
-    /// taken (everything is uploaded anyway).
+    /// Build the whole mirror of `scene` with default options. Pending node edits are applied
+    /// ([`Scene::update_world_matrices`]) and the dirty flags taken (everything is uploaded
+    /// anyway).
     pub fn new(ctx: &Context, scene: &mut Scene) -> Result<Self> {
         Self::with_options(ctx, scene, GpuSceneOptions::default())
     }
@@ -166,7 +167,9 @@ impl GpuScene {
         options: GpuSceneOptions,
         parts: &mut Partial,
     ) -> Result<()> {
-        // Everything is uploaded below: what changed before does not matter.
+        // Everything is uploaded below: what changed before does not matter, but node edits
+        // not yet folded into the render nodes do.
+        crate::sync::apply_pending_node_edits(scene);
         scene.take_dirty();
         let up = parts
             .uploader

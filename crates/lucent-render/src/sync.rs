@@ -62,9 +62,20 @@ impl SyncReport {
     }
 }
 
+/// Fold node edits the scene has not applied yet into its render nodes, lights and cameras.
+pub(crate) fn apply_pending_node_edits(scene: &mut Scene) {
+    if !scene.dirty_nodes().is_empty() {
+        scene.update_world_matrices();
+    }
+}
+
 impl GpuScene {
-    /// Consume `scene.take_dirty()` and bring the GPU mirror up to date.
+    /// Consume `scene.take_dirty()` and bring the GPU mirror up to date. Node edits not yet
+    /// folded into the render nodes (`set_node_trs` & co. without
+    /// [`Scene::update_world_matrices`]) are applied first: the mirror always follows the
+    /// model.
     pub fn update_scene_changes(&mut self, ctx: &Context, scene: &mut Scene) -> Result<SyncReport> {
+        apply_pending_node_edits(scene);
         let dirty = scene.take_dirty();
         let staged_before = self.uploader.stats().bytes;
         let mut report = SyncReport::default();
