@@ -239,11 +239,15 @@ impl TlasState {
     /// Bring the instance buffer and the TLAS in line with the scene.
     ///
     /// `full`: every instance is rewritten (count changed, BLAS rebuilt or all-dirty). Otherwise
-    /// the dirty indices and the instances of `changed_materials` are recomputed and only those
-    /// that differ from the mirror are written. A build happens when the count changed, when
-    /// any instance's BLAS reference changed (refits may not switch instances between active
-    /// and inactive, nor is it worth refitting across new BLAS), or after `max_refits` refits in
-    /// a row; otherwise a refit.
+    /// the indices of every set in `dirty` and the instances of `changed_materials` are
+    /// recomputed and only those that differ from the mirror are written. The caller passes the
+    /// SSBO set too: a render node whose material changed may need other instance flags even
+    /// when the scene's coarser instance-flag class did not change (OPAQUE and BLEND
+    /// transmission are both "see-through, no cull", yet only the first is FORCE_OPAQUE).
+    ///
+    /// A build happens when the count changed, when any instance's BLAS reference changed
+    /// (refits may not switch instances between active and inactive, nor is it worth refitting
+    /// across new BLAS), or after `max_refits` refits in a row; otherwise a refit.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn sync(
         &mut self,
@@ -251,7 +255,7 @@ impl TlasState {
         up: &mut StagingUploader,
         scene: &Scene,
         blas: &BlasSet,
-        dirty: &DirtySet,
+        dirty: &[&DirtySet],
         changed_materials: &[u32],
         full: bool,
         max_refits: u32,
@@ -270,7 +274,7 @@ impl TlasState {
         let mut references_changed = false;
         let mut to_write: Vec<u32> = Vec::new();
         let must_build = full || count_changed || !self.built;
-        let rewrite_all = must_build || dirty.is_all();
+        let rewrite_all = must_build || dirty.iter().any(|d| d.is_all());
         let compute = |i: usize| {
             let rn = &nodes[i];
             instance_of(rn, blas.address(rn.render_prim as usize), &flags)
@@ -285,7 +289,10 @@ impl TlasState {
             self.mirror = fresh;
             to_write.extend(0..nodes.len() as u32);
         } else {
-            let mut candidates: Vec<u32> = dirty.sorted_indices();
+            let mut candidates: Vec<u32> = dirty
+                .iter()
+                .flat_map(|d| d.indices().iter().copied())
+                .collect();
             if !changed_materials.is_empty() {
                 candidates.extend(
                     nodes
@@ -297,9 +304,9 @@ impl TlasState {
                         })
                         .map(|(i, _)| i as u32),
                 );
-                candidates.sort_unstable();
-                candidates.dedup();
             }
+            candidates.sort_unstable();
+            candidates.dedup();
             for i in candidates {
                 let fresh = compute(i as usize);
                 let old = &mut self.mirror[i as usize];

@@ -218,7 +218,7 @@ impl GpuScene {
                 up,
                 scene,
                 blas,
-                &none,
+                &[&none],
                 &[],
                 true,
                 options.max_refits_before_rebuild,

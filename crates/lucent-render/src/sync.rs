@@ -115,7 +115,7 @@ impl GpuScene {
                 &mut self.uploader,
                 scene,
                 &rt.blas,
-                &dirty.tlas,
+                &[&dirty.tlas, &dirty.ssbo],
                 changed,
                 dirty.primitives,
                 self.options.max_refits_before_rebuild,
