@@ -1,7 +1,8 @@
 //! Smoke test over a handful of corpus models (textures, normal maps, texture transforms,
 //! alpha modes, transmission, lights, points/lines, non-indexed triangles, double-sided
 //! planes): 48×48 at 1 spp framed by `Camera::framing`, no validation message, finite
-//! colours, some pixels hit. Skipped (with a message) when the corpus is absent.
+//! colours, some pixels hit. Skipped (with a message) when the corpus is absent, unless
+//! `lucent_testdata` says the data is required; a model of the list that is missing fails.
 
 mod common;
 
@@ -28,19 +29,15 @@ const MODELS: &[&str] = &[
 
 #[test]
 fn corpus_models_render_cleanly() {
-    let Some(dir) = common::corpus_dir() else {
-        eprintln!("corpus not found (../shared/corpus or LUCENT_CORPUS): skipping");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
+    // Every model named here must be there: a missing one fails, it is not skipped.
+    let paths: Vec<_> = MODELS.iter().map(|rel| corpus.file(rel)).collect();
     let ctx = common::context();
-    for rel in MODELS {
-        let path = dir.join(rel);
-        if !path.exists() {
-            eprintln!("{rel}: not in this corpus, skipped");
-            continue;
-        }
+    for (rel, path) in MODELS.iter().zip(&paths) {
         let t = Instant::now();
-        let scene = Scene::load(&path, &Default::default()).expect("corpus model loads");
+        let scene = Scene::load(path, &Default::default()).expect("corpus model loads");
         let camera = Camera::framing(&scene, 1.0);
         let mut rig = common::Rig::new(&ctx, scene);
         let settings = PathTraceSettings {

@@ -1,6 +1,6 @@
 //! Every loadable corpus model (manifest `expect_load: "ok"`) rendered at 48x48 through
 //! `Camera::framing`: no validation messages, finite colours, something covered.
-//! Skipped when the corpus is absent.
+//! Skipped when the corpus is absent, unless `lucent_testdata` says the data is required.
 
 mod common;
 
@@ -13,15 +13,16 @@ use lucent_scene::Scene;
 
 #[test]
 fn corpus_models_render() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("corpus not found: skipped");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
+    let models: Vec<_> = corpus.loadable().collect();
     let ctx = common::context();
     let mut raster = RasterRenderer::new(&ctx).expect("rasterizer");
     let start = Instant::now();
     let mut uncovered = Vec::new();
-    for (name, path) in &models {
+    for m in models.iter().copied() {
+        let (name, path) = (&m.name, &m.path);
         let t0 = Instant::now();
         let mut scene =
             Scene::load(path, &Default::default()).unwrap_or_else(|e| panic!("{name}: loads: {e}"));

@@ -11,10 +11,10 @@ use lucent_scene::Scene;
 
 #[test]
 fn every_corpus_model_builds_a_validated_mirror() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
+    let models: Vec<_> = corpus.loadable().collect();
     assert!(
         models.len() >= 40,
         "manifest lists {} loadable models",
@@ -23,7 +23,7 @@ fn every_corpus_model_builds_a_validated_mirror() {
     let ctx = common::context();
     let start = Instant::now();
     let mut failures = Vec::new();
-    for m in &models {
+    for m in models.iter().copied() {
         let t = Instant::now();
         let mut scene = Scene::load(&m.path, &Default::default()).expect("loads");
         let load_ms = t.elapsed().as_millis();

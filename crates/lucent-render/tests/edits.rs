@@ -232,8 +232,7 @@ fn random_edits_on_the_demo() {
 
 #[test]
 fn random_edits_on_corpus_models() {
-    let Some(_) = common::corpus_dir() else {
-        eprintln!("skipped: no ../shared/corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     let ctx = common::context();
@@ -247,7 +246,8 @@ fn random_edits_on_corpus_models() {
     .iter()
     .enumerate()
     {
-        let scene = common::load_corpus(name).expect("model in corpus");
+        let scene = Scene::load(&corpus.model(name).path, &Default::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         run(&ctx, scene, 25, 0xC0FFEE + i as u64, name);
     }
     common::finish(ctx);

@@ -7,17 +7,17 @@ use lucent_scene::{LoadOptions, Scene, SceneError};
 
 #[test]
 fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
+    let models = corpus.models();
     assert!(
         models.len() >= 40,
         "the manifest lists {} models",
         models.len()
     );
     let mut failures = Vec::new();
-    for m in &models {
+    for m in models {
         let result = Scene::load(&m.path, &LoadOptions::default());
         match (m.expect_ok, result) {
             (true, Ok(scene)) => {
@@ -78,14 +78,10 @@ fn every_corpus_model_loads_and_flattens_to_the_manifest_count() {
 
 #[test]
 fn unknown_required_extension_is_refused_with_its_name() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
-    let m = models
-        .iter()
-        .find(|m| m.name == "AG_Compatibility_05")
-        .expect("in manifest");
+    let m = corpus.model("AG_Compatibility_05");
     match Scene::load(&m.path, &LoadOptions::default()) {
         Err(SceneError::UnsupportedExtension(name)) => {
             assert_eq!(name, "FAKE_materials_quantumRendering")

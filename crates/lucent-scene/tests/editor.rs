@@ -99,12 +99,12 @@ fn delete_duplicate_and_merge_rebuild_everything() {
     assert!(d.ssbo.is_all() && d.tlas.is_all() && !d.primitives);
     assert_eq!(scene.render_nodes().len(), 25);
 
-    let Some(corpus) = common::corpus_dir() else {
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     scene
         .apply(Edit::MergeScene {
-            path: corpus.join("Box/glTF/Box.gltf"),
+            path: corpus.file("Box/glTF/Box.gltf"),
         })
         .unwrap();
     let d = scene.take_dirty();
@@ -358,10 +358,10 @@ fn undo_and_redo_restore_the_model_exactly() {
 
 #[test]
 fn duplicate_shares_definitions_copies_skins_and_animation_channels() {
-    let Some(models) = common::corpus_models() else {
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
-    let m = models.iter().find(|m| m.name == "RiggedSimple").unwrap();
+    let m = corpus.model("RiggedSimple");
     let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
     let doc = &scene.model().doc;
     let root = doc.scenes[0].nodes[0].value();
@@ -403,10 +403,10 @@ fn duplicate_shares_definitions_copies_skins_and_animation_channels() {
 
 #[test]
 fn delete_remaps_skins_animations_and_scenes() {
-    let Some(models) = common::corpus_models() else {
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
-    let m = models.iter().find(|m| m.name == "BoxAnimated").unwrap();
+    let m = corpus.model("BoxAnimated");
     let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
     let animated: Vec<usize> = scene.model().doc.animations[0]
         .channels
@@ -425,7 +425,7 @@ fn delete_remaps_skins_animations_and_scenes() {
         }
     }
     // A skin that loses a joint is removed and its mesh falls back to unskinned.
-    let m = models.iter().find(|m| m.name == "RiggedSimple").unwrap();
+    let m = corpus.model("RiggedSimple");
     let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
     let joint = scene.model().doc.skins[0].joints[1].value();
     let r = scene.apply(Edit::Delete { node: joint }).unwrap();
@@ -439,12 +439,12 @@ fn delete_remaps_skins_animations_and_scenes() {
 
 #[test]
 fn merge_scene_appends_everything_under_a_root_named_after_the_file() {
-    let Some(corpus) = common::corpus_dir() else {
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     let mut scene = big_car();
     let before = snapshot(scene.model());
-    let path = corpus.join("MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf");
+    let path = corpus.file("MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf");
     let other = lucent_scene::load(&path, &Default::default()).unwrap();
     let r = scene
         .apply(Edit::MergeScene { path: path.clone() })
@@ -679,8 +679,7 @@ fn random_edit_sequences_on_the_demo_and_synthetic_scenes() {
 
 #[test]
 fn random_edit_sequences_on_corpus_models() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     for (k, name) in [
@@ -694,7 +693,7 @@ fn random_edit_sequences_on_corpus_models() {
     .iter()
     .enumerate()
     {
-        let m = models.iter().find(|m| &m.name == name).unwrap();
+        let m = corpus.model(name);
         run_random_edits(
             Scene::load(&m.path, &Default::default()).unwrap(),
             100 + k as u64,
@@ -705,8 +704,8 @@ fn random_edit_sequences_on_corpus_models() {
 
 #[test]
 fn files_saved_after_random_edits_pass_the_validator() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no corpus");
+    // The glTF-Validator runs on corpus files here: when it is required, so is the corpus.
+    let Some(corpus) = lucent_testdata::corpus_needed_by(common::validator::requirement()) else {
         return;
     };
     let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("edited");
@@ -722,7 +721,7 @@ fn files_saved_after_random_edits_pass_the_validator() {
         "Duck",
     ];
     for (k, name) in names.iter().enumerate() {
-        let m = models.iter().find(|m| &m.name == name).unwrap();
+        let m = corpus.model(name);
         let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
         let mut rng = SplitMix::new(500 + k as u64);
         for _ in 0..60 {

@@ -182,14 +182,13 @@ fn save_and_reload(model: &Model, path: &Path) -> Result<Model, String> {
 
 #[test]
 fn every_corpus_model_round_trips_through_gltf_and_glb() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     let dir = out_dir("corpus");
     let mut failures = Vec::new();
     let mut round_trips = 0;
-    for m in models.iter().filter(|m| m.expect_ok) {
+    for m in corpus.loadable() {
         let original = match load(&m.path, &LoadOptions::default()) {
             Ok(model) => model,
             Err(e) => {
@@ -368,14 +367,10 @@ fn a_failed_write_leaves_no_partial_files() {
 
 #[test]
 fn resource_names_are_percent_encoded_and_non_ascii_names_work() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
-    let truck = models
-        .iter()
-        .find(|m| m.name == "CesiumMilkTruck")
-        .expect("in manifest");
+    let truck = corpus.model("CesiumMilkTruck");
     let mut model = load(&truck.path, &LoadOptions::default()).expect("loads");
     model.doc.images[0].uri = Some("textures/Grüße%20Bild.jpg".into());
     let dir = out_dir("names");

@@ -26,12 +26,65 @@ fn manifest_codes(entry: &serde_json::Value, prefix: &str) -> BTreeSet<String> {
     codes_with_prefix(codes.into_iter().flat_map(|c| c.keys()), prefix)
 }
 
+/// Needs nothing outside the repository, so `LUCENT_REQUIRE_VALIDATOR=1` always runs the
+/// validator at least here.
 #[test]
-fn saved_corpus_files_add_no_validator_errors() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus (set LUCENT_CORPUS to run this test)");
+fn saved_repository_models_add_no_validator_errors() {
+    let data = common::data_dir();
+    let expected: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(data.join("expected.json")).expect("expected.json"))
+            .expect("JSON");
+    let dir = out_dir("repository");
+    let mut inputs = Vec::new();
+    let mut saved = Vec::new(); // (input index, path)
+    for (name, entry) in expected.as_object().expect("object") {
+        let input = data.join(entry["path"].as_str().expect("path"));
+        let model = load(&input, &LoadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        for ext in ["gltf", "glb"] {
+            let path = dir.join(name).join(format!("{name}.{ext}"));
+            save::save(&model, &path, &SaveOptions::default())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            saved.push((inputs.len(), path));
+        }
+        inputs.push(input);
+    }
+    assert!(inputs.len() >= 6, "{} repository models", inputs.len());
+    let all: Vec<&PathBuf> = inputs.iter().chain(saved.iter().map(|(_, p)| p)).collect();
+    let Some(reports) = validator::validate(&all) else {
+        eprintln!("skipped: the glTF-Validator is not installed");
         return;
     };
+    let (before, after) = reports.split_at(inputs.len());
+    let mut failures = Vec::new();
+    for ((input, path), report) in saved.iter().zip(after) {
+        let new_errors: Vec<_> = report
+            .error_codes()
+            .difference(&before[*input].error_codes())
+            .cloned()
+            .collect();
+        if !new_errors.is_empty() || report.fatal.is_some() {
+            failures.push(format!(
+                "{}: new errors {new_errors:?} {:?} (codes {:?})",
+                path.display(),
+                report.fatal,
+                report.codes
+            ));
+        }
+    }
+    eprintln!(
+        "validated {} inputs and {} saved files",
+        before.len(),
+        after.len()
+    );
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn saved_corpus_files_add_no_validator_errors() {
+    let Some(corpus) = lucent_testdata::corpus_needed_by(validator::requirement()) else {
+        return;
+    };
+    let models = corpus.models();
     let dir = out_dir("corpus");
     let mut saved = Vec::new(); // (model index, path)
     for (i, m) in models.iter().enumerate().filter(|(_, m)| m.expect_ok) {
@@ -109,14 +162,10 @@ fn tangent_accessor(model: &Model, mesh: usize, primitive: usize) -> Option<usiz
 
 #[test]
 fn generated_tangents_are_written_only_when_asked() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus");
+    let Some(corpus) = lucent_testdata::corpus_needed_by(validator::requirement()) else {
         return;
     };
-    let entry = models
-        .iter()
-        .find(|m| m.name == "NormalTangentTest")
-        .expect("in manifest");
+    let entry = corpus.model("NormalTangentTest");
     let model = load(&entry.path, &LoadOptions::default()).expect("loads");
     let tangents = generated_tangents(&model);
     assert!(!tangents.is_empty(), "the model needs generated tangents");
@@ -174,14 +223,10 @@ fn generated_tangents_are_written_only_when_asked() {
 
 #[test]
 fn tangents_that_do_not_fit_are_left_out_with_a_warning() {
-    let Some(models) = common::corpus_models() else {
-        eprintln!("skipped: no ../shared/corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
-    let entry = models
-        .iter()
-        .find(|m| m.name == "Box")
-        .expect("in manifest");
+    let entry = corpus.model("Box");
     let model = load(&entry.path, &LoadOptions::default()).expect("loads");
     let options = SaveOptions {
         write_generated_tangents: true,

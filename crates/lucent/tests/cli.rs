@@ -11,11 +11,10 @@ fn lucent(args: &[&str]) -> Output {
         .expect("run lucent")
 }
 
+/// `rel` in the shared corpus; `None` (skipped) only where `lucent_testdata` allows it, and a
+/// file the corpus lacks fails.
 fn corpus(rel: &str) -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/corpus")
-        .join(rel);
-    p.exists().then_some(p)
+    lucent_testdata::corpus().map(|c| c.file(rel))
 }
 
 #[test]
@@ -100,7 +99,6 @@ fn info_json_has_exactly_the_documented_shape() {
 #[test]
 fn info_on_a_corpus_file_matches_its_manifest() {
     let Some(path) = corpus("SimpleInstancing/glTF-Binary/SimpleInstancing.glb") else {
-        eprintln!("skipped: no corpus");
         return;
     };
     let out = lucent(&["info", "--json", "--tree", path.to_str().unwrap()]);

@@ -19,27 +19,6 @@ fn context() -> Context {
 
 use lucent_vk::testing::finish_clean as assert_clean;
 
-fn corpus() -> Option<PathBuf> {
-    let p = std::env::var_os("LUCENT_CORPUS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus")
-        });
-    p.join("manifest.json").exists().then_some(p)
-}
-
-fn corpus_models(dir: &std::path::Path) -> Vec<(String, PathBuf)> {
-    let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).unwrap()).unwrap();
-    manifest["models"]
-        .as_object()
-        .unwrap()
-        .iter()
-        .filter(|(_, m)| m["expect_load"] == "ok")
-        .map(|(name, m)| (name.clone(), dir.join(m["path"].as_str().unwrap())))
-        .collect()
-}
-
 struct Renderers {
     raster: lucent_raster::RasterRenderer,
     pt: Option<lucent_pathtrace::PathTracer>,
@@ -128,8 +107,7 @@ const SIZE: (u32, u32) = (64, 64);
 
 #[test]
 fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
-    let Some(dir) = corpus() else {
-        eprintln!("skipped: no corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     let ctx = context();
@@ -143,8 +121,9 @@ fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
     };
     let mut failures = Vec::new();
     let mut rng = SplitMix::new(42);
-    for (k, (name, path)) in corpus_models(&dir).into_iter().enumerate() {
-        let mut scene = Scene::load(&path, &Default::default()).unwrap();
+    for (k, m) in corpus.loadable().enumerate() {
+        let (name, path) = (&m.name, &m.path);
+        let mut scene = Scene::load(path, &Default::default()).unwrap();
         let camera = Camera::framing(&scene, 1.0);
         let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
         let check = |label: &str,
@@ -289,11 +268,13 @@ fn images_match_the_golden_images() {
         "demo".into(),
         Scene::new(lucent_scene::demo::demo_model()).unwrap(),
     )];
-    if let Some(dir) = corpus() {
-        for (name, path) in corpus_models(&dir) {
-            if GOLDEN_MODELS.contains(&name.as_str()) {
-                scenes.push((name, Scene::load(&path, &Default::default()).unwrap()));
-            }
+    if let Some(corpus) = lucent_testdata::corpus() {
+        // Every golden model must be in the corpus: a missing one fails.
+        for name in GOLDEN_MODELS {
+            let path = &corpus.model(name).path;
+            let scene =
+                Scene::load(path, &Default::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+            scenes.push((name.to_string(), scene));
         }
     }
     for (name, mut scene) in scenes {

@@ -1,5 +1,5 @@
 //! Helpers shared by the integration tests: a validated ray-tracing context, the clean
-//! teardown check, rendering, a UV sphere, the CPU sky, the corpus location.
+//! teardown check, rendering, a UV sphere, the CPU sky. The corpus comes from `lucent_testdata`.
 #![allow(dead_code, unused_imports)]
 
 use std::path::PathBuf;
@@ -153,16 +153,6 @@ pub fn camera_ray(s: &PathTraceSettings, px: f32, py: f32) -> (Vec3, Vec3) {
     let a = a.truncate() / a.w;
     let b = b.truncate() / b.w;
     (a, (b - a).normalize())
-}
-
-/// The shared corpus (`<workspace>/../shared/corpus`), or `LUCENT_CORPUS`.
-pub fn corpus_dir() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("LUCENT_CORPUS") {
-        let p = PathBuf::from(p);
-        return p.join("manifest.json").exists().then_some(p);
-    }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
-    p.join("manifest.json").exists().then_some(p)
 }
 
 /// With `LUCENT_PT_DUMP=dir`, writes the colour (Reinhard-free: clamped, sRGB-ish gamma) as

@@ -1,8 +1,6 @@
 //! Helpers shared by the rasterizer's integration tests: validated contexts, the clean-teardown
-//! check, the corpus, small scene builders.
+//! check, small scene builders. The corpus comes from `lucent_testdata`.
 #![allow(dead_code, unused_imports)]
-
-use std::path::PathBuf;
 
 use glam::Vec3;
 use lucent_raster::{RasterRenderer, RasterSettings};
@@ -22,36 +20,6 @@ pub fn context() -> Context {
 pub use lucent_vk::testing::assert_clean_so_far;
 
 pub use lucent_vk::testing::finish_clean as finish;
-
-/// The shared corpus (`<workspace>/../shared/corpus`), or `LUCENT_CORPUS`.
-pub fn corpus_dir() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("LUCENT_CORPUS") {
-        let p = PathBuf::from(p);
-        return p.join("manifest.json").exists().then_some(p);
-    }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
-    p.join("manifest.json").exists().then_some(p)
-}
-
-/// (name, path) of the corpus models the manifest expects to load ("ok").
-pub fn corpus_models() -> Option<Vec<(String, PathBuf)>> {
-    let dir = corpus_dir()?;
-    let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).ok()?).ok()?;
-    let models = manifest["models"].as_object()?;
-    Some(
-        models
-            .iter()
-            .filter(|(_, m)| m["expect_load"] == "ok")
-            .map(|(name, m)| {
-                (
-                    name.clone(),
-                    dir.join(m["path"].as_str().unwrap_or_default()),
-                )
-            })
-            .collect(),
-    )
-}
 
 /// Everything a test needs to render a scene.
 pub struct Rig {

@@ -1,8 +1,6 @@
-//! Helpers shared by the integration tests: validated contexts, a clean-teardown check, the
-//! corpus, a small RNG.
+//! Helpers shared by the integration tests: validated contexts, a clean-teardown check, a
+//! small RNG. The corpus comes from `lucent_testdata`.
 #![allow(dead_code, unused_imports)]
-
-use std::path::PathBuf;
 
 use lucent_vk::{Context, ContextConfig, ValidationMessage};
 
@@ -37,49 +35,6 @@ macro_rules! spirv {
         lucent_vk::spirv_words(include_bytes!(concat!(env!("OUT_DIR"), "/", $name, ".spv")))
             .expect("valid SPIR-V")
     };
-}
-
-/// The shared corpus (`<workspace>/../shared/corpus`), or `LUCENT_CORPUS`.
-pub fn corpus_dir() -> Option<PathBuf> {
-    if let Ok(p) = std::env::var("LUCENT_CORPUS") {
-        let p = PathBuf::from(p);
-        return p.join("manifest.json").exists().then_some(p);
-    }
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
-    p.join("manifest.json").exists().then_some(p)
-}
-
-/// A model of the corpus the manifest expects to load.
-pub struct CorpusModel {
-    pub name: String,
-    pub path: PathBuf,
-    pub render_nodes: usize,
-}
-
-/// The loadable corpus models (`expect_load` != "fail"), by name.
-pub fn corpus_models() -> Option<Vec<CorpusModel>> {
-    let dir = corpus_dir()?;
-    let manifest: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("manifest.json")).ok()?).ok()?;
-    let models = manifest["models"].as_object()?;
-    Some(
-        models
-            .iter()
-            .filter(|(_, m)| m["expect_load"] != "fail")
-            .map(|(name, m)| CorpusModel {
-                name: name.clone(),
-                path: dir.join(m["path"].as_str().unwrap_or_default()),
-                render_nodes: m["render_nodes"].as_u64().unwrap_or(0) as usize,
-            })
-            .collect(),
-    )
-}
-
-/// Load one corpus model by name.
-pub fn load_corpus(name: &str) -> Option<lucent_scene::Scene> {
-    let models = corpus_models()?;
-    let m = models.iter().find(|m| m.name == name)?;
-    Some(lucent_scene::Scene::load(&m.path, &Default::default()).expect("corpus model loads"))
 }
 
 /// Deterministic pseudo-random numbers (xorshift64*).

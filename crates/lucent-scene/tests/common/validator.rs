@@ -1,7 +1,9 @@
 //! Running the Khronos glTF-Validator (`tools/validator/validate.mjs`, npm package
 //! `gltf-validator`) from tests. The validator is optional on a developer machine: when node
 //! or the package is missing, [`validate`] returns `None` and the test says "skipped".
-//! Setting `LUCENT_REQUIRE_VALIDATOR=1` (CI) turns that into a failure instead.
+//! Setting `LUCENT_REQUIRE_VALIDATOR=1` (CI) turns that into a failure instead, and makes the
+//! corpus the validator tests read required too ([`requirement`]); one validator test reads
+//! only the repository's own models, so a required validator always runs.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -46,8 +48,17 @@ fn tool_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tools/validator")
 }
 
-fn required() -> bool {
+/// `LUCENT_REQUIRE_VALIDATOR=1`: the validator must run (CI).
+pub fn required() -> bool {
     std::env::var("LUCENT_REQUIRE_VALIDATOR").is_ok_and(|v| v == "1")
+}
+
+/// Why a test that feeds the validator data from outside the repository may not skip for
+/// want of that data: `Some` when the validator is required (see
+/// `lucent_testdata::corpus_needed_by`), so that `LUCENT_REQUIRE_VALIDATOR=1` can never pass
+/// with the validator tests skipped.
+pub fn requirement() -> Option<&'static str> {
+    required().then_some("LUCENT_REQUIRE_VALIDATOR=1 and this test runs the glTF-Validator on it")
 }
 
 /// Why the validator cannot run here, if it cannot.
