@@ -163,6 +163,7 @@ impl PathTracer {
     ) -> Result<Frame> {
         let start = Instant::now();
         settings.validate()?;
+        gpu.check_usable()?;
         let tlas = gpu.tlas().ok_or(PathTraceError::NoTlas)?;
         self.prepare(ctx, gpu, scene, settings)?;
         let targets = self.targets.as_ref().expect("prepared");

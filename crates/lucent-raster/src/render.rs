@@ -179,6 +179,7 @@ impl RasterRenderer {
         scene: &Scene,
         settings: &RasterSettings,
     ) -> Result<Prepared> {
+        gpu.check_usable()?;
         let (w, h, samples) = (settings.width, settings.height, settings.msaa_samples);
         if w == 0 || h == 0 {
             return Err(RasterError::Settings(format!("image size {w}x{h}")));

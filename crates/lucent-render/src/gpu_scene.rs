@@ -8,11 +8,12 @@ use lucent_vk::{vk, Buffer, Context, StagingUploader};
 
 use crate::accel::{BlasSet, TlasState};
 use crate::buffers::{self, GpuArray};
-use crate::error::Result;
+use crate::error::{RenderError, Result};
 use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
 use crate::lights;
 use crate::materials::Materials;
 use crate::probe::TlasProbe;
+use crate::sync::Retired;
 use crate::textures::TextureBinding;
 use crate::vertex::GeometryBuffers;
 
@@ -65,6 +66,11 @@ pub struct GpuScene {
     pub(crate) table: GltfSceneTable,
     /// The validator's ray-query probe, made on first use (`None` inside: no ray queries).
     pub(crate) probe: OnceLock<Option<TlasProbe>>,
+    /// Replaced geometry and BLAS the GPU may still reference (freed by the next sync that
+    /// completes).
+    pub(crate) retired: Vec<Retired>,
+    /// Why the last sync failed; the next one redoes everything.
+    pub(crate) failed_sync: Option<String>,
 }
 
 /// What [`GpuScene::new`] has created so far, so a failure half-way frees it all.
@@ -147,6 +153,8 @@ impl GpuScene {
             scene_table: parts.scene_table.expect("built"),
             table: GltfSceneTable::default(),
             probe: OnceLock::new(),
+            retired: Vec::new(),
+            failed_sync: None,
         };
         if let Err(e) = me
             .write_scene_table(ctx, scene)
@@ -273,6 +281,16 @@ impl GpuScene {
         found
     }
 
+    /// `Ok` when the mirror is consistent: after a failed [`GpuScene::update_scene_changes`]
+    /// its tables, BLAS and TLAS may disagree with each other (nothing freed is referenced,
+    /// but a shader could index past a table) until a sync succeeds. Renderers call this first.
+    pub fn check_usable(&self) -> Result<()> {
+        match &self.failed_sync {
+            None => Ok(()),
+            Some(why) => Err(RenderError::OutOfSync(why.clone())),
+        }
+    }
+
     /// The options in use.
     pub fn options(&self) -> &GpuSceneOptions {
         &self.options
@@ -364,6 +382,9 @@ impl GpuScene {
         if let Some(rt) = self.rt {
             rt.tlas.destroy(ctx);
             rt.blas.destroy(ctx);
+        }
+        for r in self.retired {
+            r.destroy(ctx);
         }
         self.geometry.destroy(ctx);
         self.render_nodes.destroy(ctx);

@@ -6,14 +6,14 @@
 //! table (when an address or count changed) → TLAS (rewrite/build/refit, see
 //! [`crate::accel::TlasState`]).
 
-use lucent_scene::Scene;
+use lucent_scene::{DirtyFlags, Scene};
 use lucent_vk::Context;
 use serde::Serialize;
 
 use crate::accel::{BlasSet, TlasOp};
 use crate::error::Result;
 use crate::gpu_scene::GpuScene;
-use crate::gpu_types::GltfRenderNode;
+use crate::gpu_types::{GltfRenderNode, GltfSceneTable};
 use crate::lights;
 use crate::validate::Mismatch;
 use crate::vertex::GeometryBuffers;
@@ -69,21 +69,106 @@ pub(crate) fn apply_pending_node_edits(scene: &mut Scene) {
     }
 }
 
+/// What a sync replaced but may not free yet: until the TLAS has been rebuilt against the new
+/// BLAS (and the scene table points at the new primitive table), the old ones are still
+/// referenced by the GPU's structures.
+pub(crate) enum Retired {
+    Geometry(GeometryBuffers),
+    Blas(BlasSet),
+}
+
+impl Retired {
+    pub(crate) fn destroy(self, ctx: &Context) {
+        match self {
+            Retired::Geometry(g) => g.destroy(ctx),
+            Retired::Blas(b) => b.destroy(ctx),
+        }
+    }
+}
+
+/// Everything marked changed: what a sync after a failed one must redo.
+fn everything(scene: &Scene) -> DirtyFlags {
+    let n = scene.render_nodes().len();
+    let mut d = DirtyFlags::default();
+    d.ssbo.set_all(n);
+    d.tlas.set_all(n);
+    d.materials = true;
+    d.changed_materials = (0..scene.model().doc.materials.len() as u32).collect();
+    d.lights = true;
+    d.primitives = true;
+    d
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Unit tests make the sync fail at a named step.
+    pub(crate) static FAIL_AT: std::cell::Cell<Option<&'static str>> =
+        const { std::cell::Cell::new(None) };
+}
+
+/// A point where a sync can fail in tests (`FAIL_AT`); nothing outside them.
+fn checkpoint(step: &'static str) -> Result<()> {
+    #[cfg(test)]
+    if FAIL_AT.with(|f| f.get()) == Some(step) {
+        FAIL_AT.with(|f| f.set(None));
+        return Err(crate::RenderError::Limit(format!(
+            "injected failure at {step}"
+        )));
+    }
+    let _ = step;
+    Ok(())
+}
+
 impl GpuScene {
     /// Consume `scene.take_dirty()` and bring the GPU mirror up to date. Node edits not yet
     /// folded into the render nodes (`set_node_trs` & co. without
     /// [`Scene::update_world_matrices`]) are applied first: the mirror always follows the
     /// model.
+    ///
+    /// Nothing the GPU may still reference is freed before its replacement is in place: new
+    /// geometry and BLAS are built while the old ones live, and the old ones are destroyed only
+    /// once this sync has rebuilt the TLAS against the new ones. If a sync fails, the old ones
+    /// stay alive, pending uploads are dropped, renderers refuse the mirror
+    /// ([`GpuScene::check_usable`]) and the next sync redoes everything.
     pub fn update_scene_changes(&mut self, ctx: &Context, scene: &mut Scene) -> Result<SyncReport> {
         apply_pending_node_edits(scene);
-        let dirty = scene.take_dirty();
+        let mut dirty = scene.take_dirty();
+        if self.failed_sync.is_some() {
+            dirty = everything(scene);
+            // The table copy may name what never reached the GPU.
+            self.table = GltfSceneTable::default();
+        }
         let staged_before = self.uploader.stats().bytes;
         let mut report = SyncReport::default();
-
-        if dirty.primitives {
-            self.rebuild_geometry(ctx, scene, &mut report)?;
+        if let Err(e) = self.sync(ctx, scene, &dirty, &mut report) {
+            self.uploader.discard_pending();
+            self.failed_sync = Some(e.to_string());
+            return Err(e);
         }
-        self.sync_render_nodes(ctx, scene, &dirty.ssbo, &mut report)?;
+        self.failed_sync = None;
+        // The TLAS no longer references the old BLAS, nor the scene table the old geometry.
+        for r in self.retired.drain(..) {
+            r.destroy(ctx);
+        }
+        report.staged_bytes = self.uploader.stats().bytes - staged_before;
+        if self.options.validate_after_sync {
+            report.mismatches = self.check(ctx, scene, "update_scene_changes");
+        }
+        Ok(report)
+    }
+
+    fn sync(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        dirty: &DirtyFlags,
+        report: &mut SyncReport,
+    ) -> Result<()> {
+        if dirty.primitives {
+            self.rebuild_geometry(ctx, scene, report)?;
+        }
+        checkpoint("after geometry")?;
+        self.sync_render_nodes(ctx, scene, &dirty.ssbo, report)?;
         if dirty.materials {
             let r = self.materials.sync(
                 ctx,
@@ -103,6 +188,7 @@ impl GpuScene {
         }
         report.scene_table_written = self.write_scene_table(ctx, scene)?;
         self.uploader.flush(ctx)?;
+        checkpoint("before tlas")?;
 
         if let Some(rt) = &mut self.rt {
             let changed: &[u32] = if dirty.materials {
@@ -124,15 +210,11 @@ impl GpuScene {
             report.tlas_instance_bytes = r.bytes;
             report.tlas_op = r.op;
         }
-        report.staged_bytes = self.uploader.stats().bytes - staged_before;
-        if self.options.validate_after_sync {
-            report.mismatches = self.check(ctx, scene, "update_scene_changes");
-        }
-        Ok(report)
+        Ok(())
     }
 
-    /// New vertex buffers, primitive table and BLAS. The old ones are destroyed first: every
-    /// submission of the mirror has completed (each waits for its fence).
+    /// New vertex buffers, primitive table and BLAS, built while the old ones live; the old
+    /// ones are retired, not freed: the TLAS and the scene table still reference them.
     fn rebuild_geometry(
         &mut self,
         ctx: &Context,
@@ -141,7 +223,8 @@ impl GpuScene {
     ) -> Result<()> {
         self.uploader.flush(ctx)?;
         let geometry = GeometryBuffers::build(ctx, &mut self.uploader, scene)?;
-        std::mem::replace(&mut self.geometry, geometry).destroy(ctx);
+        let old = std::mem::replace(&mut self.geometry, geometry);
+        self.retired.push(Retired::Geometry(old));
         report.geometry_bytes = self.geometry.bytes();
         self.uploader.flush(ctx)?;
         if let Some(rt) = &mut self.rt {
@@ -152,7 +235,8 @@ impl GpuScene {
                 self.options.compact_blas,
             )?;
             report.blas_built = blas.built();
-            std::mem::replace(&mut rt.blas, blas).destroy(ctx);
+            let old = std::mem::replace(&mut rt.blas, blas);
+            self.retired.push(Retired::Blas(old));
         }
         Ok(())
     }
@@ -216,5 +300,79 @@ impl GpuScene {
         };
         self.uploader.flush(ctx)?;
         Ok(bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashSet;
+
+    use lucent_scene::Scene;
+
+    use super::FAIL_AT;
+    use crate::gpu_scene::{GpuScene, GpuSceneOptions};
+    use crate::sync::Retired;
+
+    /// Switch the first primitive of the first mesh between triangles and points (new
+    /// render-primitive content: geometry and BLAS are rebuilt).
+    fn flip_first_primitive(scene: &mut Scene) {
+        let mut doc = serde_json::to_value(&scene.model().doc).unwrap();
+        let mode = &mut doc["meshes"][0]["primitives"][0]["mode"];
+        *mode = serde_json::json!(if *mode == serde_json::json!(0) { 4 } else { 0 });
+        scene.model_mut().doc = serde_json::from_value(doc).unwrap();
+        scene.parse_scene().unwrap();
+    }
+
+    /// Addresses of every acceleration structure the mirror keeps alive, asked of the driver.
+    fn live_blas(ctx: &lucent_vk::Context, gpu: &GpuScene) -> HashSet<u64> {
+        let rt = gpu.rt.as_ref().unwrap();
+        let mut sets = vec![&rt.blas];
+        sets.extend(gpu.retired.iter().filter_map(|r| match r {
+            Retired::Blas(b) => Some(b),
+            Retired::Geometry(_) => None,
+        }));
+        sets.iter()
+            .flat_map(|s| s.structures())
+            .map(|(_, s)| s.query_address(ctx).unwrap())
+            .collect()
+    }
+
+    #[test]
+    fn a_failed_sync_never_leaves_the_tlas_on_freed_blas_and_the_next_one_recovers() {
+        let ctx = lucent_vk::testing::validated_context(lucent_vk::testing::validated_config(
+            "lucent-render-unit",
+        ));
+        assert!(ctx.ray_tracing(), "lavapipe has ray tracing");
+        let mut scene = Scene::new(lucent_scene::demo::demo_model()).unwrap();
+        let options = GpuSceneOptions {
+            validate_after_sync: false,
+            ..Default::default()
+        };
+        let mut gpu = GpuScene::with_options(&ctx, &mut scene, options).unwrap();
+        for step in ["after geometry", "before tlas"] {
+            flip_first_primitive(&mut scene);
+            FAIL_AT.with(|f| f.set(Some(step)));
+            let err = gpu.update_scene_changes(&ctx, &mut scene);
+            assert!(err.is_err(), "{step}: the injected failure surfaces");
+            // Every BLAS the instance buffer on the GPU references is still alive.
+            let live = live_blas(&ctx, &gpu);
+            for (i, inst) in gpu.read_tlas_instances(&ctx).unwrap().iter().enumerate() {
+                assert!(
+                    inst.blas_address == 0 || live.contains(&inst.blas_address),
+                    "{step}: instance {i} references freed BLAS {:#x}",
+                    inst.blas_address
+                );
+            }
+            assert!(gpu.check_usable().is_err(), "{step}: renderers refuse");
+            // The next sync (nothing new to do as far as the scene knows) redoes everything.
+            let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+            assert!(report.blas_built > 0, "{step}: BLAS rebuilt: {report:?}");
+            gpu.check_usable().unwrap();
+            assert!(gpu.retired.is_empty(), "{step}: replaced BLAS freed");
+            let m = gpu.validate(&ctx, &scene).unwrap();
+            assert!(m.is_empty(), "{step}: {m:?}");
+        }
+        gpu.destroy(&ctx);
+        lucent_vk::testing::finish_clean(ctx);
     }
 }

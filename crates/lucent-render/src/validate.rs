@@ -41,6 +41,7 @@ use crate::gpu_types::{
 };
 use crate::materials::{gpu_material, texture_uses};
 use crate::probe::{ProbeRay, ProbeResult, TlasProbe, OPACITY_NON_OPAQUE, OPACITY_OPAQUE};
+use crate::sync::Retired;
 use crate::{lights, vertex};
 
 /// Matrix entries may differ by this much (they are bit-identical when nothing is wrong).
@@ -72,6 +73,8 @@ pub enum MismatchKind {
     Material,
     /// The lights SSBO.
     Light,
+    /// The last sync failed; the mirror waits for the next one to redo everything.
+    Sync,
     /// The readback itself failed.
     Readback,
 }
@@ -364,6 +367,13 @@ impl GpuScene {
                     "{} node edit(s) not folded into the render nodes yet (update_world_matrices)",
                     scene.dirty_nodes().len()
                 ),
+            );
+        }
+        if let Some(why) = &self.failed_sync {
+            out.push(
+                MismatchKind::Sync,
+                None,
+                format!("the last sync failed ({why}); the next one redoes everything"),
             );
         }
         let prims = self.expected_primitives(ctx, scene, &mut out);
@@ -666,6 +676,15 @@ impl GpuScene {
         // The live BLAS, by the address the driver reports for each.
         let mut blas_of: HashMap<u64, usize> = HashMap::new();
         let mut has_blas = vec![false; prims.len()];
+        // BLAS a failed sync replaced are still alive (and may still be referenced).
+        let mut retired_of: HashMap<u64, usize> = HashMap::new();
+        for r in &self.retired {
+            if let Retired::Blas(set) = r {
+                for (p, s) in set.structures() {
+                    retired_of.insert(s.query_address(ctx)?, p);
+                }
+            }
+        }
         for (p, s) in rt.blas.structures() {
             blas_of.insert(s.query_address(ctx)?, p);
             match has_blas.get_mut(p) {
@@ -727,6 +746,14 @@ impl GpuScene {
             let want_blas = active.then_some(rn.render_prim as usize);
             let got_blas = (g.blas_address != 0).then(|| blas_of.get(&g.blas_address).copied());
             match got_blas {
+                Some(None) if retired_of.contains_key(&g.blas_address) => out.push(
+                    K,
+                    Some(i),
+                    format!(
+                        "references the retired BLAS of render primitive {} (kept alive after a failed sync)",
+                        retired_of[&g.blas_address]
+                    ),
+                ),
                 Some(None) => out.push(
                     K,
                     Some(i),

@@ -338,6 +338,14 @@ impl StagingUploader {
         Ok(())
     }
 
+    /// Drop every pending copy without submitting it: after a failure, a queued write may name
+    /// a destination that was destroyed on the error path, so it must never be recorded.
+    pub fn discard_pending(&mut self) {
+        self.buffers.clear();
+        self.images.clear();
+        self.cursor = 0;
+    }
+
     /// Flush what is pending, then destroy the staging buffer.
     pub fn finish(mut self, ctx: &Context) -> VkResult<UploadStats> {
         let r = self.flush(ctx);
