@@ -214,9 +214,13 @@ impl Pipelines {
 /// What the descriptor set points at; the set is rebuilt when any of it changes.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct BindingKey {
+    /// The renderer's own uniform buffer (lives as long as the renderer).
     pub uniforms: vk::Buffer,
-    pub textures: Vec<TextureBinding>,
-    /// (view, sampler) of the background, specular and LUT images.
+    /// `GpuScene::texture_generation` of the texture array: never reused, unlike the handles
+    /// of a destroyed mirror's textures, which the driver may give to the next mirror's.
+    pub textures: u64,
+    /// (view, sampler) of the background, specular and LUT images (the renderer's own; the set
+    /// is dropped with them when they are rebuilt).
     pub env: [(vk::ImageView, vk::Sampler); 3],
 }
 
@@ -233,11 +237,12 @@ impl Bindings {
         ctx: &Context,
         layout: &DescriptorSetLayout,
         uniforms: &Buffer,
+        textures: &[TextureBinding],
         key: BindingKey,
     ) -> Result<Self> {
-        if key.textures.len() > MAX_TEXTURES {
+        if textures.len() > MAX_TEXTURES {
             return Err(RasterError::TooManyTextures {
-                count: key.textures.len(),
+                count: textures.len(),
                 max: MAX_TEXTURES,
             });
         }
@@ -254,7 +259,7 @@ impl Bindings {
             binding: 0,
             buffer: uniforms,
         }];
-        for (i, t) in key.textures.iter().enumerate() {
+        for (i, t) in textures.iter().enumerate() {
             writes.push(DescriptorWrite::SampledImage {
                 binding: 1,
                 element: i as u32,

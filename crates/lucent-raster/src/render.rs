@@ -59,6 +59,8 @@ pub struct RasterRenderer {
     env: Option<EnvResources>,
     targets: Option<Targets>,
     bindings: Option<Bindings>,
+    /// Descriptor sets built so far (one per change of what they point at).
+    sets_built: u64,
 }
 
 /// Parts of [`RasterRenderer::new`] made so far, freed together on failure.
@@ -110,6 +112,7 @@ impl RasterRenderer {
             env: None,
             targets: None,
             bindings: None,
+            sets_built: 0,
         })
     }
 
@@ -129,6 +132,12 @@ impl RasterRenderer {
         let up = parts.uploader.insert(StagingUploader::new(ctx, 4 << 20)?);
         parts.samplers = Some(environment::create_samplers(ctx)?);
         environment::brdf_lut_image(ctx, up)
+    }
+
+    /// How many descriptor sets this renderer has built: one more whenever what the set points
+    /// at changes (another mirror's or a rebuilt texture array, another environment).
+    pub fn descriptor_sets_built(&self) -> u64 {
+        self.sets_built
     }
 
     /// Render one frame and read it back. The GPU scene must be in sync with `scene`
@@ -208,7 +217,7 @@ impl RasterRenderer {
         let env = self.env.as_ref().expect("built above");
         let key = BindingKey {
             uniforms: self.uniforms.raw(),
-            textures: gpu.textures().to_vec(),
+            textures: gpu.texture_generation(),
             env: [
                 (env.background.view(), self.env_sampler.raw()),
                 (env.specular.view(), self.env_sampler.raw()),
@@ -216,10 +225,17 @@ impl RasterRenderer {
             ],
         };
         if self.bindings.as_ref().map(|b| &b.key) != Some(&key) {
-            let fresh = Bindings::new(ctx, &self.pipelines.set_layout, &self.uniforms, key)?;
+            let fresh = Bindings::new(
+                ctx,
+                &self.pipelines.set_layout,
+                &self.uniforms,
+                gpu.textures(),
+                key,
+            )?;
             if let Some(old) = self.bindings.replace(fresh) {
                 old.destroy(ctx);
             }
+            self.sets_built += 1;
         }
 
         let camera = CameraMatrices::new(&settings.camera, w, h);

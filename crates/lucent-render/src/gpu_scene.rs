@@ -1,6 +1,7 @@
 //! [`GpuScene`]: the GPU mirror of a [`Scene`] — what it owns, how it is built and destroyed.
 //! Keeping it in sync is `sync.rs`; checking it is `validate.rs`.
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 use lucent_scene::Scene;
@@ -71,6 +72,15 @@ pub struct GpuScene {
     pub(crate) retired: Vec<Retired>,
     /// Why the last sync failed; the next one redoes everything.
     pub(crate) failed_sync: Option<String>,
+    /// Identity of the texture array (see [`GpuScene::texture_generation`]).
+    pub(crate) texture_generation: u64,
+}
+
+/// Source of texture generations: unique in the process, never reused.
+static TEXTURE_GENERATIONS: AtomicU64 = AtomicU64::new(1);
+
+pub(crate) fn next_texture_generation() -> u64 {
+    TEXTURE_GENERATIONS.fetch_add(1, Ordering::Relaxed)
 }
 
 /// What [`GpuScene::new`] has created so far, so a failure half-way frees it all.
@@ -155,6 +165,7 @@ impl GpuScene {
             probe: OnceLock::new(),
             retired: Vec::new(),
             failed_sync: None,
+            texture_generation: next_texture_generation(),
         };
         if let Err(e) = me
             .write_scene_table(ctx, scene)
@@ -335,6 +346,14 @@ impl GpuScene {
     /// The texture descriptor array materials index into.
     pub fn textures(&self) -> &[TextureBinding] {
         self.materials.textures().bindings()
+    }
+
+    /// Identity of [`GpuScene::textures`]: a number no other mirror, and no other texture set of
+    /// this one, ever has in this process. It changes when a mirror is made and whenever a sync
+    /// rebuilds the textures. Descriptor sets written from the array are current while it is
+    /// unchanged; Vulkan handles are no such identity (the driver reuses them once freed).
+    pub fn texture_generation(&self) -> u64 {
+        self.texture_generation
     }
 
     /// Warnings met while building (undecodable images...).

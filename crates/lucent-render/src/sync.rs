@@ -179,6 +179,9 @@ impl GpuScene {
             report.material_entries = r.entries;
             report.material_bytes = r.bytes;
             report.textures_rebuilt = r.textures_rebuilt;
+            if r.textures_rebuilt {
+                self.texture_generation = crate::gpu_scene::next_texture_generation();
+            }
         }
         if dirty.lights || self.lights.len() != scene.lights().len() {
             let data = lights::gpu_lights(scene);
