@@ -1,15 +1,20 @@
 //! [`GpuScene`]: the GPU mirror of a [`Scene`] — what it owns, how it is built and destroyed.
 //! Keeping it in sync is `sync.rs`; checking it is `validate.rs`.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+
 use lucent_scene::Scene;
 use lucent_vk::{vk, Buffer, Context, StagingUploader};
 
 use crate::accel::{BlasSet, TlasState};
 use crate::buffers::{self, GpuArray};
-use crate::error::Result;
+use crate::error::{RenderError, Result};
 use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
 use crate::lights;
 use crate::materials::Materials;
+use crate::probe::TlasProbe;
+use crate::sync::Retired;
 use crate::textures::TextureBinding;
 use crate::vertex::GeometryBuffers;
 
@@ -60,6 +65,22 @@ pub struct GpuScene {
     pub(crate) lights: GpuArray,
     pub(crate) scene_table: Buffer,
     pub(crate) table: GltfSceneTable,
+    /// The validator's ray-query probe, made on first use (`None` inside: no ray queries).
+    pub(crate) probe: OnceLock<Option<TlasProbe>>,
+    /// Replaced geometry and BLAS the GPU may still reference (freed by the next sync that
+    /// completes).
+    pub(crate) retired: Vec<Retired>,
+    /// Why the last sync failed; the next one redoes everything.
+    pub(crate) failed_sync: Option<String>,
+    /// Identity of the texture array (see [`GpuScene::texture_generation`]).
+    pub(crate) texture_generation: u64,
+}
+
+/// Source of texture generations: unique in the process, never reused.
+static TEXTURE_GENERATIONS: AtomicU64 = AtomicU64::new(1);
+
+pub(crate) fn next_texture_generation() -> u64 {
+    TEXTURE_GENERATIONS.fetch_add(1, Ordering::Relaxed)
 }
 
 /// What [`GpuScene::new`] has created so far, so a failure half-way frees it all.
@@ -106,8 +127,9 @@ impl Partial {
 }
 
 impl GpuScene {
-    /// Build the whole mirror of `scene` with default options. The scene's dirty flags are
-    /// taken (everything is uploaded anyway).
+    /// Build the whole mirror of `scene` with default options. Pending node edits are applied
+    /// ([`Scene::update_world_matrices`]) and the dirty flags taken (everything is uploaded
+    /// anyway).
     pub fn new(ctx: &Context, scene: &mut Scene) -> Result<Self> {
         Self::with_options(ctx, scene, GpuSceneOptions::default())
     }
@@ -140,6 +162,10 @@ impl GpuScene {
             lights: parts.lights.expect("built"),
             scene_table: parts.scene_table.expect("built"),
             table: GltfSceneTable::default(),
+            probe: OnceLock::new(),
+            retired: Vec::new(),
+            failed_sync: None,
+            texture_generation: next_texture_generation(),
         };
         if let Err(e) = me
             .write_scene_table(ctx, scene)
@@ -160,7 +186,9 @@ impl GpuScene {
         options: GpuSceneOptions,
         parts: &mut Partial,
     ) -> Result<()> {
-        // Everything is uploaded below: what changed before does not matter.
+        // Everything is uploaded below: what changed before does not matter, but node edits
+        // not yet folded into the render nodes do.
+        crate::sync::apply_pending_node_edits(scene);
         scene.take_dirty();
         let up = parts
             .uploader
@@ -209,7 +237,7 @@ impl GpuScene {
                 up,
                 scene,
                 blas,
-                &none,
+                &[&none],
                 &[],
                 true,
                 options.max_refits_before_rebuild,
@@ -264,6 +292,16 @@ impl GpuScene {
         found
     }
 
+    /// `Ok` when the mirror is consistent: after a failed [`GpuScene::update_scene_changes`]
+    /// its tables, BLAS and TLAS may disagree with each other (nothing freed is referenced,
+    /// but a shader could index past a table) until a sync succeeds. Renderers call this first.
+    pub fn check_usable(&self) -> Result<()> {
+        match &self.failed_sync {
+            None => Ok(()),
+            Some(why) => Err(RenderError::OutOfSync(why.clone())),
+        }
+    }
+
     /// The options in use.
     pub fn options(&self) -> &GpuSceneOptions {
         &self.options
@@ -310,6 +348,14 @@ impl GpuScene {
         self.materials.textures().bindings()
     }
 
+    /// Identity of [`GpuScene::textures`]: a number no other mirror, and no other texture set of
+    /// this one, ever has in this process. It changes when a mirror is made and whenever a sync
+    /// rebuilds the textures. Descriptor sets written from the array are current while it is
+    /// unchanged; Vulkan handles are no such identity (the driver reuses them once freed).
+    pub fn texture_generation(&self) -> u64 {
+        self.texture_generation
+    }
+
     /// Warnings met while building (undecodable images...).
     pub fn warnings(&self) -> &[String] {
         self.materials.textures().warnings()
@@ -328,6 +374,11 @@ impl GpuScene {
     /// TLAS instances as last written (empty without ray tracing).
     pub fn tlas_instances(&self) -> &[lucent_vk::TlasInstance] {
         self.rt.as_ref().map_or(&[], |r| r.tlas.instances())
+    }
+
+    /// The instance buffer the TLAS is built from (`None` without ray tracing).
+    pub fn tlas_instance_buffer(&self) -> Option<&Buffer> {
+        self.rt.as_ref().map(|r| r.tlas.instance_buffer())
     }
 
     /// Read the TLAS instance buffer back from the GPU (empty without ray tracing).
@@ -351,10 +402,16 @@ impl GpuScene {
             rt.tlas.destroy(ctx);
             rt.blas.destroy(ctx);
         }
+        for r in self.retired {
+            r.destroy(ctx);
+        }
         self.geometry.destroy(ctx);
         self.render_nodes.destroy(ctx);
         self.materials.destroy(ctx);
         self.lights.destroy(ctx);
         self.scene_table.destroy(ctx);
+        if let Some(probe) = self.probe.into_inner().flatten() {
+            probe.destroy(ctx);
+        }
     }
 }

@@ -12,7 +12,7 @@ use crate::gpu_types::{alpha_mode, material_flags, GltfMaterial, GltfTextureInfo
 use crate::textures::Textures;
 
 fn texture_info(
-    textures: &Textures,
+    slot: &dyn Fn(u32, bool) -> i32,
     index: u32,
     tex_coord: u32,
     srgb: bool,
@@ -20,7 +20,7 @@ fn texture_info(
 ) -> GltfTextureInfo {
     let t = transform.unwrap_or_default();
     GltfTextureInfo {
-        index: textures.slot(index, srgb),
+        index: slot(index, srgb),
         tex_coord: t.tex_coord.unwrap_or(tex_coord) as i32,
         rotation: t.rotation.unwrap_or(0.0) as f32,
         _pad: 0.0,
@@ -46,8 +46,9 @@ pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
     uses
 }
 
-/// The GPU form of a glTF material.
-pub fn gpu_material(m: &doc::Material, textures: &Textures) -> GltfMaterial {
+/// The GPU form of a glTF material; `slot(texture, srgb)` is the descriptor-array index of a
+/// (texture, colour space) pair (-1 when absent).
+pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfMaterial {
     let pbr = m.pbr();
     let ext = extensions::material_extensions(m);
     let mut flags = 0;
@@ -63,7 +64,7 @@ pub fn gpu_material(m: &doc::Material, textures: &Textures) -> GltfMaterial {
     let info = |i: Option<&doc::TextureInfo>, srgb: bool| {
         i.map_or(GltfTextureInfo::NONE, |t| {
             texture_info(
-                textures,
+                slot,
                 t.index.get(),
                 t.tex_coord(),
                 srgb,
@@ -143,7 +144,7 @@ impl Materials {
             .doc
             .materials
             .iter()
-            .map(|m| gpu_material(m, &self.textures))
+            .map(|m| gpu_material(m, &|t, srgb| self.textures.slot(t, srgb)))
             .chain(std::iter::once(GltfMaterial::default()))
             .collect()
     }
@@ -188,11 +189,6 @@ impl Materials {
         }
         self.mirror = expected;
         Ok(result)
-    }
-
-    /// Read the SSBO back.
-    pub(crate) fn read(&self, ctx: &Context) -> Result<Vec<GltfMaterial>> {
-        self.array.read(ctx)
     }
 
     /// The textures.

@@ -229,8 +229,7 @@ fn random_edits_on_the_demo() {
 
 #[test]
 fn random_edits_on_corpus_models() {
-    let Some(_) = common::corpus_dir() else {
-        eprintln!("skipped: no ../shared/corpus");
+    let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
     let ctx = common::context();
@@ -244,7 +243,8 @@ fn random_edits_on_corpus_models() {
     .iter()
     .enumerate()
     {
-        let scene = common::load_corpus(name).expect("model in corpus");
+        let scene = Scene::load(&corpus.model(name).path, &Default::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         run(&ctx, scene, 25, 0xC0FFEE + i as u64, name);
     }
     common::finish(ctx);
@@ -306,12 +306,21 @@ fn the_validator_catches_drift() {
             .collect::<Vec<_>>()
             .join("\n")
     );
-    for k in ["RenderNode", "TlasInstance", "Material"] {
+    for k in ["RenderNode", "TlasInstance", "Tlas", "Material"] {
         assert!(kinds.contains(k), "{k} drift not reported: {kinds:?}");
     }
     assert!(
-        found.iter().any(|m| m.message.contains("BLAS address")),
-        "hidden node still active"
+        found
+            .iter()
+            .any(|m| m.message.contains("references the BLAS")
+                && m.message.contains("expected none")),
+        "hidden node still active in the instance buffer"
+    );
+    assert!(
+        found
+            .iter()
+            .any(|m| m.message.contains("hits this render node, which is hidden")),
+        "hidden node still hit in the built TLAS"
     );
     assert!(
         found.iter().any(|m| m.message.contains("flags")),
