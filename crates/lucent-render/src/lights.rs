@@ -17,14 +17,15 @@ pub fn gpu_light(defs: &[Light], l: &LightInstance) -> GltfLight {
     let (inner, outer) = def.cone();
     GltfLight {
         position: c[3],
-        intensity: def.intensity() as f32,
+        // A light type glTF does not define emits nothing.
+        intensity: if def.type_ == LightType::Other { 0.0 } else { def.intensity() as f32 },
         direction: dir.to_array(),
         range: def.range.unwrap_or(0.0) as f32,
         color: lucent_scene::doc::number::f32s(def.color()),
         light_type: match def.type_ {
             LightType::Directional => light_type::DIRECTIONAL,
             LightType::Spot => light_type::SPOT,
-            LightType::Point => light_type::POINT,
+            LightType::Point | LightType::Other => light_type::POINT,
         },
         inner_cone_angle: inner as f32,
         outer_cone_angle: outer as f32,

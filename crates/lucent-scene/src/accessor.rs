@@ -46,7 +46,13 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
         .get(index)
         .ok_or_else(|| err(index, "does not exist"))?;
     let component = acc.component_type;
-    let (components, rows) = acc.type_.dims();
+    if acc.is_normalized() && matches!(component, ComponentType::F32 | ComponentType::U32) {
+        return Err(err(index, "normalized is set on a float or 32-bit accessor"));
+    }
+    let (components, rows) = acc
+        .type_
+        .dims()
+        .ok_or_else(|| err(index, format!("type {:?} is not a glTF accessor type", acc.type_.name())))?;
     let cs = component_size(component);
     let columns = components / rows;
     let column_stride = if columns > 1 {
@@ -124,21 +130,18 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
         .buffers
         .get(buffer)
         .ok_or_else(|| view_err(format!("refers to missing buffer {buffer}")))?;
-    if let Some(why) = model.buffer_missing(buffer) {
-        return Err(view_err(format!(
-            "reads buffer {buffer}, which is unavailable: {why}"
-        )));
-    }
+    // A buffer whose bytes are unavailable is checked against its declared length here,
+    // and refused where its bytes are read ([`require_bytes`]).
+    let available = match model.buffer_missing(buffer) {
+        Some(_) => model.doc.buffers.get(buffer).map_or(0, |b| b.byte_length),
+        None => data.len() as u64,
+    };
     let start = view.byte_offset.unwrap_or(0);
     let len = view.byte_length;
-    if start
-        .checked_add(len)
-        .is_none_or(|end| end > data.len() as u64)
-    {
+    if start.checked_add(len).is_none_or(|end| end > available) {
         return Err(view_err(format!(
-            "bytes {start}..{} exceed buffer {buffer} of {} bytes",
+            "bytes {start}..{} exceed buffer {buffer} of {available} bytes",
             start.saturating_add(len),
-            data.len()
         )));
     }
     let stride = view.byte_stride.map(|s| s as usize);
@@ -270,6 +273,17 @@ fn read_element<T>(
     }
 }
 
+/// The bytes of buffer `buffer`, or why they cannot be read.
+fn require_bytes(model: &Model, index: usize, buffer: usize) -> Result<&[u8]> {
+    match model.buffer_missing(buffer) {
+        Some(why) => Err(err(
+            index,
+            format!("reads buffer {buffer}, which is unavailable: {why}"),
+        )),
+        None => Ok(&model.buffers[buffer]),
+    }
+}
+
 fn read_with<T: Copy + Default>(
     model: &Model,
     index: usize,
@@ -279,7 +293,7 @@ fn read_with<T: Copy + Default>(
     let mut out = Vec::with_capacity(l.count * l.components);
     match l.source {
         Some((buffer, start)) => {
-            let data = &model.buffers[buffer];
+            let data = require_bytes(model, index, buffer)?;
             for i in 0..l.count {
                 read_element(data, start + i * l.stride, &l, &mut out, |b| {
                     decode(b, l.component)
@@ -306,6 +320,8 @@ fn apply_sparse<T: Copy>(
     let index_type = sparse.indices.component_type;
     let (ib, istart, _, _) = view_bounds(model, sparse.indices.buffer_view.value())?;
     let (vb, vstart, _, _) = view_bounds(model, sparse.values.buffer_view.value())?;
+    require_bytes(model, index, ib)?;
+    require_bytes(model, index, vb)?;
     let istart = (istart + sparse.indices.byte_offset.unwrap_or(0)) as usize;
     let vstart = (vstart + sparse.values.byte_offset.unwrap_or(0)) as usize;
     let ics = component_size(index_type);

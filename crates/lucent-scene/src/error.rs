@@ -31,6 +31,8 @@ pub enum SceneError {
         "URI {uri:?} resolves outside the model's folder (pass --allow-outside-uris to permit it)"
     )]
     UriOutsideFolder { uri: String },
+    #[error("URI {uri:?} names a remote resource, which Lucent does not fetch")]
+    RemoteUri { uri: String },
     #[error("accessor {index}: {problem}")]
     Accessor { index: usize, problem: String },
     #[error("buffer view {index}: {problem}")]

@@ -109,7 +109,8 @@ pub fn set_node_visible(node: &mut Node, visible: bool) {
 
 // --- KHR_lights_punctual -----------------------------------------------------------------
 
-/// The kind of a punctual light.
+/// The kind of a punctual light. A type the extension does not define (allowed by its
+/// schema) is `Other`: such a light is kept in the file and emits nothing.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LightType {
@@ -117,6 +118,8 @@ pub enum LightType {
     #[default]
     Point,
     Spot,
+    #[serde(other)]
+    Other,
 }
 
 /// One `KHR_lights_punctual` light definition.
@@ -157,17 +160,29 @@ impl Light {
 
 #[derive(Debug, Clone, Default, Deserialize)]
 struct LightsRoot {
-    #[serde(default)]
     lights: Vec<Light>,
 }
 
-/// The document's light definitions (empty without the extension), and whether they are
-/// well formed.
-pub fn decode_lights(root: &Root) -> Result<Vec<Light>, serde_json::Error> {
-    Ok(decode::<LightsRoot>(&root.extensions, KHR_LIGHTS_PUNCTUAL)
-        .transpose()?
+/// The document's light definitions (empty without the extension), or what is wrong with
+/// them: malformed JSON, a spot light without `spot`, cone angles out of order.
+pub fn decode_lights(root: &Root) -> Result<Vec<Light>, String> {
+    let lights = decode::<LightsRoot>(&root.extensions, KHR_LIGHTS_PUNCTUAL)
+        .transpose()
+        .map_err(|e| e.to_string())?
         .map(|l| l.lights)
-        .unwrap_or_default())
+        .unwrap_or_default();
+    for (i, l) in lights.iter().enumerate() {
+        if l.type_ == LightType::Spot && l.spot.is_none() {
+            return Err(format!("light {i}: a spot light without spot"));
+        }
+        let (inner, outer) = l.cone();
+        if l.spot.is_some() && !(0.0 <= inner && inner < outer && outer <= std::f64::consts::FRAC_PI_2) {
+            return Err(format!(
+                "light {i}: cone angles {inner} and {outer} are not 0 <= inner < outer <= pi/2"
+            ));
+        }
+    }
+    Ok(lights)
 }
 
 /// The document's light definitions (validated at load).
@@ -226,6 +241,25 @@ pub fn set_node_light(node: &mut Node, light: Option<usize>) {
 }
 
 // --- KHR_materials_variants --------------------------------------------------------------
+
+#[derive(Debug, Clone, Deserialize)]
+struct VariantsRoot {
+    variants: Vec<VariantName>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+struct VariantName {
+    #[allow(dead_code)] // decoded to check its type; read through `variant_names`
+    name: String,
+}
+
+/// Checks the document's variant list: present with `variants`, each named.
+pub fn decode_variants(root: &Root) -> Result<usize, String> {
+    decode::<VariantsRoot>(&root.extensions, KHR_MATERIALS_VARIANTS)
+        .transpose()
+        .map(|v| v.map_or(0, |v| v.variants.len()))
+        .map_err(|e| e.to_string())
+}
 
 /// The document's variant names, in order.
 pub fn variant_names(root: &Root) -> Vec<Option<String>> {
@@ -365,13 +399,17 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
             .transpose()
             .map_err(|e| format!("malformed {name}: {e}"))
     }
+    let emissive_strength = get::<EmissiveStrength>(m, KHR_MATERIALS_EMISSIVE_STRENGTH)?
+        .and_then(|e| e.emissive_strength);
+    if emissive_strength.is_some_and(|s| s < 0.0) {
+        return Err(format!("{KHR_MATERIALS_EMISSIVE_STRENGTH}: emissiveStrength is negative"));
+    }
     Ok(MaterialExtensions {
         unlit: doc::extension(&m.extensions, KHR_MATERIALS_UNLIT).is_some(),
         transmission: get(m, KHR_MATERIALS_TRANSMISSION)?,
         volume: get(m, KHR_MATERIALS_VOLUME)?,
         ior: get::<Ior>(m, KHR_MATERIALS_IOR)?.and_then(|i| i.ior),
-        emissive_strength: get::<EmissiveStrength>(m, KHR_MATERIALS_EMISSIVE_STRENGTH)?
-            .and_then(|e| e.emissive_strength),
+        emissive_strength,
     })
 }
 

@@ -135,12 +135,30 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
             .checked_add(len)
             .filter(|&e| e <= total)
             .ok_or_else(|| SceneError::Glb(format!("chunk at byte {at} runs past the end")))?;
+        if len % 4 != 0 {
+            return Err(SceneError::Glb(format!(
+                "chunk at byte {at} has length {len}, not a multiple of 4"
+            )));
+        }
         match kind {
-            CHUNK_JSON if json_chunk.is_none() => json_chunk = Some(&bytes[start..end]),
-            CHUNK_BIN if bin_chunk.is_none() => bin_chunk = Some(&bytes[start..end]),
+            CHUNK_JSON if at != 12 => {
+                return Err(SceneError::Glb(format!(
+                    "a second JSON chunk at byte {at} (the JSON chunk must be the first and only one)"
+                )))
+            }
+            CHUNK_JSON => json_chunk = Some(&bytes[start..end]),
+            CHUNK_BIN if bin_chunk.is_some() => {
+                return Err(SceneError::Glb(format!("a second BIN chunk at byte {at}")))
+            }
+            CHUNK_BIN if json_chunk.is_none() || at != 12 + 8 + json_chunk.map_or(0, <[u8]>::len) => {
+                return Err(SceneError::Glb(format!(
+                    "the BIN chunk at byte {at} is not the second chunk"
+                )))
+            }
+            CHUNK_BIN => bin_chunk = Some(&bytes[start..end]),
             _ => {} // unknown chunks are skipped, as the spec asks
         }
-        at = end.div_ceil(4) * 4;
+        at = end;
     }
     let json_chunk = json_chunk.ok_or_else(|| SceneError::Glb("no JSON chunk".into()))?;
     Ok((json_chunk, bin_chunk))
@@ -168,6 +186,7 @@ fn load_buffers(
                     std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
                 }
                 Err(e @ SceneError::UriOutsideFolder { .. }) => return Err(e),
+                Err(e @ SceneError::RemoteUri { .. }) => Err(e.to_string()),
                 Err(e) => Err(e.to_string()),
             },
         };
@@ -227,10 +246,12 @@ fn load_images(
                     ImageBytes { bytes: None, mime }
                 }
             },
-            Err(SceneError::Buffer { problem, .. }) => {
-                return Err(SceneError::Image { index, problem })
+            Err(e @ SceneError::UriOutsideFolder { .. }) => return Err(e),
+            // Images are decoded only to render: a bad or remote URI is not a load error.
+            Err(e) => {
+                warnings.push(format!("image {index}: {e}"));
+                ImageBytes { bytes: None, mime }
             }
-            Err(e) => return Err(e),
         };
         out.push(entry);
     }

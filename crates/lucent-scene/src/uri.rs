@@ -31,7 +31,7 @@ pub fn resolve(uri: &str, base_dir: &Path, allow_outside: bool) -> Result<UriTar
     }
     if let Some((scheme, _)) = uri.split_once("://") {
         if !scheme.eq_ignore_ascii_case("file") {
-            return Err(SceneError::UriOutsideFolder {
+            return Err(SceneError::RemoteUri {
                 uri: uri.to_owned(),
             });
         }

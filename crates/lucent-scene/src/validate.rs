@@ -16,10 +16,15 @@ pub const SUPPORTED_VERSION: (u32, u32) = (2, 0);
 pub fn validate_model(model: &Model) -> Result<()> {
     let doc = &model.doc;
     check_asset(doc)?;
-    for index in 0..doc.accessors.len() {
-        accessor::layout(model, index)?;
+    for (index, acc) in doc.accessors.iter().enumerate() {
+        // An accessor of a type this crate does not know is refused where it is read.
+        if acc.type_.dims().is_some() {
+            accessor::layout(model, index)?;
+        }
     }
     check_references(doc)?;
+    check_buffer_views(doc)?;
+    check_nodes(doc)?;
     check_materials(doc)?;
     check_animations(doc)?;
     check_scenes(doc)?;
@@ -84,9 +89,13 @@ fn in_range(len: usize, value: usize, what: &str, owner: &'static str, index: us
 }
 
 fn check_references(doc: &Root) -> Result<()> {
-    let lights = extensions::decode_lights(doc).map_err(|e| SceneError::Extension {
+    let lights = extensions::decode_lights(doc).map_err(|problem| SceneError::Extension {
         name: extensions::KHR_LIGHTS_PUNCTUAL,
-        problem: e.to_string(),
+        problem,
+    })?;
+    extensions::decode_variants(doc).map_err(|problem| SceneError::Extension {
+        name: extensions::KHR_MATERIALS_VARIANTS,
+        problem,
     })?;
     for (i, node) in doc.nodes.iter().enumerate() {
         let node_err = |problem: String| SceneError::Node { index: i, problem };
@@ -173,6 +182,56 @@ fn check_references(doc: &Root) -> Result<()> {
     Ok(())
 }
 
+/// Every buffer view lies inside its buffer's declared length, with a stride glTF allows
+/// (none on index data).
+fn check_buffer_views(doc: &Root) -> Result<()> {
+    const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+    for (i, view) in doc.buffer_views.iter().enumerate() {
+        let view_err = |problem: String| SceneError::BufferView { index: i, problem };
+        let declared = doc.buffers[view.buffer.value()].byte_length;
+        let end = view.offset().checked_add(view.byte_length);
+        if end.is_none_or(|e| e > declared) {
+            return Err(view_err(format!(
+                "bytes {}..{} exceed buffer {} of {declared} bytes",
+                view.offset(),
+                view.offset().saturating_add(view.byte_length),
+                view.buffer
+            )));
+        }
+        if let Some(stride) = view.byte_stride {
+            if !(4..=252).contains(&stride) || stride % 4 != 0 {
+                return Err(view_err(format!(
+                    "byteStride {stride} is not a multiple of 4 in 4..=252"
+                )));
+            }
+            if u64::from(stride) > view.byte_length {
+                return Err(view_err(format!(
+                    "byteStride {stride} exceeds byteLength {}",
+                    view.byte_length
+                )));
+            }
+            if view.target == Some(ELEMENT_ARRAY_BUFFER) {
+                return Err(view_err("index data may not have a byteStride".into()));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A node's local transform is a matrix or TRS properties, not both.
+fn check_nodes(doc: &Root) -> Result<()> {
+    for (i, node) in doc.nodes.iter().enumerate() {
+        let trs = node.translation.is_some() || node.rotation.is_some() || node.scale.is_some();
+        if node.matrix.is_some() && trs {
+            return Err(SceneError::Node {
+                index: i,
+                problem: "has both a matrix and TRS properties".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Sampler filters and wraps must be the GL values glTF allows.
 fn check_sampler(s: &doc::Sampler) -> std::result::Result<(), String> {
     use doc::material::*;
@@ -249,6 +308,20 @@ fn check_animations(doc: &Root) -> Result<()> {
             )?;
             if let Some(node) = c.target.node {
                 in_range(doc.nodes.len(), node.value(), "node", "animation", i)?;
+            }
+            // A pointer channel whose extension object is absent animates nothing (its
+            // target is undefined, so it is kept and ignored); a present one must point.
+            let ext = doc::extension(&c.target.extensions, extensions::KHR_ANIMATION_POINTER);
+            if let (true, Some(ext)) = (c.target.path == "pointer", ext) {
+                let pointer = ext.get("pointer").and_then(doc::Value::as_str);
+                if !pointer.is_some_and(|p| p.starts_with('/')) {
+                    return Err(SceneError::Reference {
+                        what: "animation",
+                        index: i,
+                        problem: "a pointer channel has no KHR_animation_pointer JSON pointer"
+                            .into(),
+                    });
+                }
             }
         }
     }
@@ -435,6 +508,14 @@ fn check_variant_mappings(
             ));
         }
     }
+    let mut seen = std::collections::HashSet::new();
+    if let Some(v) = mappings
+        .iter()
+        .flat_map(|m| &m.variants)
+        .find(|v| !seen.insert(**v))
+    {
+        return Err(format!("variant {v} is mapped to two materials"));
+    }
     Ok(())
 }
 
@@ -458,8 +539,8 @@ fn check_attribute_type(
         _ if set("JOINTS_") || set("WEIGHTS_") => &[Vec4],
         _ => return Ok(()),
     };
-    let t = doc.accessors[accessor].type_;
-    if allowed.contains(&t) {
+    let t = &doc.accessors[accessor].type_;
+    if allowed.contains(t) {
         return Ok(());
     }
     Err(format!(

@@ -215,7 +215,7 @@ const RULES: &[Rule] = &[
     rule("MESH_PRIMITIVE_JOINTS_WEIGHTS_MISMATCH", Load, "Lucent does not skin"),
     rule("MESH_PRIMITIVE_NO_TANGENT_SPACE", Load, "anisotropy and clearcoat are kept, not rendered, so no tangent space is needed"),
     rule("MESH_PRIMITIVE_MORPH_TARGET_NO_BASE_ACCESSOR", Load, "Lucent does not morph: targets are kept"),
-    rule("MESH_PRIMITIVE_MORPH_TARGET_INVALID_ATTRIBUTE_COUNT", Load, "Lucent does not morph: targets are kept"),
+    rule("MESH_PRIMITIVE_MORPH_TARGET_INVALID_ATTRIBUTE_COUNT", Refuse, "morph targets are geometry: deformation reads them per base vertex"),
     rule("MESH_PRIMITIVES_UNEQUAL_TARGETS_COUNT", Load, "Lucent does not morph: targets are kept"),
     rule("MESH_INVALID_WEIGHTS_COUNT", Load, "Lucent does not morph: weights are kept"),
     rule("NODE_WEIGHTS_INVALID", Load, "Lucent does not morph: weights are kept"),
@@ -224,7 +224,7 @@ const RULES: &[Rule] = &[
     rule("NODE_PARENT_OVERRIDE", Refuse, "a node with two parents: not a forest"),
     rule("SCENE_NON_ROOT_NODE", Refuse, "a scene root that is another node's child: its world matrix is ambiguous"),
     rule("NODE_MATRIX_TRS", Refuse, "both matrix and TRS: the local transform is ambiguous"),
-    rule("NODE_MATRIX_NON_TRS", Refuse, "a matrix that is not a TRS: world and normal matrices and TRS edits are undefined"),
+    rule("NODE_MATRIX_NON_TRS", Load, "any affine matrix renders; an edit that needs TRS keeps the matrix and says so"),
     rule("ROTATION_NON_UNIT", Load, "a rotation is defined up to normalisation, which readers apply"),
     // Cameras, images, lights, variants.
     rule("CAMERA_XMAG_YMAG_ZERO", Load, "a camera's projection is used only when rendering through that camera, which must refuse it there"),
@@ -250,6 +250,16 @@ const EXCEPTIONS: &[(&str, Outcome, &str)] = &[
         "ext/EXT_texture_webp/data/texture/unresolved_source.gltf",
         Outcome::Load,
         "UNRESOLVED_REFERENCE only inside EXT_texture_webp, which Lucent does not implement (and the file does not require): nothing is read through that index",
+    ),
+    (
+        "base/data/asset/min_version_valid.gltf",
+        Outcome::Refuse,
+        "valid, but its minVersion is 2.1: a file that says it needs glTF 2.1 is refused by name rather than read as 2.0 (issue 10)",
+    ),
+    (
+        "base/data/camera/infinite_znear.gltf",
+        Outcome::Refuse,
+        "VALUE_NOT_IN_RANGE on a camera, but the value is the JSON number 1e400, beyond f64: it cannot be held, so the document could not be saved as read",
     ),
 ];
 
@@ -729,7 +739,9 @@ fn every_reported_error_has_a_rule_and_every_rule_is_used() {
     }
     for a in assets.iter().filter(|a| a.errors.is_empty()) {
         assert!(
-            a.expected == Outcome::Load || a.because.starts_with("data rule"),
+            a.expected == Outcome::Load
+                || a.because.starts_with("data rule")
+                || a.because.starts_with("exception"),
             "{}: valid but expected {:?} ({})",
             a.meta.name,
             a.expected,
@@ -748,7 +760,6 @@ fn every_reported_error_has_a_rule_and_every_rule_is_used() {
 }
 
 #[test]
-#[ignore = "enable when the document types land (issue 10)"]
 fn validator_assets_load_or_are_refused_as_their_reports_say() {
     let Some(assets) = assets() else {
         return;
@@ -1011,7 +1022,6 @@ fn round_trip(
 }
 
 #[test]
-#[ignore = "enable when the document types land (issue 10)"]
 fn every_loadable_validator_asset_saves_and_reloads_to_an_equal_document() {
     let Some(assets) = assets() else {
         return;

@@ -108,9 +108,10 @@ impl<'de> Deserialize<'de> for ComponentType {
     }
 }
 
-/// The element type of an accessor (`type`).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "UPPERCASE")]
+/// The element type of an accessor (`type`). The schema allows any string; a type this
+/// crate does not know is kept as written ([`AccessorType::Other`]) and refused only where
+/// the accessor is read.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Hash)]
 pub enum AccessorType {
     #[default]
     Scalar,
@@ -120,12 +121,24 @@ pub enum AccessorType {
     Mat2,
     Mat3,
     Mat4,
+    Other(Box<str>),
 }
 
 impl AccessorType {
-    /// Components per element and rows per matrix column (equal for non-matrices).
-    pub fn dims(self) -> (usize, usize) {
-        match self {
+    const KNOWN: [(AccessorType, &'static str); 7] = [
+        (AccessorType::Scalar, "SCALAR"),
+        (AccessorType::Vec2, "VEC2"),
+        (AccessorType::Vec3, "VEC3"),
+        (AccessorType::Vec4, "VEC4"),
+        (AccessorType::Mat2, "MAT2"),
+        (AccessorType::Mat3, "MAT3"),
+        (AccessorType::Mat4, "MAT4"),
+    ];
+
+    /// Components per element and rows per matrix column (equal for non-matrices); `None`
+    /// for a type this crate does not know.
+    pub fn dims(&self) -> Option<(usize, usize)> {
+        Some(match self {
             AccessorType::Scalar => (1, 1),
             AccessorType::Vec2 => (2, 2),
             AccessorType::Vec3 => (3, 3),
@@ -133,19 +146,34 @@ impl AccessorType {
             AccessorType::Mat2 => (4, 2),
             AccessorType::Mat3 => (9, 3),
             AccessorType::Mat4 => (16, 4),
-        }
+            AccessorType::Other(_) => return None,
+        })
     }
 
-    pub fn name(self) -> &'static str {
+    pub fn name(&self) -> &str {
         match self {
-            AccessorType::Scalar => "SCALAR",
-            AccessorType::Vec2 => "VEC2",
-            AccessorType::Vec3 => "VEC3",
-            AccessorType::Vec4 => "VEC4",
-            AccessorType::Mat2 => "MAT2",
-            AccessorType::Mat3 => "MAT3",
-            AccessorType::Mat4 => "MAT4",
+            AccessorType::Other(name) => name,
+            known => Self::KNOWN
+                .iter()
+                .find(|(t, _)| t == known)
+                .map_or("?", |(_, n)| n),
         }
+    }
+}
+
+impl Serialize for AccessorType {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for AccessorType {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Ok(Self::KNOWN
+            .iter()
+            .find(|(_, n)| *n == name)
+            .map_or_else(|| AccessorType::Other(name.into()), |(t, _)| t.clone()))
     }
 }
 

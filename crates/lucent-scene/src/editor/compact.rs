@@ -182,6 +182,11 @@ impl Scene {
                 continue;
             }
             let b = view.buffer.value();
+            if let Some(why) = self.model.buffer_missing(b) {
+                return Err(SceneError::Edit(format!(
+                    "compact: buffer {b} is unavailable ({why}), so its bytes cannot be repacked"
+                )));
+            }
             let start = view.offset() as usize;
             let len = view.byte_length as usize;
             let out = &mut new_buffers[b];
