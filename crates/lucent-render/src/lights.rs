@@ -18,7 +18,11 @@ pub fn gpu_light(defs: &[Light], l: &LightInstance) -> GltfLight {
     GltfLight {
         position: c[3],
         // A light type glTF does not define emits nothing.
-        intensity: if def.type_ == LightType::Other { 0.0 } else { def.intensity() as f32 },
+        intensity: if def.type_ == LightType::Other {
+            0.0
+        } else {
+            def.intensity() as f32
+        },
         direction: dir.to_array(),
         range: def.range.unwrap_or(0.0) as f32,
         color: lucent_scene::doc::number::f32s(def.color()),

@@ -79,7 +79,10 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
         metallic_factor: pbr.metallic_factor() as f32,
         roughness_factor: pbr.roughness_factor() as f32,
         normal_scale: m.normal_texture.as_ref().map_or(1.0, |n| n.scale() as f32),
-        occlusion_strength: m.occlusion_texture.as_ref().map_or(1.0, |o| o.strength() as f32),
+        occlusion_strength: m
+            .occlusion_texture
+            .as_ref()
+            .map_or(1.0, |o| o.strength() as f32),
         alpha_cutoff: m.alpha_cutoff() as f32,
         alpha_mode: match m.alpha_mode() {
             doc::AlphaMode::Mask => alpha_mode::MASK,

@@ -127,16 +127,16 @@ fn run(ctx: &Context, mut scene: Scene, steps: usize, seed: u64, name: &str) {
                 if rng.below(2) == 0 {
                     mat.double_sided = Some(!mat.double_sided());
                 } else {
-                    mat.pbr_metallic_roughness.get_or_insert_with(Default::default).roughness_factor = Some(f64::from(rng.unit()));
+                    mat.pbr_metallic_roughness
+                        .get_or_insert_with(Default::default)
+                        .roughness_factor = Some(f64::from(rng.unit()));
                 }
                 if rng.below(4) == 0 {
-                    mat.alpha_mode = Some(
-                        if mat.alpha_mode() == doc::AlphaMode::Opaque {
-                            doc::AlphaMode::Mask
-                        } else {
-                            doc::AlphaMode::Opaque
-                        },
-                    );
+                    mat.alpha_mode = Some(if mat.alpha_mode() == doc::AlphaMode::Opaque {
+                        doc::AlphaMode::Mask
+                    } else {
+                        doc::AlphaMode::Opaque
+                    });
                 }
                 scene.parse_scene().unwrap();
                 expect_material = true;

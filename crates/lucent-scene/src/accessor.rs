@@ -47,12 +47,17 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
         .ok_or_else(|| err(index, "does not exist"))?;
     let component = acc.component_type;
     if acc.is_normalized() && matches!(component, ComponentType::F32 | ComponentType::U32) {
-        return Err(err(index, "normalized is set on a float or 32-bit accessor"));
+        return Err(err(
+            index,
+            "normalized is set on a float or 32-bit accessor",
+        ));
     }
-    let (components, rows) = acc
-        .type_
-        .dims()
-        .ok_or_else(|| err(index, format!("type {:?} is not a glTF accessor type", acc.type_.name())))?;
+    let (components, rows) = acc.type_.dims().ok_or_else(|| {
+        err(
+            index,
+            format!("type {:?} is not a glTF accessor type", acc.type_.name()),
+        )
+    })?;
     let cs = component_size(component);
     let columns = components / rows;
     let column_stride = if columns > 1 {

@@ -176,7 +176,9 @@ pub fn decode_lights(root: &Root) -> Result<Vec<Light>, String> {
             return Err(format!("light {i}: a spot light without spot"));
         }
         let (inner, outer) = l.cone();
-        if l.spot.is_some() && !(0.0 <= inner && inner < outer && outer <= std::f64::consts::FRAC_PI_2) {
+        if l.spot.is_some()
+            && !(0.0 <= inner && inner < outer && outer <= std::f64::consts::FRAC_PI_2)
+        {
             return Err(format!(
                 "light {i}: cone angles {inner} and {outer} are not 0 <= inner < outer <= pi/2"
             ));
@@ -402,7 +404,9 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
     let emissive_strength = get::<EmissiveStrength>(m, KHR_MATERIALS_EMISSIVE_STRENGTH)?
         .and_then(|e| e.emissive_strength);
     if emissive_strength.is_some_and(|s| s < 0.0) {
-        return Err(format!("{KHR_MATERIALS_EMISSIVE_STRENGTH}: emissiveStrength is negative"));
+        return Err(format!(
+            "{KHR_MATERIALS_EMISSIVE_STRENGTH}: emissiveStrength is negative"
+        ));
     }
     Ok(MaterialExtensions {
         unlit: doc::extension(&m.extensions, KHR_MATERIALS_UNLIT).is_some(),

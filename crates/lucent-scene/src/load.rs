@@ -143,14 +143,16 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
         match kind {
             CHUNK_JSON if at != 12 => {
                 return Err(SceneError::Glb(format!(
-                    "a second JSON chunk at byte {at} (the JSON chunk must be the first and only one)"
-                )))
+                "a second JSON chunk at byte {at} (the JSON chunk must be the first and only one)"
+            )))
             }
             CHUNK_JSON => json_chunk = Some(&bytes[start..end]),
             CHUNK_BIN if bin_chunk.is_some() => {
                 return Err(SceneError::Glb(format!("a second BIN chunk at byte {at}")))
             }
-            CHUNK_BIN if json_chunk.is_none() || at != 12 + 8 + json_chunk.map_or(0, <[u8]>::len) => {
+            CHUNK_BIN
+                if json_chunk.is_none() || at != 12 + 8 + json_chunk.map_or(0, <[u8]>::len) =>
+            {
                 return Err(SceneError::Glb(format!(
                     "the BIN chunk at byte {at} is not the second chunk"
                 )))
@@ -164,6 +166,9 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
     Ok((json_chunk, bin_chunk))
 }
 
+/// Each buffer's bytes, and per buffer why they are unavailable (if they are).
+type LoadedBuffers = (Vec<Vec<u8>>, Vec<Option<String>>);
+
 /// Each buffer's bytes. A buffer whose bytes cannot be had (a file absent on purpose, a
 /// buffer without URI outside a GLB) is not an error until something reads it: it gets no
 /// bytes, a warning, and an entry in the returned reasons.
@@ -173,7 +178,7 @@ fn load_buffers(
     base_dir: &Path,
     options: &LoadOptions,
     warnings: &mut Vec<String>,
-) -> Result<(Vec<Vec<u8>>, Vec<Option<String>>)> {
+) -> Result<LoadedBuffers> {
     let mut out = Vec::with_capacity(doc.buffers.len());
     let mut missing = Vec::with_capacity(doc.buffers.len());
     for (index, buffer) in doc.buffers.iter().enumerate() {

@@ -189,6 +189,9 @@ struct Prepared<'a> {
     doc: doc::Root,
     /// The extensions present when the model was loaded (see [`update_extension_lists`]).
     loaded_extensions: &'a std::collections::BTreeSet<String>,
+    /// Per buffer: its bytes were never loaded (a file absent on purpose). Such a buffer is
+    /// written as it was read — its URI and byteLength — since its bytes are not at hand.
+    unavailable: Vec<bool>,
     /// One entry per `doc.buffers`, cut to the bytes the document can reference.
     buffers: Vec<Cow<'a, [u8]>>,
     warnings: Vec<String>,
@@ -205,6 +208,9 @@ fn prepare<'a>(model: &'a Model, options: &SaveOptions) -> Result<Prepared<'a>, 
     let mut prepared = Prepared {
         doc: model.doc.clone(),
         loaded_extensions: &model.loaded_extensions,
+        unavailable: (0..model.buffers.len())
+            .map(|b| model.buffer_missing(b).is_some())
+            .collect(),
         buffers: referenced_buffer_bytes(model)?,
         warnings: Vec::new(),
     };

@@ -984,12 +984,17 @@ fn array_mut<'a>(doc: &'a mut Value, key: &str) -> &'a mut [Value] {
 
 /// Saves `model`, reloads the file, saves the reloaded model again: the first file's JSON
 /// must equal `original` (up to [`normalize`]), and the second file's must equal the first's.
+/// Saves, reloads and saves again. A valid asset's first save must equal the original
+/// document (by value, container differences normalized); an asset with errors may be
+/// mended by the first save (an empty array dropped, a missing extension declared), so
+/// there only the second save must equal the first. Both must reload.
 fn round_trip(
     model: &lucent_scene::Model,
     original: &Value,
     dir: &Path,
     stem: &str,
     ext: &str,
+    valid: bool,
 ) -> Result<(), String> {
     let first = dir.join(format!("{ext}-1")).join(format!("{stem}.{ext}"));
     let second = dir.join(format!("{ext}-2")).join(format!("{stem}.{ext}"));
@@ -999,9 +1004,13 @@ fn round_trip(
     save::save(&reloaded, &second, &SaveOptions::default())
         .map_err(|e| format!("save of the reloaded model: {e}"))?;
     let saved = document_of(&first)?;
-    let (a, b) = normalize(original, &saved, ext == "glb");
     let mut differences = Vec::new();
-    json_differences(&a, &b, "", &mut differences);
+    if valid {
+        let (a, b) = normalize(original, &saved, ext == "glb");
+        json_differences(&a, &b, "", &mut differences);
+    }
+    lucent_scene::load::load(&second, &LoadOptions::default())
+        .map_err(|e| format!("reload of the second save: {e}"))?;
     let mut again = Vec::new();
     json_differences(&saved, &document_of(&second)?, "", &mut again);
     differences.extend(again.into_iter().map(|d| format!("second save {d}")));
@@ -1032,6 +1041,7 @@ fn every_loadable_validator_asset_saves_and_reloads_to_an_equal_document() {
     for (i, a) in assets.iter().enumerate() {
         let path = a.meta.path.clone();
         let here = dir.join(i.to_string());
+        let valid = a.errors.is_empty();
         // `None`: the asset does not load (the test above judges that).
         let result = guarded(move || {
             let model = lucent_scene::load::load(&path, &LoadOptions::default()).ok()?;
@@ -1041,7 +1051,10 @@ fn every_loadable_validator_asset_saves_and_reloads_to_an_equal_document() {
                 .expect("stem")
                 .to_string_lossy()
                 .into_owned();
-            Some(["gltf", "glb"].map(|ext| (ext, round_trip(&model, &original, &here, &stem, ext))))
+            Some(
+                ["gltf", "glb"]
+                    .map(|ext| (ext, round_trip(&model, &original, &here, &stem, ext, valid))),
+            )
         });
         match result {
             Ok(Ok(None)) => {}

@@ -238,10 +238,7 @@ fn material_parameters_upload_materials_and_touch_flags_only_for_cull_or_opacity
     assert!(
         d.materials && d.changed_materials == vec![1] && d.ssbo.is_empty() && d.tlas.is_empty()
     );
-    assert_eq!(
-        scene.model().doc.materials[1].pbr().roughness_factor(),
-        0.2
-    );
+    assert_eq!(scene.model().doc.materials[1].pbr().roughness_factor(), 0.2);
 
     scene
         .apply(Edit::SetMaterial {
@@ -455,10 +452,7 @@ fn merge_scene_appends_everything_under_a_root_named_after_the_file() {
     assert!(doc.scenes[0].nodes.iter().any(|n| n.value() == root));
     assert_eq!(doc.materials.len(), 4 + other.doc.materials.len());
     assert_eq!(doc.images.len(), other.doc.images.len());
-    assert!(
-        lucent_scene::extensions::variant_names(doc).len()
-            >= 3
-    );
+    assert!(lucent_scene::extensions::variant_names(doc).len() >= 3);
     validate::validate_model(scene.model()).unwrap();
     let variant_scene = Scene::with_options(
         scene.model().clone(),

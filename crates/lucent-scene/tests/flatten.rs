@@ -300,7 +300,9 @@ fn lights_and_cameras_carry_world_transforms() {
     // Move the sun under the car and move the car: the light follows.
     let roots = &mut model.doc.scenes[0].nodes;
     roots.retain(|r| r.value() != sun);
-    model.doc.nodes[car].children.push(doc::Index::new(sun as u32));
+    model.doc.nodes[car]
+        .children
+        .push(doc::Index::new(sun as u32));
     let mut scene = Scene::new(model).unwrap();
     scene.take_dirty();
     scene

@@ -4,10 +4,10 @@
 
 use glam::{Affine3A, Mat4, Quat, Vec3};
 use lucent_scene::builder::{empty_node, MeshData, ModelBuilder};
+use lucent_scene::doc::number::f64s;
 use lucent_scene::flatten::local_affine;
 use lucent_scene::{doc, Model, RenderNode, Scene, Trs};
 use proptest::prelude::*;
-use lucent_scene::doc::number::f64s;
 use serde_json::json as js;
 
 #[derive(Debug, Clone)]

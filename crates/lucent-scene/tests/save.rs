@@ -333,7 +333,10 @@ fn resource_names_are_percent_encoded_and_non_ascii_names_work() {
     let truck = corpus.model("CesiumMilkTruck");
     let mut model = load(&truck.path, &LoadOptions::default()).expect("loads");
     // Saved as it was read, the buffer keeps its own file name, not the model's.
-    let original_uri = model.doc.buffers[0].uri.clone().expect("an external buffer");
+    let original_uri = model.doc.buffers[0]
+        .uri
+        .clone()
+        .expect("an external buffer");
     let kept = out_dir("names-kept");
     let unchanged = save_and_reload(&model, &kept.join("renamed.gltf")).expect("saves");
     assert_eq!(unchanged.doc.buffers[0].uri.as_ref(), Some(&original_uri));
@@ -388,10 +391,7 @@ fn several_buffers_get_their_own_files_and_data_uri_images_stay_embedded() {
     let glb = save::to_glb_bytes(&model, &SaveOptions::default()).expect("encodes");
     let merged = load_from_slice(&glb, Path::new("."), &LoadOptions::default()).expect("loads");
     assert_eq!(merged.doc.buffers.len(), 1);
-    assert_eq!(
-        merged.doc.images[0].mime_type.as_deref(),
-        Some("image/png")
-    );
+    assert_eq!(merged.doc.images[0].mime_type.as_deref(), Some("image/png"));
     assert_eq!(image_bytes(&merged, 0), Some(&b"\x89PNG\r\n\x1a\n"[..]));
     let problems = round_trip_problems(&model, &merged);
     assert!(problems.is_empty(), "{problems:?}");

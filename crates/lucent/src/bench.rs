@@ -286,7 +286,8 @@ fn subtree_sizes(scene: &Scene) -> Vec<usize> {
     }
     for &n in order.iter().rev() {
         size[n] += doc.nodes[n]
-            .children.iter()
+            .children
+            .iter()
             .map(|c| size[c.value()])
             .sum::<usize>();
     }

@@ -12,6 +12,7 @@ pub struct Animation {
     pub samplers: Vec<AnimationSampler>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -23,6 +24,7 @@ pub struct Channel {
     pub sampler: Index<AnimationSampler>,
     pub target: Target,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -36,6 +38,7 @@ pub struct Target {
     pub node: Option<Index<Node>>,
     pub path: String,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -80,6 +83,7 @@ pub struct AnimationSampler {
     pub interpolation: Option<Interpolation>,
     pub output: Index<Accessor>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,

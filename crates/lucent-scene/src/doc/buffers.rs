@@ -14,6 +14,7 @@ pub struct Buffer {
     pub uri: Option<String>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -36,6 +37,7 @@ pub struct BufferView {
     pub target: Option<u32>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -196,6 +198,7 @@ pub struct Accessor {
     pub sparse: Option<Sparse>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -216,6 +219,7 @@ pub struct Sparse {
     pub indices: SparseIndices,
     pub values: SparseValues,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -230,6 +234,7 @@ pub struct SparseIndices {
     pub byte_offset: Option<u64>,
     pub component_type: ComponentType,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -243,6 +248,7 @@ pub struct SparseValues {
     #[serde(default, deserialize_with = "number::opt_u64")]
     pub byte_offset: Option<u64>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,

@@ -29,6 +29,7 @@ pub struct Material {
     pub alpha_cutoff: Option<f64>,
     pub double_sided: Option<bool>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -80,6 +81,7 @@ pub struct PbrMetallicRoughness {
     pub roughness_factor: Option<f64>,
     pub metallic_roughness_texture: Option<TextureInfo>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -111,6 +113,7 @@ pub struct TextureInfo {
     /// `occlusionTextureInfo.strength`.
     pub strength: Option<f64>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -143,6 +146,7 @@ pub struct Texture {
     pub source: Option<Index<Image>>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -158,6 +162,7 @@ pub struct Image {
     pub buffer_view: Option<Index<BufferView>>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -178,6 +183,7 @@ pub struct Sampler {
     pub wrap_t: Option<u32>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,

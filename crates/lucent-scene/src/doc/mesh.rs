@@ -17,6 +17,7 @@ pub struct Mesh {
     pub weights: Option<Vec<f64>>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -34,6 +35,7 @@ pub struct Primitive {
     #[serde(default, skip_serializing_if = "is_empty")]
     pub targets: Vec<Attributes>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,

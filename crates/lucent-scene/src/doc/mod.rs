@@ -73,6 +73,7 @@ pub struct Root {
     #[serde(default, skip_serializing_if = "is_empty")]
     pub textures: Vec<Texture>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     /// Properties the schema does not name, kept as they were.
     #[serde(flatten)]
@@ -89,6 +90,7 @@ pub struct Asset {
     pub version: String,
     pub min_version: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -116,9 +118,16 @@ pub struct Scene {
     pub nodes: Vec<Index<Node>>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
+}
+
+/// Reads a property that is present, whatever its value: `"extras": null` stays `null`
+/// instead of becoming absent.
+pub(crate) fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Value>, D::Error> {
+    Value::deserialize(d).map(Some)
 }
 
 /// The payload of extension `name` in an `extensions` object, if present.

@@ -22,6 +22,7 @@ pub struct Node {
     pub weights: Option<Vec<f64>>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -47,6 +48,7 @@ pub struct Skin {
     pub joints: Vec<Index<Node>>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -70,6 +72,7 @@ pub struct Camera {
     pub orthographic: Option<Orthographic>,
     pub name: Option<String>,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -85,6 +88,7 @@ pub struct Perspective {
     pub zfar: Option<f64>,
     pub znear: f64,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,
@@ -98,6 +102,7 @@ pub struct Orthographic {
     pub zfar: f64,
     pub znear: f64,
     pub extensions: Option<Extensions>,
+    #[serde(default, deserialize_with = "crate::doc::present")]
     pub extras: Option<Value>,
     #[serde(flatten)]
     pub unknown: Map<String, Value>,

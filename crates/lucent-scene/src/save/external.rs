@@ -59,6 +59,9 @@ pub(super) fn encode<'a>(
     names.claim(model_name, None);
     let mut resources = buffer_files(&mut prepared, stem, &mut names);
     resources.extend(image_files(&mut prepared, images, stem, &mut names));
+    // A file a buffer and an image share is written once.
+    let mut seen = std::collections::HashSet::new();
+    resources.retain(|r| seen.insert(r.path.clone()));
     let json = document::to_bytes(
         &mut prepared.doc,
         prepared.loaded_extensions,
@@ -82,6 +85,12 @@ fn buffer_files<'a>(
     let buffers = std::mem::take(&mut prepared.buffers);
     let mut out = Vec::with_capacity(buffers.len());
     for (index, (buffer, bytes)) in prepared.doc.buffers.iter_mut().zip(buffers).enumerate() {
+        if prepared.unavailable.get(index) == Some(&true) {
+            prepared.warnings.push(format!(
+                "buffer {index}: its bytes were never loaded, so it is written as it was read"
+            ));
+            continue;
+        }
         buffer.byte_length = bytes.len() as u64;
         if let Some(media) = buffer.uri.as_deref().and_then(data_uri_media_type) {
             buffer.uri = Some(crate::uri::data_uri(media, &bytes));
@@ -98,9 +107,16 @@ fn buffer_files<'a>(
                     format!("{stem}.bin")
                 }
             });
-        let name = names.claim(&wanted, None);
+        // A buffer and an image may be one file (the same bytes): they keep sharing it.
+        let shared = match &bytes {
+            Cow::Borrowed(b) => Some(*b),
+            Cow::Owned(_) => None,
+        };
+        let name = names.claim(&wanted, shared);
         buffer.uri = Some(encode_uri(&name));
-        out.push(Resource { path: name, bytes });
+        if !out.iter().any(|r: &Resource<'_>| r.path == name) {
+            out.push(Resource { path: name, bytes });
+        }
     }
     out
 }

@@ -31,9 +31,9 @@ pub(super) fn encode(
     mut prepared: Prepared<'_>,
     images: &[ImageBytes],
 ) -> Result<Encoded, SaveError> {
-    let mut bin = merge_buffers(&mut prepared)?;
+    let (mut bin, kept_views) = merge_buffers(&mut prepared)?;
     embed_images(&mut prepared, images, &mut bin);
-    set_single_buffer(&mut prepared.doc, bin.len());
+    set_buffers(&mut prepared, bin.len(), &kept_views);
     let json = document::to_bytes(&mut prepared.doc, prepared.loaded_extensions, false)?;
     Ok(Encoded {
         bytes: container(json, (!bin.is_empty()).then_some(bin))?,
@@ -41,8 +41,13 @@ pub(super) fn encode(
     })
 }
 
-/// Concatenates the buffers into one and points every buffer view into it.
-fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<Vec<u8>, SaveError> {
+/// A buffer view of an unavailable buffer: (view, rank among the unavailable buffers).
+type KeptView = (usize, usize);
+
+/// Concatenates the buffers into one and points every buffer view into it — except views of
+/// unavailable buffers, returned as (view, rank among the unavailable buffers): those buffers
+/// stay separate, written as read.
+fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<(Vec<u8>, Vec<KeptView>), SaveError> {
     let total: usize = prepared
         .buffers
         .iter()
@@ -55,6 +60,9 @@ fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<Vec<u8>, SaveError> {
         starts.push(bin.len() as u64);
         bin.extend_from_slice(data);
     }
+    let unavailable = &prepared.unavailable;
+    let rank = |b: usize| unavailable[..b].iter().filter(|u| **u).count();
+    let mut kept_views = Vec::new();
     for (index, view) in prepared.doc.buffer_views.iter_mut().enumerate() {
         let start = *starts.get(view.buffer.value()).ok_or_else(|| {
             SaveError::Inconsistent(format!(
@@ -62,6 +70,10 @@ fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<Vec<u8>, SaveError> {
                 view.buffer.value()
             ))
         })?;
+        if unavailable.get(view.buffer.value()) == Some(&true) {
+            kept_views.push((index, rank(view.buffer.value())));
+            continue;
+        }
         let offset = view.offset().saturating_add(start);
         view.buffer = Index::new(0);
         view.byte_offset = (offset > 0).then_some(offset);
@@ -69,7 +81,7 @@ fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<Vec<u8>, SaveError> {
             rebase_meshopt(ext.get_mut(MESHOPT), &starts);
         }
     }
-    Ok(bin)
+    Ok((bin, kept_views))
 }
 
 /// `EXT_meshopt_compression` names its compressed source by buffer and offset of its own.
@@ -126,17 +138,28 @@ fn embed_images(prepared: &mut Prepared<'_>, images: &[ImageBytes], bin: &mut Ve
     }
 }
 
-/// Leaves one buffer, the BIN chunk, keeping the first buffer's other properties.
-fn set_single_buffer(doc: &mut doc::Root, len: usize) {
-    let first = doc.buffers.drain(..).next();
-    if len == 0 {
-        return;
+/// Leaves the BIN chunk as buffer 0 (keeping the first buffer's other properties), then the
+/// unavailable buffers as they were read, with their views pointed at them.
+fn set_buffers(prepared: &mut Prepared<'_>, len: usize, kept_views: &[KeptView]) {
+    let doc = &mut prepared.doc;
+    let buffers: Vec<doc::Buffer> = doc.buffers.drain(..).collect();
+    let (unavailable, available): (Vec<_>, Vec<_>) = buffers
+        .into_iter()
+        .zip(prepared.unavailable.iter().chain(std::iter::repeat(&false)))
+        .partition(|(_, u)| **u);
+    if len > 0 {
+        let first = available.into_iter().next().map(|(b, _)| b);
+        doc.buffers.push(doc::Buffer {
+            byte_length: len as u64,
+            uri: None,
+            ..first.unwrap_or_default()
+        });
     }
-    doc.buffers.push(doc::Buffer {
-        byte_length: len as u64,
-        uri: None,
-        ..first.unwrap_or_default()
-    });
+    let base = doc.buffers.len();
+    doc.buffers.extend(unavailable.into_iter().map(|(b, _)| b));
+    for &(view, rank) in kept_views {
+        doc.buffer_views[view].buffer = Index::new((base + rank) as u32);
+    }
 }
 
 /// The header, the JSON chunk (padded with spaces) and the BIN chunk (padded with zeros).
@@ -204,13 +227,14 @@ mod tests {
         let mut prepared = Prepared {
             doc,
             loaded_extensions: &loaded,
+            unavailable: vec![false; 2],
             buffers: data
                 .iter()
                 .map(|d| std::borrow::Cow::Borrowed(*d))
                 .collect(),
             warnings: Vec::new(),
         };
-        let bin = merge_buffers(&mut prepared).expect("consistent");
+        let (bin, _) = merge_buffers(&mut prepared).expect("consistent");
         let view = &prepared.doc.buffer_views[1];
         assert_eq!((view.buffer.value(), view.byte_offset), (0, Some(20)));
         assert_eq!(&bin[20..24], &[5, 6, 7, 8]);
