@@ -41,12 +41,17 @@ nice -n 19 cargo fuzz build -s none "$target" > /dev/null
 export RAYON_NUM_THREADS=1 LUCENT_FUZZ_TOLERATE_KNOWN=$tolerate
 TIMEFORMAT='%R %U %S'
 times_file=$(mktemp)
+# Every fuzzing process (one per fork-mode job) makes its pipeline folders under TMPDIR, and
+# libFuzzer keeps its job files there: one folder for the run, removed at the end.
+run_tmp=$(mktemp -d)
+export TMPDIR=$run_tmp
 { time nice -n 19 cargo fuzz run -s none "$target" -- \
     -fork=1 -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
     -timeout=10 -rss_limit_mb=2048 -dict=fuzz/gltf.dict \
     -max_total_time="$seconds" > "$log" 2>&1; } 2> "$times_file" || true
 read -r wall user sys < "$times_file"
 rm -f "$times_file"
+rm -rf "$run_tmp"
 
 last=$(grep '^#[0-9]' "$log" | tail -1)
 execs=$(echo "$last" | sed -E 's/^#([0-9]+):.*/\1/')

@@ -24,9 +24,17 @@ use lucent_scene::{load_from_slice, LoadOptions, Scene};
 
 /// The two folders the pipeline needs: one that stays empty (inputs resolve their relative
 /// URIs against it, so no input reads a real file) and one the `.gltf` save is written to.
+/// Both are removed when it is dropped.
 pub struct Dirs {
+    root: PathBuf,
     empty: PathBuf,
     saved: PathBuf,
+}
+
+impl Drop for Dirs {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.root);
+    }
 }
 
 impl Dirs {
@@ -36,6 +44,7 @@ impl Dirs {
         let dirs = Dirs {
             empty: root.join("empty"),
             saved: root.join("saved"),
+            root,
         };
         for d in [&dirs.empty, &dirs.saved] {
             std::fs::create_dir_all(d).expect("create a temporary folder");
