@@ -84,37 +84,10 @@ pub struct Known {
 /// The open findings. Remove an entry once its bug is fixed: the regression test then
 /// requires its files to pass.
 pub const KNOWN: &[Known] = &[
-    Known {
-        // gltf-json writes a scene with `"nodes": []` as `{}`, and its reader requires
-        // `nodes` (issue 10).
-        id: "open-scene-empty-nodes",
-        message: "the saved .gltf does not load: invalid glTF JSON: missing field `nodes`",
-    },
-    Known {
-        // A skin with `"joints": []` (invalid: minItems 1) loads; gltf-json writes it
-        // without `joints`, and its reader requires them.
-        id: "open-skin-empty-joints",
-        message: "the saved .gltf does not load: invalid glTF JSON: missing field `joints`",
-    },
-    Known {
-        // An enum value gltf-json cannot parse (an unknown light type, a KHR_animation_pointer
-        // channel's path) becomes `Checked::Invalid`: loading accepts it, saving refuses it.
-        id: "open-invalid-value-unsavable",
-        message: "does not save as .gltf: the document holds values that cannot be written",
-    },
-    Known {
-        // Validation does not check `bufferView.buffer` of views no accessor or image uses;
-        // saving then finds the model inconsistent.
-        id: "open-view-missing-buffer",
-        message: "refers to missing buffer",
-    },
-    Known {
-        // Nor whether such a view fits in its buffer: a view past the end of a 1-byte buffer
-        // loads; saved as .glb, the BIN chunk's padding becomes buffer bytes the view
-        // reaches, so the next save writes a longer buffer (byteLength 1, then 4).
-        id: "open-view-past-buffer-end",
-        message: "saving the reloaded .glb gives other bytes",
-    },
+    // Empty: the five findings of the first run (an empty scene `nodes` or skin `joints`
+    // that did not reload, unknown enum values that did not save, unchecked buffer views)
+    // were fixed with Lucent's own document types (issue 10); their inputs stay in
+    // tests/fuzz-regressions as regressions.
 ];
 
 /// Whether [`KNOWN`] findings panic.
