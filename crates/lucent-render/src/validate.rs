@@ -739,7 +739,9 @@ impl GpuScene {
         for (i, (g, rn)) in instances.iter().zip(nodes).enumerate() {
             let world = rn.world.to_mat4();
             let mut flags = material_instance_flags(doc, rn.material());
-            if world.determinant() < 0.0 {
+            // The same determinant the upload uses (`accel::instance_of`): on a singular
+            // matrix two ways of computing it may round to different signs.
+            if rn.world.determinant() < 0.0 {
                 flags |= vk::GeometryInstanceFlagsKHR::TRIANGLE_FLIP_FACING;
             }
             let prim = prims.get(rn.render_prim as usize);
@@ -818,6 +820,17 @@ impl GpuScene {
             let Some(target) = prim.and_then(|p| p.probe) else {
                 continue;
             };
+            // Through a singular instance transform (a zero scale) a ray tracer may hit
+            // nothing at all: such an instance is not probed.
+            let linear = rn.world.to_affine3a().matrix3;
+            let size = linear
+                .x_axis
+                .length()
+                .max(linear.y_axis.length())
+                .max(linear.z_axis.length());
+            if active && linear.determinant().abs() <= 1e-6 * size * size * size {
+                continue;
+            }
             // An active instance must be where the scene puts it; an inactive one must be
             // absent, in particular where its instance entry would put it.
             let placement = if active {

@@ -195,7 +195,7 @@ fn rotation(rng: &mut Rng) -> [f32; 4] {
 
 fn scale(rng: &mut Rng) -> [f32; 3] {
     match rng.below(10) {
-        0 => [0.05, 1.0, 1.0], // nearly flat (not 0: see zero_scale_instances_open_finding)
+        0 => [0.0, 1.0, 1.0], // flat: a singular world matrix (see zero_scale_instances_stay_in_sync)
         1 => [-1.0, 1.0, 1.0], // mirroring: flips facing
         _ => {
             let s = 0.5 + rng.unit();
@@ -593,18 +593,13 @@ fn soak_random_edits_with_undo_redo() {
     common::finish(ctx);
 }
 
-/// Open finding of the soak (seed 0x50a62026, step 145: `SetTrs { node: 8, scale: [0, 1, 1] }`
+/// A finding of the soak (seed 0x50a62026, step 145: `SetTrs { node: 8, scale: [0, 1, 1] }`
 /// on a merged SimpleInstancing root): a node scaled to zero along one axis gives its
-/// instances a singular world matrix, and the validator reports mismatches where the mirror
-/// is right. Its TLAS probes expect a hit on a surface lavapipe cannot hit through a singular
-/// instance transform, and it decides TRIANGLE_FLIP_FACING from `Mat4::determinant` where the
-/// upload (`accel.rs`) uses the 3×3 `RenderNode::world.determinant()` — on a singular matrix
-/// both are rounding noise, with different signs. Until the validator skips singular
-/// instances (and shares the upload's determinant), the soak scales no further down than
-/// 0.05, and this test pins the finding: every mismatch must be of those two kinds. When it
-/// reports none, the bug is fixed: require 0 mismatches here and let the soak scale to 0.
+/// instances a singular world matrix. The validator used to report mismatches where the
+/// mirror was right (probing through a singular transform, and a flip-facing sign from a
+/// different determinant than the upload's); now such a mirror validates clean.
 #[test]
-fn zero_scale_instances_open_finding() {
+fn zero_scale_instances_stay_in_sync() {
     let ctx = common::context();
     let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data");
     let mut scene = Scene::load(
@@ -628,23 +623,14 @@ fn zero_scale_instances_open_finding() {
         .expect("a zero scale is a legal edit");
     gpu.update_scene_changes(&ctx, &mut scene).expect("sync");
     let found = gpu.validate(&ctx, &scene).expect("validate");
-    let unexpected: Vec<String> = found
-        .iter()
-        .map(|m| m.to_string())
-        .filter(|m| !(m.contains("misses the instance") || m.contains("TRIANGLE_FLIP_FACING")))
-        .collect();
     assert!(
-        unexpected.is_empty(),
-        "mismatches other than the known ones:\n{}",
-        unexpected.join("\n")
-    );
-    assert!(
-        !found.is_empty(),
-        "the zero-scale finding looks fixed: require 0 mismatches here and let the soak scale to 0"
-    );
-    eprintln!(
-        "zero scale: {} known mismatches (probe misses, flip-facing sign)",
-        found.len()
+        found.is_empty(),
+        "a zero-scale instance is mirrored faithfully:\n{}",
+        found
+            .iter()
+            .map(|m| m.to_string())
+            .collect::<Vec<_>>()
+            .join("\n")
     );
     gpu.destroy(&ctx);
     common::assert_clean_so_far(&ctx);

@@ -749,3 +749,173 @@ fn files_saved_after_random_edits_pass_the_validator() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// Saves as .gltf and .glb into `dir`, reloads both and flattens them: the editor never
+/// writes a file it cannot read back.
+fn saves_and_reloads(scene: &Scene, dir: &std::path::Path, what: &str) {
+    for ext in ["gltf", "glb"] {
+        let path = dir.join(format!("emptied.{ext}"));
+        lucent_scene::save::save(scene.model(), &path, &Default::default())
+            .unwrap_or_else(|e| panic!("{what}: saving .{ext}: {e}"));
+        let model = lucent_scene::load::load(&path, &Default::default())
+            .unwrap_or_else(|e| panic!("{what}: the saved .{ext} does not load: {e}"));
+        Scene::new(model)
+            .unwrap_or_else(|e| panic!("{what}: the saved .{ext} does not flatten: {e}"));
+    }
+}
+
+#[test]
+fn deleting_every_node_mesh_and_material_still_saves_a_file_that_loads() {
+    let mut models = vec![("demo".to_owned(), demo::car_model())];
+    if let Some(corpus) = lucent_testdata::corpus() {
+        for m in corpus.loadable() {
+            models.push((
+                m.name.clone(),
+                lucent_scene::load::load(&m.path, &Default::default()).unwrap(),
+            ));
+        }
+    }
+    let dir = std::env::temp_dir().join(format!("lucent-emptied-{}", std::process::id()));
+    for (name, model) in models {
+        let mut scene = Scene::new(model).unwrap();
+        // The data-loss bug of issue 10: the only node of a scene deleted.
+        while !scene.model().doc.nodes.is_empty() {
+            scene.apply(Edit::Delete { node: 0 }).unwrap();
+            let sub = dir.join(&name);
+            std::fs::create_dir_all(&sub).unwrap();
+            if scene.model().doc.nodes.is_empty() {
+                saves_and_reloads(&scene, &sub, &format!("{name} without nodes"));
+            }
+        }
+        assert!(
+            scene.model().doc.scenes.iter().all(|s| s.nodes.is_empty()),
+            "{name}: no scene keeps a root"
+        );
+        // Compact removes what no node refers to: every mesh and material.
+        scene.apply(Edit::Compact).unwrap();
+        let doc = &scene.model().doc;
+        assert!(
+            doc.meshes.is_empty() && doc.materials.is_empty(),
+            "{name}: compacted"
+        );
+        saves_and_reloads(&scene, &dir.join(&name), &format!("{name} compacted"));
+        // And undo brings the model back whole.
+        while scene.undo().unwrap() {}
+        assert!(!scene.model().doc.nodes.is_empty(), "{name}: undone");
+        validate::validate_model(scene.model()).unwrap();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_undo_history_keeps_at_most_its_limit() {
+    let mut scene = Scene::new(demo::car_model()).unwrap();
+    scene.history_mut().set_limit(3);
+    let before: Vec<_> = (0..5)
+        .map(|i| {
+            let t = scene.model().doc.nodes[0].translation;
+            scene
+                .apply(Edit::Translate {
+                    node: 0,
+                    offset: [1.0 + i as f32, 0.0, 0.0],
+                })
+                .unwrap();
+            t
+        })
+        .collect();
+    assert_eq!(scene.history().len(), 3);
+    for _ in 0..3 {
+        assert!(scene.undo().unwrap());
+    }
+    assert!(!scene.undo().unwrap(), "older steps are forgotten");
+    assert_eq!(scene.model().doc.nodes[0].translation, before[2]);
+}
+
+/// The pointers of every KHR_animation_pointer channel of the model, in order.
+fn pointers(scene: &Scene) -> Vec<String> {
+    scene
+        .model()
+        .doc
+        .animations
+        .iter()
+        .flat_map(|a| &a.channels)
+        .filter_map(|c| {
+            let ext = c.target.extensions.as_ref()?.get("KHR_animation_pointer")?;
+            Some(ext.get("pointer")?.as_str()?.to_owned())
+        })
+        .collect()
+}
+
+#[test]
+fn animation_pointer_channels_are_remapped_by_edits_and_round_trip() {
+    let mut model = demo::demo_model();
+    let rear = common::node_index(&model, "WheelRear");
+    let ground = common::node_index(&model, "Ground");
+    // Two pointer channels (the samplers reuse any accessor: only indices matter here).
+    model.doc.animations.push(
+        serde_json::from_value(js!({
+            "channels": [
+                {"sampler": 0, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer":
+                    {"pointer": format!("/nodes/{ground}/translation")}}}},
+                {"sampler": 0, "target": {"path": "pointer", "extensions": {"KHR_animation_pointer":
+                    {"pointer": "/materials/4/pbrMetallicRoughness/baseColorFactor"}}}}
+            ],
+            "samplers": [{"input": 0, "output": 0}]
+        }))
+        .unwrap(),
+    );
+    model
+        .doc
+        .extensions_used
+        .push("KHR_animation_pointer".into());
+    let mut scene = Scene::new(model).unwrap();
+
+    // Duplicating the animated node animates the copy too.
+    let copy = scene
+        .apply(Edit::Duplicate { node: ground })
+        .unwrap()
+        .created_node
+        .unwrap();
+    assert!(pointers(&scene).contains(&format!("/nodes/{copy}/translation")));
+    // Deleting an earlier node renumbers the pointer; deleting the target drops it.
+    scene.apply(Edit::Delete { node: rear }).unwrap();
+    let p = pointers(&scene);
+    assert!(
+        p.contains(&format!("/nodes/{}/translation", ground - 1)),
+        "{p:?}"
+    );
+    scene.apply(Edit::Delete { node: ground - 1 }).unwrap();
+    let p = pointers(&scene);
+    assert!(
+        !p.contains(&format!("/nodes/{}/translation", ground - 1)),
+        "{p:?}"
+    );
+    assert!(p.contains(&"/materials/4/pbrMetallicRoughness/baseColorFactor".to_owned()));
+    validate::validate_model(scene.model()).unwrap();
+
+    // The copy is now the only Ground: its material 4 is kept by compact (the animation
+    // refers to it) and renumbered with the pointer when earlier materials go.
+    scene.apply(Edit::Compact).unwrap();
+    let p = pointers(&scene);
+    let material = scene.model().doc.materials.len();
+    assert!(p.iter().any(|p| p.starts_with("/materials/")), "{p:?}");
+    for ptr in &p {
+        if let Some(rest) = ptr.strip_prefix("/materials/") {
+            let m: usize = rest.split('/').next().unwrap().parse().unwrap();
+            assert!(m < material, "{ptr} points past {material} materials");
+        }
+    }
+    // Saved and reloaded, the channels are written as they are.
+    let dir = std::env::temp_dir().join(format!("lucent-pointer-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("pointer.gltf");
+    lucent_scene::save::save(scene.model(), &path, &Default::default()).unwrap();
+    let again = Scene::load(&path, &Default::default()).unwrap();
+    assert_eq!(pointers(&again), p);
+    assert!(again
+        .model()
+        .doc
+        .extensions_used
+        .contains(&"KHR_animation_pointer".to_owned()));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -83,14 +83,51 @@ struct Entry {
     undo: Undo,
 }
 
-/// Undo and redo stacks.
-#[derive(Debug, Clone, Default)]
+/// How many edits [`History`] keeps undoable by default: far more than an interactive
+/// session steps back through (Blender keeps 32), and a bound on what a long session holds.
+pub const DEFAULT_UNDO_STEPS: usize = 1000;
+
+/// Undo and redo stacks. The oldest undo steps are forgotten beyond [`History::limit`].
+#[derive(Debug, Clone)]
 pub struct History {
-    done: Vec<Entry>,
+    done: std::collections::VecDeque<Entry>,
     undone: Vec<Edit>,
+    limit: usize,
+}
+
+impl Default for History {
+    fn default() -> Self {
+        History {
+            done: Default::default(),
+            undone: Vec::new(),
+            limit: DEFAULT_UNDO_STEPS,
+        }
+    }
 }
 
 impl History {
+    /// The most undo steps kept.
+    pub fn limit(&self) -> usize {
+        self.limit
+    }
+
+    /// Changes how many undo steps are kept (at least one), forgetting the oldest beyond it.
+    pub fn set_limit(&mut self, limit: usize) {
+        self.limit = limit.max(1);
+        self.trim();
+    }
+
+    fn push(&mut self, entry: Entry) {
+        self.done.push_back(entry);
+        self.trim();
+    }
+
+    fn trim(&mut self) {
+        while self.done.len() > self.limit {
+            self.done.pop_front();
+        }
+    }
+
     pub fn can_undo(&self) -> bool {
         !self.done.is_empty()
     }
@@ -118,7 +155,7 @@ impl Scene {
     /// Applies an edit, records how to undo it, and clears the redo stack.
     pub fn apply(&mut self, edit: Edit) -> Result<EditReport> {
         let (report, undo) = self.apply_inner(&edit)?;
-        self.history.done.push(Entry { edit, undo });
+        self.history.push(Entry { edit, undo });
         self.history.undone.clear();
         Ok(report)
     }
@@ -131,7 +168,7 @@ impl Scene {
 
     /// Takes the last edit back. Returns false when there is nothing to undo.
     pub fn undo(&mut self) -> Result<bool> {
-        let Some(entry) = self.history.done.pop() else {
+        let Some(entry) = self.history.done.pop_back() else {
             return Ok(false);
         };
         self.revert(entry.undo)?;
@@ -145,12 +182,16 @@ impl Scene {
             return Ok(false);
         };
         let (_, undo) = self.apply_inner(&edit)?;
-        self.history.done.push(Entry { edit, undo });
+        self.history.push(Entry { edit, undo });
         Ok(true)
     }
 
     pub fn history(&self) -> &History {
         &self.history
+    }
+
+    pub fn history_mut(&mut self) -> &mut History {
+        &mut self.history
     }
 
     fn apply_inner(&mut self, edit: &Edit) -> Result<(EditReport, Undo)> {
