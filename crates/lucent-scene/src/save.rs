@@ -47,6 +47,8 @@ pub enum SaveError {
     NonUtf8Path { path: PathBuf },
     #[error("the model is inconsistent: {0}")]
     Inconsistent(String),
+    #[error("buffer {0} has neither bytes nor a URI: a GLB cannot hold it (save as .gltf)")]
+    NotInGlb(usize),
     #[error("the GLB would be {0} bytes; a GLB holds at most 4 GiB")]
     TooLarge(u64),
     #[error("cannot serialize the glTF document: {0}")]

@@ -146,7 +146,6 @@ mod tests {
             "/etc/passwd",
             "a/../../b.bin",
             "%2E%2E/b.bin",
-            "http://example.invalid/a.bin",
         ] {
             assert!(
                 matches!(
@@ -155,6 +154,13 @@ mod tests {
                 ),
                 "{uri} should be refused"
             );
+        }
+        // A remote URI is never fetched, allowed or not.
+        for allow in [false, true] {
+            assert!(matches!(
+                resolve("http://example.invalid/a.bin", base, allow),
+                Err(SceneError::RemoteUri { .. })
+            ));
         }
         assert!(resolve("a/../b.bin", base, false).is_ok());
         assert!(resolve("../shared.bin", base, true).is_ok());

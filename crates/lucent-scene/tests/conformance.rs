@@ -998,7 +998,12 @@ fn round_trip(
 ) -> Result<(), String> {
     let first = dir.join(format!("{ext}-1")).join(format!("{stem}.{ext}"));
     let second = dir.join(format!("{ext}-2")).join(format!("{stem}.{ext}"));
-    save::save(model, &first, &SaveOptions::default()).map_err(|e| format!("save: {e}"))?;
+    match save::save(model, &first, &SaveOptions::default()) {
+        // A buffer with neither bytes nor URI has no place in a GLB; the save says so.
+        Err(save::SaveError::NotInGlb(_)) if ext == "glb" => return Ok(()),
+        Err(e) => return Err(format!("save: {e}")),
+        Ok(_) => {}
+    }
     let reloaded = lucent_scene::load::load(&first, &LoadOptions::default())
         .map_err(|e| format!("reload: {e}"))?;
     save::save(&reloaded, &second, &SaveOptions::default())

@@ -109,11 +109,23 @@ fn accessor_and_buffer_errors_are_reported() {
 
     let mut v = triangle();
     v["buffers"][0]["byteLength"] = json!(1000);
-    expect_err(&v, "buffer 0: byteLength is 1000");
+    // Declaring more bytes than exist is a warning while nothing reads past the data.
+    let model = load_json(&v).expect("loads");
+    assert!(
+        model
+            .warnings
+            .iter()
+            .any(|w| w.contains("buffer 0: byteLength is 1000")),
+        "{:?}",
+        model.warnings
+    );
 
     let mut v = triangle();
     v["accessors"][0]["componentType"] = json!(1);
-    expect_err(&v, "accessor 0: invalid componentType");
+    expect_err(
+        &v,
+        "accessors[0].componentType: componentType 1 is not a glTF component type",
+    );
 
     let mut v = triangle();
     v["accessors"]
@@ -138,7 +150,7 @@ fn index_and_primitive_errors_are_reported() {
 
     let mut v = triangle();
     v["meshes"][0]["primitives"][0]["mode"] = json!(9);
-    expect_err(&v, "invalid mode");
+    expect_err(&v, "mode 9 is not a glTF primitive mode");
 
     let mut v = triangle();
     v["meshes"][0]["primitives"][0]["attributes"]["NORMAL"] = json!(1);

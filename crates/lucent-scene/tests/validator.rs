@@ -242,3 +242,62 @@ fn tangents_that_do_not_fit_are_left_out_with_a_warning() {
     assert_eq!(tangent_accessor(&reloaded, 0, 0), None);
     assert_eq!(reloaded.doc.accessors.len(), model.doc.accessors.len());
 }
+
+#[test]
+fn saved_conformance_assets_have_no_error_their_input_did_not_have() {
+    let Some(tests) = lucent_testdata::validator_tests() else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("lucent-conformance-saved-{}", std::process::id()));
+    // (input, saved file, the save kept an image URI it could not embed, name)
+    let mut saved: Vec<(PathBuf, PathBuf, bool, String)> = Vec::new();
+    for (i, asset) in tests.assets().into_iter().enumerate() {
+        let Ok(model) = load(&asset.path, &LoadOptions::default()) else {
+            continue; // refused: the conformance test judges that
+        };
+        for ext in ["gltf", "glb"] {
+            let out = dir.join(format!("{i}-{ext}")).join(format!("saved.{ext}"));
+            let result = match save::save(&model, &out, &SaveOptions::default()) {
+                Err(save::SaveError::NotInGlb(_)) if ext == "glb" => continue,
+                other => other.unwrap_or_else(|e| panic!("{}: .{ext}: {e}", asset.name)),
+            };
+            let kept_uri = result.warnings.iter().any(|w| w.contains("kept its URI"));
+            saved.push((
+                asset.path.clone(),
+                out,
+                kept_uri,
+                format!("{} .{ext}", asset.name),
+            ));
+        }
+    }
+    assert!(saved.len() > 400, "only {} saved files", saved.len());
+    // Inputs and outputs through the same tool, so that both are judged alike.
+    let paths: Vec<&PathBuf> = saved.iter().flat_map(|(i, o, ..)| [i, o]).collect();
+    let Some(reports) = validator::validate(&paths) else {
+        return;
+    };
+    let mut problems = Vec::new();
+    for ((_, _, kept_uri, name), pair) in saved.iter().zip(reports.chunks_exact(2)) {
+        let (input, output) = (&pair[0], &pair[1]);
+        let mut new: Vec<String> = output
+            .error_codes()
+            .difference(&input.error_codes())
+            .cloned()
+            .collect();
+        // A GLB cannot embed an image of unknown type: it keeps the URI (with a warning),
+        // which does not resolve beside the saved file.
+        if *kept_uri {
+            new.retain(|c| c != "IO_ERROR");
+        }
+        if !new.is_empty() || output.fatal.is_some() {
+            problems.push(format!("{name}: new errors {new:?} {:?}", output.fatal));
+        }
+    }
+    eprintln!(
+        "{} saved files validated, {} with an error the input did not have",
+        saved.len(),
+        problems.len()
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

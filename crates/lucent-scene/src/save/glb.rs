@@ -31,6 +31,13 @@ pub(super) fn encode(
     mut prepared: Prepared<'_>,
     images: &[ImageBytes],
 ) -> Result<Encoded, SaveError> {
+    // An unavailable buffer is written as it was read; without a URI it would claim to be
+    // the BIN chunk, which holds other data (or none).
+    if let Some(b) = (0..prepared.doc.buffers.len()).find(|&b| {
+        prepared.unavailable.get(b) == Some(&true) && prepared.doc.buffers[b].uri.is_none()
+    }) {
+        return Err(SaveError::NotInGlb(b));
+    }
     let (mut bin, kept_views) = merge_buffers(&mut prepared)?;
     embed_images(&mut prepared, images, &mut bin);
     set_buffers(&mut prepared, bin.len(), &kept_views);
