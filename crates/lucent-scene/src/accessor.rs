@@ -278,6 +278,21 @@ fn read_element<T>(
     }
 }
 
+/// Why accessor `index`'s data cannot be read (it lies in a buffer whose bytes are
+/// unavailable), if that is so.
+pub fn unavailable(model: &Model, index: usize) -> Option<&str> {
+    let acc = model.doc.accessors.get(index)?;
+    let sparse = acc
+        .sparse
+        .iter()
+        .flat_map(|s| [s.indices.buffer_view, s.values.buffer_view]);
+    acc.buffer_view
+        .into_iter()
+        .chain(sparse)
+        .filter_map(|v| model.doc.buffer_views.get(v.value()))
+        .find_map(|v| model.buffer_missing(v.buffer.value()))
+}
+
 /// The bytes of buffer `buffer`, or why they cannot be read.
 fn require_bytes(model: &Model, index: usize, buffer: usize) -> Result<&[u8]> {
     match model.buffer_missing(buffer) {

@@ -264,9 +264,12 @@ impl Scene {
     /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.
     pub fn generated_geometry(&self, render_prim: usize) -> Option<&Arc<PrimitiveGeometry>> {
         let p = self.primitives.get(render_prim)?;
+        // Primitives sharing geometry under materials that read tangents from other UV
+        // sets share one render primitive: the lowest tag wins, never the hash order.
         self.generated
             .iter()
-            .find(|((k, _), _)| *k == p.key)
+            .filter(|((k, _), _)| *k == p.key)
+            .min_by_key(|((_, tag), _)| *tag)
             .map(|(_, g)| g)
     }
 

@@ -418,6 +418,7 @@ fn check_primitives(model: &Model) -> Result<()> {
                 }
             }
             check_variant_mappings(doc, prim, variant_count).map_err(perr)?;
+            check_primitive_views(doc, prim).map_err(perr)?;
             let mut vertex_count: Option<usize> = None;
             for (semantic, acc) in &prim.attributes {
                 let a = acc.value();
@@ -452,7 +453,12 @@ fn check_primitives(model: &Model) -> Result<()> {
                     }
                 }
             }
-            if let Some(ind) = prim.indices {
+            // Index values are checked where their bytes exist; data that is absent on
+            // purpose fails where it is read (the GPU upload), naming the buffer.
+            if let Some(ind) = prim
+                .indices
+                .filter(|i| accessor::unavailable(model, i.value()).is_none())
+            {
                 check_indices(model, ind.value(), vertex_count.unwrap_or(0)).map_err(perr)?;
             }
         }
@@ -482,6 +488,31 @@ fn check_indices(model: &Model, i: usize, vertices: usize) -> std::result::Resul
         return Err(format!(
             "index {k} is {bad}, but there are {vertices} vertices"
         ));
+    }
+    Ok(())
+}
+
+/// How a primitive's accessors sit in their buffer views: vertex attributes 4-byte aligned
+/// (glTF requires it of every vertex attribute) and no stride on index data. A view shared
+/// by index and vertex data, or by accessors without a stride, is well defined for Lucent's
+/// own accessor reader, so it is accepted.
+fn check_primitive_views(doc: &Root, prim: &doc::Primitive) -> std::result::Result<(), String> {
+    let view_of = |a: doc::Index<doc::Accessor>| {
+        let acc = doc.accessors.get(a.value())?;
+        Some((acc, doc.buffer_views.get(acc.buffer_view?.value())?))
+    };
+    for (semantic, &a) in prim.attributes.iter().chain(prim.targets.iter().flatten()) {
+        let Some((acc, view)) = view_of(a) else {
+            continue;
+        };
+        if acc.byte_offset.unwrap_or(0) % 4 != 0 || view.offset() % 4 != 0 {
+            return Err(format!("{semantic} accessor {a} is not 4-byte aligned"));
+        }
+    }
+    if let Some((_, view)) = prim.indices.and_then(view_of) {
+        if view.byte_stride.is_some() {
+            return Err("the index accessor's buffer view has a byteStride".into());
+        }
     }
     Ok(())
 }

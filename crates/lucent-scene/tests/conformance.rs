@@ -1,7 +1,7 @@
 //! Conformance over the Khronos glTF-Validator's test assets (`../shared/validator-tests`, read
 //! in place): every asset gets an expected outcome — load or refuse — derived from the error
 //! codes of the validator's own report by the written rules of `docs/CONFORMANCE.md` (the
-//! table [`RULES`], the data rule of [`absent_bytes_read`], the exceptions [`EXCEPTIONS`]),
+//! table [`RULES`] and the exceptions [`EXCEPTIONS`]),
 //! and Lucent must agree: no panic, no hang, a load that also flattens (`Scene::new`), or a
 //! refusal whose one-line message names what is wrong. A second test saves every asset that
 //! loads as `.gltf` and as `.glb`, reloads it, and compares the JSON with the original.
@@ -275,7 +275,7 @@ struct Asset {
     meta: ValidatorAsset,
     errors: Vec<Message>,
     expected: Outcome,
-    /// Why: the deciding rule, the data rule, or the exception.
+    /// Why: the deciding rule or the exception.
     because: String,
 }
 
@@ -422,53 +422,6 @@ impl Needed {
     }
 }
 
-/// The data rule: buffers whose bytes are absent (no `uri` outside a GLB's buffer 0 with
-/// its BIN chunk; a URI with a scheme other than `data:`, which Lucent does not fetch; a
-/// relative file that does not exist) and that Lucent reads. Each such asset is refused, even
-/// with no validator error: the validator's assets leave many buffers without data.
-fn absent_bytes_read(asset: &Path, doc: &Value, bin_chunk: bool) -> Vec<usize> {
-    let needed = Needed::of(doc);
-    let dir = asset.parent().expect("asset folder");
-    let glb = asset.extension().is_some_and(|e| e == "glb");
-    array(doc, "buffers")
-        .iter()
-        .enumerate()
-        .filter(|(i, buffer)| {
-            let present = match buffer.get("uri").and_then(Value::as_str) {
-                None => glb && *i == 0 && bin_chunk,
-                Some(uri) if uri.starts_with("data:") => true,
-                Some(uri) if uri.contains(':') => false,
-                Some(uri) => dir.join(percent_decode(uri)).is_file(),
-            };
-            !present && needed.buffers.contains(i)
-        })
-        .map(|(i, _)| i)
-        .collect()
-}
-
-fn percent_decode(uri: &str) -> String {
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = bytes
-            .get(i + 1..i + 3)
-            .and_then(|h| std::str::from_utf8(h).ok())
-            .and_then(|h| u8::from_str_radix(h, 16).ok());
-        match (bytes[i], hex) {
-            (b'%', Some(b)) => {
-                out.push(b);
-                i += 3;
-            }
-            (b, _) => {
-                out.push(b);
-                i += 1;
-            }
-        }
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
 /// The first rule that covers a message; panics when none does (the table must grow).
 fn rule_for(m: &Message) -> &'static Rule {
     RULES
@@ -502,15 +455,8 @@ fn expect(meta: &ValidatorAsset, errors: &[Message]) -> (Outcome, String) {
             );
         }
     }
-    if let Some((_, doc, bin)) = &needed {
-        let absent = absent_bytes_read(&meta.path, doc, *bin);
-        if !absent.is_empty() {
-            return (
-                Outcome::Refuse,
-                format!("data rule: buffers {absent:?} have no bytes and an accessor Lucent reads uses them"),
-            );
-        }
-    }
+    // Data absent on purpose (a buffer without bytes) never refuses: it loads with a
+    // warning and fails where it is read (`data_absent_on_purpose_fails_where_it_is_read`).
     let why = if errors.is_empty() {
         "valid".to_owned()
     } else {
@@ -712,7 +658,7 @@ fn the_rule_table_is_the_documented_one() {
 
 /// Also runs while the conformance test below waits for the loader: every error code the
 /// reports contain has a rule, every rule and exception is used, and every valid asset is
-/// expected to load unless the data rule refuses it.
+/// expected to load unless an exception refuses it.
 #[test]
 fn every_reported_error_has_a_rule_and_every_rule_is_used() {
     let Some(assets) = assets() else {
@@ -739,9 +685,7 @@ fn every_reported_error_has_a_rule_and_every_rule_is_used() {
     }
     for a in assets.iter().filter(|a| a.errors.is_empty()) {
         assert!(
-            a.expected == Outcome::Load
-                || a.because.starts_with("data rule")
-                || a.because.starts_with("exception"),
+            a.expected == Outcome::Load || a.because.starts_with("exception"),
             "{}: valid but expected {:?} ({})",
             a.meta.name,
             a.expected,

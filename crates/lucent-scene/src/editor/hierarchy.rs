@@ -166,6 +166,17 @@ impl Scene {
             }
         }
         let old_world = self.node_world(node);
+        if keep_world && old_world.is_some() {
+            // Keeping the world transform divides by the new parent's: a zero scale on the
+            // way would write NaN into the file.
+            let det = world_of(self, parent).matrix3.determinant();
+            if !(det.abs() > 1e-12) {
+                return Err(SceneError::Edit(format!(
+                    "node {node} cannot keep its world transform under {}: its world matrix is singular (a zero scale)",
+                    parent.map_or("the scene root".to_owned(), |p| format!("node {p}"))
+                )));
+            }
+        }
         let was_in_scene = self.nodes.in_scene(node);
         let old_parent_index = self.parent_of(node);
         let doc = &mut self.model.doc;

@@ -197,7 +197,14 @@ impl Scene {
                 let material = (material != NONE).then_some(material as usize);
                 let needs_normals =
                     geometry::is_triangles(prim) && geometry::attribute(prim, "NORMAL").is_none();
-                if geometry::needs_tangents(doc, prim, material) || needs_normals {
+                // Geometry whose bytes are absent on purpose cannot be derived; it fails
+                // where it is read (the GPU upload), naming the buffer.
+                let readable = prim
+                    .attributes
+                    .values()
+                    .chain(&prim.indices)
+                    .all(|a| accessor::unavailable(&self.model, a.value()).is_none());
+                if readable && (geometry::needs_tangents(doc, prim, material) || needs_normals) {
                     let uv_set = material
                         .and_then(|i| doc.materials.get(i))
                         .and_then(|mat| mat.normal_texture.as_ref())
