@@ -340,9 +340,16 @@ fn uris_resolve_percent_encoding_and_unicode_and_stay_inside_the_folder() {
     )
     .is_ok());
 
+    // A missing file loads with a warning; reading its data fails, naming it.
     v["buffers"][0]["uri"] = json!("missing.bin");
     std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
-    let e = lucent_scene::load(&path, &LoadOptions::default()).unwrap_err();
+    let model = lucent_scene::load(&path, &LoadOptions::default()).expect("loads");
+    assert!(
+        model.warnings.iter().any(|w| w.contains("missing.bin")),
+        "{:?}",
+        model.warnings
+    );
+    let e = lucent_scene::accessor::read_vecs::<3>(&model, 0).unwrap_err();
     assert!(e.to_string().contains("missing.bin"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

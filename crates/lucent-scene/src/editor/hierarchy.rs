@@ -170,7 +170,7 @@ impl Scene {
             // Keeping the world transform divides by the new parent's: a zero scale on the
             // way would write NaN into the file.
             let det = world_of(self, parent).matrix3.determinant();
-            if !(det.abs() > 1e-12) {
+            if det.is_nan() || det.abs() <= 1e-12 {
                 return Err(SceneError::Edit(format!(
                     "node {node} cannot keep its world transform under {}: its world matrix is singular (a zero scale)",
                     parent.map_or("the scene root".to_owned(), |p| format!("node {p}"))

@@ -91,7 +91,9 @@ fn buffer_files<'a>(
             ));
             continue;
         }
-        buffer.byte_length = bytes.len() as u64;
+        // A byteLength beyond the bytes there are (an error of the input, which loads with
+        // a warning) is kept, so that buffer views within it stay valid on reload.
+        buffer.byte_length = buffer.byte_length.max(bytes.len() as u64);
         if let Some(media) = buffer.uri.as_deref().and_then(data_uri_media_type) {
             buffer.uri = Some(crate::uri::data_uri(media, &bytes));
             continue;

@@ -62,11 +62,29 @@ fn merge_buffers(prepared: &mut Prepared<'_>) -> Result<(Vec<u8>, Vec<KeptView>)
         .sum();
     let mut bin = Vec::with_capacity(total);
     let mut starts = Vec::with_capacity(prepared.buffers.len());
-    for data in &prepared.buffers {
+    let mut padded = Vec::new();
+    for (b, data) in prepared.buffers.iter().enumerate() {
+        if prepared.unavailable.get(b) == Some(&true) {
+            starts.push(0); // stays a buffer of its own: nothing is merged, nothing padded
+            continue;
+        }
         pad(&mut bin, BUFFER_ALIGN, 0);
-        starts.push(bin.len() as u64);
+        let start = bin.len();
+        starts.push(start as u64);
         bin.extend_from_slice(data);
+        // A buffer shorter than its byteLength (an error of the input, loaded with a
+        // warning) is padded to it, so that views within it stay inside the BIN chunk. No
+        // accessor reads those bytes: loading checked that.
+        let declared = prepared.doc.buffers.get(b).map_or(0, |d| d.byte_length) as usize;
+        if declared > data.len() {
+            bin.resize(start + declared, 0);
+            padded.push(format!(
+                "buffer {b}: {} bytes beyond its data were written as zeros to reach its byteLength",
+                declared - data.len()
+            ));
+        }
     }
+    prepared.warnings.extend(padded);
     let unavailable = &prepared.unavailable;
     let rank = |b: usize| unavailable[..b].iter().filter(|u| **u).count();
     let mut kept_views = Vec::new();

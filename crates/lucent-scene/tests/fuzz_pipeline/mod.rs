@@ -157,8 +157,12 @@ fn round_trip(bytes: &[u8], dirs: &Dirs) -> Result<Outcome, String> {
     same_files(&files, &again)?;
 
     // .glb: one container, loaded from bytes.
-    let glb = save::to_glb_bytes(scene.model(), &save_options)
-        .map_err(|e| format!("a model that loaded does not save as .glb: {e}"))?;
+    let glb = match save::to_glb_bytes(scene.model(), &save_options) {
+        Ok(glb) => glb,
+        // A buffer with neither bytes nor URI has no place in a GLB: a clean refusal.
+        Err(save::SaveError::NotInGlb(_)) => return Ok(Outcome::RoundTripped(counts)),
+        Err(e) => return Err(format!("a model that loaded does not save as .glb: {e}")),
+    };
     let reloaded = load_from_slice(&glb, &dirs.empty, &options)
         .map_err(|e| format!("the saved .glb does not load: {e}"))?;
     let reloaded = Scene::new(reloaded)
