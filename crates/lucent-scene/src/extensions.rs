@@ -210,14 +210,18 @@ pub fn light_json(root: &Root, index: usize) -> Option<&Value> {
 
 /// The light array itself, created when absent (for edits that append lights).
 pub fn lights_json_mut(root: &mut Root) -> &mut Vec<Value> {
-    let ext = doc::extension_mut(&mut root.extensions, KHR_LIGHTS_PUNCTUAL);
-    let lights = ext
-        .entry("lights".to_owned())
+    root_array_mut(root, KHR_LIGHTS_PUNCTUAL, "lights")
+}
+
+/// The array `key` of root extension `name`, both created when absent.
+fn root_array_mut<'a>(root: &'a mut Root, name: &str, key: &str) -> &'a mut Vec<Value> {
+    let array = doc::extension_mut(&mut root.extensions, name)
+        .entry(key.to_owned())
         .or_insert_with(|| Value::Array(Vec::new()));
-    if !lights.is_array() {
-        *lights = Value::Array(Vec::new());
+    if !array.is_array() {
+        *array = Value::Array(Vec::new());
     }
-    lights.as_array_mut().expect("just made an array")
+    array.as_array_mut().expect("just made an array")
 }
 
 /// The light a node carries through `KHR_lights_punctual`, if any.
@@ -278,14 +282,7 @@ pub fn variant_names(root: &Root) -> Vec<Option<String>> {
 
 /// The variant array itself, created when absent.
 pub fn variants_json_mut(root: &mut Root) -> &mut Vec<Value> {
-    let ext = doc::extension_mut(&mut root.extensions, KHR_MATERIALS_VARIANTS);
-    let variants = ext
-        .entry("variants".to_owned())
-        .or_insert_with(|| Value::Array(Vec::new()));
-    if !variants.is_array() {
-        *variants = Value::Array(Vec::new());
-    }
-    variants.as_array_mut().expect("just made an array")
+    root_array_mut(root, KHR_MATERIALS_VARIANTS, "variants")
 }
 
 /// One mapping of a primitive: under these variants, use this material.
@@ -353,6 +350,12 @@ pub fn effective_tex_coord(info: &TextureInfo) -> u32 {
     texture_transform(info)
         .and_then(|t| t.tex_coord)
         .unwrap_or_else(|| info.tex_coord())
+}
+
+/// The UV set a material's normal texture samples (`None` without one): generated tangents
+/// are derived from it.
+pub fn normal_uv_set(m: &Material) -> Option<u32> {
+    m.normal_texture.as_ref().map(effective_tex_coord)
 }
 
 // --- Material extensions the renderers read ----------------------------------------------

@@ -68,8 +68,8 @@ pub fn needs_tangents(doc: &doc::Root, prim: &doc::Primitive, material: Option<u
 fn normal_uv_set(doc: &doc::Root, material: Option<usize>) -> u32 {
     material
         .and_then(|m| doc.materials.get(m))
-        .and_then(|m| m.normal_texture.as_ref())
-        .map_or(0, crate::extensions::effective_tex_coord)
+        .and_then(crate::extensions::normal_uv_set)
+        .unwrap_or(0)
 }
 
 /// Decodes a primitive. `tangent_material` names the material whose normal texture decides

@@ -7,6 +7,7 @@ use serde_json::Value;
 use super::ops::check_node;
 use super::{EditReport, Undo};
 use crate::error::{Result, SceneError};
+use crate::extensions::normal_uv_set;
 use crate::flatten::parse_material_class;
 use crate::scene::Scene;
 
@@ -95,12 +96,7 @@ impl Scene {
         }
         // Tangents are generated for normal-mapped primitives from the normal texture's UV
         // set: when that changes, the derived geometry must be regenerated.
-        let normal_uv = |m: &doc::Material| {
-            m.normal_texture
-                .as_ref()
-                .map(crate::extensions::effective_tex_coord)
-        };
-        let geometry_changed = normal_uv(&old) != normal_uv(&new);
+        let geometry_changed = normal_uv_set(&old) != normal_uv_set(&new);
         doc.materials[material] = new;
         if geometry_changed {
             self.parse_scene()?;
@@ -118,12 +114,7 @@ impl Scene {
 
     pub(super) fn revert_material(&mut self, material: usize, old: doc::Material) -> Result<()> {
         let current = std::mem::replace(&mut self.model.doc.materials[material], old);
-        let normal = |m: &doc::Material| {
-            m.normal_texture
-                .as_ref()
-                .map(crate::extensions::effective_tex_coord)
-        };
-        if normal(&current) != normal(&self.model.doc.materials[material]) {
+        if normal_uv_set(&current) != normal_uv_set(&self.model.doc.materials[material]) {
             return self.parse_scene();
         }
         self.refresh_material(material);

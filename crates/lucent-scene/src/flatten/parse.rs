@@ -207,8 +207,8 @@ impl Scene {
                 if readable && (geometry::needs_tangents(doc, prim, material) || needs_normals) {
                     let uv_set = material
                         .and_then(|i| doc.materials.get(i))
-                        .and_then(|mat| mat.normal_texture.as_ref())
-                        .map_or(0, extensions::effective_tex_coord);
+                        .and_then(extensions::normal_uv_set)
+                        .unwrap_or(0);
                     let tangent_material =
                         material.filter(|_| geometry::needs_tangents(doc, prim, material));
                     let tag = if tangent_material.is_some() {
