@@ -32,6 +32,8 @@ pub struct PrimitiveGeometry {
     pub generated_normals: bool,
     /// TANGENT was missing on a primitive with a normal texture: MikkTSpace generated them.
     pub generated_tangents: bool,
+    /// For unwelded geometry, the file vertex of each decoded vertex (empty: the same order).
+    pub source_vertices: Vec<u32>,
 }
 
 impl PrimitiveGeometry {
@@ -208,10 +210,12 @@ fn unweld(g: &mut PrimitiveGeometry) {
     g.uv0 = gather(&g.uv0, &g.indices);
     g.uv1 = gather(&g.uv1, &g.indices);
     g.colors = gather(&g.colors, &g.indices);
+    g.source_vertices = std::mem::take(&mut g.indices);
     g.indices = (0..g.positions.len() as u32).collect();
 }
 
-fn flat_normals(positions: &[[f32; 3]]) -> Vec<[f32; 3]> {
+/// One normal per triangle corner, from the (unwelded) triangles' positions.
+pub(crate) fn flat_normals(positions: &[[f32; 3]]) -> Vec<[f32; 3]> {
     let mut out = Vec::with_capacity(positions.len());
     for tri in positions.chunks_exact(3) {
         let [a, b, c] = [tri[0], tri[1], tri[2]].map(glam::Vec3::from);

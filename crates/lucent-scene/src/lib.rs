@@ -6,6 +6,7 @@
 
 pub mod accessor;
 pub mod builder;
+pub mod deform;
 pub mod demo;
 pub mod doc;
 pub mod editor;
@@ -21,10 +22,11 @@ pub mod synthetic;
 pub mod uri;
 pub mod validate;
 
+pub use deform::{deform_reference, DeformInputs, Deformation, DeformedVertices, MorphTarget};
 pub use error::{Result, SceneError};
 pub use flatten::{
     Affine, CameraInstance, DirtyFlags, DirtySet, LightInstance, RenderNode, RenderNodeRegistry,
-    RenderPrimitive, Trs, ALL_DIRTY_FRACTION,
+    RenderPrimitive, Trs, ALL_DIRTY_FRACTION, NONE,
 };
 pub use load::{load, load_from_slice, LoadOptions};
 pub use model::{Container, ImageBytes, Model};

@@ -31,6 +31,8 @@ pub(crate) struct PrimTable {
     pub mesh_first: Vec<u32>,
     pub render_prim: Vec<u32>,
     pub material: Vec<u32>,
+    /// The primitive has `JOINTS_0` and `WEIGHTS_0`: a node with a skin skins it.
+    pub skinnable: Vec<bool>,
 }
 
 /// `NodeTable::flags` bit: the node is part of the flattened scene.
@@ -89,6 +91,8 @@ pub struct Scene {
     /// Per-thread traversal buffers, reused between flattenings.
     pub(crate) traversal_pool: Vec<crate::flatten::GroupOutput>,
     pub(crate) history: crate::editor::History,
+    /// Skins and morph targets: deformations, joint matrices, weights.
+    pub(crate) deform: crate::deform::DeformState,
     /// The model may have changed outside the editor ([`Scene::model_mut`]) or was never
     /// checked: the next flattening validates it first.
     pub(crate) unvalidated: bool,
@@ -122,6 +126,7 @@ impl Scene {
             flattened_scene: None,
             traversal_pool: Vec::new(),
             history: Default::default(),
+            deform: Default::default(),
             unvalidated: true,
         };
         scene.parse_scene()?;
@@ -286,6 +291,8 @@ impl Scene {
         fresh.tlas.resize(len);
         fresh.ssbo.clear();
         fresh.tlas.clear();
+        fresh.deformed.resize(self.deform_count());
+        fresh.deformed.clear();
         std::mem::replace(&mut self.dirty, fresh)
     }
 

@@ -14,7 +14,7 @@ mod indices;
 mod materials;
 mod merge;
 mod ops;
-mod pointer;
+pub(crate) mod pointer;
 pub mod script;
 
 use serde::{Deserialize, Serialize};

@@ -115,6 +115,11 @@ pub struct DirtyFlags {
     pub lights: bool,
     /// The render-primitive list changed in count, order or content: BLAS must be rebuilt.
     pub primitives: bool,
+    /// Deformations (indices into `Scene::deformations`) whose joint matrices or morph
+    /// weights changed: their vertices must be deformed again.
+    pub deformed: DirtySet,
+    /// The deformation list itself changed (count, primitives, skins or render nodes).
+    pub deformations: bool,
 }
 
 impl DirtyFlags {
@@ -124,6 +129,8 @@ impl DirtyFlags {
             && !self.materials
             && !self.lights
             && !self.primitives
+            && self.deformed.is_empty()
+            && !self.deformations
     }
 
     /// Clears every flag, keeping the render-node count the sets refer to.
@@ -134,6 +141,8 @@ impl DirtyFlags {
         self.changed_materials.clear();
         self.lights = false;
         self.primitives = false;
+        self.deformed.clear();
+        self.deformations = false;
     }
 
     pub(crate) fn mark_material(&mut self, m: u32) {

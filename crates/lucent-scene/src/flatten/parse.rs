@@ -155,6 +155,7 @@ impl Scene {
         }
         self.diff_materials();
         self.diff_lights(&previous_lights);
+        self.rebuild_deformations()?;
         self.dirty_nodes.clear();
         self.dirty_node_marks.iter_mut().for_each(|m| *m = false);
         Ok(())
@@ -269,6 +270,10 @@ impl Scene {
                     next
                 });
                 table.render_prim.push(id);
+                table.skinnable.push(
+                    geometry::attribute(prim, "JOINTS_0").is_some()
+                        && geometry::attribute(prim, "WEIGHTS_0").is_some(),
+                );
                 table
                     .material
                     .push(resolve_material(prim, self.options.active_variant));

@@ -115,6 +115,9 @@ impl Scene {
                 }
                 self.nodes.world[n] = world;
                 self.nodes.flags[n] = IN_SCENE | if visible { VISIBLE } else { 0 };
+                if self.has_joints() {
+                    self.note_moved_joint(n);
+                }
                 self.refresh_render_nodes(n, &world3a, visible);
                 lights_changed |= self.refresh_lights_and_cameras(n, &world3a, visible);
                 if let children @ [_, ..] = self.model.doc.nodes[n].children.as_slice() {
@@ -129,6 +132,7 @@ impl Scene {
         if lights_changed {
             self.dirty.lights = true;
         }
+        self.refresh_moved_skins();
     }
 
     fn refresh_render_nodes(&mut self, n: usize, world: &Affine3A, visible: bool) {
@@ -141,6 +145,7 @@ impl Scene {
         for i in range {
             let rn: &mut RenderNode = &mut self.registry.nodes[i];
             let new_world = match &instances {
+                _ if rn.skin != NONE => Affine::IDENTITY,
                 Some(list) => Affine::from_affine3a(&(*world * list[rn.instance as usize])),
                 None => world_affine,
             };

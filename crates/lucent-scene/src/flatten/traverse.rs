@@ -334,8 +334,14 @@ fn emit_node(
     let last = table.mesh_first[m + 1] as usize;
     let world3a = instances.map(|_| world.to_affine3a());
     for k in first..last {
+        // Skinned vertices come out in world space: the node's transform does not apply.
+        let skin = if table.skinnable[k] { skin } else { NONE };
         let rn = RenderNode {
-            world: *world,
+            world: if skin == NONE {
+                *world
+            } else {
+                Affine::IDENTITY
+            },
             material: table.material[k],
             render_prim: table.render_prim[k],
             node: n,
@@ -348,7 +354,11 @@ fn emit_node(
             (Some(list), Some(w)) => {
                 for (i, t) in list.iter().enumerate() {
                     let inst = RenderNode {
-                        world: Affine::from_affine3a(&(w * *t)),
+                        world: if skin == NONE {
+                            Affine::from_affine3a(&(w * *t))
+                        } else {
+                            Affine::IDENTITY
+                        },
                         instance: i as u32,
                         ..rn
                     };

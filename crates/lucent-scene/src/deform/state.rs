@@ -1,0 +1,359 @@
+//! The deformation list and its joint matrices and weights, kept up to date by the full
+//! flattening and by the transform fast path, with the `deformed` dirty flags.
+
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+use glam::{Affine3A, Mat4};
+
+use super::{DeformInputs, Deformation};
+use crate::accessor;
+use crate::doc::{self, TargetPath};
+use crate::editor::pointer::{channel_pointer, parse, Kind};
+use crate::error::{Result, SceneError};
+use crate::flatten::{local_affine, NONE};
+use crate::geometry::{self, PrimitiveGeometry};
+use crate::scene::Scene;
+
+/// Where a deformation's morph weights come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum WeightSource {
+    /// No morph targets.
+    None,
+    /// The node's `weights` (or its animation): the node has `weights` or is animated.
+    Node(u32),
+    /// The mesh's `weights` (zeros when absent).
+    Mesh(u32),
+}
+
+#[derive(Debug, Clone, Default)]
+pub(crate) struct DeformState {
+    list: Vec<Deformation>,
+    sources: Vec<WeightSource>,
+    /// Per render node: its deformation or `NONE` (empty when there is no deformation).
+    of_render_node: Vec<u32>,
+    /// Per skin: inverse bind matrices (identity when absent) and current joint matrices.
+    inverse_bind: Vec<Vec<Mat4>>,
+    joint_matrices: Vec<Vec<Mat4>>,
+    /// Node → the skins it is a joint of.
+    joint_skins: HashMap<u32, Vec<u32>>,
+    /// Skins whose joints moved in the fast path and are not yet refreshed.
+    moved_skins: Vec<u32>,
+}
+
+impl Scene {
+    pub(crate) fn deform_count(&self) -> usize {
+        self.deform.list.len()
+    }
+
+    /// The deformed geometries, ordered by their first render node.
+    pub fn deformations(&self) -> &[Deformation] {
+        &self.deform.list
+    }
+
+    /// The deformation a render node draws, if it is deformed.
+    pub fn deformation_of(&self, render_node: u32) -> Option<u32> {
+        let d = *self.deform.of_render_node.get(render_node as usize)?;
+        (d != NONE).then_some(d)
+    }
+
+    /// Joint matrices of a skin: world(joint) × inverseBindMatrix, in `skin.joints` order
+    /// (empty for a skin no deformation uses).
+    pub fn joint_matrices(&self, skin: u32) -> &[Mat4] {
+        self.deform
+            .joint_matrices
+            .get(skin as usize)
+            .map_or(&[], |m| m.as_slice())
+    }
+
+    /// The decoded geometry of a render primitive, as the GPU uploads it (generated normals
+    /// and tangents included).
+    pub fn primitive_geometry(&self, render_prim: u32) -> Result<Arc<PrimitiveGeometry>> {
+        if let Some(g) = self.generated_geometry(render_prim as usize) {
+            return Ok(g.clone());
+        }
+        let rp = self.primitive(render_prim)?;
+        geometry::decode(&self.model, rp.mesh as usize, rp.primitive as usize, None).map(Arc::new)
+    }
+
+    /// Morph-target and joint inputs of a render primitive, in its decoded vertex order.
+    pub fn deform_inputs(&self, render_prim: u32) -> Result<DeformInputs> {
+        let rp = self.primitive(render_prim)?;
+        let g = self.primitive_geometry(render_prim)?;
+        DeformInputs::decode(&self.model, rp.mesh as usize, rp.primitive as usize, &g)
+    }
+
+    fn primitive(&self, render_prim: u32) -> Result<&crate::RenderPrimitive> {
+        self.primitives
+            .get(render_prim as usize)
+            .ok_or(SceneError::Reference {
+                what: "render primitive",
+                index: render_prim as usize,
+                problem: "does not exist".into(),
+            })
+    }
+
+    /// Records that a node's morph weights may have changed (pose or edit).
+    #[allow(dead_code)] // called by the animation pose (branch anim-eval)
+    pub(crate) fn mark_weights_dirty(&mut self, node: usize) {
+        let source = WeightSource::Node(node as u32);
+        for d in 0..self.deform.list.len() {
+            if self.deform.sources[d] != source {
+                continue;
+            }
+            let weights = self.resolve_weights(source, self.deform.list[d].render_prim);
+            if weights != self.deform.list[d].weights {
+                self.deform.list[d].weights = weights;
+                self.dirty.deformed.insert(d as u32);
+            }
+        }
+    }
+
+    /// The fast path moved node `node`: note the skins it is a joint of.
+    #[inline]
+    pub(crate) fn note_moved_joint(&mut self, node: usize) {
+        if let Some(skins) = self.deform.joint_skins.get(&(node as u32)) {
+            for &s in skins {
+                if !self.deform.moved_skins.contains(&s) {
+                    self.deform.moved_skins.push(s);
+                }
+            }
+        }
+    }
+
+    /// Whether any node is a joint (the fast path need not look otherwise).
+    #[inline]
+    pub(crate) fn has_joints(&self) -> bool {
+        !self.deform.joint_skins.is_empty()
+    }
+
+    /// After the fast path: recomputes the joint matrices of skins whose joints moved and
+    /// marks exactly the deformations whose matrices changed.
+    pub(crate) fn refresh_moved_skins(&mut self) {
+        let moved = std::mem::take(&mut self.deform.moved_skins);
+        for s in moved {
+            let matrices = self.compute_joint_matrices(s as usize);
+            if matrices == self.deform.joint_matrices[s as usize] {
+                continue;
+            }
+            self.deform.joint_matrices[s as usize] = matrices;
+            for (d, def) in self.deform.list.iter().enumerate() {
+                if def.skin == s {
+                    self.dirty.deformed.insert(d as u32);
+                }
+            }
+        }
+    }
+
+    /// After a full flattening: rebuilds the deformation list, joint matrices and weights,
+    /// and diffs them against the previous state into the `deformed` flags.
+    pub(crate) fn rebuild_deformations(&mut self) -> Result<()> {
+        let previous = std::mem::take(&mut self.deform);
+        let doc = &self.model.doc;
+        let any_targets = self.primitives.iter().any(|p| !p.key.targets.is_empty());
+        if doc.skins.is_empty() && !any_targets {
+            if !previous.list.is_empty() {
+                self.dirty.deformations = true;
+            }
+            self.dirty.deformed.resize(0);
+            return Ok(());
+        }
+        let skins = doc.skins.len();
+        self.deform.inverse_bind = (0..skins)
+            .map(|s| self.inverse_bind_matrices(s))
+            .collect::<Result<_>>()?;
+        for (s, skin) in self.model.doc.skins.iter().enumerate() {
+            for j in &skin.joints {
+                let e = self.deform.joint_skins.entry(j.value() as u32).or_default();
+                if !e.contains(&(s as u32)) {
+                    e.push(s as u32);
+                }
+            }
+        }
+        self.deform.joint_matrices = (0..skins).map(|s| self.compute_joint_matrices(s)).collect();
+        self.group_deformations();
+        self.diff_deformations(&previous);
+        Ok(())
+    }
+
+    fn group_deformations(&mut self) {
+        let weighted = weighted_nodes(&self.model.doc);
+        let mut index: HashMap<(u32, u32, WeightSource), u32> = HashMap::new();
+        let mut list: Vec<Deformation> = Vec::new();
+        let mut sources = Vec::new();
+        let mut of_render_node = vec![NONE; self.registry.nodes.len()];
+        for (i, rn) in self.registry.nodes.iter().enumerate() {
+            let targets = self.primitives[rn.render_prim as usize].key.targets.len();
+            if rn.skin == NONE && targets == 0 {
+                continue;
+            }
+            let source = if targets == 0 {
+                WeightSource::None
+            } else if weighted.contains(&rn.node) {
+                WeightSource::Node(rn.node)
+            } else {
+                WeightSource::Mesh(self.nodes.mesh[rn.node as usize])
+            };
+            let d = *index
+                .entry((rn.render_prim, rn.skin, source))
+                .or_insert_with(|| {
+                    list.push(Deformation {
+                        render_prim: rn.render_prim,
+                        skin: rn.skin,
+                        weights: Vec::new(),
+                        render_nodes: Vec::new(),
+                    });
+                    sources.push(source);
+                    (list.len() - 1) as u32
+                });
+            list[d as usize].render_nodes.push(i as u32);
+            of_render_node[i] = d;
+        }
+        for (d, source) in list.iter_mut().zip(&sources) {
+            d.weights = self.resolve_weights(*source, d.render_prim);
+        }
+        self.deform.list = list;
+        self.deform.sources = sources;
+        self.deform.of_render_node = of_render_node;
+    }
+
+    fn diff_deformations(&mut self, previous: &DeformState) {
+        let len = self.deform.list.len();
+        let same_shape = previous.list.len() == len
+            && previous.list.iter().zip(&self.deform.list).all(|(a, b)| {
+                a.render_prim == b.render_prim
+                    && a.skin == b.skin
+                    && a.render_nodes == b.render_nodes
+            });
+        if !same_shape || self.dirty.primitives {
+            self.dirty.deformations = true;
+            self.dirty.deformed.set_all(len);
+            return;
+        }
+        self.dirty.deformed.resize(len);
+        for (d, (old, new)) in previous.list.iter().zip(&self.deform.list).enumerate() {
+            let skin = new.skin as usize;
+            let joints_moved = new.skin != NONE
+                && previous.joint_matrices.get(skin) != self.deform.joint_matrices.get(skin);
+            if old.weights != new.weights || joints_moved {
+                self.dirty.deformed.insert(d as u32);
+            }
+        }
+    }
+
+    /// Morph weights of a source, one per target of the render primitive.
+    fn resolve_weights(&self, source: WeightSource, render_prim: u32) -> Vec<f32> {
+        let count = self.primitives[render_prim as usize].key.targets.len();
+        let doc = &self.model.doc;
+        let authored = match source {
+            WeightSource::None => return Vec::new(),
+            WeightSource::Node(n) => self
+                .posed_weights(n as usize)
+                .map(<[f32]>::to_vec)
+                .or_else(|| doc.nodes[n as usize].weights.as_deref().map(f32s))
+                .or_else(|| {
+                    let mesh = doc.nodes[n as usize].mesh?;
+                    doc.meshes.get(mesh.value())?.weights.as_deref().map(f32s)
+                }),
+            WeightSource::Mesh(m) => doc
+                .meshes
+                .get(m as usize)
+                .and_then(|mesh| mesh.weights.as_deref().map(f32s)),
+        };
+        let mut w = authored.unwrap_or_default();
+        w.resize(count, 0.0);
+        w
+    }
+
+    /// Posed morph weights of a node (the animation pose overrides the authored weights).
+    fn posed_weights(&self, _node: usize) -> Option<&[f32]> {
+        None
+    }
+
+    fn inverse_bind_matrices(&self, skin: usize) -> Result<Vec<Mat4>> {
+        let s = &self.model.doc.skins[skin];
+        let Some(acc) = s.inverse_bind_matrices else {
+            return Ok(vec![Mat4::IDENTITY; s.joints.len()]);
+        };
+        let m = accessor::read_vecs::<16>(&self.model, acc.value()).map_err(|e| {
+            SceneError::Reference {
+                what: "skin",
+                index: skin,
+                problem: format!("inverseBindMatrices: {e}"),
+            }
+        })?;
+        if m.len() < s.joints.len() {
+            return Err(SceneError::Reference {
+                what: "skin",
+                index: skin,
+                problem: format!(
+                    "has {} joints but {} inverse bind matrices",
+                    s.joints.len(),
+                    m.len()
+                ),
+            });
+        }
+        Ok(m.iter().map(Mat4::from_cols_array).collect())
+    }
+
+    fn compute_joint_matrices(&self, skin: usize) -> Vec<Mat4> {
+        let s = &self.model.doc.skins[skin];
+        s.joints
+            .iter()
+            .zip(&self.deform.inverse_bind[skin])
+            .map(|(j, ibm)| Mat4::from(self.joint_world(j.value())) * *ibm)
+            .collect()
+    }
+
+    /// A joint's world matrix: from the node table when the joint is in the flattened
+    /// scene, else by walking its ancestors in the document.
+    fn joint_world(&self, node: usize) -> Affine3A {
+        if self.nodes.in_scene(node) {
+            return self.nodes.world[node].to_affine3a();
+        }
+        let doc = &self.model.doc;
+        let mut world = local_affine(&doc.nodes[node]);
+        let mut at = node;
+        while let Some(parent) = doc
+            .nodes
+            .iter()
+            .position(|p| p.children.iter().any(|c| c.value() == at))
+        {
+            world = local_affine(&doc.nodes[parent]) * world;
+            at = parent;
+        }
+        world
+    }
+}
+
+/// Nodes whose morph weights are their own: they have `weights`, or an animation channel
+/// (core or `KHR_animation_pointer`) targets their weights.
+fn weighted_nodes(doc: &doc::Root) -> HashSet<u32> {
+    let mut out: HashSet<u32> = doc
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.weights.is_some())
+        .map(|(i, _)| i as u32)
+        .collect();
+    for channel in doc.animations.iter().flat_map(|a| &a.channels) {
+        let t = &channel.target;
+        match (t.path(), t.node) {
+            (Some(TargetPath::Weights), Some(n)) => {
+                out.insert(n.value() as u32);
+            }
+            (Some(TargetPath::Pointer), _) => {
+                if let Some((Kind::Node, n, "/weights")) = channel_pointer(channel).and_then(parse)
+                {
+                    out.insert(n as u32);
+                }
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+fn f32s(v: &[f64]) -> Vec<f32> {
+    v.iter().map(|&x| x as f32).collect()
+}
