@@ -46,20 +46,31 @@ impl ModelBuilder {
         &mut self.doc
     }
 
-    fn push_view(&mut self, bytes: &[u8], target: u32) -> u32 {
+    fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> u32 {
         while self.bin.len() % 4 != 0 {
             self.bin.push(0);
         }
         let offset = self.bin.len();
         self.bin.extend_from_slice(bytes);
-        self.doc.buffer_views.push(from_json(json!({
-            "buffer": 0, "byteOffset": offset, "byteLength": bytes.len(), "target": target
-        })));
+        let mut view = json!({ "buffer": 0, "byteOffset": offset, "byteLength": bytes.len() });
+        if let Some(target) = target {
+            view["target"] = json!(target);
+        }
+        self.doc.buffer_views.push(from_json(view));
         (self.doc.buffer_views.len() - 1) as u32
     }
 
     fn push_float_accessor<const N: usize>(&mut self, data: &[[f32; N]], with_bounds: bool) -> u32 {
-        let view = self.push_view(bytemuck::cast_slice(data.as_flattened()), 34962);
+        self.push_floats(data, with_bounds, Some(34962))
+    }
+
+    fn push_floats<const N: usize>(
+        &mut self,
+        data: &[[f32; N]],
+        with_bounds: bool,
+        target: Option<u32>,
+    ) -> u32 {
+        let view = self.push_view(bytemuck::cast_slice(data.as_flattened()), target);
         let kind = match N {
             2 => "VEC2",
             3 => "VEC3",
@@ -96,7 +107,7 @@ impl ModelBuilder {
         let normal = normals.map(|n| self.push_float_accessor(n, false));
         let uv = uvs.map(|u| self.push_float_accessor(u, false));
         let indices = indices.map(|idx| {
-            let view = self.push_view(bytemuck::cast_slice(idx), 34963);
+            let view = self.push_view(bytemuck::cast_slice(idx), Some(34963));
             self.doc.accessors.push(from_json(json!({
                 "bufferView": view, "componentType": 5125, "count": idx.len(), "type": "SCALAR"
             })));
@@ -108,6 +119,20 @@ impl ModelBuilder {
             uv,
             indices,
         }
+    }
+
+    /// Adds an animation sampler's keyframes (input times with bounds, output values; no
+    /// buffer-view target, as animation data is written) and returns the sampler.
+    pub fn add_sampler<const N: usize>(
+        &mut self,
+        times: &[f32],
+        values: &[[f32; N]],
+        interpolation: &str,
+    ) -> doc::AnimationSampler {
+        let times: Vec<[f32; 1]> = times.iter().map(|&t| [t]).collect();
+        let input = self.push_floats(&times, true, None);
+        let output = self.push_floats(values, false, None);
+        from_json(json!({ "input": input, "output": output, "interpolation": interpolation }))
     }
 
     pub fn add_mesh_geometry(&mut self, mesh: &crate::builder::MeshData) -> GeometryAccessors {

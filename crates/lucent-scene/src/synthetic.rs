@@ -56,6 +56,8 @@ pub struct SyntheticParams {
     /// Share of nodes that carry a mesh.
     pub mesh_fraction: f32,
     pub seed: u64,
+    /// Leaf nodes given translation and rotation channels (one animation, 32 samplers).
+    pub animated_nodes: usize,
 }
 
 impl SyntheticParams {
@@ -67,6 +69,7 @@ impl SyntheticParams {
             max_depth: 12,
             mesh_fraction: 0.6,
             seed: 1,
+            animated_nodes: 0,
         }
     }
 }
@@ -144,5 +147,55 @@ pub fn synthetic_scene(p: &SyntheticParams) -> Model {
         path.push(i);
     }
     b.add_scene("Synthetic", &roots);
+    if p.animated_nodes > 0 {
+        add_animation(&mut b, p.animated_nodes, &mut rng);
+    }
     b.build()
+}
+
+/// Gives `count` leaf nodes with TRS (evenly spread over the node list) translation and
+/// rotation channels, sharing 16 translation and 16 rotation samplers of 30 keys.
+fn add_animation(b: &mut ModelBuilder, count: usize, rng: &mut SplitMix) {
+    const SAMPLERS: usize = 16;
+    const KEYS: usize = 30;
+    let leaves: Vec<u32> = b
+        .doc_mut()
+        .nodes
+        .iter()
+        .enumerate()
+        .filter(|(_, n)| n.children.is_empty() && n.matrix.is_none())
+        .map(|(i, _)| i as u32)
+        .collect();
+    let times: Vec<f32> = (0..KEYS).map(|k| k as f32 / 10.0).collect();
+    let mut samplers = Vec::new();
+    for _ in 0..SAMPLERS {
+        let t: Vec<[f32; 3]> = (0..KEYS)
+            .map(|_| {
+                [
+                    rng.range(-5.0, 5.0),
+                    rng.range(-5.0, 5.0),
+                    rng.range(-5.0, 5.0),
+                ]
+            })
+            .collect();
+        samplers.push(b.add_sampler(&times, &t, "LINEAR"));
+        let r: Vec<[f32; 4]> = (0..KEYS).map(|_| rng.unit_quat()).collect();
+        samplers.push(b.add_sampler(&times, &r, "LINEAR"));
+    }
+    let step = (leaves.len() as f64 / count.max(1) as f64).max(1.0);
+    let mut channels = Vec::new();
+    for k in 0..count.min(leaves.len()) {
+        let node = leaves[(k as f64 * step) as usize];
+        let s = 2 * (k % SAMPLERS);
+        for (sampler, path) in [(s, "translation"), (s + 1, "rotation")] {
+            channels.push(serde_json::json!({
+                "sampler": sampler, "target": { "node": node, "path": path }
+            }));
+        }
+    }
+    let animation =
+        serde_json::json!({ "name": "Synthetic", "channels": channels, "samplers": samplers });
+    b.doc_mut()
+        .animations
+        .push(serde_json::from_value(animation).expect("valid animation JSON"));
 }
