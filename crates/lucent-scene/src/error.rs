@@ -57,6 +57,9 @@ pub enum SceneError {
     NoSuchScene(usize),
     #[error("{0}")]
     Edit(String),
+    /// An animation selection names no animation of the model (the message lists them).
+    #[error("{0}")]
+    Animation(String),
 }
 
 pub type Result<T, E = SceneError> = std::result::Result<T, E>;

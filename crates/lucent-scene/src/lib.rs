@@ -5,6 +5,7 @@
 //! Data flows one way: [`Model`] → [`Scene::parse_scene`] → render nodes → GPU.
 
 pub mod accessor;
+pub mod anim;
 pub mod builder;
 pub mod demo;
 pub mod doc;

@@ -92,6 +92,8 @@ pub struct Scene {
     /// The model may have changed outside the editor ([`Scene::model_mut`]) or was never
     /// checked: the next flattening validates it first.
     pub(crate) unvalidated: bool,
+    /// Animated values over the model (empty when nothing plays): see [`crate::anim`].
+    pub(crate) pose: crate::anim::Pose,
 }
 
 impl Scene {
@@ -123,6 +125,7 @@ impl Scene {
             traversal_pool: Vec::new(),
             history: Default::default(),
             unvalidated: true,
+            pose: crate::anim::Pose::default(),
         };
         scene.parse_scene()?;
         Ok(scene)

@@ -14,7 +14,7 @@ mod indices;
 mod materials;
 mod merge;
 mod ops;
-mod pointer;
+pub(crate) mod pointer;
 pub mod script;
 
 use serde::{Deserialize, Serialize};
@@ -155,6 +155,8 @@ impl Scene {
     /// Applies an edit, records how to undo it, and clears the redo stack.
     pub fn apply(&mut self, edit: Edit) -> Result<EditReport> {
         let (report, undo) = self.apply_inner(&edit)?;
+        // A posed copy of the document follows the authored values it does not animate.
+        self.refresh_posed_doc();
         self.history.push(Entry { edit, undo });
         self.history.undone.clear();
         Ok(report)
@@ -172,6 +174,7 @@ impl Scene {
             return Ok(false);
         };
         self.revert(entry.undo)?;
+        self.refresh_posed_doc();
         self.history.undone.push(entry.edit);
         Ok(true)
     }
@@ -182,6 +185,7 @@ impl Scene {
             return Ok(false);
         };
         let (_, undo) = self.apply_inner(&edit)?;
+        self.refresh_posed_doc();
         self.history.push(Entry { edit, undo });
         Ok(true)
     }

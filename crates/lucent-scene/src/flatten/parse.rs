@@ -134,6 +134,8 @@ impl Scene {
             crate::validate::validate_model(&self.model)?;
             self.unvalidated = false;
         }
+        // Indices may have moved since the pose was evaluated: pose the model as it is now.
+        self.repose_for_flattening();
         // 1. Keep the previous render-node state (its allocation becomes the snapshot).
         std::mem::swap(&mut self.previous, &mut self.registry.nodes);
         let previous_primitives = std::mem::take(&mut self.primitives);
@@ -292,6 +294,7 @@ impl Scene {
         };
         let t = traverse::traverse(
             &self.model,
+            &self.pose,
             &self.prim_table,
             roots,
             &mut self.nodes,
@@ -327,9 +330,9 @@ impl Scene {
     }
 
     fn diff_materials(&mut self) {
+        // What is rendered: posed materials while a pose drives them.
         let snapshot: Vec<Vec<u8>> = self
-            .model
-            .doc
+            .render_doc()
             .materials
             .iter()
             .map(|m| serde_json::to_vec(m).unwrap_or_default())
@@ -348,10 +351,7 @@ impl Scene {
     }
 
     fn diff_lights(&mut self, previous: &[LightInstance]) {
-        let defs = doc::extension(&self.model.doc.extensions, extensions::KHR_LIGHTS_PUNCTUAL)
-            .and_then(|l| l.get("lights"))
-            .map(|l| serde_json::to_vec(l).unwrap_or_default())
-            .unwrap_or_default();
+        let defs = crate::anim::light_defs(self.render_doc());
         if defs != self.light_snapshot || self.lights != previous {
             self.dirty.lights = true;
         }

@@ -4,7 +4,7 @@
 
 use glam::Affine3A;
 
-use super::local::{local_affine, Trs};
+use super::local::Trs;
 use super::render::{Affine, RenderNode, NONE};
 use crate::doc::number::f64s;
 use crate::error::{Result, SceneError};
@@ -102,14 +102,15 @@ impl Scene {
             while let Some((n, parent_world, parent_visible)) = stack.pop() {
                 let n = n as usize;
                 let node = &self.model.doc.nodes[n];
-                let local = local_affine(node);
+                // The pose overrides the animated components (see `crate::anim`).
+                let local = self.pose.local_affine(n, node);
                 let world3a = if self.nodes.parent[n] == NONE {
                     local
                 } else {
                     parent_world * local
                 };
                 let world = Affine::from_affine3a(&world3a);
-                let visible = parent_visible && extensions::node_visible(node);
+                let visible = parent_visible && self.pose.node_visible(n, node);
                 if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
                     continue; // nothing below can change either
                 }

@@ -20,9 +20,9 @@ use crate::doc;
 use glam::Affine3A;
 use rayon::prelude::*;
 
-use super::local::local_affine;
 use super::parse::{instance_transforms, CLASS_OPAQUE};
 use super::render::{Affine, CameraInstance, LightInstance, RenderNode, NONE};
+use crate::anim::Pose;
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::model::Model;
@@ -94,7 +94,7 @@ fn node_at(doc: &doc::Root, n: u32) -> Result<&doc::Node> {
 }
 
 /// Pass 1 for one group: depth-first visits with world matrices.
-fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
+fn visit_group(model: &Model, pose: &Pose, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
     let doc = &model.doc;
     let mut stack: Vec<(u32, u32, Affine3A, bool)> = Vec::new();
     for task in tasks {
@@ -113,13 +113,14 @@ fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<(
                 });
             }
             let node = node_at(doc, n)?;
-            let local = local_affine(node);
+            // The pose overrides the animated components (see `crate::anim`).
+            let local = pose.local_affine(n as usize, node);
             let world = if parent == NONE {
                 local
             } else {
                 parent_world * local
             };
-            let visible = parent_visible && extensions::node_visible(node);
+            let visible = parent_visible && pose.node_visible(n as usize, node);
             let world_affine = Affine::from_affine3a(&world);
             out.visits.push(Visit {
                 node: n,
@@ -162,7 +163,7 @@ fn visit_group(model: &Model, tasks: &[Task], out: &mut GroupOutput) -> Result<(
 
 /// Splits the top of the hierarchy into ordered tasks: a subtree task becomes a visit-only
 /// task for its root followed by one subtree task per child.
-fn split(doc: &doc::Root, roots: &[doc::Index<doc::Node>]) -> Vec<Task> {
+fn split(doc: &doc::Root, pose: &Pose, roots: &[doc::Index<doc::Node>]) -> Vec<Task> {
     let mut tasks: Vec<Task> = roots
         .iter()
         .map(|r| Task {
@@ -186,13 +187,13 @@ fn split(doc: &doc::Root, roots: &[doc::Index<doc::Node>]) -> Vec<Task> {
             match (t.descend, node, children) {
                 (true, Some(node), Some(children)) => {
                     changed = true;
-                    let local = local_affine(node);
+                    let local = pose.local_affine(t.node as usize, node);
                     let world = if t.parent == NONE {
                         local
                     } else {
                         t.parent_world * local
                     };
-                    let visible = t.parent_visible && extensions::node_visible(node);
+                    let visible = t.parent_visible && pose.node_visible(t.node as usize, node);
                     next.push(Task {
                         descend: false,
                         ..t
@@ -370,6 +371,7 @@ fn emit_node(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn traverse(
     model: &Model,
+    pose: &Pose,
     table: &PrimTable,
     roots: &[doc::Index<doc::Node>],
     nodes: &mut NodeTable,
@@ -385,7 +387,7 @@ pub(crate) fn traverse(
     let node_total = doc.nodes.len();
 
     // Pass 1: visits.
-    let tasks = split(doc, roots);
+    let tasks = split(doc, pose, roots);
     let groups = rayon::current_num_threads() * TASKS_PER_THREAD;
     let group_len = tasks.len().div_ceil(groups).max(1);
     let group_count = tasks.len().div_ceil(group_len);
@@ -398,7 +400,7 @@ pub(crate) fn traverse(
             out.visits.clear();
             out.lights.clear();
             out.cameras.clear();
-            visit_group(model, group, out).err()
+            visit_group(model, pose, group, out).err()
         })
         .reduce_with(|a, _| a);
     if let Some(e) = error {

@@ -35,4 +35,5 @@ pub fn car_with_extra_bodies(extra: usize) -> lucent_scene::Model {
     model
 }
 
+pub mod raw;
 pub mod validator;
