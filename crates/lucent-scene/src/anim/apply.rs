@@ -96,30 +96,37 @@ impl Scene {
     }
 
     /// Evaluates `animations` at `time` (compiling them first when they are not the
-    /// current program, or when `recompile`) and marks what changed.
+    /// current program, or when `recompile`) and marks what changed. A recompiled program
+    /// that poses the same things keeps the current values, so only changes are marked.
     fn pose_at(&mut self, animations: Vec<usize>, time: f32, recompile: bool) -> PoseReport {
-        let fresh = recompile
+        let compile = recompile
             || self
                 .pose
                 .program
                 .as_ref()
                 .is_none_or(|p| p.animations != animations);
         let mut report = PoseReport::default();
-        let old = if fresh {
-            let old = Footprint::of(&self.pose);
+        let mut old = Footprint::default();
+        let mut new_layout = false;
+        if compile {
             let program = program::compile(&self.model, &animations);
             report.skipped.clone_from(&program.warnings);
-            self.pose.clear();
+            let same = (self.pose.program.as_ref()).is_some_and(|p| p.same_layout(&program));
+            // The authored document may have changed: the posed copy starts from it again.
             let posed_doc =
                 (!program.objects.is_empty()).then(|| PosedDoc::new(&self.model.doc, &program));
-            self.pose.install(program);
+            if same {
+                self.pose.replace(program);
+            } else {
+                old = Footprint::of(&self.pose);
+                self.pose.clear();
+                self.pose.install(program);
+                new_layout = true;
+            }
             self.pose.doc = posed_doc;
-            old
-        } else {
-            Footprint::default()
-        };
+        }
         self.pose.evaluate(time);
-        self.pose.commit(fresh);
+        self.pose.commit(new_layout);
         report.animations = animations;
         report.posed_nodes = self.pose.program.as_ref().map_or(0, |p| p.entries.len());
         report.changed_nodes = self.pose.changed_nodes.len();
@@ -135,14 +142,18 @@ impl Scene {
             self.mark_weights_dirty(n as usize);
         }
         self.pose.changed_weights = weights;
+        if compile {
+            // A rebuilt copy needs every posed object written, changed or not.
+            self.write_posed_objects(None, &mut report);
+        }
         let objects = std::mem::take(&mut self.pose.changed_objects);
+        if !compile {
+            self.write_posed_objects(Some(&objects), &mut report);
+        }
         for &o in &objects {
-            let (Some(p), Some(d)) = (self.pose.program.as_ref(), self.pose.doc.as_mut()) else {
+            let Some(p) = self.pose.program.as_ref() else {
                 break;
             };
-            if let Err(why) = d.write(p, o, &self.pose.fields) {
-                report.skipped.push(format!("{why}; left authored"));
-            }
             let (kind, index) = p.objects[o as usize];
             match kind {
                 ObjectKind::Material => report.changed_materials += 1,
@@ -154,6 +165,26 @@ impl Scene {
         self.pose.changed_objects = objects;
         self.mark_footprint(&old);
         report
+    }
+
+    /// Writes the posed values of `objects` (all when `None`) into the posed document.
+    fn write_posed_objects(&mut self, objects: Option<&[u32]>, report: &mut PoseReport) {
+        let (Some(p), Some(d)) = (self.pose.program.as_ref(), self.pose.doc.as_mut()) else {
+            return;
+        };
+        let all: Vec<u32>;
+        let list = match objects {
+            Some(list) => list,
+            None => {
+                all = (0..p.objects.len() as u32).collect();
+                &all
+            }
+        };
+        for &o in list {
+            if let Err(why) = d.write(p, o, &self.pose.fields) {
+                report.skipped.push(format!("{why}; left authored"));
+            }
+        }
     }
 
     /// Marks what a replaced pose drove (indices that no longer exist are skipped).
@@ -220,12 +251,9 @@ impl Scene {
         let (Some(p), Some(_)) = (self.pose.program.as_ref(), self.pose.doc.as_ref()) else {
             return;
         };
-        let mut d = PosedDoc::new(&self.model.doc, p);
-        for o in 0..p.objects.len() as u32 {
-            // A failure leaves the object authored, as it was reported when posed.
-            let _ = d.write(p, o, &self.pose.fields);
-        }
-        self.pose.doc = Some(d);
+        self.pose.doc = Some(PosedDoc::new(&self.model.doc, p));
+        // A failure leaves the object authored, as it was reported when posed.
+        self.write_posed_objects(None, &mut PoseReport::default());
     }
 }
 

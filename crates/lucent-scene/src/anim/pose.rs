@@ -167,6 +167,12 @@ impl Pose {
         self.program = Some(program);
     }
 
+    /// Replaces the program by one of the same layout, keeping the current values to
+    /// diff the next evaluation against.
+    pub(crate) fn replace(&mut self, program: Program) {
+        self.program = Some(program);
+    }
+
     /// Drops everything posed.
     pub(crate) fn clear(&mut self) {
         self.program = None;

@@ -19,7 +19,7 @@ pub(crate) const VISIBLE: u8 = 8;
 pub(crate) const WEIGHTS: u8 = 16;
 
 /// One posed node.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct NodeEntry {
     pub node: u32,
     pub mask: u8,
@@ -28,7 +28,7 @@ pub(crate) struct NodeEntry {
 }
 
 /// One animated number (or vector) of a material, light or camera.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub(crate) struct Field {
     /// Index into `Program::objects`.
     pub object: u32,
@@ -255,6 +255,16 @@ pub(crate) fn compile(model: &Model, animations: &[usize]) -> Program {
 }
 
 impl Program {
+    /// Whether `other` poses the same things in the same places, so that values evaluated
+    /// under one can be compared with values evaluated under the other.
+    pub fn same_layout(&self, other: &Program) -> bool {
+        self.entries == other.entries
+            && self.weight_len == other.weight_len
+            && self.objects == other.objects
+            && self.fields == other.fields
+            && self.field_len == other.field_len
+    }
+
     /// The entry of `node`, created on first use with every component unposed.
     fn entry(&mut self, node_count: usize, node: usize) -> usize {
         if self.slot.is_empty() {

@@ -35,5 +35,6 @@ pub fn car_with_extra_bodies(extra: usize) -> lucent_scene::Model {
     model
 }
 
+pub mod animations;
 pub mod raw;
 pub mod validator;
