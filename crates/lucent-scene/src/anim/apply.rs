@@ -74,7 +74,7 @@ impl Scene {
 
     /// Returns everything to its authored value (marking what the pose had changed).
     pub fn clear_pose(&mut self) {
-        if self.pose.is_empty() {
+        if self.pose.program.is_none() {
             return;
         }
         let old = Footprint::of(&self.pose);

@@ -60,9 +60,11 @@ pub struct Pose {
 }
 
 impl Pose {
-    /// True when nothing is posed.
+    /// True when nothing is posed (no selection, or one that drives nothing).
     pub fn is_empty(&self) -> bool {
-        self.program.is_none()
+        self.program
+            .as_ref()
+            .is_none_or(|p| p.entries.is_empty() && p.objects.is_empty())
     }
 
     /// The animations posed, in order (later ones win on a shared target).
