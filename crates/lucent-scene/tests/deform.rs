@@ -246,3 +246,49 @@ fn a_duplicated_character_deforms_separately() {
     scene.undo().unwrap();
     assert_eq!(scene.deformations(), &before[..]);
 }
+
+/// Playing an animation drives the deformations: posed weights reach the morph
+/// deformation, posed joints the skin's joint matrices — and only `deformed` is marked for
+/// them, the skinned render nodes' entries stay as they are.
+#[test]
+fn a_pose_drives_weights_and_joint_matrices() {
+    use lucent_scene::anim::AnimationSelection;
+    let Some(mut cube) = load("AnimatedMorphCube") else {
+        return;
+    };
+    let all = AnimationSelection::parse(cube.model(), "all").unwrap();
+    cube.take_dirty();
+    cube.set_pose(&all, 1.0).unwrap();
+    let node = cube.render_nodes()[cube.deformations()[0].render_nodes[0] as usize].node;
+    let posed = cube.pose().weights(node as usize).unwrap().to_vec();
+    assert!(
+        posed.iter().any(|&w| w != 0.0),
+        "the cube's weights animate"
+    );
+    assert_eq!(cube.deformations()[0].weights, posed);
+    assert!(cube.take_dirty().deformed.contains(0));
+    assert_eq!(
+        cube.model().doc.nodes[node as usize].weights,
+        None,
+        "authored"
+    );
+
+    let Some(mut man) = load("CesiumMan") else {
+        return;
+    };
+    let all = AnimationSelection::parse(man.model(), "all").unwrap();
+    man.set_pose(&all, 0.0).unwrap();
+    let skin = man.deformations()[0].skin;
+    let at_0 = man.joint_matrices(skin).to_vec();
+    man.take_dirty();
+    man.set_pose(&all, 0.5).unwrap();
+    let dirty = man.take_dirty();
+    assert!(dirty.deformed.contains(0));
+    assert_ne!(man.joint_matrices(skin), &at_0[..], "the joints moved");
+    for &rn in &man.deformations()[0].render_nodes {
+        assert!(
+            !dirty.ssbo.contains(rn),
+            "a skinned render node's entry is unchanged"
+        );
+    }
+}

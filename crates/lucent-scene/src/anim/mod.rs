@@ -16,7 +16,6 @@
 //! - `selection`, `summary`: choosing animations and describing them.
 
 mod apply;
-mod hooks;
 mod json;
 mod pose;
 mod program;

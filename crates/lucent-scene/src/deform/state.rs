@@ -11,7 +11,7 @@ use crate::accessor;
 use crate::doc::{self, TargetPath};
 use crate::editor::pointer::{channel_pointer, parse, Kind};
 use crate::error::{Result, SceneError};
-use crate::flatten::{local_affine, NONE};
+use crate::flatten::NONE;
 use crate::geometry::{self, PrimitiveGeometry};
 use crate::scene::Scene;
 
@@ -94,7 +94,6 @@ impl Scene {
     }
 
     /// Records that a node's morph weights may have changed (pose or edit).
-    #[allow(dead_code)] // called by the animation pose (branch anim-eval)
     pub(crate) fn mark_weights_dirty(&mut self, node: usize) {
         let source = WeightSource::Node(node as u32);
         for d in 0..self.deform.list.len() {
@@ -266,8 +265,8 @@ impl Scene {
     }
 
     /// Posed morph weights of a node (the animation pose overrides the authored weights).
-    fn posed_weights(&self, _node: usize) -> Option<&[f32]> {
-        None
+    fn posed_weights(&self, node: usize) -> Option<&[f32]> {
+        self.pose.weights(node)
     }
 
     fn inverse_bind_matrices(&self, skin: usize) -> Result<Vec<Mat4>> {
@@ -312,14 +311,15 @@ impl Scene {
             return self.nodes.world[node].to_affine3a();
         }
         let doc = &self.model.doc;
-        let mut world = local_affine(&doc.nodes[node]);
+        let local = |n: usize| self.pose.local_affine(n, &doc.nodes[n]);
+        let mut world = local(node);
         let mut at = node;
         while let Some(parent) = doc
             .nodes
             .iter()
             .position(|p| p.children.iter().any(|c| c.value() == at))
         {
-            world = local_affine(&doc.nodes[parent]) * world;
+            world = local(parent) * world;
             at = parent;
         }
         world
