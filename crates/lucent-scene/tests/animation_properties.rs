@@ -162,6 +162,7 @@ proptest! {
             max_depth: 6,
             mesh_fraction: 0.7,
             seed,
+            animated_nodes: 0,
         });
         let mut rng = SplitMix::new(seed ^ 0x5eed);
         let list = animate(&mut model, &mut rng, share);

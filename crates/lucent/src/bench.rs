@@ -15,6 +15,8 @@ pub enum BenchCommand {
     Gpu(GpuBenchArgs),
     /// Raster ms per frame and path-tracing samples per second.
     Render(crate::bench_render::RenderBenchArgs),
+    /// Per-frame animation cost: pose and world update, deformation, BLAS refit, TLAS update.
+    Anim(crate::bench_anim::AnimBenchArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -85,6 +87,7 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         BenchCommand::Scene(args) => scene(args),
         BenchCommand::Gpu(args) => gpu(args),
         BenchCommand::Render(args) => crate::bench_render::run(args),
+        BenchCommand::Anim(args) => crate::bench_anim::run(args),
     }
 }
 

@@ -95,6 +95,14 @@ fn to_json(label: &str, scene: &Scene, tree: bool) -> Value {
                    "cameras": c.cameras, "animations": c.animations, "skins": c.skins},
         "render_primitives": prims,
         "render_nodes": nodes,
+        "animations": lucent_scene::anim::summaries(scene.model()).iter().map(|a| js!({
+            "index": a.index, "name": a.name, "duration": a.duration, "channels": a.channels,
+            "targets": a.targets,
+        })).collect::<Vec<_>>(),
+        "deformations": scene.deformations().iter().map(|d| js!({
+            "render_prim": d.render_prim, "skin": opt((d.skin != lucent_scene::NONE).then_some(d.skin)),
+            "morph_weights": d.weights, "render_nodes": d.render_nodes,
+        })).collect::<Vec<_>>(),
     });
     if tree {
         v["tree"] = tree_json(scene);
@@ -167,6 +175,34 @@ fn write_text(out: &mut impl Write, label: &str, scene: &Scene, tree: bool) -> R
     )?;
     if !doc.extensions_used.is_empty() {
         writeln!(out, "extensions: {}", doc.extensions_used.join(", "))?;
+    }
+    let animations = lucent_scene::anim::summaries(scene.model());
+    if !animations.is_empty() {
+        writeln!(out, "animations:")?;
+        for a in &animations {
+            let name = a
+                .name
+                .as_deref()
+                .map(|n| format!(" {n:?}"))
+                .unwrap_or_default();
+            writeln!(
+                out,
+                "  {}{name}: {:.3} s, {} channel(s) — {}",
+                a.index, a.duration, a.channels, a.targets
+            )?;
+        }
+    }
+    if !scene.deformations().is_empty() {
+        let skinned = scene
+            .deformations()
+            .iter()
+            .filter(|d| d.skin != lucent_scene::NONE);
+        writeln!(
+            out,
+            "deformed geometries: {} ({} skinned)",
+            scene.deformations().len(),
+            skinned.count()
+        )?;
     }
     if tree {
         writeln!(out, "hierarchy:")?;

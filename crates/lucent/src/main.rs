@@ -1,12 +1,14 @@
 //! `lucent`: inspect, edit and render glTF 2.0 scenes from the command line.
 
 mod bench;
+mod bench_anim;
 mod bench_render;
 mod devices;
 mod edit;
 mod gpu;
 mod info;
 mod render;
+mod sequence;
 mod source;
 
 use std::process::ExitCode;

@@ -13,6 +13,7 @@ use lucent_scene::editor::ScriptEdit;
 use lucent_scene::Scene;
 
 use crate::gpu::{check_validation, GpuArgs};
+use crate::sequence::{AnimationArgs, SequenceOutput};
 use crate::source::SceneArgs;
 
 #[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -72,6 +73,8 @@ pub struct RenderArgs {
     /// Rasterizer anti-aliasing samples (1 or 4).
     #[arg(long, default_value_t = 4)]
     pub msaa: u32,
+    #[command(flatten)]
+    pub animation: AnimationArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }
@@ -213,28 +216,28 @@ fn apply_edits(scene: &mut Scene, path: &Path) -> Result<()> {
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let output_ext = args
-        .output
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    if !matches!(output_ext.as_deref(), Some("png" | "exr")) {
-        bail!(
-            "{}: the output must end in .png or .exr",
-            args.output.display()
-        );
-    }
+    let sequence = match args.animation.frames {
+        Some(_) => Some(SequenceOutput::for_path(&args.output)?),
+        None => None,
+    };
+    check_output(&args.output, sequence.as_ref())?;
     let mut scene = args.scene.load()?;
     if let Some(edits) = &args.edits {
         apply_edits(&mut scene, edits)?;
     }
+    let selection = args.animation.selection(&scene)?;
+    let times = match (&args.animation.frames, &selection) {
+        (Some(range), _) => range.times(),
+        (None, Some(_)) => vec![args.animation.time.unwrap_or(0.0)],
+        (None, None) => Vec::new(),
+    };
+    if let (Some(sel), Some(&t)) = (&selection, times.first()) {
+        scene.set_pose(sel, t).context("cannot pose the scene")?;
+    }
     let (width, height) = args.size;
-    let camera = choose_camera(
-        &scene,
-        args.camera,
-        args.look_at,
-        args.fov,
-        width as f32 / height as f32,
-    )?;
+    let aspect = width as f32 / height as f32;
+    // A framing camera is chosen once (at the first pose), so a sequence does not jitter.
+    let framing = choose_camera(&scene, args.camera, args.look_at, args.fov, aspect)?;
     let environment = environment(&args.env)?;
     let ctx = args.gpu.context()?;
     if args.renderer == Renderer::Pathtrace && !ctx.ray_tracing() {
@@ -247,26 +250,51 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     }
     let started = Instant::now();
     let mut gpu = GpuScene::new(&ctx, &mut scene).context("cannot build the GPU scene")?;
-    let result = render_frame(&ctx, &mut gpu, &mut scene, args, camera, environment);
+    let result = FrameRenderer::new(&ctx, &gpu, args.renderer).and_then(|mut renderer| {
+        let job = Job {
+            args,
+            framing,
+            environment,
+        };
+        let r = match (&sequence, &selection) {
+            (Some(out), Some(sel)) => render_sequence(
+                &ctx,
+                &mut gpu,
+                &mut scene,
+                &mut renderer,
+                &job,
+                sel,
+                &times,
+                out,
+            ),
+            _ => renderer
+                .render(&ctx, &gpu, &scene, &job, true)
+                .and_then(|(frame, spp)| write_frame(&frame, args, &args.output).map(|_| spp)),
+        };
+        renderer.destroy(&ctx);
+        r
+    });
     gpu.destroy(&ctx);
-    let (frame, samples) = result?;
+    let samples = result?;
     let elapsed = started.elapsed().as_secs_f64();
-    match args.aov {
-        Some(aov) => output::write_aov(&frame, aov, &args.output)?,
-        None => output::write_color(&frame, &args.output, args.tonemap, args.exposure)?,
-    }
     if args.gpu.validate {
         check_validation(&ctx)?;
     }
-    let rate = samples as f64 * width as f64 * height as f64 / elapsed.max(1e-9);
+    let frames = times.len().max(1);
+    let rate = (samples as f64 * frames as f64) * width as f64 * height as f64 / elapsed.max(1e-9);
     eprintln!(
-        "lucent: {} {}x{} {} in {:.2} s ({:.2} Msamples/s) on {} → {}",
+        "lucent: {} {}x{} {}{} in {:.2} s ({:.2} Msamples/s) on {} → {}",
         args.scene.label(),
         width,
         height,
         match args.renderer {
             Renderer::Raster => "raster".to_owned(),
             Renderer::Pathtrace => format!("path-traced, {samples} spp"),
+        },
+        if sequence.is_some() {
+            format!(", {frames} frames")
+        } else {
+            String::new()
         },
         elapsed,
         rate / 1e6,
@@ -276,58 +304,236 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// Renders one frame; returns it and the samples per pixel it took.
-fn render_frame(
+/// Refuses an output the render could not write, before any work is done.
+fn check_output(path: &Path, sequence: Option<&SequenceOutput>) -> Result<()> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    let allowed = match sequence {
+        Some(SequenceOutput::Gif(_)) => true,
+        _ => matches!(ext.as_deref(), Some("png" | "exr")),
+    };
+    if !allowed {
+        bail!(
+            "{}: the output must end in .png or .exr{}",
+            path.display(),
+            if sequence.is_some() { " (or .gif)" } else { "" }
+        );
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            bail!(
+                "{}: the folder {} does not exist",
+                path.display(),
+                dir.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+fn write_frame(frame: &Frame, args: &RenderArgs, path: &Path) -> Result<()> {
+    match args.aov {
+        Some(aov) => output::write_aov(frame, aov, path)?,
+        None => output::write_color(frame, path, args.tonemap, args.exposure)?,
+    }
+    Ok(())
+}
+
+/// What every frame of a render shares.
+struct Job<'a> {
+    args: &'a RenderArgs,
+    framing: Camera,
+    environment: Environment,
+}
+
+impl Job<'_> {
+    /// The camera of the current pose: a scene camera follows its (animated) node.
+    fn camera(&self, scene: &Scene) -> Camera {
+        match self.args.camera {
+            Some(i) if self.args.look_at.is_none() => {
+                let (w, h) = self.args.size;
+                choose_camera(scene, Some(i), None, self.args.fov, w as f32 / h as f32)
+                    .unwrap_or(self.framing)
+            }
+            _ => self.framing,
+        }
+    }
+}
+
+/// Poses, syncs, renders and writes every frame of a sequence; returns the spp per frame.
+#[allow(clippy::too_many_arguments)]
+fn render_sequence(
     ctx: &lucent_vk::Context,
     gpu: &mut GpuScene,
     scene: &mut Scene,
-    args: &RenderArgs,
-    camera: Camera,
-    environment: Environment,
-) -> Result<(Frame, u32)> {
-    let (width, height) = args.size;
-    match args.renderer {
-        Renderer::Raster => {
-            let mut raster =
-                lucent_raster::RasterRenderer::new(ctx).context("cannot create the rasterizer")?;
-            let settings = lucent_raster::RasterSettings {
-                width,
-                height,
-                camera,
-                environment,
-                msaa_samples: args.msaa,
-            };
-            let frame = raster.render(ctx, gpu, scene, &settings);
-            raster.destroy(ctx);
-            Ok((frame?, 1))
+    renderer: &mut FrameRenderer,
+    job: &Job<'_>,
+    selection: &lucent_scene::anim::AnimationSelection,
+    times: &[f32],
+    out: &SequenceOutput,
+) -> Result<u32> {
+    let bar = indicatif::ProgressBar::new(times.len() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} rendering [{bar:32}] frame {pos}/{len}, {eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut gif = match out {
+        SequenceOutput::Gif(path) => Some(GifWriter::create(path, job.args)?),
+        SequenceOutput::Numbered(_) => None,
+    };
+    let mut spp = 1;
+    for (k, &t) in times.iter().enumerate() {
+        scene
+            .set_pose(selection, t)
+            .with_context(|| format!("cannot pose the scene at {t} s"))?;
+        gpu.update_scene_changes(ctx, scene)
+            .with_context(|| format!("frame {k}: GPU sync"))?;
+        let (frame, s) = renderer.render(ctx, gpu, scene, job, false)?;
+        spp = s;
+        match (out, &mut gif) {
+            (SequenceOutput::Numbered(pattern), _) => {
+                let path = SequenceOutput::frame_path(pattern, k);
+                write_frame(&frame, job.args, &path)
+                    .with_context(|| format!("frame {k}: {}", path.display()))?;
+            }
+            (SequenceOutput::Gif(_), Some(g)) => g.push(&frame, job.args)?,
+            (SequenceOutput::Gif(_), None) => unreachable!("created above"),
         }
-        Renderer::Pathtrace => {
-            let mut pt = lucent_pathtrace::PathTracer::new(ctx, gpu)
-                .context("cannot create the path tracer")?;
-            let settings = lucent_pathtrace::PathTraceSettings {
-                width,
-                height,
-                camera,
-                environment,
-                spp: args.spp.max(1),
-                max_bounces: args.bounces,
-                firefly_clamp: args.clamp,
-                seed: args.seed,
-                ..Default::default()
-            };
-            let bar = indicatif::ProgressBar::new(settings.spp as u64);
-            bar.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{spinner} path tracing [{bar:32}] {pos}/{len} spp, {eta} left",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| {
-                bar.set_position(done as u64)
-            });
-            bar.finish_and_clear();
-            pt.destroy(ctx);
-            Ok((frame?, settings.spp))
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    if let Some(g) = gif {
+        g.finish()?;
+    }
+    Ok(spp)
+}
+
+/// An animated GIF written frame by frame (tone-mapped like PNG output), atomically.
+struct GifWriter {
+    encoder: image::codecs::gif::GifEncoder<std::io::BufWriter<std::fs::File>>,
+    temporary: PathBuf,
+    path: PathBuf,
+    delay: image::Delay,
+}
+
+impl GifWriter {
+    fn create(path: &Path, args: &RenderArgs) -> Result<GifWriter> {
+        if args.aov.is_some() {
+            bail!("a .gif holds tone-mapped colour: use numbered .png frames for an AOV");
+        }
+        let fps = args.animation.frames.map_or(24.0, |f| f.fps);
+        let temporary = path.with_extension("gif.partial");
+        let file = std::fs::File::create(&temporary)
+            .with_context(|| format!("cannot create {}", temporary.display()))?;
+        let mut encoder = image::codecs::gif::GifEncoder::new(std::io::BufWriter::new(file));
+        encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
+        Ok(GifWriter {
+            encoder,
+            temporary,
+            path: path.to_owned(),
+            delay: image::Delay::from_numer_denom_ms(1000, (fps.round() as u32).max(1)),
+        })
+    }
+
+    fn push(&mut self, frame: &Frame, args: &RenderArgs) -> Result<()> {
+        let rgba = output::to_rgba8(frame, args.tonemap, args.exposure);
+        let image = image::RgbaImage::from_raw(frame.width, frame.height, rgba)
+            .context("frame size does not match its pixels")?;
+        self.encoder
+            .encode_frame(image::Frame::from_parts(image, 0, 0, self.delay))
+            .context("cannot encode a GIF frame")?;
+        Ok(())
+    }
+
+    fn finish(self) -> Result<()> {
+        drop(self.encoder);
+        std::fs::rename(&self.temporary, &self.path)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+/// The renderer of a job, created once for every frame.
+enum FrameRenderer {
+    Raster(Box<lucent_raster::RasterRenderer>),
+    Pathtrace(Box<lucent_pathtrace::PathTracer>),
+}
+
+impl FrameRenderer {
+    fn new(ctx: &lucent_vk::Context, gpu: &GpuScene, kind: Renderer) -> Result<FrameRenderer> {
+        Ok(match kind {
+            Renderer::Raster => FrameRenderer::Raster(Box::new(
+                lucent_raster::RasterRenderer::new(ctx).context("cannot create the rasterizer")?,
+            )),
+            Renderer::Pathtrace => FrameRenderer::Pathtrace(Box::new(
+                lucent_pathtrace::PathTracer::new(ctx, gpu)
+                    .context("cannot create the path tracer")?,
+            )),
+        })
+    }
+
+    /// Renders one frame of the current pose; returns it and its samples per pixel.
+    fn render(
+        &mut self,
+        ctx: &lucent_vk::Context,
+        gpu: &GpuScene,
+        scene: &Scene,
+        job: &Job<'_>,
+        progress: bool,
+    ) -> Result<(Frame, u32)> {
+        let args = job.args;
+        let (width, height) = args.size;
+        let camera = job.camera(scene);
+        match self {
+            FrameRenderer::Raster(raster) => {
+                let settings = lucent_raster::RasterSettings {
+                    width,
+                    height,
+                    camera,
+                    environment: job.environment.clone(),
+                    msaa_samples: args.msaa,
+                };
+                Ok((raster.render(ctx, gpu, scene, &settings)?, 1))
+            }
+            FrameRenderer::Pathtrace(pt) => {
+                let settings = lucent_pathtrace::PathTraceSettings {
+                    width,
+                    height,
+                    camera,
+                    environment: job.environment.clone(),
+                    spp: args.spp.max(1),
+                    max_bounces: args.bounces,
+                    firefly_clamp: args.clamp,
+                    // The same seed every frame: a sequence's noise does not flicker.
+                    seed: args.seed,
+                    ..Default::default()
+                };
+                let bar = if progress {
+                    indicatif::ProgressBar::new(settings.spp as u64)
+                } else {
+                    indicatif::ProgressBar::hidden()
+                };
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{spinner} path tracing [{bar:32}] {pos}/{len} spp, {eta} left",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| {
+                    bar.set_position(done as u64)
+                });
+                bar.finish_and_clear();
+                Ok((frame?, settings.spp))
+            }
+        }
+    }
+
+    fn destroy(self, ctx: &lucent_vk::Context) {
+        match self {
+            FrameRenderer::Raster(r) => (*r).destroy(ctx),
+            FrameRenderer::Pathtrace(p) => (*p).destroy(ctx),
         }
     }
 }

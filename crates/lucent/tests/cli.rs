@@ -47,7 +47,9 @@ fn info_json_has_exactly_the_documented_shape() {
             "scene",
             "counts",
             "render_primitives",
-            "render_nodes"
+            "render_nodes",
+            "animations",
+            "deformations"
         ]
     );
     let counts: Vec<&str> = v["counts"]
@@ -322,4 +324,101 @@ fn edit_applies_ops_and_writes_nothing_on_error() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("\"Nowhere\""));
     assert!(!bad.exists(), "nothing is written when an edit fails");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// BoxAnimated moves its box: an animation sequence renders one numbered PNG per frame
+/// (first and last differ, frames at the same time agree), an animated GIF holds every
+/// frame, `info` lists the animation, and an unknown animation is refused by name.
+#[test]
+fn animations_render_as_sequences_and_are_listed() {
+    let Some(file) = corpus("BoxAnimated/glTF-Binary/BoxAnimated.glb") else {
+        return;
+    };
+    let file = file.to_str().unwrap();
+    let out = lucent(&["info", file]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("animations:") && text.contains("channel(s)"),
+        "{text}"
+    );
+
+    let dir = std::env::temp_dir().join(format!("lucent-anim-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let pattern = dir.join("box_##.png");
+    let render = |extra: &[&str]| {
+        // A fixed camera: a framing camera is chosen at the first pose rendered.
+        let mut args = vec![
+            "render",
+            file,
+            "--size",
+            "48x32",
+            "--validate",
+            "--look-at",
+            "0,3,12,0,0,0",
+        ];
+        args.extend_from_slice(extra);
+        let out = lucent(&args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    render(&["--frames", "0:2:1", "-o", pattern.to_str().unwrap()]);
+    let frame = |k: usize| {
+        image::open(dir.join(format!("box_{k:02}.png")))
+            .unwrap()
+            .to_rgba8()
+    };
+    assert!(
+        !dir.join("box_03.png").exists(),
+        "three frames: 0, 1 and 2 s"
+    );
+    assert!(frame(0) != frame(2), "the box moved");
+    let single = dir.join("at_two.png");
+    render(&["--time", "2", "-o", single.to_str().unwrap()]);
+    assert!(
+        image::open(&single).unwrap().to_rgba8() == frame(2),
+        "--time 2 renders the sequence's frame at 2 s"
+    );
+
+    let gif = dir.join("box.gif");
+    render(&[
+        "--animation",
+        "0",
+        "--frames",
+        "0:2:1",
+        "-o",
+        gif.to_str().unwrap(),
+    ]);
+    let decoder = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+        std::fs::File::open(&gif).unwrap(),
+    ))
+    .unwrap();
+    let frames = image::AnimationDecoder::into_frames(decoder)
+        .collect_frames()
+        .unwrap();
+    assert_eq!(frames.len(), 3);
+
+    let out = lucent(&[
+        "render",
+        file,
+        "--animation",
+        "nope",
+        "-o",
+        single.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("nope"), "{err}");
+    let out = lucent(&[
+        "render",
+        file,
+        "--frames",
+        "0:1:2",
+        "-o",
+        single.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(1), "a sequence needs #### or .gif");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -303,3 +303,24 @@ fn eval_samplers(p: &Program, time: f32, scratch: &mut [f32]) {
         }
     });
 }
+
+/// Prefetch hints for the transform fast path (see `flatten::prefetch`).
+impl Pose {
+    /// The slot of `node`, read first by every lookup.
+    #[inline]
+    pub(crate) fn prefetch(&self, node: usize) {
+        if let Some(p) = &self.program {
+            crate::flatten::prefetch(&p.slot, node);
+        }
+    }
+
+    /// The entry and values of `node` (its slot should be cached by now).
+    #[inline]
+    pub(crate) fn prefetch_values(&self, node: usize) {
+        let Some(p) = &self.program else { return };
+        if let Some(&e) = p.slot.get(node).filter(|&&e| e != NONE) {
+            crate::flatten::prefetch(&p.entries, e as usize);
+            crate::flatten::prefetch(&self.values, e as usize);
+        }
+    }
+}

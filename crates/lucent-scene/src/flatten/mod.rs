@@ -4,6 +4,7 @@
 pub mod dirty;
 mod local;
 pub(crate) mod parse;
+pub(crate) mod prefetch;
 pub mod registry;
 pub mod render;
 mod transform;
@@ -13,6 +14,7 @@ pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
 pub use local::{local_affine, node_matrix, Trs};
 pub(crate) use parse::material_class as parse_material_class;
 pub use parse::{material_class, CLASS_NO_CULL, CLASS_OPAQUE};
+pub(crate) use prefetch::prefetch;
 pub use registry::RenderNodeRegistry;
 pub use render::{
     Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE,

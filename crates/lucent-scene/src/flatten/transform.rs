@@ -5,11 +5,12 @@
 use glam::Affine3A;
 
 use super::local::Trs;
+use super::prefetch::prefetch;
 use super::render::{Affine, RenderNode, NONE};
 use crate::doc::number::f64s;
 use crate::error::{Result, SceneError};
 use crate::extensions;
-use crate::scene::{Scene, IN_SCENE, VISIBLE};
+use crate::scene::{Scene, INSTANCED, IN_SCENE, VISIBLE};
 
 impl Scene {
     fn check_node(&self, node: usize) -> Result<()> {
@@ -82,7 +83,8 @@ impl Scene {
         let dirty = std::mem::take(&mut self.dirty_nodes);
         let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
         let mut lights_changed = false;
-        for &start in &dirty {
+        for (k, &start) in dirty.iter().enumerate() {
+            self.prefetch_ahead(&dirty, k);
             let start = start as usize;
             self.dirty_node_marks[start] = false;
             if !self.nodes.in_scene(start) {
@@ -115,7 +117,9 @@ impl Scene {
                     continue; // nothing below can change either
                 }
                 self.nodes.world[n] = world;
-                self.nodes.flags[n] = IN_SCENE | if visible { VISIBLE } else { 0 };
+                self.nodes.flags[n] = (self.nodes.flags[n] & INSTANCED)
+                    | IN_SCENE
+                    | if visible { VISIBLE } else { 0 };
                 if self.has_joints() {
                     self.note_moved_joint(n);
                 }
@@ -136,12 +140,41 @@ impl Scene {
         self.refresh_moved_skins();
     }
 
+    /// Prefetches what the walk from `dirty[k + AHEAD]` reads first, in two stages: the
+    /// per-node entries at twice the distance, then what those entries point to.
+    #[inline]
+    fn prefetch_ahead(&self, dirty: &[u32], k: usize) {
+        const AHEAD: usize = 8;
+        if let Some(&far) = dirty.get(k + 2 * AHEAD) {
+            let far = far as usize;
+            prefetch(&self.nodes.parent, far);
+            prefetch(&self.nodes.world, far);
+            prefetch(&self.registry.node_start, far);
+            prefetch(&self.model.doc.nodes, far);
+            self.pose.prefetch(far);
+        }
+        if let Some(&near) = dirty.get(k + AHEAD) {
+            let near = near as usize;
+            if let Some(&parent) = self.nodes.parent.get(near) {
+                prefetch(&self.nodes.world, parent as usize);
+            }
+            if let Some(&first) = self.registry.node_start.get(near) {
+                prefetch(&self.registry.nodes, first as usize);
+            }
+            self.pose.prefetch_values(near);
+        }
+    }
+
     fn refresh_render_nodes(&mut self, n: usize, world: &Affine3A, visible: bool) {
         let range = self.registry.render_nodes_for_node(n);
         if range.is_empty() {
             return;
         }
-        let instances = self.instancing.get(&(n as u32)).cloned();
+        let instances = if self.nodes.flags[n] & INSTANCED != 0 {
+            self.instancing.get(&(n as u32)).cloned()
+        } else {
+            None
+        };
         let world_affine = Affine::from_affine3a(world);
         for i in range {
             let rn: &mut RenderNode = &mut self.registry.nodes[i];
