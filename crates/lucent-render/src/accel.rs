@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use crate::buffers::GpuArray;
 use crate::error::{RenderError, Result};
+use crate::gpu_types::primitive_entry;
 use crate::vertex::GeometryBuffers;
 
 /// TLAS visibility mask of every instance.
@@ -41,8 +42,8 @@ pub struct BlasSet {
 
 impl BlasSet {
     /// Build the BLAS of every traceable primitive in batches under `scratch_budget`, compacted
-    /// when `compact` (geometry is static: no skins or morph targets are deformed on the GPU
-    /// yet, so ALLOW_UPDATE is never requested).
+    /// when `compact` (this geometry is static; deformed geometry has its own, refittable BLAS:
+    /// `crate::deform`).
     pub fn build(
         ctx: &Context,
         geometry: &GeometryBuffers,
@@ -171,6 +172,7 @@ pub(crate) fn material_flag_table(doc: &doc::Root) -> Vec<vk::GeometryInstanceFl
 /// front for the ray tracer too.
 pub(crate) fn instance_of(
     rn: &RenderNode,
+    custom_index: u32,
     blas_address: u64,
     material_flags: &[vk::GeometryInstanceFlagsKHR],
 ) -> TlasInstance {
@@ -185,12 +187,32 @@ pub(crate) fn instance_of(
     }
     TlasInstance::new(
         rn.world.to_rows_3x4(),
-        rn.render_prim,
+        custom_index,
         INSTANCE_MASK,
         0,
         flags,
         if rn.is_visible() { blas_address } else { 0 },
     )
+}
+
+/// The BLAS TLAS instances may reference, by primitive-table entry: the render primitives'
+/// (`shared`), then the deformations' (`deformed[d]` = address of deformation `d`'s BLAS, 0 when
+/// it has none).
+pub(crate) struct BlasRefs<'a> {
+    pub shared: &'a BlasSet,
+    pub deformed: &'a [u64],
+    /// Deformed BLAS were refit or rebuilt since the last TLAS sync.
+    pub contents_changed: bool,
+}
+
+impl BlasRefs<'_> {
+    /// Device address of the BLAS of primitive-table entry `entry`, 0 when it has none.
+    pub(crate) fn address(&self, entry: usize) -> u64 {
+        match entry.checked_sub(self.shared.len()) {
+            None => self.shared.address(entry),
+            Some(d) => self.deformed.get(d).copied().unwrap_or(0),
+        }
+    }
 }
 
 /// Result of one TLAS sync.
@@ -240,25 +262,28 @@ impl TlasState {
     ///
     /// A build happens when the count changed, when any instance's BLAS reference changed
     /// (refits may not switch instances between active and inactive, nor is it worth refitting
-    /// across new BLAS), or after `max_refits` refits in a row; otherwise a refit.
+    /// across new BLAS), or after `max_refits` refits in a row; otherwise a refit — also when no
+    /// instance changed but `blas.contents_changed` (deformed BLAS were refit or rebuilt: the
+    /// TLAS bounds must follow them).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn sync(
         &mut self,
         ctx: &Context,
         up: &mut StagingUploader,
         scene: &Scene,
-        blas: &BlasSet,
+        blas: &BlasRefs<'_>,
         dirty: &[&DirtySet],
         changed_materials: &[u32],
         full: bool,
         max_refits: u32,
     ) -> Result<TlasSyncResult> {
         let nodes = scene.render_nodes();
-        if nodes.len() > MAX_CUSTOM_INDEX || blas.len() > MAX_CUSTOM_INDEX {
+        let entries = blas.shared.len() + blas.deformed.len();
+        if nodes.len() > MAX_CUSTOM_INDEX || entries > MAX_CUSTOM_INDEX {
             return Err(RenderError::Limit(format!(
                 "{} render nodes / {} primitives exceed the 24-bit instance fields",
                 nodes.len(),
-                blas.len()
+                entries
             )));
         }
         let flags = material_flag_table(&scene.model().doc);
@@ -269,8 +294,8 @@ impl TlasState {
         let must_build = full || count_changed || !self.built;
         let rewrite_all = must_build || dirty.iter().any(|d| d.is_all());
         let compute = |i: usize| {
-            let rn = &nodes[i];
-            instance_of(rn, blas.address(rn.render_prim as usize), &flags)
+            let entry = primitive_entry(scene, i);
+            instance_of(&nodes[i], entry, blas.address(entry as usize), &flags)
         };
         if rewrite_all {
             let fresh: Vec<TlasInstance> = (0..nodes.len()).map(compute).collect();
@@ -325,12 +350,13 @@ impl TlasState {
                 .write(ctx, up, start, &self.mirror[start..end])?;
             k += 1;
         }
+        let changed = !to_write.is_empty() || blas.contents_changed;
         let op = if must_build
             || references_changed
-            || (self.refits_since_build >= max_refits && !to_write.is_empty())
+            || (self.refits_since_build >= max_refits && changed)
         {
             TlasOp::Build
-        } else if to_write.is_empty() {
+        } else if !changed {
             TlasOp::None
         } else {
             TlasOp::Update

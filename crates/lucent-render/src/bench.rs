@@ -1,5 +1,7 @@
-//! Benchmark entry point (for `lucent bench`): BLAS/TLAS build and update times and
-//! surgical versus full render-node uploads on a synthetic scene.
+//! Benchmark entry points (for `lucent bench`): BLAS/TLAS build and update times and
+//! surgical versus full render-node uploads on a synthetic scene ([`bench_gpu`]); the
+//! per-frame cost of deformation dispatch, deformed-BLAS refit and TLAS update of a given
+//! scene, and the trace cost of refit versus rebuilt BLAS ([`bench_deform`]).
 
 use std::time::Instant;
 
@@ -8,9 +10,13 @@ use lucent_scene::{Scene, Trs};
 use lucent_vk::Context;
 use serde::Serialize;
 
+use glam::Vec3;
+
 use crate::accel::{BlasSet, TlasOp};
+use crate::deform::PhaseTimes;
 use crate::error::Result;
 use crate::gpu_scene::{GpuScene, GpuSceneOptions};
+use crate::probe::{ProbeRay, TlasProbe};
 use crate::sync::SyncReport;
 
 /// Leaf edits of the surgical-upload measurement (fewer on small scenes, where 100 edits would
@@ -188,4 +194,249 @@ fn measure(
     report.surgical_sync = gpu.update_scene_changes(ctx, scene)?;
     report.surgical_sync_ms = ms(t);
     Ok(report)
+}
+
+/// One frame of [`bench_deform`]: the sync after the frame's pose, in fenced phases.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct DeformFrame {
+    /// Upload of joint matrices and weights + compute dispatch of the dirty deformations.
+    pub dispatch_ms: f64,
+    /// Refit/rebuild of their BLAS.
+    pub blas_ms: f64,
+    /// TLAS sync (instances + update or build).
+    pub tlas_ms: f64,
+    /// The whole `update_scene_changes` (validation off).
+    pub sync_ms: f64,
+    /// Deformations dispatched.
+    pub deformed: usize,
+    /// Vertices they wrote.
+    pub vertices: u64,
+    /// BLAS refit.
+    pub blas_refit: usize,
+    /// BLAS rebuilt.
+    pub blas_rebuilt: usize,
+    /// Joint-matrix and weight bytes uploaded.
+    pub upload_bytes: u64,
+    /// What happened to the TLAS.
+    pub tlas_op: TlasOp,
+}
+
+/// Trace cost of deformed BLAS that were only refit since the bind pose versus rebuilt every
+/// frame, at the same poses: wall time of one all-candidates ray-query pass (the validator's
+/// probe kernel, which visits every triangle a ray crosses) over a grid of rays through the
+/// scene's deformed bounds — on a software tracer such as lavapipe a direct measure of BVH
+/// quality.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RefitQuality {
+    /// Rays per measurement.
+    pub rays: usize,
+    /// Per frame: milliseconds with refits only (no rebuild since the first build).
+    pub refit_only_ms: Vec<f64>,
+    /// Per frame: milliseconds with a rebuild every frame.
+    pub rebuilt_ms: Vec<f64>,
+    /// Mean BLAS refit time per frame (all deformations).
+    pub refit_ms: f64,
+    /// Mean BLAS rebuild time per frame (all deformations).
+    pub rebuild_ms: f64,
+}
+
+/// What [`bench_deform`] measured (fenced wall-clock milliseconds).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DeformBenchReport {
+    /// Device name.
+    pub device: String,
+    /// Render nodes.
+    pub render_nodes: usize,
+    /// Deformations.
+    pub deformations: usize,
+    /// Vertices over all deformations.
+    pub deformed_vertices: u64,
+    /// The refit limit in use (`GpuSceneOptions::max_blas_refits_before_rebuild`).
+    pub max_blas_refits_before_rebuild: u32,
+    /// Every frame.
+    pub frames: Vec<DeformFrame>,
+    /// Mean over frames of dispatch, BLAS, TLAS and the whole sync.
+    pub mean_dispatch_ms: f64,
+    /// See `mean_dispatch_ms`.
+    pub mean_blas_ms: f64,
+    /// See `mean_dispatch_ms`.
+    pub mean_tlas_ms: f64,
+    /// See `mean_dispatch_ms`.
+    pub mean_sync_ms: f64,
+    /// Refit-versus-rebuild trace cost (`None` without ray queries or with `quality` off).
+    pub quality: Option<RefitQuality>,
+}
+
+/// Time the deformation path of `scene`: for each of `frames` frames, `pose(scene, frame)`
+/// changes it (an animation time, joint TRS edits, morph weights), then one
+/// `update_scene_changes` runs with its phases fenced apart: upload + dispatch, BLAS
+/// refit/rebuild, TLAS. With `quality`, the same poses are replayed twice more (refits only;
+/// a rebuild every frame) to measure trace cost ([`RefitQuality`]).
+pub fn bench_deform(
+    ctx: &Context,
+    scene: &mut Scene,
+    frames: usize,
+    quality: bool,
+    pose: &mut dyn FnMut(&mut Scene, usize) -> lucent_scene::Result<()>,
+) -> Result<DeformBenchReport> {
+    let options = GpuSceneOptions {
+        validate_after_sync: false,
+        ..Default::default()
+    };
+    let mut gpu = GpuScene::with_options(ctx, scene, options)?;
+    let result = deform_frames(ctx, scene, &mut gpu, frames, pose);
+    gpu.destroy(ctx);
+    let (frames_out, deformations, vertices) = result?;
+    let mean = |f: fn(&DeformFrame) -> f64| {
+        frames_out.iter().map(f).sum::<f64>() / frames_out.len().max(1) as f64
+    };
+    let mut report = DeformBenchReport {
+        device: ctx.info().name.clone(),
+        render_nodes: scene.render_nodes().len(),
+        deformations,
+        deformed_vertices: vertices,
+        max_blas_refits_before_rebuild: options.max_blas_refits_before_rebuild,
+        mean_dispatch_ms: mean(|f| f.dispatch_ms),
+        mean_blas_ms: mean(|f| f.blas_ms),
+        mean_tlas_ms: mean(|f| f.tlas_ms),
+        mean_sync_ms: mean(|f| f.sync_ms),
+        frames: frames_out,
+        quality: None,
+    };
+    if quality && ctx.ray_tracing() && ctx.enabled_features().ray_query {
+        report.quality = Some(refit_quality(ctx, scene, frames, pose)?);
+    }
+    Ok(report)
+}
+
+fn deform_frames(
+    ctx: &Context,
+    scene: &mut Scene,
+    gpu: &mut GpuScene,
+    frames: usize,
+    pose: &mut dyn FnMut(&mut Scene, usize) -> lucent_scene::Result<()>,
+) -> Result<(Vec<DeformFrame>, usize, u64)> {
+    let deformations = gpu.deform.as_ref().map_or(0, |d| d.len());
+    let vertices = gpu.deform.as_ref().map_or(0, |d| d.vertex_total());
+    let mut out = Vec::with_capacity(frames);
+    for f in 0..frames {
+        pose(scene, f)?;
+        gpu.phase_times = Some(PhaseTimes::default());
+        let t = Instant::now();
+        let r = gpu.update_scene_changes(ctx, scene)?;
+        let sync_ms = ms(t);
+        let p = gpu.phase_times.take().unwrap_or_default();
+        out.push(DeformFrame {
+            dispatch_ms: p.dispatch_ms,
+            blas_ms: p.blas_ms,
+            tlas_ms: p.tlas_ms,
+            sync_ms,
+            deformed: r.deformed,
+            vertices: r.deformed_vertices,
+            blas_refit: r.deformed_blas_refit,
+            blas_rebuilt: r.deformed_blas_rebuilt,
+            upload_bytes: r.deform_upload_bytes,
+            tlas_op: r.tlas_op,
+        });
+    }
+    Ok((out, deformations, vertices))
+}
+
+/// Replay the poses with refits only, then with a rebuild every frame, tracing after each.
+fn refit_quality(
+    ctx: &Context,
+    scene: &mut Scene,
+    frames: usize,
+    pose: &mut dyn FnMut(&mut Scene, usize) -> lucent_scene::Result<()>,
+) -> Result<RefitQuality> {
+    let mut q = RefitQuality {
+        rays: 0,
+        refit_only_ms: Vec::new(),
+        rebuilt_ms: Vec::new(),
+        refit_ms: 0.0,
+        rebuild_ms: 0.0,
+    };
+    for max_refits in [u32::MAX, 0] {
+        let options = GpuSceneOptions {
+            validate_after_sync: false,
+            max_blas_refits_before_rebuild: max_refits,
+            ..Default::default()
+        };
+        pose(scene, 0)?;
+        let mut gpu = GpuScene::with_options(ctx, scene, options)?;
+        let run = trace_frames(ctx, scene, &mut gpu, frames, pose);
+        gpu.destroy(ctx);
+        let (times, blas_ms, rays) = run?;
+        q.rays = rays;
+        let mean = blas_ms.iter().sum::<f64>() / blas_ms.len().max(1) as f64;
+        if max_refits == 0 {
+            q.rebuilt_ms = times;
+            q.rebuild_ms = mean;
+        } else {
+            q.refit_only_ms = times;
+            q.refit_ms = mean;
+        }
+    }
+    Ok(q)
+}
+
+/// Rays along -Z on a 64 × 64 grid over the XY extent of `lo..hi`.
+fn grid_rays(lo: Vec3, hi: Vec3) -> Vec<ProbeRay> {
+    const N: usize = 64;
+    let pad = (hi - lo).max(Vec3::splat(1e-3)) * 0.05;
+    let (lo, hi) = (lo - pad, hi + pad);
+    let mut rays = Vec::with_capacity(N * N);
+    for y in 0..N {
+        for x in 0..N {
+            let u = (x as f32 + 0.5) / N as f32;
+            let v = (y as f32 + 0.5) / N as f32;
+            rays.push(ProbeRay {
+                origin: [lo.x + u * (hi.x - lo.x), lo.y + v * (hi.y - lo.y), hi.z],
+                tmin: 0.0,
+                dir: [0.0, 0.0, -1.0],
+                tmax: hi.z - lo.z,
+                instance: 0,
+                _pad: [0; 3],
+            });
+        }
+    }
+    rays
+}
+
+/// Per frame: pose, sync, then the best of three traces of the ray grid.
+fn trace_frames(
+    ctx: &Context,
+    scene: &mut Scene,
+    gpu: &mut GpuScene,
+    frames: usize,
+    pose: &mut dyn FnMut(&mut Scene, usize) -> lucent_scene::Result<()>,
+) -> Result<(Vec<f64>, Vec<f64>, usize)> {
+    let Some(probe) = TlasProbe::new(ctx)? else {
+        return Ok((Vec::new(), Vec::new(), 0));
+    };
+    let result = (|| {
+        let mut times = Vec::with_capacity(frames);
+        let mut blas = Vec::with_capacity(frames);
+        let mut rays = 0;
+        for f in 0..frames {
+            pose(scene, f)?;
+            gpu.phase_times = Some(PhaseTimes::default());
+            gpu.update_scene_changes(ctx, scene)?;
+            blas.push(gpu.phase_times.take().unwrap_or_default().blas_ms);
+            let (lo, hi) = gpu.deformed_bounds(ctx, scene)?;
+            let grid = grid_rays(lo, hi);
+            rays = grid.len();
+            let Some(tlas) = gpu.tlas() else { break };
+            let mut best = f64::INFINITY;
+            for _ in 0..3 {
+                let t = Instant::now();
+                probe.run(ctx, tlas, &grid, scene.render_nodes().len() as u32)?;
+                best = best.min(ms(t));
+            }
+            times.push(best);
+        }
+        Ok((times, blas, rays))
+    })();
+    probe.destroy(ctx);
+    result
 }

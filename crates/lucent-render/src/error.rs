@@ -24,6 +24,14 @@ pub enum RenderError {
     /// A value does not fit the GPU format (e.g. more than 2^24 render primitives).
     #[error("scene does not fit the GPU layout: {0}")]
     Limit(String),
+    /// A deformation's inputs do not fit its geometry.
+    #[error("deformation of render primitive {prim}: {message}")]
+    Deform {
+        /// The source render primitive.
+        prim: u32,
+        /// What does not fit.
+        message: String,
+    },
     /// The last sync failed: the mirror must not be rendered until a sync succeeds.
     #[error("the GPU mirror is out of sync (the last update failed: {0}); update it again before rendering")]
     OutOfSync(String),

@@ -7,13 +7,16 @@ use std::sync::OnceLock;
 use lucent_scene::Scene;
 use lucent_vk::{vk, Buffer, Context, StagingUploader};
 
-use crate::accel::{BlasSet, TlasState};
+use crate::accel::{BlasRefs, BlasSet, TlasState};
 use crate::buffers::{self, GpuArray};
+use crate::deform::{BlasRule, DeformPipeline, Deformer, PhaseTimes};
 use crate::error::{RenderError, Result};
 use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
 use crate::lights;
 use crate::materials::Materials;
 use crate::probe::TlasProbe;
+#[allow(unused_imports)]
+use crate::scene_api::SceneDeform;
 use crate::sync::Retired;
 use crate::textures::TextureBinding;
 use crate::vertex::GeometryBuffers;
@@ -32,6 +35,9 @@ pub struct GpuSceneOptions {
     pub compact_blas: bool,
     /// Size of the staging buffer.
     pub staging_capacity: u64,
+    /// Refits in a row after which a deformed BLAS is rebuilt on its next change (see the
+    /// crate README for the measurement behind the default).
+    pub max_blas_refits_before_rebuild: u32,
 }
 
 impl Default for GpuSceneOptions {
@@ -42,9 +48,13 @@ impl Default for GpuSceneOptions {
             blas_scratch_budget: 32 << 20,
             compact_blas: true,
             staging_capacity: 16 << 20,
+            max_blas_refits_before_rebuild: DEFAULT_BLAS_REFITS,
         }
     }
 }
+
+/// Default of [`GpuSceneOptions::max_blas_refits_before_rebuild`].
+pub const DEFAULT_BLAS_REFITS: u32 = 8;
 
 /// Acceleration structures (only on contexts with ray tracing).
 pub(crate) struct RtState {
@@ -65,6 +75,12 @@ pub struct GpuScene {
     pub(crate) lights: GpuArray,
     pub(crate) scene_table: Buffer,
     pub(crate) table: GltfSceneTable,
+    /// Deformed geometry (`None` while the scene has no deformations).
+    pub(crate) deform: Option<Deformer>,
+    /// The deformation pipeline, made with the first deformations.
+    pub(crate) deform_pipeline: Option<DeformPipeline>,
+    /// Phase times of the last sync, recorded only while `Some` (the benchmark).
+    pub(crate) phase_times: Option<PhaseTimes>,
     /// The validator's ray-query probe, made on first use (`None` inside: no ray queries).
     pub(crate) probe: OnceLock<Option<TlasProbe>>,
     /// Replaced geometry and BLAS the GPU may still reference (freed by the next sync that
@@ -74,6 +90,13 @@ pub struct GpuScene {
     pub(crate) failed_sync: Option<String>,
     /// Identity of the texture array (see [`GpuScene::texture_generation`]).
     pub(crate) texture_generation: u64,
+}
+
+/// The BLAS address of every deformation (0 for those without), by deformation index.
+pub(crate) fn deformed_blas_addresses(deform: Option<&Deformer>) -> Vec<u64> {
+    deform.map_or_else(Vec::new, |d| {
+        (0..d.len()).map(|i| d.blas_address(i)).collect()
+    })
 }
 
 /// Source of texture generations: unique in the process, never reused.
@@ -94,6 +117,8 @@ struct Partial {
     materials: Option<Materials>,
     lights: Option<GpuArray>,
     scene_table: Option<Buffer>,
+    deform: Option<Deformer>,
+    deform_pipeline: Option<DeformPipeline>,
 }
 
 impl Partial {
@@ -121,6 +146,12 @@ impl Partial {
             x.destroy(ctx);
         }
         if let Some(x) = self.scene_table {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.deform {
+            x.destroy(ctx);
+        }
+        if let Some(x) = self.deform_pipeline {
             x.destroy(ctx);
         }
     }
@@ -162,6 +193,9 @@ impl GpuScene {
             lights: parts.lights.expect("built"),
             scene_table: parts.scene_table.expect("built"),
             table: GltfSceneTable::default(),
+            deform: parts.deform,
+            deform_pipeline: parts.deform_pipeline,
+            phase_times: None,
             probe: OnceLock::new(),
             retired: Vec::new(),
             failed_sync: None,
@@ -203,8 +237,9 @@ impl GpuScene {
             std::mem::size_of::<GltfRenderNode>() as u64,
             nodes.len(),
         )?);
-        let entries: Vec<GltfRenderNode> =
-            nodes.iter().map(GltfRenderNode::from_render_node).collect();
+        let entries: Vec<GltfRenderNode> = (0..nodes.len())
+            .filter_map(|i| GltfRenderNode::for_scene(scene, i))
+            .collect();
         rn.write(ctx, up, 0, &entries)?;
         parts.materials = Some(Materials::new(ctx, up, scene.model())?);
         let light_data = lights::gpu_lights(scene);
@@ -221,8 +256,19 @@ impl GpuScene {
             std::mem::size_of::<GltfSceneTable>() as u64,
             buffers::array_usage(ctx) | vk::BufferUsageFlags::UNIFORM_BUFFER,
         )?);
-        // Vertex data must be on the GPU before the BLAS builds read it.
+        parts.deform = Deformer::build(ctx, up, scene, geometry)?;
+        if let Some(d) = &parts.deform {
+            geometry.set_deformed_records(ctx, up, d.records())?;
+        }
+        // Vertex data must be on the GPU before the BLAS builds and the deformation read it.
         up.flush(ctx)?;
+        if let Some(d) = &mut parts.deform {
+            let pipe = parts.deform_pipeline.insert(DeformPipeline::new(ctx)?);
+            let rule = BlasRule {
+                max_refits: options.max_blas_refits_before_rebuild,
+            };
+            d.run(ctx, up, scene, pipe, None, rule, None)?;
+        }
         if ctx.ray_tracing() {
             let blas = parts.blas.insert(BlasSet::build(
                 ctx,
@@ -232,11 +278,16 @@ impl GpuScene {
             )?);
             let tlas = parts.tlas.insert(TlasState::new(ctx)?);
             let none = lucent_scene::DirtySet::default();
+            let deformed = deformed_blas_addresses(parts.deform.as_ref());
             tlas.sync(
                 ctx,
                 up,
                 scene,
-                blas,
+                &BlasRefs {
+                    shared: blas,
+                    deformed: &deformed,
+                    contents_changed: true,
+                },
                 &[&none],
                 &[],
                 true,
@@ -256,7 +307,8 @@ impl GpuScene {
             render_node_count: scene.render_nodes().len() as u32,
             material_count: scene.model().doc.materials.len() as u32,
             light_count: scene.lights().len() as u32,
-            primitive_count: scene.render_primitives().len() as u32,
+            // Render primitives, then one entry per deformation.
+            primitive_count: (scene.render_primitives().len() + scene.deformations().len()) as u32,
         }
     }
 
@@ -389,6 +441,84 @@ impl GpuScene {
         }
     }
 
+    /// Deformations mirrored (the scene's `deformations()` as of the last sync).
+    pub fn deformation_count(&self) -> usize {
+        self.deform.as_ref().map_or(0, |d| d.len())
+    }
+
+    /// Device address of deformation `d`'s own BLAS, 0 when it has none (or without ray
+    /// tracing).
+    pub fn deformation_blas_address(&self, d: usize) -> u64 {
+        self.deform.as_ref().map_or(0, |x| x.blas_address(d))
+    }
+
+    /// The buffer holding every deformation's deformed streams (`None` without deformations).
+    pub fn deformed_vertex_buffer(&self) -> Option<&Buffer> {
+        self.deform.as_ref().map(|d| d.outputs())
+    }
+
+    /// Read deformation `d`'s deformed positions, normals and tangents back from the GPU
+    /// (`None` for an index past the deformations).
+    pub fn read_deformed_vertices(
+        &self,
+        ctx: &Context,
+        d: usize,
+    ) -> Result<Option<crate::scene_api::DeformedVertices>> {
+        match &self.deform {
+            Some(x) => x.read(ctx, d),
+            None => Ok(None),
+        }
+    }
+
+    /// World bounds of the visible render nodes as the GPU holds them: deformed nodes from
+    /// their deformed positions (read back), static ones from their primitive's bounds.
+    pub fn deformed_bounds(
+        &self,
+        ctx: &Context,
+        scene: &Scene,
+    ) -> Result<(glam::Vec3, glam::Vec3)> {
+        use glam::Vec3;
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        let mut read: std::collections::HashMap<u32, Vec<[f32; 3]>> = Default::default();
+        for (i, rn) in scene.render_nodes().iter().enumerate() {
+            if !rn.is_visible() {
+                continue;
+            }
+            let world = rn.world.to_affine3a();
+            let points: Vec<Vec3> = match scene.deformation_of(i as u32) {
+                Some(d) => {
+                    if let std::collections::hash_map::Entry::Vacant(slot) = read.entry(d) {
+                        let v = self.read_deformed_vertices(ctx, d as usize)?;
+                        slot.insert(v.map_or_else(Vec::new, |v| v.positions));
+                    }
+                    read[&d].iter().map(|p| Vec3::from(*p)).collect()
+                }
+                None => match scene.primitive_bounds(rn.render_prim as usize) {
+                    Some((a, b)) => (0..8)
+                        .map(|k| {
+                            Vec3::new(
+                                if k & 1 == 0 { a.x } else { b.x },
+                                if k & 2 == 0 { a.y } else { b.y },
+                                if k & 4 == 0 { a.z } else { b.z },
+                            )
+                        })
+                        .collect(),
+                    None => Vec::new(),
+                },
+            };
+            for p in points {
+                let w = world.transform_point3(p);
+                lo = lo.min(w);
+                hi = hi.max(w);
+            }
+        }
+        if lo.x > hi.x {
+            return Ok((Vec3::ZERO, Vec3::ZERO));
+        }
+        Ok((lo, hi))
+    }
+
     /// Read the render-node SSBO back from the GPU.
     pub fn read_render_nodes(&self, ctx: &Context) -> Result<Vec<GltfRenderNode>> {
         self.render_nodes.read(ctx)
@@ -404,6 +534,12 @@ impl GpuScene {
         }
         for r in self.retired {
             r.destroy(ctx);
+        }
+        if let Some(d) = self.deform {
+            d.destroy(ctx);
+        }
+        if let Some(p) = self.deform_pipeline {
+            p.destroy(ctx);
         }
         self.geometry.destroy(ctx);
         self.render_nodes.destroy(ctx);

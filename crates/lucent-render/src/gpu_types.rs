@@ -8,7 +8,10 @@ use std::mem::{offset_of, size_of};
 
 use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
-use lucent_scene::{Affine, RenderNode};
+use lucent_scene::{Affine, RenderNode, Scene};
+
+#[allow(unused_imports)]
+use crate::scene_api::SceneDeform;
 
 /// `materialID` of render nodes without a material: shaders use the default material stored
 /// after the file's materials (at index `materialCount`).
@@ -46,6 +49,31 @@ impl GltfRenderNode {
             render_prim_id: rn.render_prim as i32,
             _pad: [0; 2],
         }
+    }
+}
+
+/// The primitive-table entry render node `i` reads (its SSBO `renderPrimID` and TLAS
+/// `instanceCustomIndex`): for a deformed node its deformation's own entry, which follows the
+/// render primitives (`render-primitive count + deformation index`), else its render primitive.
+pub fn primitive_entry(scene: &Scene, render_node: usize) -> u32 {
+    match scene.deformation_of(render_node as u32) {
+        Some(d) => scene.render_primitives().len() as u32 + d,
+        None => scene
+            .render_nodes()
+            .get(render_node)
+            .map_or(0, |rn| rn.render_prim),
+    }
+}
+
+impl GltfRenderNode {
+    /// The GPU entry of render node `i` of `scene`: [`GltfRenderNode::from_render_node`] with
+    /// the primitive entry of [`primitive_entry`] (a deformed node reads its deformed vertices).
+    pub fn for_scene(scene: &Scene, i: usize) -> Option<Self> {
+        let rn = scene.render_nodes().get(i)?;
+        Some(Self {
+            render_prim_id: primitive_entry(scene, i) as i32,
+            ..Self::from_render_node(rn)
+        })
     }
 }
 

@@ -15,6 +15,7 @@
 pub mod accel;
 pub mod bench;
 mod buffers;
+mod deform;
 pub mod error;
 mod gpu_scene;
 pub mod gpu_types;
@@ -22,6 +23,7 @@ pub mod lights;
 pub mod materials;
 pub mod output;
 mod probe;
+mod scene_api;
 mod sync;
 pub mod textures;
 mod validate;
@@ -29,16 +31,20 @@ pub mod vertex;
 pub mod view;
 
 pub use accel::{material_instance_flags, TlasOp, INSTANCE_MASK};
-pub use bench::{bench_gpu, GpuBenchReport};
+pub use bench::{
+    bench_deform, bench_gpu, DeformBenchReport, DeformFrame, GpuBenchReport, RefitQuality,
+};
 pub use error::{RenderError, Result};
-pub use gpu_scene::{GpuScene, GpuSceneOptions};
+pub use gpu_scene::{GpuScene, GpuSceneOptions, DEFAULT_BLAS_REFITS};
 pub use gpu_types::{
-    GltfLight, GltfMaterial, GltfRenderNode, GltfRenderPrimitive, GltfSceneTable, GltfTextureInfo,
-    NO_MATERIAL,
+    primitive_entry, GltfLight, GltfMaterial, GltfRenderNode, GltfRenderPrimitive, GltfSceneTable,
+    GltfTextureInfo, NO_MATERIAL,
 };
 pub use sync::SyncReport;
 pub use textures::{TextureBinding, TEXTURE_LAYOUT};
-pub use validate::{Mismatch, MismatchKind, MATRIX_TOLERANCE};
+pub use validate::{
+    Mismatch, MismatchKind, DEFORM_DIRECTION_TOLERANCE, DEFORM_POSITION_TOLERANCE, MATRIX_TOLERANCE,
+};
 
 /// The GLSL declarations of every GPU struct (`#include` it, or write it next to your shaders).
 pub const SCENE_TYPES_GLSL: &str = include_str!("../shaders/scene_types.glsl");

@@ -1,20 +1,26 @@
 //! The one sync path: [`GpuScene::update_scene_changes`] consumes the scene's dirty flags and
 //! uploads exactly what they name.
 //!
-//! Order: geometry + BLAS (primitives changed) → render-node SSBO (surgical or full) →
+//! Order: geometry + BLAS (primitives changed) → deformed resources (re-created when the
+//! primitives or the deformation list changed) → render-node SSBO (surgical or full) →
 //! materials (surgical per changed material, full when the count changed) → lights → scene
-//! table (when an address or count changed) → TLAS (rewrite/build/refit, see
-//! [`crate::accel::TlasState`]).
+//! table (when an address or count changed) → deformation pass (joint matrices and weights of
+//! the dirty deformations, compute dispatch, BLAS refit/rebuild, one submission) → TLAS
+//! (rewrite/build/refit, see [`crate::accel::TlasState`]).
 
 use lucent_scene::{DirtyFlags, Scene};
 use lucent_vk::Context;
 use serde::Serialize;
 
-use crate::accel::{BlasSet, TlasOp};
+use crate::accel::{BlasRefs, BlasSet, TlasOp};
+use crate::deform::{BlasRule, DeformPipeline, Deformer};
 use crate::error::Result;
+use crate::gpu_scene::deformed_blas_addresses;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::{GltfRenderNode, GltfSceneTable};
 use crate::lights;
+#[allow(unused_imports)]
+use crate::scene_api::{dirty_deformations, dirty_deformed, SceneDeform};
 use crate::validate::Mismatch;
 use crate::vertex::GeometryBuffers;
 
@@ -47,6 +53,18 @@ pub struct SyncReport {
     pub light_entries: usize,
     /// Bytes of those entries.
     pub light_bytes: u64,
+    /// Deformations dispatched (the dirty ones; all when they were re-created).
+    pub deformed: usize,
+    /// Vertices those deformations wrote.
+    pub deformed_vertices: u64,
+    /// Deformed BLAS refit (mode UPDATE).
+    pub deformed_blas_refit: usize,
+    /// Deformed BLAS built or rebuilt (first build, or past the refit limit).
+    pub deformed_blas_rebuilt: usize,
+    /// Joint-matrix and morph-weight bytes uploaded.
+    pub deform_upload_bytes: u64,
+    /// Deformed resources were re-created (the deformation list or the geometry changed).
+    pub deformations_recreated: bool,
     /// The scene table was rewritten (an address or count changed).
     pub scene_table_written: bool,
     /// Every byte that went through the staging buffer in this sync.
@@ -58,7 +76,10 @@ pub struct SyncReport {
 impl SyncReport {
     /// True when nothing was uploaded or built.
     pub fn is_noop(&self) -> bool {
-        self.staged_bytes == 0 && self.tlas_op == TlasOp::None && self.blas_built == 0
+        self.staged_bytes == 0
+            && self.tlas_op == TlasOp::None
+            && self.blas_built == 0
+            && self.deformed == 0
     }
 }
 
@@ -75,6 +96,8 @@ pub(crate) fn apply_pending_node_edits(scene: &mut Scene) {
 pub(crate) enum Retired {
     Geometry(GeometryBuffers),
     Blas(BlasSet),
+    /// Deformed vertices and BLAS (the TLAS and the primitive table may reference them).
+    Deform(Box<Deformer>),
 }
 
 impl Retired {
@@ -82,6 +105,7 @@ impl Retired {
         match self {
             Retired::Geometry(g) => g.destroy(ctx),
             Retired::Blas(b) => b.destroy(ctx),
+            Retired::Deform(d) => (*d).destroy(ctx),
         }
     }
 }
@@ -168,7 +192,22 @@ impl GpuScene {
             self.rebuild_geometry(ctx, scene, report)?;
         }
         checkpoint("after geometry")?;
-        self.sync_render_nodes(ctx, scene, &dirty.ssbo, report)?;
+        let recreate = dirty.primitives
+            || dirty_deformations(dirty)
+            || self.deform.as_ref().map_or(0, |d| d.len()) != scene.deformations().len();
+        if recreate {
+            self.rebuild_deformations(ctx, scene)?;
+            report.deformations_recreated = true;
+        }
+        // New deformations change which primitive entry render nodes read.
+        let mut all_nodes = lucent_scene::DirtySet::default();
+        let ssbo = if recreate {
+            all_nodes.set_all(scene.render_nodes().len());
+            &all_nodes
+        } else {
+            &dirty.ssbo
+        };
+        self.sync_render_nodes(ctx, scene, ssbo, report)?;
         if dirty.materials {
             let r = self.materials.sync(
                 ctx,
@@ -191,6 +230,34 @@ impl GpuScene {
         }
         report.scene_table_written = self.write_scene_table(ctx, scene)?;
         self.uploader.flush(ctx)?;
+        let deformed = dirty_deformed(dirty);
+        let list: Option<Vec<u32>> = (!recreate && !deformed.is_all()).then(|| {
+            let n = scene.deformations().len() as u32;
+            deformed
+                .sorted_indices()
+                .into_iter()
+                .filter(|&d| d < n)
+                .collect()
+        });
+        if let (Some(d), Some(pipe)) = (&mut self.deform, &self.deform_pipeline) {
+            let rule = BlasRule {
+                max_refits: self.options.max_blas_refits_before_rebuild,
+            };
+            let r = d.run(
+                ctx,
+                &mut self.uploader,
+                scene,
+                pipe,
+                list.as_deref(),
+                rule,
+                self.phase_times.as_mut(),
+            )?;
+            report.deformed = r.deformed;
+            report.deformed_vertices = r.vertices;
+            report.deformed_blas_refit = r.blas_refit;
+            report.deformed_blas_rebuilt = r.blas_rebuilt;
+            report.deform_upload_bytes = r.upload_bytes;
+        }
         checkpoint("before tlas")?;
 
         if let Some(rt) = &mut self.rt {
@@ -199,16 +266,25 @@ impl GpuScene {
             } else {
                 &[]
             };
+            let deformed = deformed_blas_addresses(self.deform.as_ref());
+            let started = std::time::Instant::now();
             let r = rt.tlas.sync(
                 ctx,
                 &mut self.uploader,
                 scene,
-                &rt.blas,
+                &BlasRefs {
+                    shared: &rt.blas,
+                    deformed: &deformed,
+                    contents_changed: report.deformed_blas_refit + report.deformed_blas_rebuilt > 0,
+                },
                 &[&dirty.tlas, &dirty.ssbo],
                 changed,
-                dirty.primitives,
+                dirty.primitives || recreate,
                 self.options.max_refits_before_rebuild,
             )?;
+            if let Some(t) = &mut self.phase_times {
+                t.tlas_ms = started.elapsed().as_secs_f64() * 1e3;
+            }
             report.tlas_instances = r.written;
             report.tlas_instance_bytes = r.bytes;
             report.tlas_op = r.op;
@@ -244,6 +320,23 @@ impl GpuScene {
         Ok(())
     }
 
+    /// New deformed buffers, jobs and BLAS for the scene's deformations (none when it has
+    /// none), their primitive-table entries written; the old ones are retired (the TLAS may
+    /// reference their BLAS until it is rebuilt). The deformation pass runs later in the sync.
+    fn rebuild_deformations(&mut self, ctx: &Context, scene: &Scene) -> Result<()> {
+        if !scene.deformations().is_empty() && self.deform_pipeline.is_none() {
+            self.deform_pipeline = Some(DeformPipeline::new(ctx)?);
+        }
+        let fresh = Deformer::build(ctx, &mut self.uploader, scene, &self.geometry)?;
+        let records = fresh.as_ref().map_or(&[][..], |d| d.records()).to_vec();
+        if let Some(old) = std::mem::replace(&mut self.deform, fresh) {
+            self.retired.push(Retired::Deform(Box::new(old)));
+        }
+        self.geometry
+            .set_deformed_records(ctx, &mut self.uploader, &records)?;
+        Ok(())
+    }
+
     /// Surgical upload of the dirty render nodes, or a full one when the buffer was re-created,
     /// the count changed or the set is all-dirty.
     fn sync_render_nodes(
@@ -257,8 +350,9 @@ impl GpuScene {
         let count_changed = nodes.len() != self.render_nodes.len();
         let recreated = self.render_nodes.resize(ctx, nodes.len())?;
         if count_changed || recreated || dirty.is_all() {
-            let all: Vec<GltfRenderNode> =
-                nodes.iter().map(GltfRenderNode::from_render_node).collect();
+            let all: Vec<GltfRenderNode> = (0..nodes.len())
+                .filter_map(|i| GltfRenderNode::for_scene(scene, i))
+                .collect();
             report.render_node_bytes = self.render_nodes.write(ctx, &mut self.uploader, 0, &all)?;
             report.render_node_entries = all.len();
             report.render_nodes_full = true;
@@ -266,8 +360,9 @@ impl GpuScene {
         }
         for i in dirty.sorted_indices() {
             let i = i as usize;
-            let Some(rn) = nodes.get(i) else { continue };
-            let entry = GltfRenderNode::from_render_node(rn);
+            let Some(entry) = GltfRenderNode::for_scene(scene, i) else {
+                continue;
+            };
             report.render_node_bytes +=
                 self.render_nodes
                     .write(ctx, &mut self.uploader, i, &[entry])?;
@@ -286,14 +381,17 @@ impl GpuScene {
         let nodes = scene.render_nodes();
         let bytes = match indices {
             None => {
-                let all: Vec<GltfRenderNode> =
-                    nodes.iter().map(GltfRenderNode::from_render_node).collect();
+                let all: Vec<GltfRenderNode> = (0..nodes.len())
+                    .filter_map(|i| GltfRenderNode::for_scene(scene, i))
+                    .collect();
                 self.render_nodes.write(ctx, &mut self.uploader, 0, &all)?
             }
             Some(list) => {
                 let mut b = 0;
                 for &i in list {
-                    let e = GltfRenderNode::from_render_node(&nodes[i as usize]);
+                    let Some(e) = GltfRenderNode::for_scene(scene, i as usize) else {
+                        continue;
+                    };
                     b += self
                         .render_nodes
                         .write(ctx, &mut self.uploader, i as usize, &[e])?;
@@ -332,7 +430,7 @@ mod tests {
         let mut sets = vec![&rt.blas];
         sets.extend(gpu.retired.iter().filter_map(|r| match r {
             Retired::Blas(b) => Some(b),
-            Retired::Geometry(_) => None,
+            Retired::Geometry(_) | Retired::Deform(_) => None,
         }));
         sets.iter()
             .flat_map(|s| s.structures())

@@ -28,6 +28,7 @@
 use std::collections::HashMap;
 
 use glam::{Mat4, Vec3};
+use lucent_scene::geometry::PrimitiveGeometry;
 use lucent_scene::Scene;
 use lucent_vk::{vk, Buffer, Context, TlasInstance};
 use serde::Serialize;
@@ -36,16 +37,26 @@ use crate::accel::{material_instance_flags, INSTANCE_MASK};
 use crate::error::Result;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::{
-    GltfLight, GltfMaterial, GltfRenderNode, GltfRenderPrimitive, GltfSceneTable, NO_MATERIAL,
-    PRIM_HAS_BLAS,
+    primitive_entry, GltfLight, GltfMaterial, GltfRenderNode, GltfRenderPrimitive, GltfSceneTable,
+    NO_MATERIAL, PRIM_HAS_BLAS,
 };
 use crate::materials::{gpu_material, texture_uses};
 use crate::probe::{ProbeRay, ProbeResult, TlasProbe, OPACITY_NON_OPAQUE, OPACITY_OPAQUE};
+#[allow(unused_imports)]
+use crate::scene_api::{deform_reference, Deformation, SceneDeform};
 use crate::sync::Retired;
 use crate::{lights, vertex};
 
 /// Matrix entries may differ by this much (they are bit-identical when nothing is wrong).
 pub const MATRIX_TOLERANCE: f32 = 1e-5;
+
+/// Deformed positions may differ from the CPU reference by this fraction of the diagonal of
+/// the reference's deformed bounds (GPU and CPU sum the same float products in other orders).
+pub const DEFORM_POSITION_TOLERANCE: f32 = 1e-4;
+
+/// Deformed normals and tangent directions (unit vectors) may differ from the reference by
+/// this much per component.
+pub const DEFORM_DIRECTION_TOLERANCE: f32 = 1e-3;
 
 /// Stop listing after this many mismatches: one wrong upload can break every entry.
 const MAX_REPORTED: usize = 200;
@@ -137,8 +148,12 @@ impl Collector {
     }
 }
 
-/// What one render primitive must look like, from the scene.
+/// What one primitive-table entry must look like, from the scene: a render primitive's, or a
+/// deformation's (its geometry the source's with the reference's deformed positions, normals
+/// and tangents).
 struct ExpectedPrim {
+    /// For a deformation's entry: the source render primitive.
+    deformed_from: Option<usize>,
     /// `None` when the scene's data does not decode (reported).
     geometry: Option<vertex::Decoded>,
     topology: u32,
@@ -432,14 +447,15 @@ impl GpuScene {
         Ok(out.0)
     }
 
-    /// Decode every render primitive the scene has, as the GPU must hold it.
+    /// Decode every render primitive the scene has, as the GPU must hold it, then every
+    /// deformation's entry (the CPU reference of its deformed vertices).
     fn expected_primitives(
         &self,
         ctx: &Context,
         scene: &Scene,
         out: &mut Collector,
     ) -> Vec<ExpectedPrim> {
-        (0..scene.render_primitives().len())
+        let prims = (0..scene.render_primitives().len())
             .map(|p| match vertex::decode(scene, p) {
                 Ok(g) => {
                     let topology = vertex::topology_code(g.topology());
@@ -453,6 +469,7 @@ impl GpuScene {
                         .then(|| probe_triangle(&g.positions, &g.indices))
                         .flatten();
                     ExpectedPrim {
+                        deformed_from: None,
                         geometry: Some(g),
                         topology,
                         traceable,
@@ -466,6 +483,7 @@ impl GpuScene {
                         format!("the scene's data does not decode: {e}"),
                     );
                     ExpectedPrim {
+                        deformed_from: None,
                         geometry: None,
                         topology: 0,
                         traceable: false,
@@ -473,7 +491,16 @@ impl GpuScene {
                     }
                 }
             })
-            .collect()
+            .collect::<Vec<_>>();
+        let deformed: Vec<ExpectedPrim> = scene
+            .deformations()
+            .iter()
+            .enumerate()
+            .map(|(d, def)| expected_deformed(scene, &prims, d, def, out))
+            .collect();
+        let mut prims = prims;
+        prims.extend(deformed);
+        prims
     }
 
     /// Read the scene table back and check its counts (its addresses are checked by the
@@ -503,9 +530,9 @@ impl GpuScene {
             ),
             ("lights", gpu.light_count as usize, scene.lights().len()),
             (
-                "render primitives",
+                "primitive-table entries (render primitives + deformations)",
                 gpu.primitive_count as usize,
-                scene.render_primitives().len(),
+                scene.render_primitives().len() + scene.deformations().len(),
             ),
         ] {
             if got != want {
@@ -542,8 +569,12 @@ impl GpuScene {
             .filter_map(|c| self.geometry.chunk(c))
             .collect();
         let mut contents: Vec<Option<Vec<u8>>> = vec![None; chunks.len()];
+        let mut deformed: Option<Vec<u8>> = None;
         for (p, (want, got)) in prims.iter().zip(records).enumerate() {
             let Some(g) = &want.geometry else { continue };
+            if let Some(src) = want.deformed_from {
+                self.validate_deformed_streams(ctx, p, src, g, got, records, &mut deformed, out)?;
+            }
             let flags = if want.traceable { PRIM_HAS_BLAS } else { 0 };
             for (what, got, want) in [
                 ("vertex count", got.vertex_count, g.positions.len() as u32),
@@ -569,6 +600,11 @@ impl GpuScene {
                 ("indices", got.indices, bytemuck::cast_slice(&g.indices)),
             ];
             for (what, address, bytes) in streams {
+                if want.deformed_from.is_some()
+                    && matches!(what, "positions" | "normals" | "tangents")
+                {
+                    continue;
+                }
                 if bytes.is_empty() {
                     if address != 0 {
                         out.push(
@@ -633,6 +669,128 @@ impl GpuScene {
         Ok(())
     }
 
+    /// The entry of a deformation: its UV, colour and index streams are the source entry's
+    /// (same addresses), its positions, normals and tangents lie in the deformed-vertex buffer
+    /// and hold the reference's values within [`DEFORM_POSITION_TOLERANCE`] ×
+    /// bounds diagonal (positions) or [`DEFORM_DIRECTION_TOLERANCE`] (unit vectors).
+    #[allow(clippy::too_many_arguments)]
+    fn validate_deformed_streams(
+        &self,
+        ctx: &Context,
+        p: usize,
+        src: usize,
+        g: &PrimitiveGeometry,
+        got: &GltfRenderPrimitive,
+        records: &[GltfRenderPrimitive],
+        held: &mut Option<Vec<u8>>,
+        out: &mut Collector,
+    ) -> Result<()> {
+        use MismatchKind::{Geometry as G, Primitive as P};
+        if let Some(s) = records.get(src) {
+            for (what, a, b) in [
+                ("uv0", got.uv0, s.uv0),
+                ("uv1", got.uv1, s.uv1),
+                ("colors", got.colors, s.colors),
+                ("indices", got.indices, s.indices),
+            ] {
+                if a != b {
+                    out.push(
+                        P,
+                        Some(p),
+                        format!("{what} at {a:#x}, the source primitive {src}'s are at {b:#x}"),
+                    );
+                }
+            }
+        }
+        let Some(buffer) = self.deform.as_ref().map(|d| d.outputs()) else {
+            out.push(
+                P,
+                Some(p),
+                "a deformation's entry, but the mirror holds no deformed vertices".to_owned(),
+            );
+            return Ok(());
+        };
+        let diagonal = bounds_diagonal(&g.positions);
+        let streams: [(&str, u64, &[f32], f32); 3] = [
+            (
+                "positions",
+                got.positions,
+                bytemuck::cast_slice(&g.positions),
+                DEFORM_POSITION_TOLERANCE * diagonal,
+            ),
+            (
+                "normals",
+                got.normals,
+                bytemuck::cast_slice(&g.normals),
+                DEFORM_DIRECTION_TOLERANCE,
+            ),
+            (
+                "tangents",
+                got.tangents,
+                bytemuck::cast_slice(&g.tangents),
+                DEFORM_DIRECTION_TOLERANCE,
+            ),
+        ];
+        for (what, address, want, tolerance) in streams {
+            if want.is_empty() != (address == 0) {
+                out.push(
+                    P,
+                    Some(p),
+                    format!(
+                        "deformed {what} at {address:#x}, the reference has {} values",
+                        want.len()
+                    ),
+                );
+                continue;
+            }
+            if want.is_empty() {
+                continue;
+            }
+            let Some(at) = locate(address, &[("deformed vertices", buffer)]) else {
+                out.push(
+                    P,
+                    Some(p),
+                    format!(
+                        "deformed {what} at {address:#x} lie outside the deformed-vertex buffer"
+                    ),
+                );
+                continue;
+            };
+            let end = at.offset + std::mem::size_of_val(want) as u64;
+            if end > buffer.size() {
+                out.push(
+                    G,
+                    Some(p),
+                    format!("deformed {what} run past the deformed-vertex buffer"),
+                );
+                continue;
+            }
+            if held.is_none() {
+                *held = Some(ctx.read_buffer(buffer, 0, buffer.size())?);
+            }
+            let bytes = &held.as_ref().expect("read above")[at.offset as usize..end as usize];
+            let gpu: Vec<f32> = bytes
+                .chunks_exact(4)
+                .map(bytemuck::pod_read_unaligned)
+                .collect();
+            let (error, at) = max_abs_error(&gpu, want);
+            if error > tolerance {
+                let comps = if what == "tangents" { 4 } else { 3 };
+                out.push(
+                    G,
+                    Some(p),
+                    format!(
+                        "deformed {what}: vertex {} is off by {error:e} (tolerance {tolerance:e}): GPU {} != reference {}",
+                        at / comps,
+                        gpu[at],
+                        want[at]
+                    ),
+                );
+            }
+        }
+        Ok(())
+    }
+
     fn validate_materials(&self, scene: &Scene, gpu: &[GltfMaterial], out: &mut Collector) {
         let doc = &scene.model().doc;
         // The descriptor array holds one texture per (texture, colour space) the materials
@@ -679,14 +837,25 @@ impl GpuScene {
         let mut has_blas = vec![false; prims.len()];
         // BLAS a failed sync replaced are still alive (and may still be referenced).
         let mut retired_of: HashMap<u64, usize> = HashMap::new();
+        let shared = scene.render_primitives().len();
         for r in &self.retired {
             if let Retired::Blas(set) = r {
                 for (p, s) in set.structures() {
                     retired_of.insert(s.query_address(ctx)?, p);
                 }
             }
+            if let Retired::Deform(set) = r {
+                for (d, s) in set.structures() {
+                    retired_of.insert(s.query_address(ctx)?, shared + d);
+                }
+            }
         }
-        for (p, s) in rt.blas.structures() {
+        let deformed_blas = self
+            .deform
+            .iter()
+            .flat_map(|d| d.structures())
+            .map(|(d, s)| (shared + d, s));
+        for (p, s) in rt.blas.structures().chain(deformed_blas) {
             blas_of.insert(s.query_address(ctx)?, p);
             match has_blas.get_mut(p) {
                 Some(h) => *h = true,
@@ -694,7 +863,7 @@ impl GpuScene {
                     B,
                     Some(p),
                     format!(
-                        "a BLAS exists for render primitive {p}, the scene has {}",
+                        "a BLAS exists for primitive entry {p}, the scene has {}",
                         prims.len()
                     ),
                 ),
@@ -744,16 +913,19 @@ impl GpuScene {
             if rn.world.determinant() < 0.0 {
                 flags |= vk::GeometryInstanceFlagsKHR::TRIANGLE_FLIP_FACING;
             }
-            let prim = prims.get(rn.render_prim as usize);
+            // A deformed node reads its deformation's entry and BLAS, a static one its render
+            // primitive's (shared) BLAS.
+            let entry = primitive_entry(scene, i);
+            let prim = prims.get(entry as usize);
             let active = rn.is_visible() && prim.is_some_and(|p| p.traceable);
-            let want_blas = active.then_some(rn.render_prim as usize);
+            let want_blas = active.then_some(entry as usize);
             let got_blas = (g.blas_address != 0).then(|| blas_of.get(&g.blas_address).copied());
             match got_blas {
                 Some(None) if retired_of.contains_key(&g.blas_address) => out.push(
                     K,
                     Some(i),
                     format!(
-                        "references the retired BLAS of render primitive {} (kept alive after a failed sync)",
+                        "references the retired BLAS of primitive entry {} (kept alive after a failed sync)",
                         retired_of[&g.blas_address]
                     ),
                 ),
@@ -770,7 +942,7 @@ impl GpuScene {
                     K,
                     Some(i),
                     format!(
-                        "references the BLAS of render primitive {p}, expected {} (visible: {})",
+                        "references the BLAS of primitive entry {p}, expected {} (visible: {})",
                         want_blas.map_or("none".to_owned(), |p| p.to_string()),
                         rn.is_visible()
                     ),
@@ -779,21 +951,16 @@ impl GpuScene {
                     K,
                     Some(i),
                     format!(
-                        "references no BLAS, expected the one of render primitive {}",
-                        rn.render_prim
+                        "references no BLAS, expected the one of primitive entry {entry}"
                     ),
                 ),
                 _ => {}
             }
-            if g.custom_index() != rn.render_prim {
+            if g.custom_index() != entry {
                 out.push(
                     K,
                     Some(i),
-                    format!(
-                        "custom index {} != renderPrimID {}",
-                        g.custom_index(),
-                        rn.render_prim
-                    ),
+                    format!("custom index {} != renderPrimID {entry}", g.custom_index()),
                 );
             }
             if g.flags() != flags {
@@ -846,7 +1013,7 @@ impl GpuScene {
                     tolerance,
                     active,
                     opaque: flags.contains(vk::GeometryInstanceFlagsKHR::FORCE_OPAQUE),
-                    render_prim: rn.render_prim,
+                    render_prim: entry,
                     triangle: target.0,
                 });
             }
@@ -1007,6 +1174,95 @@ impl GpuScene {
     }
 }
 
+/// The entry of deformation `d`: the source primitive's geometry with the deformed positions,
+/// normals and tangents of the scene's CPU reference (`lucent_scene::deform_reference`, from
+/// the deformation's weights and its skin's joint matrices).
+fn expected_deformed(
+    scene: &Scene,
+    prims: &[ExpectedPrim],
+    d: usize,
+    def: &Deformation,
+    out: &mut Collector,
+) -> ExpectedPrim {
+    let src = def.render_prim as usize;
+    let entry = Some(scene.render_primitives().len() + d);
+    let mut want = ExpectedPrim {
+        deformed_from: Some(src),
+        geometry: None,
+        topology: 0,
+        traceable: false,
+        probe: None,
+    };
+    let Some((g, source)) = prims
+        .get(src)
+        .and_then(|p| p.geometry.as_ref().map(|g| (g, p)))
+    else {
+        // An undecodable source is reported as such; a missing one here.
+        if prims.get(src).is_none() {
+            out.push(
+                MismatchKind::Primitive,
+                entry,
+                format!("deformation {d} names render primitive {src}, which does not exist"),
+            );
+        }
+        return want;
+    };
+    let inputs = match scene.deform_inputs(def.render_prim) {
+        Ok(i) => i,
+        Err(e) => {
+            out.push(
+                MismatchKind::Primitive,
+                entry,
+                format!("the inputs of deformation {d} do not decode: {e}"),
+            );
+            return want;
+        }
+    };
+    let joints = (def.skin != lucent_scene::flatten::NONE).then(|| scene.joint_matrices(def.skin));
+    let r = deform_reference(g, &inputs, &def.weights, joints);
+    let geometry = lucent_scene::geometry::PrimitiveGeometry {
+        positions: r.positions,
+        normals: r.normals,
+        tangents: r.tangents,
+        ..PrimitiveGeometry::clone(g)
+    };
+    want.topology = source.topology;
+    want.traceable = source.traceable;
+    want.probe = source
+        .traceable
+        .then(|| probe_triangle(&geometry.positions, &geometry.indices))
+        .flatten();
+    want.geometry = Some(vertex::Decoded::Owned(geometry));
+    want
+}
+
+/// Largest difference between deformed vertex data read back and the reference.
+fn max_abs_error(got: &[f32], want: &[f32]) -> (f32, usize) {
+    got.iter()
+        .zip(want)
+        .enumerate()
+        .map(|(i, (a, b))| {
+            let e = (a - b).abs();
+            (if e.is_nan() { f32::INFINITY } else { e }, i)
+        })
+        .fold((0.0, 0), |m, x| if x.0 > m.0 { x } else { m })
+}
+
+/// Diagonal of the bounds of `positions` (0 when empty).
+fn bounds_diagonal(positions: &[[f32; 3]]) -> f32 {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for p in positions {
+        lo = lo.min(Vec3::from(*p));
+        hi = hi.max(Vec3::from(*p));
+    }
+    if positions.is_empty() {
+        0.0
+    } else {
+        (hi - lo).length()
+    }
+}
+
 fn validate_render_nodes(scene: &Scene, gpu: &[GltfRenderNode], out: &mut Collector) {
     use MismatchKind::RenderNode as K;
     for (i, (g, rn)) in gpu.iter().zip(scene.render_nodes()).enumerate() {
@@ -1018,11 +1274,19 @@ fn validate_render_nodes(scene: &Scene, gpu: &[GltfRenderNode], out: &mut Collec
                 format!("materialID {} != {material}", g.material_id),
             );
         }
-        if g.render_prim_id != rn.render_prim as i32 {
+        let entry = primitive_entry(scene, i) as i32;
+        if g.render_prim_id != entry {
             out.push(
                 K,
                 Some(i),
-                format!("renderPrimID {} != {}", g.render_prim_id, rn.render_prim),
+                if entry == rn.render_prim as i32 {
+                    format!("renderPrimID {} != {entry}", g.render_prim_id)
+                } else {
+                    format!(
+                        "renderPrimID {} != {entry} (the entry of its deformation)",
+                        g.render_prim_id
+                    )
+                },
             );
         }
         let world = rn.world.to_mat4().to_cols_array();

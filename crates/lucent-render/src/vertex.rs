@@ -291,6 +291,26 @@ impl GeometryBuffers {
         Ok(())
     }
 
+    /// Write the deformations' primitive-table entries after the render primitives' (entry
+    /// `layouts().len() + d`), replacing any written before. The table buffer may be
+    /// re-created (its address changes: the scene table follows it).
+    pub(crate) fn set_deformed_records(
+        &mut self,
+        ctx: &Context,
+        up: &mut StagingUploader,
+        deformed: &[GltfRenderPrimitive],
+    ) -> Result<()> {
+        let base = self.layouts.len();
+        self.records.truncate(base);
+        self.records.extend_from_slice(deformed);
+        if self.table.resize(ctx, self.records.len())? {
+            self.table.write(ctx, up, 0, &self.records)?;
+        } else {
+            self.table.write(ctx, up, base, deformed)?;
+        }
+        Ok(())
+    }
+
     /// BLAS input of render primitive `p`, `None` for points, lines and empty primitives.
     pub fn triangle_geometry(&self, p: usize) -> Option<TriangleGeometry> {
         let l = self.layouts.get(p)?;
@@ -312,7 +332,8 @@ impl GeometryBuffers {
         &self.layouts
     }
 
-    /// The primitive-table records as uploaded.
+    /// The primitive-table records as uploaded: the render primitives', then the
+    /// deformations'.
     pub fn records(&self) -> &[GltfRenderPrimitive] {
         &self.records
     }

@@ -647,6 +647,218 @@ fn compact(
     Ok(1)
 }
 
+/// A device-local scratch buffer for acceleration-structure builds whose base address is aligned
+/// to `minAccelerationStructureScratchOffsetAlignment`.
+#[derive(Debug)]
+pub struct AsScratch {
+    buffer: Buffer,
+    base: vk::DeviceAddress,
+    size: u64,
+}
+
+impl AsScratch {
+    /// At least `size` usable bytes from [`AsScratch::address`].
+    pub fn create(ctx: &Context, name: &str, size: u64) -> VkResult<Self> {
+        let align = ctx
+            .require_rt_properties()?
+            .min_acceleration_structure_scratch_offset_alignment
+            .max(1) as u64;
+        let buffer = Buffer::create(
+            ctx,
+            &BufferDesc::new(
+                name,
+                size.max(1) + align,
+                SCRATCH_USAGE,
+                MemLocation::GpuOnly,
+            )
+            .with_alignment(align),
+        )?;
+        let base = match buffer.address() {
+            Ok(a) => align_up(a, align),
+            Err(e) => {
+                buffer.destroy(ctx);
+                return Err(e);
+            }
+        };
+        Ok(Self {
+            buffer,
+            base,
+            size: size.max(1),
+        })
+    }
+
+    /// The aligned base address.
+    pub fn address(&self) -> vk::DeviceAddress {
+        self.base
+    }
+
+    /// Usable bytes from the base address.
+    pub fn size(&self) -> u64 {
+        self.size
+    }
+
+    /// Destroy. The GPU must no longer use it.
+    pub fn destroy(self, ctx: &Context) {
+        self.buffer.destroy(ctx);
+    }
+}
+
+/// How a [`DynamicBlas`] command treats its structure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BlasMode {
+    /// Full build into the structure's storage (mode BUILD; build scratch).
+    Build,
+    /// Refit in place (mode UPDATE, src = dst; update scratch): the topology of the last build
+    /// is kept, only the bounds follow the moved vertices.
+    Update,
+}
+
+/// A bottom-level structure over geometry whose vertices move (skinning, morphing): built with
+/// `ALLOW_UPDATE`, then refit ([`BlasMode::Update`]) or rebuilt in place ([`BlasMode::Build`])
+/// into the same storage, so its device address never changes. Commands are recorded into the
+/// caller's command buffer; the caller provides scratch ([`DynamicBlas::scratch_size`]) and the
+/// barriers (vertex writes before, acceleration-structure reads after).
+#[derive(Debug)]
+pub struct DynamicBlas {
+    accel: AccelStruct,
+    geometries: Vec<TriangleGeometry>,
+    flags: AsBuildFlags,
+    build_scratch: u64,
+    update_scratch: u64,
+    built: bool,
+}
+
+impl DynamicBlas {
+    /// Storage for `desc` (its `allow_update` flag is forced on); nothing is built yet.
+    pub fn create(ctx: &Context, desc: &BlasDesc) -> VkResult<Self> {
+        validate_blas(desc)?;
+        let loader = ctx.accel_loader()?;
+        let props = ctx.require_rt_properties()?;
+        let align = props
+            .min_acceleration_structure_scratch_offset_alignment
+            .max(1) as u64;
+        let flags = AsBuildFlags {
+            allow_update: true,
+            ..desc.flags
+        };
+        let geometries: Vec<_> = desc.geometries.iter().map(triangle_geometry).collect();
+        let counts: Vec<u32> = desc.geometries.iter().map(|g| g.index_count / 3).collect();
+        let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+            .flags(flags.to_vk())
+            .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
+            .geometries(&geometries);
+        let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
+        // SAFETY: `info` describes valid geometry (checked above); one count per geometry.
+        unsafe {
+            loader.get_acceleration_structure_build_sizes(
+                vk::AccelerationStructureBuildTypeKHR::DEVICE,
+                &info,
+                &counts,
+                &mut sizes,
+            )
+        };
+        let accel = AccelStruct::create(
+            ctx,
+            &desc.name,
+            AsLevel::Bottom,
+            sizes.acceleration_structure_size,
+        )?;
+        Ok(Self {
+            accel,
+            geometries: desc.geometries.clone(),
+            flags,
+            build_scratch: align_up(sizes.build_scratch_size.max(1), align),
+            update_scratch: align_up(sizes.update_scratch_size.max(1), align),
+            built: false,
+        })
+    }
+
+    /// Scratch bytes a command of `mode` needs (`buildScratchSize` / `updateScratchSize`,
+    /// rounded up to the scratch offset alignment, so consecutive ranges stay aligned).
+    pub fn scratch_size(&self, mode: BlasMode) -> u64 {
+        match mode {
+            BlasMode::Build => self.build_scratch,
+            BlasMode::Update => self.update_scratch,
+        }
+    }
+
+    /// Whether a build has been recorded (an update needs one).
+    pub fn is_built(&self) -> bool {
+        self.built
+    }
+
+    /// The structure (its address is stable across builds and refits).
+    pub fn accel(&self) -> &AccelStruct {
+        &self.accel
+    }
+
+    /// Record a build or refit into `cmd`, with `scratch_address` (aligned to
+    /// `minAccelerationStructureScratchOffsetAlignment`) holding [`DynamicBlas::scratch_size`]
+    /// bytes no other command in flight uses. No barriers are recorded.
+    pub fn cmd_build(
+        &mut self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        mode: BlasMode,
+        scratch_address: vk::DeviceAddress,
+    ) -> VkResult<()> {
+        let loader = ctx.accel_loader()?;
+        let align = ctx
+            .require_rt_properties()?
+            .min_acceleration_structure_scratch_offset_alignment
+            .max(1) as u64;
+        if scratch_address == 0 || scratch_address % align != 0 {
+            return Err(VkError::InvalidArgument(format!(
+                "BLAS scratch address {scratch_address:#x} is not {align}-byte aligned"
+            )));
+        }
+        let vk_mode = match mode {
+            BlasMode::Build => vk::BuildAccelerationStructureModeKHR::BUILD,
+            BlasMode::Update if !self.built => {
+                return Err(VkError::InvalidArgument(
+                    "a BLAS refit needs a previous build".into(),
+                ))
+            }
+            BlasMode::Update => vk::BuildAccelerationStructureModeKHR::UPDATE,
+        };
+        let geometries: Vec<_> = self.geometries.iter().map(triangle_geometry).collect();
+        let ranges: Vec<_> = self
+            .geometries
+            .iter()
+            .map(|g| vk::AccelerationStructureBuildRangeInfoKHR {
+                primitive_count: g.index_count / 3,
+                primitive_offset: 0,
+                first_vertex: 0,
+                transform_offset: 0,
+            })
+            .collect();
+        let mut info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+            .flags(self.flags.to_vk())
+            .mode(vk_mode)
+            .dst_acceleration_structure(self.accel.raw)
+            .geometries(&geometries)
+            .scratch_data(vk::DeviceOrHostAddressKHR {
+                device_address: scratch_address,
+            });
+        if mode == BlasMode::Update {
+            info = info.src_acceleration_structure(self.accel.raw);
+        }
+        // SAFETY: storage was sized by the build-size query for these geometries and counts
+        // (unchanged since `create`); scratch is aligned and sized by the caller contract; an
+        // update has src == dst, built before with ALLOW_UPDATE and the same geometry.
+        unsafe { loader.cmd_build_acceleration_structures(cmd, &[info], &[&ranges]) };
+        self.built = true;
+        Ok(())
+    }
+
+    /// Destroy the structure. The GPU must no longer use it.
+    pub fn destroy(self, ctx: &Context) {
+        self.accel.destroy(ctx);
+    }
+}
+
 /// Mirror of `VkAccelerationStructureInstanceKHR` (64 bytes, `bytemuck::Pod`).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]

@@ -22,8 +22,9 @@ pub mod testing;
 pub mod validation;
 
 pub use accel::{
-    build_blases, pack_24_8, AccelStruct, AsBuildFlags, AsLevel, BlasBuildOptions, BlasBuildStats,
-    BlasDesc, Tlas, TlasInstance, TlasMode, TriangleGeometry, AS_INPUT_USAGE,
+    build_blases, pack_24_8, AccelStruct, AsBuildFlags, AsLevel, AsScratch, BlasBuildOptions,
+    BlasBuildStats, BlasDesc, BlasMode, DynamicBlas, Tlas, TlasInstance, TlasMode,
+    TriangleGeometry, AS_INPUT_USAGE,
 };
 pub use ash;
 pub use ash::vk;
