@@ -16,7 +16,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::time::Instant;
 
 use bytemuck::{Pod, Zeroable};
-use lucent_scene::Scene;
+use lucent_scene::{Deformation, DeformedVertices, MorphTarget, Scene};
 use lucent_vk::{
     vk, Access, AsBuildFlags, AsScratch, BlasDesc, BlasMode, Buffer, Context, DynamicBlas,
     Pipeline, PipelineLayout, StagingUploader,
@@ -25,8 +25,6 @@ use lucent_vk::{
 use crate::buffers::{self, GpuArray};
 use crate::error::{RenderError, Result};
 use crate::gpu_types::GltfRenderPrimitive;
-#[allow(unused_imports)]
-use crate::scene_api::{Deformation, DeformedVertices, MorphTarget, SceneDeform};
 use crate::vertex::GeometryBuffers;
 
 const SHADER: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/deform.comp.spv"));

@@ -15,8 +15,6 @@ use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
 use crate::lights;
 use crate::materials::Materials;
 use crate::probe::TlasProbe;
-#[allow(unused_imports)]
-use crate::scene_api::SceneDeform;
 use crate::sync::Retired;
 use crate::textures::TextureBinding;
 use crate::vertex::GeometryBuffers;
@@ -463,7 +461,7 @@ impl GpuScene {
         &self,
         ctx: &Context,
         d: usize,
-    ) -> Result<Option<crate::scene_api::DeformedVertices>> {
+    ) -> Result<Option<lucent_scene::DeformedVertices>> {
         match &self.deform {
             Some(x) => x.read(ctx, d),
             None => Ok(None),

@@ -10,9 +10,6 @@ use bytemuck::{Pod, Zeroable};
 use glam::Mat4;
 use lucent_scene::{Affine, RenderNode, Scene};
 
-#[allow(unused_imports)]
-use crate::scene_api::SceneDeform;
-
 /// `materialID` of render nodes without a material: shaders use the default material stored
 /// after the file's materials (at index `materialCount`).
 pub const NO_MATERIAL: i32 = -1;

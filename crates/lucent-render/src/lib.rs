@@ -23,7 +23,6 @@ pub mod lights;
 pub mod materials;
 pub mod output;
 mod probe;
-mod scene_api;
 mod sync;
 pub mod textures;
 mod validate;

@@ -19,8 +19,6 @@ use crate::gpu_scene::deformed_blas_addresses;
 use crate::gpu_scene::GpuScene;
 use crate::gpu_types::{GltfRenderNode, GltfSceneTable};
 use crate::lights;
-#[allow(unused_imports)]
-use crate::scene_api::{dirty_deformations, dirty_deformed, SceneDeform};
 use crate::validate::Mismatch;
 use crate::vertex::GeometryBuffers;
 
@@ -120,6 +118,8 @@ fn everything(scene: &Scene) -> DirtyFlags {
     d.changed_materials = (0..scene.model().doc.materials.len() as u32).collect();
     d.lights = true;
     d.primitives = true;
+    d.deformations = true;
+    d.deformed.set_all(scene.deformations().len());
     d
 }
 
@@ -193,7 +193,7 @@ impl GpuScene {
         }
         checkpoint("after geometry")?;
         let recreate = dirty.primitives
-            || dirty_deformations(dirty)
+            || dirty.deformations
             || self.deform.as_ref().map_or(0, |d| d.len()) != scene.deformations().len();
         if recreate {
             self.rebuild_deformations(ctx, scene)?;
@@ -230,7 +230,7 @@ impl GpuScene {
         }
         report.scene_table_written = self.write_scene_table(ctx, scene)?;
         self.uploader.flush(ctx)?;
-        let deformed = dirty_deformed(dirty);
+        let deformed = &dirty.deformed;
         let list: Option<Vec<u32>> = (!recreate && !deformed.is_all()).then(|| {
             let n = scene.deformations().len() as u32;
             deformed

@@ -42,10 +42,9 @@ use crate::gpu_types::{
 };
 use crate::materials::{gpu_material, texture_uses};
 use crate::probe::{ProbeRay, ProbeResult, TlasProbe, OPACITY_NON_OPAQUE, OPACITY_OPAQUE};
-#[allow(unused_imports)]
-use crate::scene_api::{deform_reference, Deformation, SceneDeform};
 use crate::sync::Retired;
 use crate::{lights, vertex};
+use lucent_scene::{deform_reference, Deformation};
 
 /// Matrix entries may differ by this much (they are bit-identical when nothing is wrong).
 pub const MATRIX_TOLERANCE: f32 = 1e-5;

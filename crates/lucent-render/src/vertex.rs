@@ -303,6 +303,8 @@ impl GeometryBuffers {
         let base = self.layouts.len();
         self.records.truncate(base);
         self.records.extend_from_slice(deformed);
+        // A re-created table frees the old buffer: writes queued for it must land first.
+        up.flush(ctx)?;
         if self.table.resize(ctx, self.records.len())? {
             self.table.write(ctx, up, 0, &self.records)?;
         } else {
