@@ -417,3 +417,94 @@ fn editing_deformed_characters_keeps_the_mirror_in_sync() {
     }
     common::finish(ctx);
 }
+
+/// Overwrite `bytes` at `offset` of `buffer` on the GPU, behind the mirror's back.
+fn poke(ctx: &Context, buffer: &lucent_vk::Buffer, offset: u64, bytes: &[u8]) {
+    let mut up = lucent_vk::StagingUploader::new(ctx, 1 << 16).unwrap();
+    up.write(ctx, buffer, offset, bytes).unwrap();
+    up.flush(ctx).unwrap();
+    up.destroy(ctx);
+}
+
+#[test]
+fn the_validator_names_wrong_deformed_vertices_entries_and_blas() {
+    use lucent_render::MismatchKind as K;
+    let Some(mut scene) = load("CesiumMan") else {
+        return;
+    };
+    let ctx = common::context();
+    let gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+    let base = scene.render_primitives().len();
+    let node = (0..scene.render_nodes().len())
+        .find(|&i| scene.deformation_of(i as u32) == Some(0))
+        .unwrap();
+    let has = |m: &[lucent_render::Mismatch], kind, index, text: &str| {
+        m.iter()
+            .any(|m| m.kind == kind && m.index == index && m.message.contains(text))
+    };
+    // A deformed position moved by far more than the tolerance.
+    let out = gpu.deformed_vertex_buffer().unwrap();
+    let entry = gpu.geometry().records()[base];
+    let offset = entry.positions - out.device_address().unwrap() + 12 * 5;
+    let held = ctx.read_buffer(out, offset, 4).unwrap();
+    let x = f32::from_le_bytes(held[..4].try_into().unwrap());
+    poke(&ctx, out, offset, &(x + 0.5).to_le_bytes());
+    let m = gpu.validate(&ctx, &scene).unwrap();
+    assert!(
+        has(&m, K::Geometry, Some(base), "deformed positions: vertex 5"),
+        "{m:?}"
+    );
+    poke(&ctx, out, offset, &x.to_le_bytes());
+    common::assert_in_sync(&ctx, &gpu, &scene, "restored");
+
+    // The deformed node's SSBO entry pointing at the bind-pose (source) entry.
+    let stride = std::mem::size_of::<lucent_render::GltfRenderNode>() as u64;
+    let mut rn = gpu.read_render_nodes(&ctx).unwrap()[node];
+    rn.render_prim_id = scene.render_nodes()[node].render_prim as i32;
+    poke(
+        &ctx,
+        gpu.render_node_buffer(),
+        node as u64 * stride,
+        bytemuck::bytes_of(&rn),
+    );
+    let m = gpu.validate(&ctx, &scene).unwrap();
+    assert!(
+        has(
+            &m,
+            K::RenderNode,
+            Some(node),
+            "the entry of its deformation"
+        ),
+        "{m:?}"
+    );
+    rn.render_prim_id = (base) as i32;
+    poke(
+        &ctx,
+        gpu.render_node_buffer(),
+        node as u64 * stride,
+        bytemuck::bytes_of(&rn),
+    );
+
+    // Its TLAS instance referencing the shared (bind-pose) BLAS.
+    let mut inst = gpu.read_tlas_instances(&ctx).unwrap()[node];
+    let own = inst.blas_address;
+    inst.blas_address = gpu.blas_address(scene.render_nodes()[node].render_prim as usize);
+    let buffer = gpu.tlas_instance_buffer().unwrap();
+    poke(&ctx, buffer, node as u64 * 64, bytemuck::bytes_of(&inst));
+    let m = gpu.validate(&ctx, &scene).unwrap();
+    let source = scene.render_nodes()[node].render_prim;
+    assert!(
+        has(
+            &m,
+            K::TlasInstance,
+            Some(node),
+            &format!("references the BLAS of primitive entry {source}, expected {base}")
+        ),
+        "{m:?}"
+    );
+    inst.blas_address = own;
+    poke(&ctx, buffer, node as u64 * 64, bytemuck::bytes_of(&inst));
+    common::assert_in_sync(&ctx, &gpu, &scene, "restored");
+    gpu.destroy(&ctx);
+    common::finish(ctx);
+}

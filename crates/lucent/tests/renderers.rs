@@ -297,3 +297,133 @@ fn images_match_the_golden_images() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_clean(ctx);
 }
+
+/// Share of interior pixels — where the rasterizer sees the same render node (or nothing) at
+/// the pixel and its four neighbours, so silhouette rounding is left out — on which both
+/// renderers saw the same render node; and how many interior pixels some renderer covered.
+fn interior_agreement(a: &Frame, b: &Frame) -> (f64, usize) {
+    let (w, h) = (a.width as usize, a.height as usize);
+    let (mut covered, mut same) = (0usize, 0usize);
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let i = y * w + x;
+            let id = a.id[i];
+            if [i - 1, i + 1, i - w, i + w].iter().any(|&j| a.id[j] != id) {
+                continue;
+            }
+            if id != NO_HIT || b.id[i] != NO_HIT {
+                covered += 1;
+                same += usize::from(id == b.id[i]);
+            }
+        }
+    }
+    (same as f64 / covered.max(1) as f64, covered)
+}
+
+/// Turn every skin joint from its rest rotation (an axis per joint, angle growing with `k`).
+fn pose_skins(scene: &mut Scene, k: usize) {
+    let joints: std::collections::BTreeSet<usize> = scene
+        .model()
+        .doc
+        .skins
+        .iter()
+        .flat_map(|s| s.joints.iter().map(|j| j.value()))
+        .collect();
+    for (i, n) in joints.into_iter().enumerate() {
+        let trs = Trs::of_node(&scene.model().doc.nodes[n]);
+        let axis = [glam::Vec3::X, glam::Vec3::Y, glam::Vec3::Z][i % 3];
+        let q = glam::Quat::from_array(trs.rotation)
+            * glam::Quat::from_axis_angle(axis, 0.2 * k as f32);
+        scene
+            .set_node_trs(
+                n,
+                Trs {
+                    rotation: q.normalize().to_array(),
+                    ..trs
+                },
+            )
+            .unwrap();
+    }
+    scene.update_world_matrices();
+}
+
+/// A posed skinned character: both renderers read the deformed vertices (the rasterizer
+/// through the render node's renderPrimID, the path tracer through the instance's custom index
+/// and the refit BLAS), so their id AOVs agree on the posed silhouette, not the bind pose.
+#[test]
+fn raster_and_ray_traced_ids_agree_on_posed_skinned_models() {
+    let Some(corpus) = lucent_testdata::corpus() else {
+        return;
+    };
+    let ctx = context();
+    if !ctx.ray_tracing() {
+        eprintln!("skipped: the device has no ray tracing");
+        return;
+    }
+    let mut r = Renderers {
+        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
+        pt: None,
+    };
+    let mut failures = Vec::new();
+    for name in ["CesiumMan", "RiggedSimple"] {
+        let mut scene = Scene::load(&corpus.model(name).path, &Default::default()).unwrap();
+        let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+        // Frame what the GPU holds in the bind pose (skinned vertices are in world space).
+        let (lo, hi) = gpu.deformed_bounds(&ctx, &scene).unwrap();
+        let centre = (lo + hi) * 0.5;
+        let radius = ((hi - lo).length() * 0.5).max(1e-3);
+        let distance = radius / (22.5f32.to_radians()).sin() * 1.05;
+        let eye = centre + glam::Vec3::new(0.55, 0.35, 1.0).normalize() * distance;
+        let camera = Camera::look_at(
+            eye,
+            centre,
+            45f32.to_radians(),
+            (distance - radius) * 0.5,
+            Some(distance + 4.0 * radius),
+        );
+        let mut bind_coverage: Vec<bool> = Vec::new();
+        for k in [0, 1, 3] {
+            if k > 0 {
+                pose_skins(&mut scene, k);
+                let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+                assert!(report.deformed > 0, "{name}: {report:?}");
+            }
+            let a = raster_frame(&ctx, &mut r, &gpu, &scene, camera, SIZE, 1);
+            let b = traced_frame(&ctx, &mut r, &gpu, &scene, camera, SIZE, 1);
+            let (share, covered) = interior_agreement(&a, &b);
+            // The pose shows: the posed silhouette is not the bind pose's.
+            let coverage: Vec<bool> = a.id.iter().map(|&i| i != NO_HIT).collect();
+            if k == 0 {
+                bind_coverage = coverage;
+            } else {
+                let changed = coverage
+                    .iter()
+                    .zip(&bind_coverage)
+                    .filter(|(x, y)| x != y)
+                    .count();
+                if changed < 20 {
+                    failures.push(format!(
+                        "{name} pose {k}: only {changed} pixels differ from the bind pose"
+                    ));
+                }
+            }
+            eprintln!(
+                "{name} pose {k}: ids agree on {:.2}% of {covered} interior pixels",
+                share * 100.0
+            );
+            if share < AGREEMENT || covered < 100 {
+                failures.push(format!(
+                    "{name} pose {k}: ids agree on {:.2}% of {covered} interior pixels",
+                    share * 100.0
+                ));
+            }
+        }
+        gpu.destroy(&ctx);
+    }
+    r.raster.destroy(&ctx);
+    if let Some(pt) = r.pt.take() {
+        pt.destroy(&ctx);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert_clean(ctx);
+}
