@@ -161,6 +161,7 @@ fn bytes_of<T: Pod>(v: &[T]) -> &[u8] {
 /// Byte offsets of one render primitive's static inputs in the input buffer.
 #[derive(Default, Clone, Copy)]
 struct InputLayout {
+    target_count: u32,
     morph_positions: Option<u64>,
     morph_normals: Option<u64>,
     morph_tangents: Option<u64>,
@@ -235,6 +236,7 @@ impl Deformer {
                 ));
             }
             let layout = InputLayout {
+                target_count: inputs.targets.len() as u32,
                 morph_positions: mp.map(|d| put(bytes_of(&d))),
                 morph_normals: mn.map(|d| put(bytes_of(&d))),
                 morph_tangents: mt.map(|d| put(bytes_of(&d))),
@@ -272,10 +274,7 @@ impl Deformer {
             let positions = place(vc * 12);
             let normals = src.normals.map(|_| place(vc * 12));
             let tangents = src.tangents.map(|_| place(vc * 16));
-            let target_count = scene
-                .deform_inputs(d.render_prim)
-                .map(|i| i.targets.len() as u32)
-                .unwrap_or(0);
+            let target_count = input_of.get(&d.render_prim).map_or(0, |i| i.target_count);
             let weights_offset = dynamic_size;
             dynamic_size += align(target_count as u64 * 4);
             entries.push(DeformEntry {
