@@ -793,3 +793,96 @@ fn skin_of(d: &Deformation) -> Option<u32> {
 fn deform_error(prim: u32, message: String) -> RenderError {
     RenderError::Deform { prim, message }
 }
+
+#[cfg(test)]
+mod tests {
+    use lucent_scene::{Scene, Trs};
+    use lucent_vk::Access;
+
+    use crate::gpu_scene::{GpuScene, GpuSceneOptions};
+    use crate::validate::MismatchKind;
+
+    use super::COMPUTE_RW;
+
+    /// Turn every joint by `angle` about X from where it is.
+    fn turn_joints(scene: &mut Scene, angle: f32) {
+        let joints: Vec<usize> = scene.model().doc.skins[0]
+            .joints
+            .iter()
+            .map(|j| j.value())
+            .collect();
+        for n in joints {
+            let t = Trs::of_node(&scene.model().doc.nodes[n]);
+            let q = glam::Quat::from_array(t.rotation) * glam::Quat::from_rotation_x(angle);
+            scene
+                .set_node_trs(
+                    n,
+                    Trs {
+                        rotation: q.normalize().to_array(),
+                        ..t
+                    },
+                )
+                .unwrap();
+        }
+        scene.update_world_matrices();
+    }
+
+    /// Vertices deformed behind the sync's back, BLAS not refit: the validator's ray queries
+    /// (aimed at the deformed triangle) name the stale BLAS while the vertices check out.
+    #[test]
+    fn a_deformed_blas_that_was_not_refit_is_named() {
+        let Some(corpus) = lucent_testdata::corpus() else {
+            return;
+        };
+        let ctx = lucent_vk::testing::validated_context(lucent_vk::testing::validated_config(
+            "lucent-render-unit",
+        ));
+        if !ctx.enabled_features().ray_query {
+            return;
+        }
+        let path = &corpus.model("CesiumMan").path;
+        let mut scene = Scene::load(path, &Default::default()).unwrap();
+        let options = GpuSceneOptions {
+            validate_after_sync: false,
+            ..Default::default()
+        };
+        let mut gpu = GpuScene::with_options(&ctx, &mut scene, options).unwrap();
+        turn_joints(&mut scene, 0.6);
+        scene.take_dirty();
+        {
+            let deform = gpu.deform.as_ref().unwrap();
+            let pipe = gpu.deform_pipeline.as_ref().unwrap();
+            deform
+                .upload(&ctx, &mut gpu.uploader, &scene, &[0])
+                .unwrap();
+            gpu.uploader.flush(&ctx).unwrap();
+            ctx.submit_and_wait(|cmd| {
+                lucent_vk::cmd_memory_barrier(&ctx, cmd, Access::ALL, COMPUTE_RW);
+                deform.cmd_dispatch(&ctx, cmd, pipe, &[0]);
+                lucent_vk::cmd_memory_barrier(&ctx, cmd, Access::COMPUTE_WRITE, Access::ALL);
+            })
+            .unwrap();
+        }
+        let node = (0..scene.render_nodes().len())
+            .find(|&i| scene.deformation_of(i as u32) == Some(0))
+            .unwrap();
+        let m = gpu.validate(&ctx, &scene).unwrap();
+        assert!(
+            m.iter()
+                .any(|m| m.kind == MismatchKind::Tlas && m.index == Some(node)),
+            "{m:?}"
+        );
+        assert!(
+            !m.iter().any(|m| m.kind == MismatchKind::Geometry),
+            "the vertices are right: {m:?}"
+        );
+        // The next sync of a change refits, and the TLAS follows.
+        turn_joints(&mut scene, 0.01);
+        let r = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+        assert_eq!(r.deformed_blas_refit, 1, "{r:?}");
+        let m = gpu.validate(&ctx, &scene).unwrap();
+        assert!(m.is_empty(), "{m:?}");
+        gpu.destroy(&ctx);
+        lucent_vk::testing::finish_clean(ctx);
+    }
+}

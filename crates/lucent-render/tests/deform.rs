@@ -508,3 +508,69 @@ fn the_validator_names_wrong_deformed_vertices_entries_and_blas() {
     gpu.destroy(&ctx);
     common::finish(ctx);
 }
+
+/// The models' own animations (`Scene::set_pose`) at several times: every sync deforms what the
+/// pose changed, the result matches the CPU reference and the validator is clean; clearing the
+/// pose returns to the bind-pose vertices.
+#[test]
+fn animation_poses_deform_like_the_cpu_reference() {
+    use lucent_scene::anim::{summaries, AnimationSelection};
+    if lucent_testdata::corpus().is_none() {
+        return;
+    }
+    let ctx = common::context();
+    let mut animated = 0;
+    for name in MODELS {
+        let mut scene = load(name).unwrap();
+        let duration = summaries(scene.model())
+            .iter()
+            .map(|s| s.duration)
+            .fold(0.0f32, f32::max);
+        if duration == 0.0 {
+            eprintln!("{name}: no animation (posed by joint edits in the test above)");
+            continue;
+        }
+        animated += 1;
+        let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+        let bind = deformed_positions(&ctx, &gpu);
+        let mut moved = 0.0f32;
+        for f in [0.2f32, 0.45, 0.8] {
+            let label = format!("{name} at {:.2} s", f * duration);
+            scene
+                .set_pose(&AnimationSelection::All, f * duration)
+                .unwrap();
+            let r = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+            assert!(r.mismatches.is_empty(), "{label}: {:?}", r.mismatches);
+            assert!(r.deformed > 0, "{label}: {r:?}");
+            common::assert_in_sync(&ctx, &gpu, &scene, &label);
+            let e = compare_with_reference(&ctx, &gpu, &scene, &label);
+            eprintln!(
+                "{label}: max error {:.2e} of the diagonal, {:.2e} directions",
+                e.0, e.1
+            );
+            moved = deformed_positions(&ctx, &gpu)
+                .iter()
+                .zip(&bind)
+                .map(|(a, b)| max_abs(a, b) / diagonal(b).max(f32::MIN_POSITIVE))
+                .fold(moved, f32::max);
+        }
+        assert!(
+            moved > 1e-3,
+            "{name}: the animation moved nothing ({moved:e})"
+        );
+        scene.clear_pose();
+        gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+        common::assert_in_sync(&ctx, &gpu, &scene, &format!("{name}: pose cleared"));
+        let back = deformed_positions(&ctx, &gpu);
+        for (d, (a, b)) in back.iter().zip(&bind).enumerate() {
+            let e = max_abs(a, b) / diagonal(b).max(f32::MIN_POSITIVE);
+            assert!(
+                e <= POSITION_TOLERANCE,
+                "{name}: deformation {d} not back in the bind pose ({e:e})"
+            );
+        }
+        gpu.destroy(&ctx);
+    }
+    assert!(animated >= 4, "{animated} animated models");
+    common::finish(ctx);
+}
