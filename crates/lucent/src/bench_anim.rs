@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _, Result};
-use lucent_render::GpuScene;
 use lucent_scene::anim::AnimationSelection;
 use lucent_scene::editor::Edit;
 use lucent_scene::synthetic::{synthetic_scene, SyntheticParams};
@@ -162,7 +161,8 @@ fn crowd(path: &PathBuf, count: usize) -> Result<Scene> {
     Ok(scene)
 }
 
-/// Per frame: pose (CPU) and the GPU sync that follows it.
+/// Per frame: pose and world update (CPU), then the GPU sync split into deformation
+/// dispatch, BLAS refit and TLAS update (lucent-render's `bench_deform`).
 fn gpu_case(
     ctx: &lucent_vk::Context,
     label: String,
@@ -171,31 +171,31 @@ fn gpu_case(
 ) -> Result<Value> {
     let all = AnimationSelection::parse(scene.model(), "all")?;
     scene.set_pose(&all, 0.0)?;
-    let mut gpu = GpuScene::new(ctx, &mut scene).context("cannot build the GPU scene")?;
-    let result = (|| -> Result<Value> {
-        gpu.update_scene_changes(ctx, &mut scene)?;
-        let mut pose = Vec::with_capacity(args.frames);
-        let mut sync = Vec::with_capacity(args.frames);
-        let mut last = Value::Null;
-        for k in 1..=args.frames {
-            let t = Instant::now();
-            scene.set_pose(&all, frame_time(k))?;
-            pose.push(t.elapsed());
-            let t = Instant::now();
-            let report = gpu.update_scene_changes(ctx, &mut scene)?;
-            sync.push(t.elapsed());
-            last = serde_json::to_value(&report).unwrap_or(Value::Null);
-        }
-        Ok(json!({
-            "case": label,
-            "device": ctx.info().name,
-            "render_nodes": scene.render_nodes().len(),
-            "deformations": scene.deformations().len(),
-            "pose_and_world_update_ms": median_ms(pose),
-            "gpu_sync_ms": median_ms(sync),
-            "last_sync": last,
-        }))
-    })();
-    gpu.destroy(ctx);
-    result
+    let mut pose_times = Vec::with_capacity(args.frames);
+    let mut pose = |scene: &mut Scene, frame: usize| {
+        let t = Instant::now();
+        let r = scene.set_pose(&all, frame_time(frame + 1)).map(|_| ());
+        pose_times.push(t.elapsed());
+        r
+    };
+    let report = lucent_render::bench_deform(ctx, &mut scene, args.frames, false, &mut pose)?;
+    let median = |f: fn(&lucent_render::DeformFrame) -> f64| {
+        let mut v: Vec<f64> = report.frames.iter().map(f).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    Ok(json!({
+        "case": label,
+        "device": report.device,
+        "render_nodes": report.render_nodes,
+        "deformations": report.deformations,
+        "deformed_vertices": report.deformed_vertices,
+        "pose_and_world_update_ms": median_ms(pose_times),
+        "deform_dispatch_ms": median(|f| f.dispatch_ms),
+        "blas_refit_ms": median(|f| f.blas_ms),
+        "tlas_update_ms": median(|f| f.tlas_ms),
+        "gpu_sync_ms": median(|f| f.sync_ms),
+        "blas_rebuilt_per_frame_max": report.frames.iter().map(|f| f.blas_rebuilt).max(),
+        "max_blas_refits_before_rebuild": report.max_blas_refits_before_rebuild,
+    }))
 }
