@@ -307,7 +307,7 @@ impl PathTracer {
             }
             self.env = Some(EnvResources::new(ctx, &settings.environment)?);
         }
-        let extras = material_extras(&scene.model().doc);
+        let extras = material_extras(scene.render_doc());
         let bytes = (extras.len() * 16) as u64;
         if self.extras.as_ref().is_none_or(|b| b.size() != bytes) {
             if let Some(b) = self.extras.take() {

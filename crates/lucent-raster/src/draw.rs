@@ -59,7 +59,7 @@ impl DrawLists {
         }
         let geometry = gpu.geometry();
         let layouts = geometry.layouts();
-        let doc = &scene.model().doc;
+        let doc = scene.render_doc();
         let mut lists = DrawLists::default();
         let mut blend_depth: Vec<(f32, Draw)> = Vec::new();
         let mut centres: HashMap<u32, Vec3> = HashMap::new();

@@ -261,7 +261,7 @@ impl TlasState {
                 blas.len()
             )));
         }
-        let flags = material_flag_table(&scene.model().doc);
+        let flags = material_flag_table(scene.render_doc());
         let count_changed = nodes.len() != self.mirror.len();
         self.instances.resize(ctx, nodes.len())?;
         let mut references_changed = false;

@@ -206,7 +206,7 @@ impl GpuScene {
         let entries: Vec<GltfRenderNode> =
             nodes.iter().map(GltfRenderNode::from_render_node).collect();
         rn.write(ctx, up, 0, &entries)?;
-        parts.materials = Some(Materials::new(ctx, up, scene.model())?);
+        parts.materials = Some(Materials::new(ctx, up, scene)?);
         let light_data = lights::gpu_lights(scene);
         let la = parts.lights.insert(GpuArray::new(
             ctx,

@@ -40,6 +40,6 @@ pub fn gpu_light(defs: &[Light], l: &LightInstance) -> GltfLight {
 
 /// Every light of the scene in GPU form.
 pub fn gpu_lights(scene: &Scene) -> Vec<GltfLight> {
-    let defs = extensions::lights(&scene.model().doc);
+    let defs = extensions::lights(scene.render_doc());
     scene.lights().iter().map(|l| gpu_light(&defs, l)).collect()
 }

@@ -3,7 +3,7 @@
 
 use lucent_scene::doc;
 use lucent_scene::extensions::{self, TextureTransform};
-use lucent_scene::Model;
+use lucent_scene::Scene;
 use lucent_vk::{Context, StagingUploader};
 
 use crate::buffers::GpuArray;
@@ -117,7 +117,8 @@ pub struct Materials {
 
 impl Materials {
     /// Build textures and upload every material.
-    pub(crate) fn new(ctx: &Context, up: &mut StagingUploader, model: &Model) -> Result<Self> {
+    pub(crate) fn new(ctx: &Context, up: &mut StagingUploader, scene: &Scene) -> Result<Self> {
+        let model = scene.model();
         let textures = Textures::build(ctx, up, model, &texture_uses(&model.doc))?;
         let array = match GpuArray::new(
             ctx,
@@ -136,16 +137,14 @@ impl Materials {
             textures,
             mirror: Vec::new(),
         };
-        me.mirror = me.expected(model);
+        me.mirror = me.expected(scene.render_doc());
         me.array.write(ctx, up, 0, &me.mirror)?;
         Ok(me)
     }
 
-    /// The GPU entries the model calls for now.
-    pub(crate) fn expected(&self, model: &Model) -> Vec<GltfMaterial> {
-        model
-            .doc
-            .materials
+    /// The GPU entries the rendered document (posed materials included) calls for now.
+    pub(crate) fn expected(&self, doc: &doc::Root) -> Vec<GltfMaterial> {
+        doc.materials
             .iter()
             .map(|m| gpu_material(m, &|t, srgb| self.textures.slot(t, srgb)))
             .chain(std::iter::once(GltfMaterial::default()))
@@ -159,10 +158,11 @@ impl Materials {
         &mut self,
         ctx: &Context,
         up: &mut StagingUploader,
-        model: &Model,
+        scene: &Scene,
         changed: &[u32],
     ) -> Result<MaterialSyncResult> {
         let mut result = MaterialSyncResult::default();
+        let model = scene.model();
         let uses = texture_uses(&model.doc);
         if uses != self.textures.uses() {
             // Images may be bound by pending uploads' descriptors: every submission waited, so
@@ -172,7 +172,7 @@ impl Materials {
             std::mem::replace(&mut self.textures, fresh).destroy(ctx);
             result.textures_rebuilt = true;
         }
-        let expected = self.expected(model);
+        let expected = self.expected(scene.render_doc());
         let count_changed = expected.len() != self.mirror.len();
         let recreated = self.array.resize(ctx, expected.len())?;
         if count_changed || recreated || result.textures_rebuilt {

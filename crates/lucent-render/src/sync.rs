@@ -173,7 +173,7 @@ impl GpuScene {
             let r = self.materials.sync(
                 ctx,
                 &mut self.uploader,
-                scene.model(),
+                scene,
                 &dirty.changed_materials,
             )?;
             report.material_entries = r.entries;

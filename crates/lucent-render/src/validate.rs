@@ -419,7 +419,7 @@ impl GpuScene {
             table.lights,
             scene.lights().len(),
         )?;
-        let light_defs = lucent_scene::extensions::lights(&scene.model().doc);
+        let light_defs = lucent_scene::extensions::lights(scene.render_doc());
         for (i, l) in scene.lights().iter().enumerate() {
             let want = lights::gpu_light(&light_defs, l);
             match gpu_lights.get(i) {
@@ -634,7 +634,7 @@ impl GpuScene {
     }
 
     fn validate_materials(&self, scene: &Scene, gpu: &[GltfMaterial], out: &mut Collector) {
-        let doc = &scene.model().doc;
+        let doc = scene.render_doc();
         // The descriptor array holds one texture per (texture, colour space) the materials
         // sample, in `texture_uses` order.
         let uses = texture_uses(doc);
@@ -734,7 +734,7 @@ impl GpuScene {
             .chunks_exact(stride as usize)
             .map(bytemuck::pod_read_unaligned)
             .collect();
-        let doc = &scene.model().doc;
+        let doc = scene.render_doc();
         let mut probes: Vec<Probe> = Vec::new();
         for (i, (g, rn)) in instances.iter().zip(nodes).enumerate() {
             let world = rn.world.to_mat4();

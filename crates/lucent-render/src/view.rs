@@ -139,7 +139,7 @@ impl Camera {
     /// The scene's camera number `index` (in node order of the flattened scene).
     pub fn from_scene(scene: &Scene, index: usize) -> Option<Camera> {
         let placed = scene.cameras().get(index)?;
-        let def = scene.model().doc.cameras.get(placed.camera as usize)?;
+        let def = scene.render_doc().cameras.get(placed.camera as usize)?;
         let world = placed.world.to_mat4();
         // Remove scale so the view is a rigid transform.
         let (_, rotation, translation) = world.to_scale_rotation_translation();
