@@ -170,12 +170,9 @@ impl GpuScene {
         checkpoint("after geometry")?;
         self.sync_render_nodes(ctx, scene, &dirty.ssbo, report)?;
         if dirty.materials {
-            let r = self.materials.sync(
-                ctx,
-                &mut self.uploader,
-                scene,
-                &dirty.changed_materials,
-            )?;
+            let r =
+                self.materials
+                    .sync(ctx, &mut self.uploader, scene, &dirty.changed_materials)?;
             report.material_entries = r.entries;
             report.material_bytes = r.bytes;
             report.textures_rebuilt = r.textures_rebuilt;
