@@ -69,6 +69,34 @@ fn measure(stride: usize, leaves: bool) {
     }
     let dirty = scene.take_dirty();
     frames.sort_by(f64::total_cmp);
+    // The share of the transform fast path: the same starts walked again, nothing changed.
+    let posed: Vec<usize> = scene.pose().posed_nodes().collect();
+    let mut walks = Vec::new();
+    for _ in 0..5 {
+        let start = Instant::now();
+        for &n in &posed {
+            scene.mark_node_dirty(n);
+        }
+        scene.update_world_matrices();
+        walks.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    walks.sort_by(f64::total_cmp);
+    println!(
+        "  mark + update_world_matrices alone, unchanged: median {:.2} ms",
+        walks[2]
+    );
+    scene.clear_pose();
+    let mut walks = Vec::new();
+    for _ in 0..5 {
+        let start = Instant::now();
+        for &n in &posed {
+            scene.mark_node_dirty(n);
+        }
+        scene.update_world_matrices();
+        walks.push(start.elapsed().as_secs_f64() * 1e3);
+    }
+    walks.sort_by(f64::total_cmp);
+    println!("  the same without a pose: median {:.2} ms", walks[2]);
     println!(
         "  per frame: median {:.2} ms, min {:.2} ms, max {:.2} ms; last frame {} SSBO-dirty (all: {})",
         frames[frames.len() / 2],

@@ -276,7 +276,7 @@ fn eval_samplers(p: &Program, time: f32, scratch: &mut [f32]) {
     let n = p.samplers.len();
     if n < PARALLEL_SAMPLERS {
         for (s, &o) in p.samplers.iter().zip(&p.offsets) {
-            s.eval(time, &mut scratch[o as usize..]);
+            s.view(&p.data).eval(time, &mut scratch[o as usize..]);
         }
         return;
     }
@@ -299,7 +299,9 @@ fn eval_samplers(p: &Program, time: f32, scratch: &mut [f32]) {
     parts.into_par_iter().for_each(|(first, last, out)| {
         let base = offset(first);
         for i in first..last {
-            p.samplers[i].eval(time, &mut out[offset(i) - base..]);
+            p.samplers[i]
+                .view(&p.data)
+                .eval(time, &mut out[offset(i) - base..]);
         }
     });
 }

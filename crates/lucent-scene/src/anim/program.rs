@@ -57,11 +57,38 @@ pub(crate) struct Write {
     pub dest: Dest,
 }
 
+/// A decoded sampler: where its key times and values lie in `Program::data`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SamplerDef {
+    times: (u32, u32),
+    values: (u32, u32),
+    pub width: u32,
+    interpolation: Interpolation,
+    blend: Blend,
+}
+
+impl SamplerDef {
+    /// The sampler over the program's data.
+    #[inline]
+    pub fn view<'a>(&self, data: &'a [f32]) -> Sampler<'a> {
+        let range = |(start, len): (u32, u32)| &data[start as usize..(start + len) as usize];
+        Sampler {
+            times: range(self.times),
+            values: range(self.values),
+            width: self.width as usize,
+            interpolation: self.interpolation,
+            blend: self.blend,
+        }
+    }
+}
+
 /// A compiled selection.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Program {
     pub animations: Vec<usize>,
-    pub samplers: Vec<Sampler>,
+    /// Every sampler's key times and values, in one buffer (shared where accessors are).
+    pub data: Vec<f32>,
+    pub samplers: Vec<SamplerDef>,
     /// Per sampler: where its value lies in the scratch buffer.
     pub offsets: Vec<u32>,
     pub scratch_len: usize,
@@ -78,10 +105,10 @@ pub(crate) struct Program {
     pub warnings: Vec<String>,
 }
 
-/// Decoded accessors, shared by the samplers that read the same one.
+/// Decoded accessors: where each lies in the program's data, and its component count.
 #[derive(Default)]
 struct Decoded {
-    by_accessor: HashMap<usize, (std::rc::Rc<Vec<f32>>, usize)>,
+    by_accessor: HashMap<usize, ((u32, u32), usize)>,
 }
 
 impl Decoded {
@@ -89,15 +116,79 @@ impl Decoded {
         &mut self,
         model: &Model,
         index: usize,
-    ) -> Result<(std::rc::Rc<Vec<f32>>, usize), String> {
-        if let Some(hit) = self.by_accessor.get(&index) {
-            return Ok(hit.clone());
+        data: &mut Vec<f32>,
+    ) -> Result<((u32, u32), usize), String> {
+        if let Some(&hit) = self.by_accessor.get(&index) {
+            return Ok(hit);
         }
         let (values, components) = accessor::read_f32(model, index).map_err(|e| e.to_string())?;
-        let hit = (std::rc::Rc::new(values), components);
-        self.by_accessor.insert(index, hit.clone());
+        let hit = ((data.len() as u32, values.len() as u32), components);
+        data.extend_from_slice(&values);
+        self.by_accessor.insert(index, hit);
         Ok(hit)
     }
+}
+
+/// Decodes sampler `def` for `target` (or finds it decoded), returning its id.
+fn add_sampler(
+    p: &mut Program,
+    decoded: &mut Decoded,
+    model: &Model,
+    def: &crate::doc::AnimationSampler,
+    target: &Target,
+    ids: &mut HashMap<(usize, usize, Blend), u32>,
+    (animation, sampler): (usize, usize),
+) -> Result<u32, String> {
+    let (values, components) = decoded.read(model, def.output.value(), &mut p.data)?;
+    let (width, blend) = shape(model, target, components)?;
+    let key = (animation, sampler, blend);
+    if let Some(&id) = ids.get(&key) {
+        return if p.samplers[id as usize].width as usize == width {
+            Ok(id)
+        } else {
+            Err("the sampler is shared by targets of different sizes".into())
+        };
+    }
+    let (times, tc) = decoded.read(model, def.input.value(), &mut p.data)?;
+    if tc != 1 {
+        return Err("the input is not SCALAR".into());
+    }
+    let interpolation = def.interpolation.unwrap_or_default();
+    let candidate = SamplerDef {
+        times,
+        values,
+        width: width as u32,
+        interpolation,
+        blend,
+    };
+    // Checks the shape: one element per key (three for CUBICSPLINE).
+    if Sampler::new(
+        candidate.view(&p.data).times,
+        candidate.view(&p.data).values,
+        width,
+        interpolation,
+        blend,
+    )
+    .is_none()
+    {
+        let per_key = if interpolation == Interpolation::Cubicspline {
+            3
+        } else {
+            1
+        };
+        return Err(format!(
+            "{} input keys need {} output values of width {width}, the output has {}",
+            times.1,
+            times.1 as usize * per_key,
+            values.1 as usize / width.max(1)
+        ));
+    }
+    let id = p.samplers.len() as u32;
+    p.offsets.push(p.scratch_len as u32);
+    p.scratch_len += width;
+    p.samplers.push(candidate);
+    ids.insert(key, id);
+    Ok(id)
 }
 
 /// How many floats a target takes, and how its sampler blends.
@@ -159,44 +250,15 @@ pub(crate) fn compile(model: &Model, animations: &[usize]) -> Program {
                 p.warnings.push(skip(format!("sampler {s} does not exist")));
                 continue;
             };
-            let output = decoded.read(model, def.output.value());
-            let result = output.and_then(|(values, components)| {
-                let (width, blend) = shape(model, &target, components)?;
-                let key = (a, s, blend);
-                if let Some(&id) = sampler_ids.get(&key) {
-                    return if p.samplers[id as usize].width == width {
-                        Ok(id)
-                    } else {
-                        Err("the sampler is shared by targets of different sizes".into())
-                    };
-                }
-                let (times, tc) = decoded.read(model, def.input.value())?;
-                if tc != 1 {
-                    return Err("the input is not SCALAR".into());
-                }
-                let interpolation = def.interpolation.unwrap_or_default();
-                let sampler =
-                    Sampler::new(times.to_vec(), values.to_vec(), width, interpolation, blend)
-                        .ok_or_else(|| {
-                            let per_key = if interpolation == Interpolation::Cubicspline {
-                                3
-                            } else {
-                                1
-                            };
-                            format!(
-                        "{} input keys need {} output values of width {width}, the output has {}",
-                        times.len(),
-                        times.len() * per_key,
-                        values.len() / width.max(1)
-                    )
-                        })?;
-                let id = p.samplers.len() as u32;
-                p.offsets.push(p.scratch_len as u32);
-                p.scratch_len += width;
-                p.samplers.push(sampler);
-                sampler_ids.insert(key, id);
-                Ok(id)
-            });
+            let result = add_sampler(
+                &mut p,
+                &mut decoded,
+                model,
+                def,
+                &target,
+                &mut sampler_ids,
+                (a, s),
+            );
             let sampler = match result {
                 Ok(id) => id,
                 Err(why) => {
@@ -204,7 +266,7 @@ pub(crate) fn compile(model: &Model, animations: &[usize]) -> Program {
                     continue;
                 }
             };
-            let width = p.samplers[sampler as usize].width as u32;
+            let width = p.samplers[sampler as usize].width;
             let dest = match target {
                 Target::Node { node, property } => {
                     match p.node_dest(doc.nodes.len(), node, property, width) {

@@ -1,4 +1,5 @@
-//! Keyframe samplers: decoded once, evaluated at any time without allocating.
+//! Keyframe samplers: decoded once (into one buffer per program, see `program`), evaluated
+//! at any time without allocating.
 //!
 //! The glTF rules (specification §3.11): times before the first key hold the first value,
 //! times after the last hold the last; STEP holds the previous key; LINEAR interpolates
@@ -21,27 +22,28 @@ pub enum Blend {
     Discrete,
 }
 
-/// A decoded sampler: key times and `width` floats per output element.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Sampler {
-    pub times: Vec<f32>,
+/// A decoded sampler: key times and `width` floats per output element, borrowed from the
+/// buffer that holds them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampler<'a> {
+    pub times: &'a [f32],
     /// Per key: `width` values, or for CUBICSPLINE `3 * width` (in-tangent, value, out-tangent).
-    pub values: Vec<f32>,
+    pub values: &'a [f32],
     pub width: usize,
     pub interpolation: Interpolation,
     pub blend: Blend,
 }
 
-impl Sampler {
+impl<'a> Sampler<'a> {
     /// Checks that `values` holds exactly one element of `width` floats (three for
     /// CUBICSPLINE) per key; `None` when it does not, or when there is no key.
     pub fn new(
-        times: Vec<f32>,
-        values: Vec<f32>,
+        times: &'a [f32],
+        values: &'a [f32],
         width: usize,
         interpolation: Interpolation,
         blend: Blend,
-    ) -> Option<Sampler> {
+    ) -> Option<Sampler<'a>> {
         let per_key = width
             * if interpolation == Interpolation::Cubicspline {
                 3
@@ -60,13 +62,8 @@ impl Sampler {
         })
     }
 
-    /// The largest key time (the animation's length contribution).
-    pub fn end(&self) -> f32 {
-        self.times.iter().copied().fold(f32::NEG_INFINITY, f32::max)
-    }
-
     /// The value element of key `k`.
-    fn value(&self, k: usize) -> &[f32] {
+    fn value(&self, k: usize) -> &'a [f32] {
         let w = self.width;
         match self.interpolation {
             Interpolation::Cubicspline => &self.values[(3 * k + 1) * w..(3 * k + 2) * w],
@@ -152,8 +149,13 @@ fn quat(v: &[f32]) -> Quat {
 mod tests {
     use super::*;
 
-    fn sampler(times: &[f32], values: &[f32], width: usize, i: Interpolation) -> Sampler {
-        Sampler::new(times.to_vec(), values.to_vec(), width, i, Blend::Plain).expect("sampler")
+    fn sampler<'a>(
+        times: &'a [f32],
+        values: &'a [f32],
+        width: usize,
+        i: Interpolation,
+    ) -> Sampler<'a> {
+        Sampler::new(times, values, width, i, Blend::Plain).expect("sampler")
     }
 
     #[test]
@@ -197,18 +199,18 @@ mod tests {
             s.eval(t, &mut out);
             assert_eq!(out, [7.0, 8.0]);
         }
-        assert!(Sampler::new(vec![], vec![], 1, Interpolation::Linear, Blend::Plain).is_none());
+        assert!(Sampler::new(&[], &[], 1, Interpolation::Linear, Blend::Plain).is_none());
         assert!(Sampler::new(
-            vec![0.0, 1.0],
-            vec![1.0; 3],
+            &[0.0, 1.0],
+            &[1.0; 3],
             1,
             Interpolation::Linear,
             Blend::Plain
         )
         .is_none());
         assert!(Sampler::new(
-            vec![0.0, 1.0],
-            vec![1.0; 2],
+            &[0.0, 1.0],
+            &[1.0; 2],
             1,
             Interpolation::Cubicspline,
             Blend::Plain
@@ -252,7 +254,7 @@ mod tests {
         let b = -Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
         let mut v = a.to_array().to_vec();
         v.extend(b.to_array());
-        let s = Sampler::new(vec![0.0, 1.0], v, 4, Interpolation::Linear, Blend::Rotation).unwrap();
+        let s = Sampler::new(&[0.0, 1.0], &v, 4, Interpolation::Linear, Blend::Rotation).unwrap();
         let mut out = [0.0; 4];
         s.eval(0.5, &mut out);
         let got = Quat::from_array(out);
