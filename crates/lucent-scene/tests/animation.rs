@@ -306,3 +306,43 @@ fn later_animations_win_and_selection_changes_restore_the_rest() {
     let authored = raw.node_vec(10, "translation", [0.0; 3]);
     assert!((x(&scene) - authored[0]).abs() < 1e-6);
 }
+
+#[test]
+fn malformed_channels_are_skipped_with_their_reason() {
+    use common::animations::{add_channel, push_floats};
+    use lucent_scene::builder::ModelBuilder;
+    use serde_json::json;
+    let mut b = ModelBuilder::new();
+    let n = b.add_node("N", None, lucent_scene::Trs::default());
+    b.add_scene("S", &[n]);
+    let mut m = b.build();
+    let two = push_floats(&mut m, &[0.0, 1.0], "SCALAR");
+    let three_vec3 = push_floats(&mut m, &[0.0; 9], "VEC3");
+    let two_vec3 = push_floats(&mut m, &[0.0; 6], "VEC3");
+    let node = |path: &str| json!({"node": 0, "path": path});
+    add_channel(&mut m, 0, node("translation"), two, three_vec3, "LINEAR"); // 3 values, 2 keys
+    add_channel(&mut m, 0, node("rotation"), two, two_vec3, "LINEAR"); // VEC3 rotation
+    add_channel(&mut m, 0, node("scale"), two_vec3, two_vec3, "LINEAR"); // VEC3 input
+    add_channel(&mut m, 0, node("weights"), two, two, "LINEAR"); // no mesh
+    add_channel(&mut m, 0, node("scale"), two, two_vec3, "CUBICSPLINE"); // 1 element per key
+    add_channel(&mut m, 0, node("translation"), two, two_vec3, "STEP"); // the one good channel
+    let mut scene = Scene::new(m).unwrap();
+    let report = scene.set_pose(&AnimationSelection::All, 0.5).unwrap();
+    let reasons = [
+        "2 input keys need 2 output values of width 3, the output has 3",
+        "the output has 3 components per element, expected 4",
+        "the input is not SCALAR",
+        "node 0 has no mesh with morph targets",
+        "2 input keys need 6 output values of width 3, the output has 2",
+    ];
+    assert_eq!(report.skipped.len(), reasons.len(), "{:?}", report.skipped);
+    for (got, want) in report.skipped.iter().zip(reasons) {
+        assert!(got.contains(want), "{got} / {want}");
+    }
+    assert_eq!(report.posed_nodes, 1, "the good channel still plays");
+    let trs = scene
+        .pose()
+        .posed_trs(0, &scene.model().doc.nodes[0])
+        .unwrap();
+    assert_eq!(trs.scale, [1.0; 3], "no scale channel survived");
+}
