@@ -206,12 +206,21 @@ impl Scene {
     }
 
     /// World-space bounds (min, max) of the visible render nodes, from each primitive's
-    /// POSITION min/max (which glTF requires); `None` when nothing is visible.
+    /// POSITION min/max (which glTF requires) — for deformed geometry, from its vertices as
+    /// deformed now; `None` when nothing is visible.
     pub fn world_bounds(&self) -> Option<(glam::Vec3, glam::Vec3)> {
         let mut lo = glam::Vec3::splat(f32::INFINITY);
         let mut hi = glam::Vec3::splat(f32::NEG_INFINITY);
-        for rn in self.render_nodes().iter().filter(|r| r.is_visible()) {
-            let Some((pmin, pmax)) = self.primitive_bounds(rn.render_prim as usize) else {
+        let deformed = self.deformed_bounds();
+        for (i, rn) in self.render_nodes().iter().enumerate() {
+            if !rn.is_visible() {
+                continue;
+            }
+            let bounds = match self.deformation_of(i as u32) {
+                Some(d) => deformed[d as usize],
+                None => self.primitive_bounds(rn.render_prim as usize),
+            };
+            let Some((pmin, pmax)) = bounds else {
                 continue;
             };
             let world = rn.world.to_affine3a();

@@ -298,6 +298,53 @@ fn images_match_the_golden_images() {
     assert_clean(ctx);
 }
 
+/// Animated models at a time inside their animation, posed (skinned, morphed) in both
+/// renderers: the deformation reaches the images (licenses as for [`GOLDEN_MODELS`]).
+const POSED_GOLDEN: &[(&str, f32)] = &[("RiggedSimple", 0.75), ("AnimatedMorphCube", 1.25)];
+
+#[test]
+fn posed_models_match_the_golden_images() {
+    let Some(corpus) = lucent_testdata::corpus() else {
+        return;
+    };
+    let ctx = context();
+    let mut r = Renderers {
+        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
+        pt: None,
+    };
+    let mut failures = Vec::new();
+    for &(name, time) in POSED_GOLDEN {
+        let path = &corpus.model(name).path;
+        let mut scene = Scene::load(path, &Default::default()).unwrap();
+        let size = (128, 96);
+        // Framed in the bind pose, so the pose shows as movement within the frame.
+        let camera = Camera::framing(&scene, size.0 as f32 / size.1 as f32);
+        scene
+            .set_pose(&lucent_scene::anim::AnimationSelection::All, time)
+            .unwrap();
+        let gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+        assert!(!scene.deformations().is_empty(), "{name} deforms");
+        let raster = raster_frame(&ctx, &mut r, &gpu, &scene, camera, size, 4);
+        check_golden(&format!("{name}-posed-raster"), &raster, 3.0, &mut failures);
+        if ctx.ray_tracing() {
+            let traced = traced_frame(&ctx, &mut r, &gpu, &scene, camera, size, 4);
+            check_golden(
+                &format!("{name}-posed-pathtrace"),
+                &traced,
+                3.0,
+                &mut failures,
+            );
+        }
+        gpu.destroy(&ctx);
+    }
+    r.raster.destroy(&ctx);
+    if let Some(pt) = r.pt.take() {
+        pt.destroy(&ctx);
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert_clean(ctx);
+}
+
 /// Share of interior pixels — where the rasterizer sees the same render node (or nothing) at
 /// the pixel and its four neighbours, so silhouette rounding is left out — on which both
 /// renderers saw the same render node; and how many interior pixels some renderer covered.

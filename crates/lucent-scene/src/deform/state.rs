@@ -93,6 +93,30 @@ impl Scene {
             })
     }
 
+    /// Bounds of each deformation's vertices as deformed now (by the CPU reference), in the
+    /// space its render nodes' world matrices apply to; `None` where they cannot be read.
+    pub(crate) fn deformed_bounds(&self) -> Vec<Option<(glam::Vec3, glam::Vec3)>> {
+        self.deform
+            .list
+            .iter()
+            .map(|d| {
+                let g = self.primitive_geometry(d.render_prim).ok()?;
+                let inputs = self.deform_inputs(d.render_prim).ok()?;
+                let joints = (d.skin != NONE).then(|| self.joint_matrices(d.skin));
+                let out = super::deform_reference(&g, &inputs, &d.weights, joints);
+                let lo = out
+                    .positions
+                    .iter()
+                    .fold(glam::Vec3::INFINITY, |m, p| m.min((*p).into()));
+                let hi = out
+                    .positions
+                    .iter()
+                    .fold(glam::Vec3::NEG_INFINITY, |m, p| m.max((*p).into()));
+                lo.cmple(hi).all().then_some((lo, hi))
+            })
+            .collect()
+    }
+
     /// Records that a node's morph weights may have changed (pose or edit).
     pub(crate) fn mark_weights_dirty(&mut self, node: usize) {
         let source = WeightSource::Node(node as u32);
