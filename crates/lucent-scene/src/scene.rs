@@ -281,13 +281,7 @@ impl Scene {
     /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.
     pub fn generated_geometry(&self, render_prim: usize) -> Option<&Arc<PrimitiveGeometry>> {
         let p = self.primitives.get(render_prim)?;
-        // Primitives sharing geometry under materials that read tangents from other UV
-        // sets share one render primitive: the lowest tag wins, never the hash order.
-        self.generated
-            .iter()
-            .filter(|((k, _), _)| *k == p.key)
-            .min_by_key(|((_, tag), _)| *tag)
-            .map(|(_, g)| g)
+        self.generated.get(&(p.key.clone(), p.tangent_tag))
     }
 
     /// The dirty flags accumulated since they were last taken.

@@ -55,6 +55,21 @@ pub(crate) fn primitive_key(prim: &doc::Primitive) -> PrimitiveKey {
     }
 }
 
+/// Which generated tangents a primitive's geometry carries: the UV set its material's
+/// normal texture reads when tangents must be generated, else `u32::MAX`. Geometry shared by
+/// primitives with different tags is different render primitives (different tangents).
+pub(crate) fn tangent_tag(doc: &doc::Root, prim: &doc::Primitive, variant: Option<usize>) -> u32 {
+    let material = resolve_material(prim, variant);
+    let material = (material != NONE).then_some(material as usize);
+    if !geometry::needs_tangents(doc, prim, material) {
+        return u32::MAX;
+    }
+    material
+        .and_then(|i| doc.materials.get(i))
+        .and_then(extensions::normal_uv_set)
+        .unwrap_or(0)
+}
+
 /// The material a primitive uses under the active variant.
 fn resolve_material(prim: &doc::Primitive, variant: Option<usize>) -> u32 {
     if let Some(m) = variant.and_then(|v| extensions::variant_material(prim, v)) {
@@ -208,17 +223,9 @@ impl Scene {
                     .chain(&prim.indices)
                     .all(|a| accessor::unavailable(&self.model, a.value()).is_none());
                 if readable && (geometry::needs_tangents(doc, prim, material) || needs_normals) {
-                    let uv_set = material
-                        .and_then(|i| doc.materials.get(i))
-                        .and_then(extensions::normal_uv_set)
-                        .unwrap_or(0);
                     let tangent_material =
                         material.filter(|_| geometry::needs_tangents(doc, prim, material));
-                    let tag = if tangent_material.is_some() {
-                        uv_set
-                    } else {
-                        u32::MAX
-                    };
+                    let tag = tangent_tag(doc, prim, self.options.active_variant);
                     wanted.push((primitive_key(prim), tag, m, p, tangent_material));
                 }
             }
@@ -242,7 +249,7 @@ impl Scene {
 
     fn register_primitives(&mut self) {
         let doc = &self.model.doc;
-        let mut ids: HashMap<PrimitiveKey, u32> = HashMap::new();
+        let mut ids: HashMap<(PrimitiveKey, u32), u32> = HashMap::new();
         let table = &mut self.prim_table;
         *table = PrimTable::default();
         table.mesh_first.reserve(doc.meshes.len() + 1);
@@ -250,8 +257,9 @@ impl Scene {
             table.mesh_first.push(table.render_prim.len() as u32);
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let key = primitive_key(prim);
+                let tag = tangent_tag(doc, prim, self.options.active_variant);
                 let next = self.primitives.len() as u32;
-                let id = *ids.entry(key.clone()).or_insert_with(|| {
+                let id = *ids.entry((key.clone(), tag)).or_insert_with(|| {
                     let vertex_count = geometry::attribute(prim, "POSITION")
                         .or_else(|| prim.attributes.values().next().map(|a| a.value()))
                         .map_or(0, |a| accessor::count(&self.model, a))
@@ -260,9 +268,10 @@ impl Scene {
                         .indices
                         .map_or(0, |i| accessor::count(&self.model, i.value()))
                         as u32;
-                    let generated_attributes = self.generated.keys().any(|(k, _)| *k == key);
+                    let generated_attributes = self.generated.contains_key(&(key.clone(), tag));
                     self.primitives.push(RenderPrimitive {
                         key,
+                        tangent_tag: tag,
                         mesh: m as u32,
                         primitive: p as u32,
                         vertex_count,

@@ -122,6 +122,9 @@ pub struct PrimitiveKey {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RenderPrimitive {
     pub key: PrimitiveKey,
+    /// The UV set of the generated tangents its geometry carries (`u32::MAX`: none); part of
+    /// its identity, as two primitives of the same accessors may need different tangents.
+    pub tangent_tag: u32,
     /// The first (mesh, primitive) that uses this geometry.
     pub mesh: u32,
     pub primitive: u32,
