@@ -640,12 +640,18 @@ impl Deformer {
         }
         // Joint matrices, weights, jobs and inputs must be on the GPU before the dispatch.
         up.flush(ctx)?;
+        // BLAS exist (and acceleration-structure stages may be named) only with ray tracing.
+        let traced = self.scratch.is_some();
         let built = match timing {
             None => ctx.submit_and_wait(|cmd| -> Result<(usize, usize)> {
                 // Earlier transfers (uploads) and earlier readers of the outputs (renderers,
                 // previous BLAS builds) before the shader writes.
                 lucent_vk::cmd_memory_barrier(ctx, cmd, Access::ALL, COMPUTE_RW);
                 self.cmd_dispatch(ctx, cmd, pipe, list);
+                if !traced {
+                    lucent_vk::cmd_memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::ALL);
+                    return Ok((0, 0));
+                }
                 lucent_vk::cmd_memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, AS_BUILD_RW);
                 let r = self.cmd_blas(ctx, cmd, list, rule)?;
                 // Deformed vertices and BLAS for the TLAS build, renderers and readbacks.
@@ -662,12 +668,21 @@ impl Deformer {
                 })?;
                 times.dispatch_ms = ms(t);
                 let t = Instant::now();
-                let r = ctx.submit_and_wait(|cmd| -> Result<(usize, usize)> {
-                    lucent_vk::cmd_memory_barrier(ctx, cmd, Access::ALL, AS_BUILD_RW);
-                    let r = self.cmd_blas(ctx, cmd, list, rule)?;
-                    lucent_vk::cmd_memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::ALL);
-                    Ok(r)
-                })??;
+                let r = if traced {
+                    ctx.submit_and_wait(|cmd| -> Result<(usize, usize)> {
+                        lucent_vk::cmd_memory_barrier(ctx, cmd, Access::ALL, AS_BUILD_RW);
+                        let r = self.cmd_blas(ctx, cmd, list, rule)?;
+                        lucent_vk::cmd_memory_barrier(
+                            ctx,
+                            cmd,
+                            Access::AS_BUILD_WRITE,
+                            Access::ALL,
+                        );
+                        Ok(r)
+                    })??
+                } else {
+                    (0, 0)
+                };
                 times.blas_ms = ms(t);
                 r
             }

@@ -43,3 +43,30 @@ fn mirror_works_without_ray_tracing() {
     gpu.destroy(&ctx);
     common::finish(ctx);
 }
+
+/// Skinned geometry without ray tracing: deformed by the compute pass (no BLAS, no
+/// acceleration-structure barriers), in sync after a pose.
+#[test]
+fn deformation_works_without_ray_tracing() {
+    let Some(corpus) = lucent_testdata::corpus() else {
+        return;
+    };
+    let ctx = common::context_with(false);
+    let mut scene = Scene::load(&corpus.model("CesiumMan").path, &Default::default()).unwrap();
+    let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+    assert_eq!(gpu.deformation_count(), 1);
+    assert_eq!(gpu.deformation_blas_address(0), 0);
+    common::assert_in_sync(&ctx, &gpu, &scene, "bind pose");
+    let joint = scene.model().doc.skins[0].joints[1].value();
+    let mut trs = Trs::of_node(&scene.model().doc.nodes[joint]);
+    trs.rotation = glam::Quat::from_rotation_x(0.7).to_array();
+    scene.set_node_trs(joint, trs).unwrap();
+    scene.update_world_matrices();
+    let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+    assert_eq!(report.deformed, 1, "{report:?}");
+    assert_eq!(report.deformed_blas_refit + report.deformed_blas_rebuilt, 0);
+    assert_eq!(report.tlas_op, TlasOp::None);
+    common::assert_in_sync(&ctx, &gpu, &scene, "posed");
+    gpu.destroy(&ctx);
+    common::finish(ctx);
+}
