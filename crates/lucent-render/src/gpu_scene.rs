@@ -239,7 +239,7 @@ impl GpuScene {
             .filter_map(|i| GltfRenderNode::for_scene(scene, i))
             .collect();
         rn.write(ctx, up, 0, &entries)?;
-        parts.materials = Some(Materials::new(ctx, up, scene.model())?);
+        parts.materials = Some(Materials::new(ctx, up, scene)?);
         let light_data = lights::gpu_lights(scene);
         let la = parts.lights.insert(GpuArray::new(
             ctx,

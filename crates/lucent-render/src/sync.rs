@@ -209,12 +209,9 @@ impl GpuScene {
         };
         self.sync_render_nodes(ctx, scene, ssbo, report)?;
         if dirty.materials {
-            let r = self.materials.sync(
-                ctx,
-                &mut self.uploader,
-                scene.model(),
-                &dirty.changed_materials,
-            )?;
+            let r =
+                self.materials
+                    .sync(ctx, &mut self.uploader, scene, &dirty.changed_materials)?;
             report.material_entries = r.entries;
             report.material_bytes = r.bytes;
             report.textures_rebuilt = r.textures_rebuilt;

@@ -276,7 +276,7 @@ fn eval_samplers(p: &Program, time: f32, scratch: &mut [f32]) {
     let n = p.samplers.len();
     if n < PARALLEL_SAMPLERS {
         for (s, &o) in p.samplers.iter().zip(&p.offsets) {
-            s.eval(time, &mut scratch[o as usize..]);
+            s.view(&p.data).eval(time, &mut scratch[o as usize..]);
         }
         return;
     }
@@ -299,7 +299,30 @@ fn eval_samplers(p: &Program, time: f32, scratch: &mut [f32]) {
     parts.into_par_iter().for_each(|(first, last, out)| {
         let base = offset(first);
         for i in first..last {
-            p.samplers[i].eval(time, &mut out[offset(i) - base..]);
+            p.samplers[i]
+                .view(&p.data)
+                .eval(time, &mut out[offset(i) - base..]);
         }
     });
+}
+
+/// Prefetch hints for the transform fast path (see `flatten::prefetch`).
+impl Pose {
+    /// The slot of `node`, read first by every lookup.
+    #[inline]
+    pub(crate) fn prefetch(&self, node: usize) {
+        if let Some(p) = &self.program {
+            crate::flatten::prefetch(&p.slot, node);
+        }
+    }
+
+    /// The entry and values of `node` (its slot should be cached by now).
+    #[inline]
+    pub(crate) fn prefetch_values(&self, node: usize) {
+        let Some(p) = &self.program else { return };
+        if let Some(&e) = p.slot.get(node).filter(|&&e| e != NONE) {
+            crate::flatten::prefetch(&p.entries, e as usize);
+            crate::flatten::prefetch(&self.values, e as usize);
+        }
+    }
 }
