@@ -652,7 +652,7 @@ impl Deformer {
                     lucent_vk::cmd_memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::ALL);
                     return Ok((0, 0));
                 }
-                lucent_vk::cmd_memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, AS_BUILD_RW);
+                lucent_vk::cmd_memory_barrier(ctx, cmd, Access::COMPUTE_WRITE, Access::AS_BUILD_RW);
                 let r = self.cmd_blas(ctx, cmd, list, rule)?;
                 // Deformed vertices and BLAS for the TLAS build, renderers and readbacks.
                 lucent_vk::cmd_memory_barrier(ctx, cmd, COMPUTE_OR_AS_WRITE, Access::ALL);
@@ -670,7 +670,7 @@ impl Deformer {
                 let t = Instant::now();
                 let r = if traced {
                     ctx.submit_and_wait(|cmd| -> Result<(usize, usize)> {
-                        lucent_vk::cmd_memory_barrier(ctx, cmd, Access::ALL, AS_BUILD_RW);
+                        lucent_vk::cmd_memory_barrier(ctx, cmd, Access::ALL, Access::AS_BUILD_RW);
                         let r = self.cmd_blas(ctx, cmd, list, rule)?;
                         lucent_vk::cmd_memory_barrier(
                             ctx,
@@ -749,16 +749,6 @@ const COMPUTE_RW: Access = Access::new(
     vk::AccessFlags2::from_raw(
         vk::AccessFlags2::SHADER_STORAGE_READ.as_raw()
             | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw(),
-    ),
-);
-
-/// BLAS builds: vertex/index inputs (shader reads), the structure and its scratch.
-const AS_BUILD_RW: Access = Access::new(
-    vk::PipelineStageFlags2::ACCELERATION_STRUCTURE_BUILD_KHR,
-    vk::AccessFlags2::from_raw(
-        vk::AccessFlags2::ACCELERATION_STRUCTURE_READ_KHR.as_raw()
-            | vk::AccessFlags2::ACCELERATION_STRUCTURE_WRITE_KHR.as_raw()
-            | vk::AccessFlags2::SHADER_READ.as_raw(),
     ),
 );
 

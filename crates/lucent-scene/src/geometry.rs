@@ -51,6 +51,18 @@ pub fn is_triangles(prim: &doc::Primitive) -> bool {
     matches!(mode(prim), Triangles | TriangleStrip | TriangleFan)
 }
 
+/// Primitive `primitive` of mesh `mesh`, or an error naming both.
+pub fn primitive_of(doc: &doc::Root, mesh: usize, primitive: usize) -> Result<&doc::Primitive> {
+    doc.meshes
+        .get(mesh)
+        .and_then(|m| m.primitives.get(primitive))
+        .ok_or(SceneError::Primitive {
+            mesh,
+            primitive,
+            problem: "does not exist".into(),
+        })
+}
+
 /// The attribute accessor of a semantic, if the primitive has it.
 pub fn attribute(prim: &doc::Primitive, semantic: &str) -> Option<usize> {
     prim.attributes.get(semantic).map(|a| a.value())
@@ -83,15 +95,7 @@ pub fn decode(
     tangent_material: Option<usize>,
 ) -> Result<PrimitiveGeometry> {
     let doc = &model.doc;
-    let prim = doc
-        .meshes
-        .get(mesh)
-        .and_then(|m| m.primitives.get(primitive))
-        .ok_or(SceneError::Primitive {
-            mesh,
-            primitive,
-            problem: "does not exist".into(),
-        })?;
+    let prim = primitive_of(doc, mesh, primitive)?;
     let read3 = |s| {
         attribute(prim, s)
             .map(|a| accessor::read_vecs::<3>(model, a))

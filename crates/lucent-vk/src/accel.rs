@@ -24,16 +24,6 @@ const SCRATCH_USAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
         | vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS.as_raw(),
 );
 
-/// Barrier scope of AS builds reading and writing (structures and scratch).
-const AS_BUILD_RW: Access = Access::new(
-    vk::PipelineStageFlags2::ACCELERATION_STRUCTURE_BUILD_KHR,
-    vk::AccessFlags2::from_raw(
-        vk::AccessFlags2::ACCELERATION_STRUCTURE_READ_KHR.as_raw()
-            | vk::AccessFlags2::ACCELERATION_STRUCTURE_WRITE_KHR.as_raw()
-            | vk::AccessFlags2::SHADER_READ.as_raw(),
-    ),
-);
-
 /// Build preference flags.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct AsBuildFlags {
@@ -323,6 +313,21 @@ struct Prepared {
     scratch_aligned: u64,
 }
 
+/// One build range per triangle geometry: all of its triangles, from the start.
+fn build_ranges(
+    geometries: &[TriangleGeometry],
+) -> Vec<vk::AccelerationStructureBuildRangeInfoKHR> {
+    geometries
+        .iter()
+        .map(|g| vk::AccelerationStructureBuildRangeInfoKHR {
+            primitive_count: g.index_count / 3,
+            primitive_offset: 0,
+            first_vertex: 0,
+            transform_offset: 0,
+        })
+        .collect()
+}
+
 /// Build many bottom-level structures with one shared scratch buffer.
 ///
 /// Builds are packed into rounds whose scratch needs fit the buffer; several rounds go into one
@@ -347,16 +352,7 @@ pub fn build_blases(
     for d in descs {
         validate_blas(d)?;
         let geometries: Vec<_> = d.geometries.iter().map(triangle_geometry).collect();
-        let ranges: Vec<_> = d
-            .geometries
-            .iter()
-            .map(|g| vk::AccelerationStructureBuildRangeInfoKHR {
-                primitive_count: g.index_count / 3,
-                primitive_offset: 0,
-                first_vertex: 0,
-                transform_offset: 0,
-            })
-            .collect();
+        let ranges = build_ranges(&d.geometries);
         let counts: Vec<u32> = ranges.iter().map(|r| r.primitive_count).collect();
         let flags = d.flags.to_vk();
         let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
@@ -500,7 +496,7 @@ pub fn build_blases(
         for (ri, round) in rounds.iter().enumerate() {
             if ri > 0 {
                 // The next round reuses scratch memory written by this one.
-                cmd_memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, AS_BUILD_RW);
+                cmd_memory_barrier(ctx, cmd, Access::AS_BUILD_WRITE, Access::AS_BUILD_RW);
             }
             let mut offset = 0u64;
             let mut infos = Vec::with_capacity(round.len());
@@ -823,16 +819,7 @@ impl DynamicBlas {
             BlasMode::Update => vk::BuildAccelerationStructureModeKHR::UPDATE,
         };
         let geometries: Vec<_> = self.geometries.iter().map(triangle_geometry).collect();
-        let ranges: Vec<_> = self
-            .geometries
-            .iter()
-            .map(|g| vk::AccelerationStructureBuildRangeInfoKHR {
-                primitive_count: g.index_count / 3,
-                primitive_offset: 0,
-                first_vertex: 0,
-                transform_offset: 0,
-            })
-            .collect();
+        let ranges = build_ranges(&self.geometries);
         let mut info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
             .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
             .flags(self.flags.to_vk())
@@ -1179,7 +1166,7 @@ impl Tlas {
             transform_offset: 0,
         }];
         // Instance data written by transfers/shaders and earlier uses of the TLAS/scratch.
-        cmd_memory_barrier(ctx, cmd, Access::ALL, AS_BUILD_RW);
+        cmd_memory_barrier(ctx, cmd, Access::ALL, Access::AS_BUILD_RW);
         // SAFETY: storage and scratch were sized by `prepare` for >= `count` instances (checked
         // above); for updates src == dst was built with ALLOW_UPDATE and the same count.
         unsafe { loader.cmd_build_acceleration_structures(cmd, &[info], &[&range]) };

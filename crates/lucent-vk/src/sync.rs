@@ -50,6 +50,15 @@ impl Access {
                 | vk::AccessFlags2::SHADER_READ.as_raw(),
         ),
     );
+    /// Acceleration-structure builds reading and writing (structures, inputs and scratch).
+    pub const AS_BUILD_RW: Access = Access::new(
+        vk::PipelineStageFlags2::ACCELERATION_STRUCTURE_BUILD_KHR,
+        vk::AccessFlags2::from_raw(
+            vk::AccessFlags2::ACCELERATION_STRUCTURE_READ_KHR.as_raw()
+                | vk::AccessFlags2::ACCELERATION_STRUCTURE_WRITE_KHR.as_raw()
+                | vk::AccessFlags2::SHADER_READ.as_raw(),
+        ),
+    );
     /// Compute shader storage writes.
     pub const COMPUTE_WRITE: Access = Access::new(
         vk::PipelineStageFlags2::COMPUTE_SHADER,

@@ -24,6 +24,23 @@ struct Renderers {
     pt: Option<lucent_pathtrace::PathTracer>,
 }
 
+impl Renderers {
+    /// The rasterizer now, the path tracer when a frame first needs it.
+    fn new(ctx: &Context) -> Renderers {
+        Renderers {
+            raster: lucent_raster::RasterRenderer::new(ctx).unwrap(),
+            pt: None,
+        }
+    }
+
+    fn destroy(self, ctx: &Context) {
+        self.raster.destroy(ctx);
+        if let Some(pt) = self.pt {
+            pt.destroy(ctx);
+        }
+    }
+}
+
 fn raster_frame(
     ctx: &Context,
     r: &mut Renderers,
@@ -115,10 +132,7 @@ fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
         eprintln!("skipped: the device has no ray tracing");
         return;
     }
-    let mut r = Renderers {
-        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
-        pt: None,
-    };
+    let mut r = Renderers::new(&ctx);
     let mut failures = Vec::new();
     let mut rng = SplitMix::new(42);
     for (k, m) in corpus.loadable().enumerate() {
@@ -176,10 +190,7 @@ fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
         }
         gpu.destroy(&ctx);
     }
-    r.raster.destroy(&ctx);
-    if let Some(pt) = r.pt.take() {
-        pt.destroy(&ctx);
-    }
+    r.destroy(&ctx);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_clean(ctx);
 }
@@ -259,10 +270,7 @@ const GOLDEN_MODELS: &[&str] = &[
 #[test]
 fn images_match_the_golden_images() {
     let ctx = context();
-    let mut r = Renderers {
-        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
-        pt: None,
-    };
+    let mut r = Renderers::new(&ctx);
     let mut failures = Vec::new();
     let mut scenes: Vec<(String, Scene)> = vec![(
         "demo".into(),
@@ -290,10 +298,7 @@ fn images_match_the_golden_images() {
         }
         gpu.destroy(&ctx);
     }
-    r.raster.destroy(&ctx);
-    if let Some(pt) = r.pt.take() {
-        pt.destroy(&ctx);
-    }
+    r.destroy(&ctx);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_clean(ctx);
 }
@@ -308,10 +313,7 @@ fn posed_models_match_the_golden_images() {
         return;
     };
     let ctx = context();
-    let mut r = Renderers {
-        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
-        pt: None,
-    };
+    let mut r = Renderers::new(&ctx);
     let mut failures = Vec::new();
     for &(name, time) in POSED_GOLDEN {
         let path = &corpus.model(name).path;
@@ -337,10 +339,7 @@ fn posed_models_match_the_golden_images() {
         }
         gpu.destroy(&ctx);
     }
-    r.raster.destroy(&ctx);
-    if let Some(pt) = r.pt.take() {
-        pt.destroy(&ctx);
-    }
+    r.destroy(&ctx);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_clean(ctx);
 }
@@ -407,10 +406,7 @@ fn raster_and_ray_traced_ids_agree_on_posed_skinned_models() {
         eprintln!("skipped: the device has no ray tracing");
         return;
     }
-    let mut r = Renderers {
-        raster: lucent_raster::RasterRenderer::new(&ctx).unwrap(),
-        pt: None,
-    };
+    let mut r = Renderers::new(&ctx);
     let mut failures = Vec::new();
     for name in ["CesiumMan", "RiggedSimple"] {
         let mut scene = Scene::load(&corpus.model(name).path, &Default::default()).unwrap();
@@ -467,10 +463,7 @@ fn raster_and_ray_traced_ids_agree_on_posed_skinned_models() {
         }
         gpu.destroy(&ctx);
     }
-    r.raster.destroy(&ctx);
-    if let Some(pt) = r.pt.take() {
-        pt.destroy(&ctx);
-    }
+    r.destroy(&ctx);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert_clean(ctx);
 }

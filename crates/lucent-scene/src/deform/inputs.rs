@@ -3,7 +3,7 @@
 
 use crate::accessor;
 use crate::error::{Result, SceneError};
-use crate::geometry::{attribute, PrimitiveGeometry};
+use crate::geometry::{attribute, primitive_of, PrimitiveGeometry};
 use crate::model::Model;
 
 /// One morph target's deltas (each empty when the target does not move that attribute).
@@ -40,16 +40,7 @@ impl DeformInputs {
         primitive: usize,
         geometry: &PrimitiveGeometry,
     ) -> Result<DeformInputs> {
-        let prim = model
-            .doc
-            .meshes
-            .get(mesh)
-            .and_then(|m| m.primitives.get(primitive))
-            .ok_or(SceneError::Primitive {
-                mesh,
-                primitive,
-                problem: "does not exist".into(),
-            })?;
+        let prim = primitive_of(&model.doc, mesh, primitive)?;
         let order = VertexOrder(&geometry.source_vertices);
         let vertex_count = geometry.positions.len();
         let bad = |problem: &str| SceneError::Primitive {
