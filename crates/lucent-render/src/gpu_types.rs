@@ -11,8 +11,9 @@ use glam::Mat4;
 use lucent_scene::{Affine, RenderNode, Scene};
 
 /// `materialID` of render nodes without a material: shaders use the default material stored
-/// after the file's materials (at index `materialCount`).
-pub const NO_MATERIAL: i32 = -1;
+/// after the file's materials (at index `materialCount`). The scene's `NONE` as the GPU's
+/// `int` holds it: -1.
+pub const NO_MATERIAL: i32 = lucent_scene::NONE as i32;
 
 /// One render node as the shaders see it (`renderNodes[gl_InstanceID]`).
 #[repr(C)]

@@ -209,8 +209,8 @@ pub enum Environment {
     },
 }
 
-/// Render-node id of a pixel that hit nothing.
-pub const NO_HIT: u32 = u32::MAX;
+/// Render-node id of a pixel that hit nothing: the scene's one "no index" sentinel.
+pub const NO_HIT: u32 = lucent_scene::NONE;
 
 /// What a renderer produces: linear radiance plus the AOVs, row-major from the top-left.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -235,8 +235,9 @@ pub struct Frame {
     pub depth: Vec<f32>,
 }
 
-/// The default material's id in `Frame::material`.
-pub const DEFAULT_MATERIAL_ID: u32 = u32::MAX - 1;
+/// The default material's id in `Frame::material` (a hit, so not [`NO_HIT`]: the value just
+/// below it).
+pub const DEFAULT_MATERIAL_ID: u32 = NO_HIT - 1;
 
 /// GLSL of the procedural sky, shared by both renderers (`vec3 lucent_sky(vec3 dir)`).
 pub const SKY_GLSL: &str = include_str!("../shaders/sky.glsl");
