@@ -76,7 +76,8 @@ mesa_version_ok() {
   [ -n "$v" ] && dpkg --compare-versions "$v" ge 24.1
 }
 
-base_pkgs=(libvulkan1 vulkan-validationlayers glslc vulkan-tools)
+# xvfb + xdotool: the `lucent view` window tests run under a virtual X server with real X input.
+base_pkgs=(libvulkan1 vulkan-validationlayers glslc vulkan-tools xvfb xdotool)
 updated=0
 apt_update() { if [ "$updated" -eq 0 ]; then $SUDO apt-get update -qq; updated=1; fi; }
 

@@ -27,6 +27,10 @@ pub struct ContextConfig {
     pub device: DeviceSelector,
     /// Enable hardware ray tracing when the device supports it. `false` forces it off.
     pub ray_tracing: bool,
+    /// Enable the window-system extensions: `VK_KHR_surface` with every platform surface
+    /// extension the loader offers (X11 Xlib/XCB, Wayland) on the instance, and
+    /// `VK_KHR_swapchain` on the device. `false` (the default) is a headless context.
+    pub window: bool,
 }
 
 impl Default for ContextConfig {
@@ -38,6 +42,7 @@ impl Default for ContextConfig {
             sync_validation: false,
             device: DeviceSelector::Auto,
             ray_tracing: true,
+            window: false,
         }
     }
 }
@@ -71,6 +76,7 @@ pub struct Context {
     debug_utils: Option<ash::ext::debug_utils::Device>,
     live: AtomicIsize,
     torn_down: bool,
+    window: bool,
 }
 
 impl Context {
@@ -84,6 +90,7 @@ impl Context {
                 validation,
                 verbose: config.validation_verbose,
                 sync_validation: config.sync_validation,
+                window: config.window,
             },
             &sink,
         )?;
@@ -114,7 +121,13 @@ impl Context {
             Err(e) => return Err((e, parts)),
         };
         let (physical_device, info) = devices[chosen].clone();
-        match create_device(&parts.instance, physical_device, &info, config.ray_tracing) {
+        match create_device(
+            &parts.instance,
+            physical_device,
+            &info,
+            config.ray_tracing,
+            config.window,
+        ) {
             Ok(created) => {
                 let CreatedDevice {
                     device,
@@ -181,6 +194,7 @@ impl Context {
                     debug_utils,
                     live: AtomicIsize::new(0),
                     torn_down: false,
+                    window: config.window,
                 })
             }
             Err(e) => Err((e, parts)),
@@ -417,6 +431,11 @@ impl Context {
         }
     }
 
+    /// Whether the context was created for a window (surface and swapchain extensions).
+    pub fn window_enabled(&self) -> bool {
+        self.window
+    }
+
     /// Wait until the device is idle.
     pub fn wait_idle(&self) -> VkResult<()> {
         // SAFETY: waiting has no preconditions besides a live device; the queue lock keeps
@@ -498,6 +517,7 @@ fn create_device(
     pdev: vk::PhysicalDevice,
     info: &DeviceInfo,
     want_rt: bool,
+    window: bool,
 ) -> VkResult<CreatedDevice> {
     let queue_family =
         info.graphics_compute_queue_family
@@ -517,6 +537,9 @@ fn create_device(
     let ray_query = rt_enabled && s.ray_query;
 
     let mut extensions: Vec<*const c_char> = Vec::new();
+    if window {
+        extensions.push(ash::khr::swapchain::NAME.as_ptr());
+    }
     if rt_enabled {
         extensions.extend(device::RT_EXTENSIONS.iter().map(|e| e.as_ptr()));
         if ray_query {

@@ -67,6 +67,9 @@ pub enum VkError {
     /// Invalid arguments (sizes mismatched, empty inputs, ...).
     #[error("invalid argument: {0}")]
     InvalidArgument(String),
+    /// Presenting to a window is not possible (no surface extension, queue cannot present, ...).
+    #[error("cannot present to the window: {0}")]
+    SurfaceUnsupported(String),
     /// SPIR-V words were malformed.
     #[error("invalid SPIR-V: {0}")]
     InvalidSpirv(&'static str),

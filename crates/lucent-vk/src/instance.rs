@@ -34,7 +34,16 @@ pub(crate) struct InstanceOptions<'a> {
     pub validation: bool,
     pub verbose: bool,
     pub sync_validation: bool,
+    pub window: bool,
 }
+
+/// The window-system instance extensions Lucent can present through.
+pub const SURFACE_EXTENSIONS: [&CStr; 4] = [
+    ash::khr::surface::NAME,
+    ash::khr::xlib_surface::NAME,
+    ash::khr::xcb_surface::NAME,
+    ash::khr::wayland_surface::NAME,
+];
 
 struct DebugParts {
     loader: ash::ext::debug_utils::Instance,
@@ -98,6 +107,27 @@ impl InstanceParts {
                     );
                 }
             }
+        }
+
+        if opts.window {
+            // SAFETY: plain enumeration call on a loaded entry.
+            let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
+                .vk("vkEnumerateInstanceExtensionProperties")?;
+            let has = |name: &CStr| {
+                exts.iter()
+                    .any(|e| e.extension_name_as_c_str().ok() == Some(name))
+            };
+            if !has(ash::khr::surface::NAME) {
+                return Err(VkError::SurfaceUnsupported(
+                    "the Vulkan loader offers no VK_KHR_surface".into(),
+                ));
+            }
+            extensions.extend(
+                SURFACE_EXTENSIONS
+                    .iter()
+                    .filter(|e| has(e))
+                    .map(|e| e.as_ptr()),
+            );
         }
 
         let app_name = std::ffi::CString::new(opts.app_name.replace('\0', " "))
@@ -188,6 +218,7 @@ pub fn list_devices() -> VkResult<Vec<DeviceInfo>> {
             validation: false,
             verbose: false,
             sync_validation: false,
+            window: false,
         },
         &sink,
     )?;

@@ -20,6 +20,8 @@ pub mod staging;
 pub mod sync;
 pub mod testing;
 pub mod validation;
+#[cfg(feature = "window")]
+pub mod window;
 
 pub use accel::{
     build_blases, pack_24_8, AccelStruct, AsBuildFlags, AsLevel, AsScratch, BlasBuildOptions,
@@ -49,6 +51,10 @@ pub use sync::{
     ImageTransition,
 };
 pub use validation::{MessageSink, Severity, ValidationMessage};
+#[cfg(feature = "window")]
+pub use window::{ui_allocator, Capture, FrameOutcome, Swapchain, SwapchainDesc};
+#[cfg(feature = "window")]
+pub use {gpu_allocator, raw_window_handle};
 
 #[cfg(test)]
 mod tests {
