@@ -10,6 +10,7 @@ mod info;
 mod render;
 mod sequence;
 mod source;
+mod view;
 
 use std::process::ExitCode;
 
@@ -37,6 +38,8 @@ enum Command {
     Devices(devices::DevicesArgs),
     /// Apply edits to a glTF file and save the result.
     Edit(edit::EditArgs),
+    /// Open the interactive editor window (the built-in demo when no file is given).
+    View(Box<view::ViewArgs>),
     /// Measure Lucent's own performance.
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::Edit(args) => edit::run(&args),
         Command::Render(args) => render::run(&args),
         Command::Devices(args) => devices::run(&args),
+        Command::View(args) => view::run(&args),
         Command::Bench(cmd) => bench::run(&cmd),
     };
     match result {

@@ -1,0 +1,106 @@
+//! The viewport's orbit camera: orbit around a target, pan, zoom, frame a box.
+
+use glam::Vec3;
+use lucent_render::view::Camera;
+
+/// An orbit camera (yaw and pitch around `target` at `distance`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitCamera {
+    /// The point orbited around.
+    pub target: Vec3,
+    /// Distance from the target.
+    pub distance: f32,
+    /// Rotation about +Y, radians (0: looking down −Z from +Z).
+    pub yaw: f32,
+    /// Elevation, radians (positive: above the target).
+    pub pitch: f32,
+    /// Vertical field of view, radians.
+    pub yfov: f32,
+}
+
+impl OrbitCamera {
+    /// Frames the box `lo..hi` from the front-right, slightly above (as headless framing does).
+    pub fn framing(lo: Vec3, hi: Vec3) -> OrbitCamera {
+        let mut c = OrbitCamera {
+            target: Vec3::ZERO,
+            distance: 1.0,
+            yaw: 0.55f32.atan2(1.0),
+            pitch: (0.35 / Vec3::new(0.55, 0.35, 1.0).length()).asin(),
+            yfov: 45f32.to_radians(),
+        };
+        c.frame(lo, hi);
+        c
+    }
+
+    /// Keeps the direction, moves so the box fills the view.
+    pub fn frame(&mut self, lo: Vec3, hi: Vec3) {
+        let radius = ((hi - lo).length() * 0.5).max(1e-3);
+        self.target = (lo + hi) * 0.5;
+        self.distance = radius / (self.yfov * 0.5).sin() * 1.05;
+    }
+
+    /// Unit vector from the target to the eye.
+    pub fn direction(&self) -> Vec3 {
+        Vec3::new(
+            self.pitch.cos() * self.yaw.sin(),
+            self.pitch.sin(),
+            self.pitch.cos() * self.yaw.cos(),
+        )
+    }
+
+    /// The eye position.
+    pub fn eye(&self) -> Vec3 {
+        self.target + self.direction() * self.distance
+    }
+
+    /// Orbits by a pointer drag of `dx`, `dy` pixels.
+    pub fn orbit(&mut self, dx: f32, dy: f32) {
+        self.yaw -= dx * 0.01;
+        self.pitch = (self.pitch + dy * 0.01).clamp(-1.55, 1.55);
+    }
+
+    /// Pans by a pointer drag of `dx`, `dy` pixels in a view `height` pixels tall.
+    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+        let forward = -self.direction();
+        let right = forward.cross(Vec3::Y).normalize_or_zero();
+        let up = right.cross(forward);
+        let scale = 2.0 * self.distance * (self.yfov * 0.5).tan() / height.max(1.0);
+        self.target += (-right * dx + up * dy) * scale;
+    }
+
+    /// Zooms by scroll `steps` (positive: closer).
+    pub fn zoom(&mut self, steps: f32) {
+        self.distance = (self.distance * 0.9f32.powf(steps)).clamp(1e-4, 1e7);
+    }
+
+    /// The renderers' camera.
+    pub fn camera(&self) -> Camera {
+        Camera::look_at(
+            self.eye(),
+            self.target,
+            self.yfov,
+            self.distance * 0.01,
+            Some(self.distance * 100.0),
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn framing_centres_the_box_and_zoom_moves_closer() {
+        let mut c = OrbitCamera::framing(Vec3::splat(-1.0), Vec3::splat(1.0));
+        assert!(c.target.abs_diff_eq(Vec3::ZERO, 1e-6));
+        let d = c.distance;
+        assert!((c.eye().length() - d).abs() < 1e-4);
+        c.zoom(1.0);
+        assert!(c.distance < d);
+        c.pan(10.0, 0.0, 100.0);
+        assert!(c.target.length() > 0.0);
+        let before = c.direction();
+        c.orbit(20.0, 0.0);
+        assert!(!c.direction().abs_diff_eq(before, 1e-3));
+    }
+}

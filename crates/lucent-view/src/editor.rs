@@ -1,0 +1,164 @@
+//! The editor state the window works on: the scene, the selection, the edits waiting for the
+//! next frame, what was recorded, and whether the document has unsaved changes.
+
+use std::path::PathBuf;
+
+use lucent_scene::editor::Edit;
+use lucent_scene::flatten::Trs;
+use lucent_scene::Scene;
+
+/// The document being edited.
+pub(crate) struct Document {
+    pub scene: Scene,
+    /// Where Ctrl+S saves (none for the demo).
+    pub path: Option<PathBuf>,
+    pub selection: Option<usize>,
+    /// Edits queued by the UI or a script, applied at the start of the next frame.
+    pub pending: Vec<Edit>,
+    /// Undo / redo requests queued the same way (true: redo).
+    pub pending_history: Vec<bool>,
+    /// Applied edits in order (for `--record`); undo moves the last to `unrecorded`.
+    pub recorded: Vec<Edit>,
+    unrecorded: Vec<Edit>,
+    /// Version ids of the applied edits (undo pops, redo pushes back), for the dirty marker.
+    versions: Vec<u64>,
+    undone_versions: Vec<u64>,
+    next_version: u64,
+    saved_version: u64,
+    /// The last error an edit gave (shown in the status bar).
+    pub last_error: Option<String>,
+}
+
+impl Document {
+    pub fn new(scene: Scene, path: Option<PathBuf>) -> Document {
+        Document {
+            scene,
+            path,
+            selection: None,
+            pending: Vec::new(),
+            pending_history: Vec::new(),
+            recorded: Vec::new(),
+            unrecorded: Vec::new(),
+            versions: Vec::new(),
+            undone_versions: Vec::new(),
+            next_version: 1,
+            saved_version: 0,
+            last_error: None,
+        }
+    }
+
+    fn version(&self) -> u64 {
+        self.versions.last().copied().unwrap_or(0)
+    }
+
+    /// Unsaved changes.
+    pub fn dirty(&self) -> bool {
+        self.version() != self.saved_version
+    }
+
+    pub fn mark_saved(&mut self) {
+        self.saved_version = self.version();
+    }
+
+    /// Applies the queued edits and undo/redo requests through the editor; returns whether
+    /// anything changed.
+    pub fn apply_pending(&mut self) -> bool {
+        let mut changed = false;
+        for edit in std::mem::take(&mut self.pending) {
+            match self.scene.apply(edit.clone()) {
+                Ok(report) => {
+                    changed = true;
+                    self.versions.push(self.next_version);
+                    self.next_version += 1;
+                    self.undone_versions.clear();
+                    self.recorded.push(edit.clone());
+                    self.unrecorded.clear();
+                    match edit {
+                        Edit::Duplicate { .. } | Edit::AddNode { .. } => {
+                            if let Some(n) = report.created_node {
+                                self.selection = Some(n);
+                            }
+                        }
+                        Edit::Delete { .. } => self.selection = None,
+                        _ => {}
+                    }
+                    self.last_error = None;
+                }
+                Err(e) => self.last_error = Some(e.to_string()),
+            }
+        }
+        for redo in std::mem::take(&mut self.pending_history) {
+            let r = if redo {
+                self.scene.redo()
+            } else {
+                self.scene.undo()
+            };
+            match r {
+                Ok(true) => {
+                    changed = true;
+                    if redo {
+                        if let Some(v) = self.undone_versions.pop() {
+                            self.versions.push(v);
+                        }
+                        if let Some(e) = self.unrecorded.pop() {
+                            self.recorded.push(e);
+                        }
+                    } else {
+                        if let Some(v) = self.versions.pop() {
+                            self.undone_versions.push(v);
+                        }
+                        if let Some(e) = self.recorded.pop() {
+                            self.unrecorded.push(e);
+                        }
+                    }
+                }
+                Ok(false) => {}
+                Err(e) => self.last_error = Some(e.to_string()),
+            }
+        }
+        if let Some(s) = self.selection {
+            if s >= self.scene.model().doc.nodes.len() {
+                self.selection = None;
+            }
+        }
+        changed
+    }
+
+    /// A node's local TRS as the model holds it (a matrix node is decomposed; None when it
+    /// cannot be).
+    pub fn trs(&self, node: usize) -> Option<Trs> {
+        let n = self.scene.model().doc.nodes.get(node)?;
+        if let Some(m) = &n.matrix {
+            let cols: Vec<f32> = m.iter().map(|v| *v as f32).collect();
+            let m = glam::Mat4::from_cols_slice(&cols);
+            let (s, r, t) = m.to_scale_rotation_translation();
+            return Some(Trs {
+                translation: t.to_array(),
+                rotation: r.to_array(),
+                scale: s.to_array(),
+            });
+        }
+        let d = Trs::default();
+        let f3 = |v: Option<[f64; 3]>, d: [f32; 3]| v.map_or(d, |v| v.map(|x| x as f32));
+        Some(Trs {
+            translation: f3(n.translation, d.translation),
+            rotation: n.rotation.map_or(d.rotation, |v| v.map(|x| x as f32)),
+            scale: f3(n.scale, d.scale),
+        })
+    }
+
+    /// The node's display name.
+    pub fn node_name(&self, node: usize) -> String {
+        match self
+            .scene
+            .model()
+            .doc
+            .nodes
+            .get(node)
+            .and_then(|n| n.name.clone())
+        {
+            Some(name) => name,
+            None => format!("node {node}"),
+        }
+    }
+}

@@ -1,0 +1,204 @@
+//! Scripted runs (`--script steps.json`): a JSON array of steps, run one after another from the
+//! first frame on. Input steps are delivered like window-system input; `wait_frames` and
+//! `wait_until_selected` let frames pass; assertions check the editor state and end the run
+//! with an error when they fail.
+//!
+//! ```json
+//! [
+//!   {"step": "wait_frames", "frames": 2},
+//!   {"step": "click", "x": 400, "y": 300},
+//!   {"step": "assert_selection", "node": "WheelFront"},
+//!   {"step": "key", "key": "Z", "ctrl": true},
+//!   {"step": "screenshot", "path": "shot.png"}
+//! ]
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use lucent_scene::editor::{NodeRef, ScriptEdit};
+use serde::Deserialize;
+
+use crate::error::ViewError;
+use crate::input::Button;
+
+/// One step of a script.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "step", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Step {
+    /// Move the pointer to window coordinates.
+    MouseMove {
+        /// X, logical pixels.
+        x: f32,
+        /// Y, logical pixels.
+        y: f32,
+    },
+    /// Press a button at the pointer.
+    MousePress {
+        /// Which (default left).
+        #[serde(default = "left")]
+        button: Button,
+    },
+    /// Release a button at the pointer.
+    MouseRelease {
+        /// Which (default left).
+        #[serde(default = "left")]
+        button: Button,
+    },
+    /// Move, press and release (over two frames).
+    Click {
+        /// X.
+        x: f32,
+        /// Y.
+        y: f32,
+        /// Which (default left).
+        #[serde(default = "left")]
+        button: Button,
+    },
+    /// Press and release a key (an egui key name: `A`…`Z`, `F`, `Enter`, `Escape`, ...).
+    Key {
+        /// The key.
+        key: String,
+        /// Hold Ctrl.
+        #[serde(default)]
+        ctrl: bool,
+        /// Hold Shift.
+        #[serde(default)]
+        shift: bool,
+    },
+    /// Type text.
+    Text {
+        /// The text.
+        text: String,
+    },
+    /// Scroll by lines at the pointer.
+    Scroll {
+        /// Lines (positive: zoom in).
+        delta: f32,
+    },
+    /// Resize the window (logical pixels).
+    Resize {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+    },
+    /// Drop a file on the window (opens it).
+    DropFile {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Apply an edit as the UI would (the `lucent edit --script` syntax).
+    Edit {
+        /// The edit.
+        edit: ScriptEdit,
+    },
+    /// Let frames pass.
+    WaitFrames {
+        /// How many.
+        frames: u32,
+    },
+    /// Let frames pass until `node` is selected (at most `max_frames`, then fail).
+    WaitUntilSelected {
+        /// The node.
+        node: NodeRef,
+        /// The limit.
+        #[serde(default = "many_frames")]
+        max_frames: u32,
+    },
+    /// Write the window's image (scene and UI) to a PNG.
+    Screenshot {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The selection is this node (`null`: nothing selected).
+    AssertSelection {
+        /// The node.
+        node: Option<NodeRef>,
+    },
+    /// A node's local TRS (the parts given) within `tolerance` (default 1e-6).
+    AssertTrs {
+        /// The node.
+        node: NodeRef,
+        /// Translation.
+        #[serde(default)]
+        translation: Option<[f32; 3]>,
+        /// Rotation quaternion (x, y, z, w).
+        #[serde(default)]
+        rotation: Option<[f32; 4]>,
+        /// Scale.
+        #[serde(default)]
+        scale: Option<[f32; 3]>,
+        /// Largest difference per component.
+        #[serde(default = "tolerance")]
+        tolerance: f32,
+    },
+    /// The editor history holds this many undoable edits.
+    AssertHistory {
+        /// The count.
+        len: usize,
+    },
+    /// The document has (or has no) unsaved changes.
+    AssertDirty {
+        /// Expected.
+        dirty: bool,
+    },
+    /// The last sync that uploaded anything wrote exactly this many render-node entries (and
+    /// at most this many TLAS instances).
+    AssertLastSync {
+        /// Render-node SSBO entries written.
+        render_node_entries: usize,
+    },
+    /// Quit (as Ctrl+Q).
+    Quit,
+}
+
+fn left() -> Button {
+    Button::Left
+}
+fn many_frames() -> u32 {
+    10_000
+}
+fn tolerance() -> f32 {
+    1e-6
+}
+
+/// Reads a script file.
+pub fn load(path: &Path) -> Result<Vec<Step>, ViewError> {
+    let text = std::fs::read_to_string(path).map_err(|e| ViewError::Script {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    serde_json::from_str(&text).map_err(|e| ViewError::Script {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })
+}
+
+/// Resolves a script key name.
+pub fn key(name: &str) -> Option<egui::Key> {
+    egui::Key::from_name(name).or_else(|| egui::Key::from_name(&name.to_ascii_uppercase()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_parse_and_unknown_fields_are_refused() {
+        let steps: Vec<Step> = serde_json::from_str(
+            r#"[{"step":"click","x":1,"y":2},{"step":"key","key":"z","ctrl":true},
+               {"step":"assert_selection","node":"WheelFront"},{"step":"assert_selection","node":null},
+               {"step":"edit","edit":{"op":"translate","node":"Car","offset":[1,0,0]}}]"#,
+        )
+        .unwrap();
+        assert_eq!(steps.len(), 5);
+        assert!(
+            matches!(&steps[0], Step::Click { x, y, button: Button::Left } if *x == 1.0 && *y == 2.0)
+        );
+        assert!(
+            serde_json::from_str::<Vec<Step>>(r#"[{"step":"click","x":1,"y":2,"z":3}]"#).is_err()
+        );
+        assert_eq!(key("z"), Some(egui::Key::Z));
+        assert_eq!(key("Enter"), Some(egui::Key::Enter));
+    }
+}

@@ -1,0 +1,213 @@
+//! The real `lucent view` window under Xvfb (lavapipe, validation layer on: any message fails
+//! the run): picking, an edit and its surgical sync, undo, a screenshot, and real X11 input
+//! sent with `xdotool`.
+//!
+//! Without `xvfb-run` (or `xdotool`) the tests say so and pass, except where data is required
+//! (`CI=true` or `LUCENT_REQUIRE_DATA=1`): there a missing tool fails them.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::Vec3;
+use lucent_scene::Scene;
+use lucent_view::camera::OrbitCamera;
+
+const W: u32 = 1000;
+const H: u32 = 600;
+
+fn have(tool: &str) -> bool {
+    let found = Command::new("sh")
+        .args(["-c", &format!("command -v {tool}")])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(
+            !lucent_testdata::data_required(),
+            "{tool} is missing (install it with scripts/setup.sh); required because CI=true or LUCENT_REQUIRE_DATA=1"
+        );
+        eprintln!("SKIPPED: {tool} is not installed (scripts/setup.sh installs it)");
+    }
+    found
+}
+
+/// Builds the `lucent` binary (another package's binary cannot be named from here) and returns
+/// its path next to this test's executable.
+fn lucent_bin() -> PathBuf {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["build", "-q", "-p", "lucent", "--bin", "lucent"])
+        .status()
+        .expect("cargo runs");
+    assert!(status.success(), "building lucent failed");
+    let exe = std::env::current_exe().expect("test executable");
+    let dir = exe.parent().and_then(Path::parent).expect("target/debug");
+    let bin = dir.join("lucent");
+    assert!(bin.is_file(), "{} missing", bin.display());
+    bin
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+fn demo() -> Scene {
+    Scene::new(lucent_scene::demo::demo_model()).expect("demo")
+}
+
+/// Window coordinates of a world point in the viewport of a `W`×`H` window, through the
+/// camera the window starts with.
+fn project(scene: &Scene, p: Vec3) -> (f32, f32) {
+    let (lo, hi) = scene.world_bounds().expect("bounds");
+    let cam = OrbitCamera::framing(lo, hi).camera();
+    let vw = W as f32 - lucent_view::TREE_WIDTH - lucent_view::INSPECTOR_WIDTH;
+    let vh = H as f32 - lucent_view::STATUS_HEIGHT;
+    let clip = cam.projection_matrix(vw / vh) * cam.view() * p.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    (
+        lucent_view::TREE_WIDTH + (ndc.x * 0.5 + 0.5) * vw,
+        (ndc.y * 0.5 + 0.5) * vh,
+    )
+}
+
+/// A point on the front wheel's tread, facing the camera.
+fn front_wheel_pixel(scene: &Scene) -> (f32, f32) {
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let centre = Vec3::from(scene.node_world(node).expect("world").translation);
+    project(scene, centre + Vec3::new(0.3, -0.1, 0.35))
+}
+
+fn view(bin: &Path, dir: &Path, script: &serde_json::Value) -> std::process::Output {
+    let path = dir.join("steps.json");
+    std::fs::write(&path, script.to_string()).expect("write script");
+    Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(bin)
+        .args([
+            "view",
+            "--validate",
+            "--size",
+            &format!("{W}x{H}"),
+            "--script",
+        ])
+        .arg(&path)
+        .output()
+        .expect("xvfb-run runs")
+}
+
+fn check(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "lucent view failed ({}):\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn click_selects_the_wheel_an_edit_uploads_only_its_node_and_undo_restores_it() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-click");
+    let scene = demo();
+    let (x, y) = front_wheel_pixel(&scene);
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .map_or([0.0; 3], |t| t.map(|v| v as f32));
+    let moved = [t0[0] + 0.5, t0[1], t0[2]];
+    let own = scene.registry().render_nodes_for_node(node).len();
+    let shot = dir.join("shot.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click", "x": x, "y": y},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "WheelFront"},
+        {"step": "edit", "edit": {"op": "set_trs", "node": "WheelFront", "translation": moved}},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "WheelFront", "translation": moved},
+        {"step": "assert_last_sync", "render_node_entries": own},
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_dirty", "dirty": true},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "WheelFront", "translation": t0, "tolerance": 0.0},
+        {"step": "assert_history", "len": 0},
+        {"step": "assert_dirty", "dirty": false},
+        {"step": "screenshot", "path": shot},
+        {"step": "wait_frames", "frames": 1}
+    ]);
+    let out = view(&bin, &dir, &script);
+    check(&out);
+
+    let img = image::open(&shot).expect("screenshot written").to_rgba8();
+    assert_eq!((img.width(), img.height()), (W, H));
+    // The viewport shows the scene: many colours; the tree panel is UI: few, and different.
+    let colours = |x0: u32, x1: u32| {
+        let mut set = std::collections::HashSet::new();
+        for yy in 0..H - 30 {
+            for xx in x0..x1 {
+                set.insert(img.get_pixel(xx, yy).0);
+            }
+        }
+        set
+    };
+    let viewport = colours(
+        lucent_view::TREE_WIDTH as u32 + 10,
+        W - lucent_view::INSPECTOR_WIDTH as u32 - 10,
+    );
+    let tree = colours(0, lucent_view::TREE_WIDTH as u32 - 5);
+    assert!(
+        viewport.len() > 200,
+        "viewport has {} colours",
+        viewport.len()
+    );
+    assert!(tree.len() > 2, "the scene tree panel is empty");
+    let px = img.get_pixel(x as u32, y as u32).0;
+    assert!(
+        px[0] < 60 && px[1] < 60 && px[2] < 60,
+        "the tyre is dark, got {px:?}"
+    );
+}
+
+#[test]
+fn a_real_x11_click_through_xdotool_selects_the_wheel() {
+    if !have("xvfb-run") || !have("xdotool") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-xdotool");
+    let scene = demo();
+    let (x, y) = front_wheel_pixel(&scene);
+    let script = serde_json::json!([
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 100000},
+        {"step": "assert_selection", "node": "WheelFront"}
+    ]);
+    let path = dir.join("steps.json");
+    std::fs::write(&path, script.to_string()).expect("write script");
+    // The window says "[ready]" in its title once the scene is on screen; xdotool waits for
+    // that, then moves the real X pointer and clicks.
+    let inner = format!(
+        "'{bin}' view --validate --size {W}x{H} --script '{script}' & app=$!; \
+         win=$(xdotool search --sync --name 'ready'); \
+         xdotool mousemove --window \"$win\" {x} {y} click 1; \
+         wait $app",
+        bin = bin.display(),
+        script = path.display(),
+        x = x.round() as i32,
+        y = y.round() as i32,
+    );
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24", "sh", "-c", &inner])
+        .output()
+        .expect("xvfb-run runs");
+    check(&out);
+}

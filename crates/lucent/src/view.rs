@@ -1,0 +1,54 @@
+//! `lucent view [FILE]`: the interactive editor window (the demo scene without a file).
+
+use std::path::PathBuf;
+
+use anyhow::{Context as _, Result};
+
+use crate::gpu::GpuArgs;
+use crate::render::parse_size_arg;
+use crate::source::SceneArgs;
+
+#[derive(clap::Args, Debug)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Run these steps (input events, waits, screenshots, assertions) and quit after the last;
+    /// a failed assertion exits non-zero.
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+    /// Write the window's edits as a `lucent edit --script` file when it closes.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Quit without asking, even with unsaved changes.
+    #[arg(long)]
+    pub no_prompt: bool,
+    /// Window size, WIDTHxHEIGHT (logical pixels).
+    #[arg(long, default_value = "1280x720", value_parser = parse_size_arg)]
+    pub size: (u32, u32),
+    /// Present without waiting for vertical blank (MAILBOX or IMMEDIATE where offered).
+    #[arg(long)]
+    pub no_vsync: bool,
+    #[command(flatten)]
+    pub gpu: GpuArgs,
+}
+
+pub fn run(args: &ViewArgs) -> Result<()> {
+    let scene = args.scene.load()?;
+    let script = match &args.script {
+        Some(p) => Some(lucent_view::script::load(p)?),
+        None => None,
+    };
+    lucent_view::run(lucent_view::ViewOptions {
+        scene,
+        path: args.scene.file.clone(),
+        label: args.scene.label(),
+        device: args.gpu.selector(),
+        validate: args.gpu.validate,
+        script,
+        record: args.record.clone(),
+        no_prompt: args.no_prompt || args.script.is_some(),
+        size: args.size,
+        vsync: !args.no_vsync,
+    })
+    .context("lucent view")
+}
