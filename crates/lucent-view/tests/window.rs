@@ -78,7 +78,7 @@ fn front_wheel_pixel(scene: &Scene) -> (f32, f32) {
         .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
         .expect("WheelFront");
     let centre = Vec3::from(scene.node_world(node).expect("world").translation);
-    project(scene, centre + Vec3::new(0.3, -0.1, 0.35))
+    project(scene, centre + Vec3::new(0.3, -0.22, 0.28))
 }
 
 fn view(bin: &Path, dir: &Path, script: &serde_json::Value) -> std::process::Output {
@@ -188,7 +188,7 @@ fn a_real_x11_click_through_xdotool_selects_the_wheel() {
     let scene = demo();
     let (x, y) = front_wheel_pixel(&scene);
     let script = serde_json::json!([
-        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 100000},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 600},
         {"step": "assert_selection", "node": "WheelFront"}
     ]);
     let path = dir.join("steps.json");
@@ -206,7 +206,16 @@ fn a_real_x11_click_through_xdotool_selects_the_wheel() {
         y = y.round() as i32,
     );
     let out = Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24", "sh", "-c", &inner])
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1280x800x24",
+            "timeout",
+            "300",
+            "sh",
+            "-c",
+            &inner,
+        ])
         .output()
         .expect("xvfb-run runs");
     check(&out);
