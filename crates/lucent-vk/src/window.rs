@@ -343,6 +343,7 @@ impl Swapchain {
             }
         }
         self.extent = extent;
+        tracing::debug!(?extent, mode = ?self.present_mode, "swapchain (re)created");
         // SAFETY: the swapchain was just created.
         let images = unsafe { self.loader.get_swapchain_images(self.swapchain) }
             .vk("vkGetSwapchainImagesKHR")?;
