@@ -313,6 +313,32 @@ struct Prepared {
     scratch_aligned: u64,
 }
 
+/// Sizes of a bottom-level build of `geometries` (`counts`: triangles per geometry).
+fn blas_build_sizes(
+    loader: &ash::khr::acceleration_structure::Device,
+    flags: vk::BuildAccelerationStructureFlagsKHR,
+    geometries: &[vk::AccelerationStructureGeometryKHR<'static>],
+    counts: &[u32],
+) -> vk::AccelerationStructureBuildSizesInfoKHR<'static> {
+    let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+        .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+        .flags(flags)
+        .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
+        .geometries(geometries);
+    let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
+    // SAFETY: `geometries` were made by `triangle_geometry` from validated descriptions, and
+    // `counts` has one entry per geometry.
+    unsafe {
+        loader.get_acceleration_structure_build_sizes(
+            vk::AccelerationStructureBuildTypeKHR::DEVICE,
+            &info,
+            counts,
+            &mut sizes,
+        )
+    };
+    sizes
+}
+
 /// One build range per triangle geometry: all of its triangles, from the start.
 fn build_ranges(
     geometries: &[TriangleGeometry],
@@ -355,21 +381,7 @@ pub fn build_blases(
         let ranges = build_ranges(&d.geometries);
         let counts: Vec<u32> = ranges.iter().map(|r| r.primitive_count).collect();
         let flags = d.flags.to_vk();
-        let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
-            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
-            .flags(flags)
-            .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
-            .geometries(&geometries);
-        let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
-        // SAFETY: `info` describes valid geometry; `counts` has one entry per geometry.
-        unsafe {
-            loader.get_acceleration_structure_build_sizes(
-                vk::AccelerationStructureBuildTypeKHR::DEVICE,
-                &info,
-                &counts,
-                &mut sizes,
-            )
-        };
+        let sizes = blas_build_sizes(loader, flags, &geometries, &counts);
         let scratch_aligned = align_up(sizes.build_scratch_size, scratch_align);
         prepared.push(Prepared {
             geometries,
@@ -739,21 +751,7 @@ impl DynamicBlas {
         };
         let geometries: Vec<_> = desc.geometries.iter().map(triangle_geometry).collect();
         let counts: Vec<u32> = desc.geometries.iter().map(|g| g.index_count / 3).collect();
-        let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
-            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
-            .flags(flags.to_vk())
-            .mode(vk::BuildAccelerationStructureModeKHR::BUILD)
-            .geometries(&geometries);
-        let mut sizes = vk::AccelerationStructureBuildSizesInfoKHR::default();
-        // SAFETY: `info` describes valid geometry (checked above); one count per geometry.
-        unsafe {
-            loader.get_acceleration_structure_build_sizes(
-                vk::AccelerationStructureBuildTypeKHR::DEVICE,
-                &info,
-                &counts,
-                &mut sizes,
-            )
-        };
+        let sizes = blas_build_sizes(loader, flags.to_vk(), &geometries, &counts);
         let accel = AccelStruct::create(
             ctx,
             &desc.name,
