@@ -119,19 +119,31 @@ fn id_agreement(scene: &Scene, a: &Frame, b: &Frame) -> (f64, usize) {
     )
 }
 
+/// The corpus and a context with ray tracing, for the tests that compare both renderers;
+/// `None` (skipped) only where missing test data may skip — in CI a device without ray
+/// tracing fails, like a missing corpus.
+fn corpus_and_ray_tracing() -> Option<(lucent_testdata::Corpus, Context)> {
+    let corpus = lucent_testdata::corpus()?;
+    let ctx = context();
+    if !ctx.ray_tracing() {
+        assert!(
+            !lucent_testdata::data_required(),
+            "the device has no ray tracing, which these tests require here"
+        );
+        eprintln!("skipped: the device has no ray tracing");
+        return None;
+    }
+    Some((corpus, ctx))
+}
+
 const AGREEMENT: f64 = 0.99;
 const SIZE: (u32, u32) = (64, 64);
 
 #[test]
 fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
-    let Some(corpus) = lucent_testdata::corpus() else {
+    let Some((corpus, ctx)) = corpus_and_ray_tracing() else {
         return;
     };
-    let ctx = context();
-    if !ctx.ray_tracing() {
-        eprintln!("skipped: the device has no ray tracing");
-        return;
-    }
     let mut r = Renderers::new(&ctx);
     let mut failures = Vec::new();
     let mut rng = SplitMix::new(42);
@@ -398,14 +410,9 @@ fn pose_skins(scene: &mut Scene, k: usize) {
 /// and the refit BLAS), so their id AOVs agree on the posed silhouette, not the bind pose.
 #[test]
 fn raster_and_ray_traced_ids_agree_on_posed_skinned_models() {
-    let Some(corpus) = lucent_testdata::corpus() else {
+    let Some((corpus, ctx)) = corpus_and_ray_tracing() else {
         return;
     };
-    let ctx = context();
-    if !ctx.ray_tracing() {
-        eprintln!("skipped: the device has no ray tracing");
-        return;
-    }
     let mut r = Renderers::new(&ctx);
     let mut failures = Vec::new();
     for name in ["CesiumMan", "RiggedSimple"] {
