@@ -37,8 +37,10 @@ pub(crate) struct DeformState {
     joint_matrices: Vec<Vec<Mat4>>,
     /// Node → the skins it is a joint of.
     joint_skins: HashMap<u32, Vec<u32>>,
-    /// Skins whose joints moved in the fast path and are not yet refreshed.
+    /// Skins whose joints moved in the fast path and are not yet refreshed, and a mark per
+    /// skin so that a crowd's many joints add each skin once in O(1).
     moved_skins: Vec<u32>,
+    moved_marks: Vec<bool>,
 }
 
 impl Scene {
@@ -137,7 +139,9 @@ impl Scene {
     pub(crate) fn note_moved_joint(&mut self, node: usize) {
         if let Some(skins) = self.deform.joint_skins.get(&(node as u32)) {
             for &s in skins {
-                if !self.deform.moved_skins.contains(&s) {
+                let mark = &mut self.deform.moved_marks[s as usize];
+                if !*mark {
+                    *mark = true;
                     self.deform.moved_skins.push(s);
                 }
             }
@@ -154,6 +158,9 @@ impl Scene {
     /// marks exactly the deformations whose matrices changed.
     pub(crate) fn refresh_moved_skins(&mut self) {
         let moved = std::mem::take(&mut self.deform.moved_skins);
+        for &s in &moved {
+            self.deform.moved_marks[s as usize] = false;
+        }
         for s in moved {
             let matrices = self.compute_joint_matrices(s as usize);
             if matrices == self.deform.joint_matrices[s as usize] {
@@ -182,6 +189,7 @@ impl Scene {
             return Ok(());
         }
         let skins = doc.skins.len();
+        self.deform.moved_marks = vec![false; skins];
         self.deform.inverse_bind = (0..skins)
             .map(|s| self.inverse_bind_matrices(s))
             .collect::<Result<_>>()?;
