@@ -1,15 +1,14 @@
 //! [`Scene`]: a model plus everything derived from it by flattening.
 
-use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
 use glam::Affine3A;
 
 use crate::error::Result;
+use crate::flatten::view::Flattened;
 use crate::flatten::{
-    Affine, CameraInstance, DirtyFlags, LightInstance, PrimitiveKey, RenderNode,
-    RenderNodeRegistry, RenderPrimitive,
+    CameraInstance, DirtyFlags, LightInstance, RenderNode, RenderNodeRegistry, RenderPrimitive,
 };
 use crate::geometry::PrimitiveGeometry;
 use crate::load::{self, LoadOptions};
@@ -24,75 +23,16 @@ pub struct FlattenOptions {
     pub active_variant: Option<usize>,
 }
 
-/// Per (mesh, primitive) lookups resolved once per flattening, so traversal never hashes.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct PrimTable {
-    /// `mesh_first[m]..mesh_first[m + 1]` are mesh `m`'s entries.
-    pub mesh_first: Vec<u32>,
-    pub render_prim: Vec<u32>,
-    pub material: Vec<u32>,
-    /// The primitive has `JOINTS_0` and `WEIGHTS_0`: a node with a skin skins it.
-    pub skinnable: Vec<bool>,
-}
-
-/// `NodeTable::flags` bit: the node is part of the flattened scene.
-pub(crate) const IN_SCENE: u8 = 1;
-/// `NodeTable::flags` bit: the node is visible (inherited from its ancestors).
-pub(crate) const VISIBLE: u8 = 2;
-/// `NodeTable::flags` bit: the node has a mesh and `EXT_mesh_gpu_instancing`.
-pub(crate) const INSTANCED: u8 = 4;
-
-/// Per-node derived state of the last flattening. Entries of nodes outside the scene (flags
-/// without `IN_SCENE`) are stale and never read.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct NodeTable {
-    pub world: Vec<Affine>,
-    pub parent: Vec<u32>,
-    /// Mesh and skin of each node (`NONE` when absent), as of the last flattening.
-    pub mesh: Vec<u32>,
-    pub skin: Vec<u32>,
-    pub flags: Vec<u8>,
-}
-
-impl NodeTable {
-    pub fn in_scene(&self, node: usize) -> bool {
-        self.flags.get(node).is_some_and(|f| f & IN_SCENE != 0)
-    }
-    pub fn visible(&self, node: usize) -> bool {
-        self.flags.get(node).is_some_and(|f| f & VISIBLE != 0)
-    }
-}
-
 /// A glTF model and its flattening. The model is the source of truth: edit it, then call
 /// [`Scene::parse_scene`] (or, for transform edits, [`Scene::update_world_matrices`]).
 #[derive(Debug, Clone)]
 pub struct Scene {
+    /// The document: the only source of truth.
     pub(crate) model: Model,
     pub(crate) options: FlattenOptions,
-    pub(crate) registry: RenderNodeRegistry,
-    /// The previous render nodes, kept as the diff snapshot (and its allocation reused).
-    pub(crate) previous: Vec<RenderNode>,
-    pub(crate) primitives: Vec<RenderPrimitive>,
-    pub(crate) prim_table: PrimTable,
-    pub(crate) nodes: NodeTable,
-    pub(crate) instancing: HashMap<u32, Arc<[Affine3A]>>,
-    pub(crate) lights: Vec<LightInstance>,
-    pub(crate) cameras: Vec<CameraInstance>,
-    /// Per material: TLAS instance-flag class (see `material_class`).
-    pub(crate) material_class: Vec<u8>,
-    pub(crate) material_snapshot: Vec<Vec<u8>>,
-    pub(crate) light_snapshot: Vec<u8>,
-    /// Generated normals/tangents, kept across flattenings while the geometry is unchanged.
-    pub(crate) generated: HashMap<(PrimitiveKey, u32), Arc<PrimitiveGeometry>>,
-    pub(crate) dirty: DirtyFlags,
-    pub(crate) dirty_nodes: Vec<u32>,
-    pub(crate) dirty_node_marks: Vec<bool>,
-    pub(crate) flattened_scene: Option<usize>,
-    /// Per-thread traversal buffers, reused between flattenings.
-    pub(crate) traversal_pool: Vec<crate::flatten::GroupOutput>,
+    /// Everything derived from the document by flattening, and the dirty flags.
+    pub(crate) view: Flattened,
     pub(crate) history: crate::editor::History,
-    /// Skins and morph targets: deformations, joint matrices, weights.
-    pub(crate) deform: crate::deform::DeformState,
     /// The model may have changed outside the editor ([`Scene::model_mut`]) or was never
     /// checked: the next flattening validates it first.
     pub(crate) unvalidated: bool,
@@ -110,25 +50,8 @@ impl Scene {
         let mut scene = Scene {
             model,
             options,
-            registry: RenderNodeRegistry::default(),
-            previous: Vec::new(),
-            primitives: Vec::new(),
-            prim_table: PrimTable::default(),
-            nodes: NodeTable::default(),
-            instancing: HashMap::new(),
-            lights: Vec::new(),
-            cameras: Vec::new(),
-            material_class: Vec::new(),
-            material_snapshot: Vec::new(),
-            light_snapshot: Vec::new(),
-            generated: HashMap::new(),
-            dirty: DirtyFlags::default(),
-            dirty_nodes: Vec::new(),
-            dirty_node_marks: Vec::new(),
-            flattened_scene: None,
-            traversal_pool: Vec::new(),
+            view: Flattened::default(),
             history: Default::default(),
-            deform: Default::default(),
             unvalidated: true,
             pose: crate::anim::Pose::default(),
         };
@@ -164,45 +87,49 @@ impl Scene {
 
     /// The scene index flattened last (`None` when the model has no scene).
     pub fn scene_index(&self) -> Option<usize> {
-        self.flattened_scene
+        self.view.scene_index()
     }
 
     pub fn registry(&self) -> &RenderNodeRegistry {
-        &self.registry
+        self.view.registry()
     }
 
     pub fn render_nodes(&self) -> &[RenderNode] {
-        self.registry.render_nodes()
+        self.view.render_nodes()
     }
 
     pub fn render_primitives(&self) -> &[RenderPrimitive] {
-        &self.primitives
+        self.view.primitives()
     }
 
     pub fn lights(&self) -> &[LightInstance] {
-        &self.lights
+        self.view.lights()
     }
 
     pub fn cameras(&self) -> &[CameraInstance] {
-        &self.cameras
+        self.view.cameras()
     }
 
     /// World matrix of a node of the flattened scene (`None` for nodes outside it).
     pub fn node_world(&self, node: usize) -> Option<Affine3A> {
-        self.nodes
+        self.view
+            .nodes()
             .in_scene(node)
-            .then(|| self.nodes.world[node].to_affine3a())
+            .then(|| self.view.nodes().world[node].to_affine3a())
     }
 
     /// Effective (inherited) visibility of a node of the flattened scene.
     pub fn node_visible(&self, node: usize) -> Option<bool> {
-        self.nodes.in_scene(node).then(|| self.nodes.visible(node))
+        self.view
+            .nodes()
+            .in_scene(node)
+            .then(|| self.view.nodes().visible(node))
     }
 
     /// The parent of a node in the flattened scene (`None` for roots and nodes outside it).
     pub fn node_parent(&self, node: usize) -> Option<usize> {
-        let p = *self.nodes.parent.get(node)?;
-        (p != crate::flatten::NONE && self.nodes.in_scene(node)).then_some(p as usize)
+        let p = *self.view.nodes().parent.get(node)?;
+        (p != crate::flatten::NONE && self.view.nodes().in_scene(node)).then_some(p as usize)
     }
 
     /// World-space bounds (min, max) of the visible render nodes, from each primitive's
@@ -241,7 +168,7 @@ impl Scene {
     /// Object-space bounds of a render primitive from its POSITION accessor's min/max
     /// (decoding the positions when the file omits them).
     pub fn primitive_bounds(&self, render_prim: usize) -> Option<(glam::Vec3, glam::Vec3)> {
-        let p = self.primitives.get(render_prim)?;
+        let p = self.view.primitives().get(render_prim)?;
         let (_, accessor) = p
             .key
             .attributes
@@ -273,37 +200,30 @@ impl Scene {
 
     /// The render primitive (BLAS index) of primitive `primitive` of mesh `mesh`.
     pub fn render_primitive_of(&self, mesh: usize, primitive: usize) -> Option<usize> {
-        let first = *self.prim_table.mesh_first.get(mesh)? as usize;
-        let last = *self.prim_table.mesh_first.get(mesh + 1)? as usize;
-        (first + primitive < last).then(|| self.prim_table.render_prim[first + primitive] as usize)
+        let first = *self.view.prim_table().mesh_first.get(mesh)? as usize;
+        let last = *self.view.prim_table().mesh_first.get(mesh + 1)? as usize;
+        (first + primitive < last)
+            .then(|| self.view.prim_table().render_prim[first + primitive] as usize)
     }
 
     /// Generated geometry (flat normals, tangents) of a render primitive, if it has any.
     pub fn generated_geometry(&self, render_prim: usize) -> Option<&Arc<PrimitiveGeometry>> {
-        let p = self.primitives.get(render_prim)?;
-        self.generated.get(&(p.key.clone(), p.tangent_tag))
+        let p = self.view.primitives().get(render_prim)?;
+        self.view.generated(&(p.key.clone(), p.tangent_tag))
     }
 
     /// The dirty flags accumulated since they were last taken.
     pub fn dirty(&self) -> &DirtyFlags {
-        &self.dirty
+        self.view.dirty()
     }
 
     /// Hands the accumulated dirty flags to the caller (the GPU sync) and starts clean.
     pub fn take_dirty(&mut self) -> DirtyFlags {
-        let len = self.registry.len();
-        let mut fresh = DirtyFlags::default();
-        fresh.ssbo.resize(len);
-        fresh.tlas.resize(len);
-        fresh.ssbo.clear();
-        fresh.tlas.clear();
-        fresh.deformed.resize(self.deform_count());
-        fresh.deformed.clear();
-        std::mem::replace(&mut self.dirty, fresh)
+        self.view.take_dirty()
     }
 
     /// Clears the dirty flags without handing them out.
     pub fn clear_dirty(&mut self) {
-        self.dirty.clear();
+        self.view.dirty_mut().clear();
     }
 }

@@ -92,7 +92,7 @@ impl Scene {
     /// cameras are posed — a copy holding their posed values. The GPU side reads
     /// materials, lights and cameras from here; everything else reads the model.
     pub fn render_doc(&self) -> &doc::Root {
-        self.pose.doc.as_ref().map_or(&self.model.doc, |d| &d.root)
+        self.pose.render_doc(&self.model.doc)
     }
 
     /// Evaluates `animations` at `time` (compiling them first when they are not the
@@ -206,18 +206,14 @@ impl Scene {
     fn mark_object_dirty(&mut self, kind: ObjectKind, index: usize) {
         match kind {
             ObjectKind::Material => {
-                let Some(m) = self.render_doc().materials.get(index) else {
-                    return;
-                };
-                let bytes = serde_json::to_vec(m).unwrap_or_default();
-                if let Some(snapshot) = self.material_snapshot.get_mut(index) {
-                    *snapshot = bytes;
+                let doc = self.pose.render_doc(&self.model.doc);
+                if let Some(m) = doc.materials.get(index) {
+                    self.view.material_changed(index, m);
                 }
-                self.dirty.mark_material(index as u32);
             }
             ObjectKind::Light => {
-                self.light_snapshot = light_defs(self.render_doc());
-                self.dirty.lights = true;
+                let doc = self.pose.render_doc(&self.model.doc);
+                self.view.lights_changed(doc);
             }
             // Cameras are read when a view is made; nothing on the GPU caches them.
             ObjectKind::Camera => {}

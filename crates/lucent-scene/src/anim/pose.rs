@@ -110,6 +110,12 @@ impl Pose {
         })
     }
 
+    /// The document as rendered: `doc` (the authored one), or the posed copy of it while
+    /// materials, lights or cameras are posed.
+    pub fn render_doc<'a>(&'a self, doc: &'a doc::Root) -> &'a doc::Root {
+        self.doc.as_ref().map_or(doc, |d| &d.root)
+    }
+
     /// A node's translation, rotation and scale under the pose (`None` when none of them
     /// is posed): posed components replace the authored ones, the others come from the
     /// node (a `matrix` is decomposed for them).

@@ -15,7 +15,7 @@ mod state;
 
 pub use inputs::{DeformInputs, MorphTarget};
 pub use reference::{deform_reference, DeformedVertices};
-pub(crate) use state::DeformState;
+pub(crate) use state::{DeformState, Derived};
 
 /// One deformed geometry.
 #[derive(Debug, Clone, PartialEq)]

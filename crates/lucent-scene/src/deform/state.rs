@@ -11,7 +11,9 @@ use crate::accessor;
 use crate::doc::{self, TargetPath};
 use crate::editor::pointer::{channel_pointer, parse, Kind};
 use crate::error::{Result, SceneError};
+use crate::flatten::view::{NodeTable, Source};
 use crate::flatten::NONE;
+use crate::flatten::{DirtyFlags, RenderNode, RenderPrimitive};
 use crate::geometry::{self, PrimitiveGeometry};
 use crate::scene::Scene;
 
@@ -44,25 +46,32 @@ pub(crate) struct DeformState {
 }
 
 impl Scene {
-    pub(crate) fn deform_count(&self) -> usize {
-        self.deform.list.len()
+    /// Records that a node's morph weights may have changed (pose or edit).
+    pub(crate) fn mark_weights_dirty(&mut self, node: usize) {
+        let src = Source {
+            model: &self.model,
+            pose: &self.pose,
+            options: self.options,
+        };
+        self.view.mark_weights_dirty(&src, node);
     }
 
     /// The deformed geometries, ordered by their first render node.
     pub fn deformations(&self) -> &[Deformation] {
-        &self.deform.list
+        &self.view.deform.list
     }
 
     /// The deformation a render node draws, if it is deformed.
     pub fn deformation_of(&self, render_node: u32) -> Option<u32> {
-        let d = *self.deform.of_render_node.get(render_node as usize)?;
+        let d = *self.view.deform.of_render_node.get(render_node as usize)?;
         (d != NONE).then_some(d)
     }
 
     /// Joint matrices of a skin: world(joint) × inverseBindMatrix, in `skin.joints` order
     /// (empty for a skin no deformation uses).
     pub fn joint_matrices(&self, skin: u32) -> &[Mat4] {
-        self.deform
+        self.view
+            .deform
             .joint_matrices
             .get(skin as usize)
             .map_or(&[], |m| m.as_slice())
@@ -86,7 +95,8 @@ impl Scene {
     }
 
     fn primitive(&self, render_prim: u32) -> Result<&crate::RenderPrimitive> {
-        self.primitives
+        self.view
+            .primitives()
             .get(render_prim as usize)
             .ok_or(SceneError::Reference {
                 what: "render primitive",
@@ -98,7 +108,8 @@ impl Scene {
     /// Bounds of each deformation's vertices as deformed now (by the CPU reference), in the
     /// space its render nodes' world matrices apply to; `None` where they cannot be read.
     pub(crate) fn deformed_bounds(&self) -> Vec<Option<(glam::Vec3, glam::Vec3)>> {
-        self.deform
+        self.view
+            .deform
             .list
             .iter()
             .map(|d| {
@@ -118,18 +129,38 @@ impl Scene {
             })
             .collect()
     }
+}
+
+/// What deformations are derived from: the flattening's render nodes, render primitives and node table.
+pub(crate) struct Derived<'a> {
+    pub render_nodes: &'a [RenderNode],
+    pub primitives: &'a [RenderPrimitive],
+    pub nodes: &'a NodeTable,
+}
+
+impl DeformState {
+    /// How many deformations there are.
+    pub(crate) fn count(&self) -> usize {
+        self.list.len()
+    }
 
     /// Records that a node's morph weights may have changed (pose or edit).
-    pub(crate) fn mark_weights_dirty(&mut self, node: usize) {
+    pub(crate) fn mark_weights_dirty(
+        &mut self,
+        src: &Source,
+        primitives: &[RenderPrimitive],
+        node: usize,
+        dirty: &mut DirtyFlags,
+    ) {
         let source = WeightSource::Node(node as u32);
-        for d in 0..self.deform.list.len() {
-            if self.deform.sources[d] != source {
+        for d in 0..self.list.len() {
+            if self.sources[d] != source {
                 continue;
             }
-            let weights = self.resolve_weights(source, self.deform.list[d].render_prim);
-            if weights != self.deform.list[d].weights {
-                self.deform.list[d].weights = weights;
-                self.dirty.deformed.insert(d as u32);
+            let weights = resolve_weights(src, primitives, source, self.list[d].render_prim);
+            if weights != self.list[d].weights {
+                self.list[d].weights = weights;
+                dirty.deformed.insert(d as u32);
             }
         }
     }
@@ -137,12 +168,12 @@ impl Scene {
     /// The fast path moved node `node`: note the skins it is a joint of.
     #[inline]
     pub(crate) fn note_moved_joint(&mut self, node: usize) {
-        if let Some(skins) = self.deform.joint_skins.get(&(node as u32)) {
+        if let Some(skins) = self.joint_skins.get(&(node as u32)) {
             for &s in skins {
-                let mark = &mut self.deform.moved_marks[s as usize];
+                let mark = &mut self.moved_marks[s as usize];
                 if !*mark {
                     *mark = true;
-                    self.deform.moved_skins.push(s);
+                    self.moved_skins.push(s);
                 }
             }
         }
@@ -151,25 +182,30 @@ impl Scene {
     /// Whether any node is a joint (the fast path need not look otherwise).
     #[inline]
     pub(crate) fn has_joints(&self) -> bool {
-        !self.deform.joint_skins.is_empty()
+        !self.joint_skins.is_empty()
     }
 
     /// After the fast path: recomputes the joint matrices of skins whose joints moved and
     /// marks exactly the deformations whose matrices changed.
-    pub(crate) fn refresh_moved_skins(&mut self) {
-        let moved = std::mem::take(&mut self.deform.moved_skins);
+    pub(crate) fn refresh_moved_skins(
+        &mut self,
+        src: &Source,
+        nodes: &NodeTable,
+        dirty: &mut DirtyFlags,
+    ) {
+        let moved = std::mem::take(&mut self.moved_skins);
         for &s in &moved {
-            self.deform.moved_marks[s as usize] = false;
+            self.moved_marks[s as usize] = false;
         }
         for s in moved {
-            let matrices = self.compute_joint_matrices(s as usize);
-            if matrices == self.deform.joint_matrices[s as usize] {
+            let matrices = self.compute_joint_matrices(src, nodes, s as usize);
+            if matrices == self.joint_matrices[s as usize] {
                 continue;
             }
-            self.deform.joint_matrices[s as usize] = matrices;
-            for (d, def) in self.deform.list.iter().enumerate() {
+            self.joint_matrices[s as usize] = matrices;
+            for (d, def) in self.list.iter().enumerate() {
                 if def.skin == s {
-                    self.dirty.deformed.insert(d as u32);
+                    dirty.deformed.insert(d as u32);
                 }
             }
         }
@@ -177,44 +213,51 @@ impl Scene {
 
     /// After a full flattening: rebuilds the deformation list, joint matrices and weights,
     /// and diffs them against the previous state into the `deformed` flags.
-    pub(crate) fn rebuild_deformations(&mut self) -> Result<()> {
-        let previous = std::mem::take(&mut self.deform);
-        let doc = &self.model.doc;
-        let any_targets = self.primitives.iter().any(|p| !p.key.targets.is_empty());
+    pub(crate) fn rebuild(
+        &mut self,
+        src: &Source,
+        view: &Derived,
+        dirty: &mut DirtyFlags,
+    ) -> Result<()> {
+        let previous = std::mem::take(self);
+        let doc = &src.model.doc;
+        let any_targets = view.primitives.iter().any(|p| !p.key.targets.is_empty());
         if doc.skins.is_empty() && !any_targets {
             if !previous.list.is_empty() {
-                self.dirty.deformations = true;
+                dirty.deformations = true;
             }
-            self.dirty.deformed.resize(0);
+            dirty.deformed.resize(0);
             return Ok(());
         }
         let skins = doc.skins.len();
-        self.deform.moved_marks = vec![false; skins];
-        self.deform.inverse_bind = (0..skins)
-            .map(|s| self.inverse_bind_matrices(s))
+        self.moved_marks = vec![false; skins];
+        self.inverse_bind = (0..skins)
+            .map(|s| inverse_bind_matrices(src, s))
             .collect::<Result<_>>()?;
-        for (s, skin) in self.model.doc.skins.iter().enumerate() {
+        for (s, skin) in src.model.doc.skins.iter().enumerate() {
             for j in &skin.joints {
-                let e = self.deform.joint_skins.entry(j.value() as u32).or_default();
+                let e = self.joint_skins.entry(j.value() as u32).or_default();
                 if !e.contains(&(s as u32)) {
                     e.push(s as u32);
                 }
             }
         }
-        self.deform.joint_matrices = (0..skins).map(|s| self.compute_joint_matrices(s)).collect();
-        self.group_deformations();
-        self.diff_deformations(&previous);
+        self.joint_matrices = (0..skins)
+            .map(|s| self.compute_joint_matrices(src, view.nodes, s))
+            .collect();
+        self.group_deformations(src, view);
+        self.diff_deformations(&previous, dirty);
         Ok(())
     }
 
-    fn group_deformations(&mut self) {
-        let weighted = weighted_nodes(&self.model.doc);
+    fn group_deformations(&mut self, src: &Source, view: &Derived) {
+        let weighted = weighted_nodes(&src.model.doc);
         let mut index: HashMap<(u32, u32, WeightSource), u32> = HashMap::new();
         let mut list: Vec<Deformation> = Vec::new();
         let mut sources = Vec::new();
-        let mut of_render_node = vec![NONE; self.registry.nodes.len()];
-        for (i, rn) in self.registry.nodes.iter().enumerate() {
-            let targets = self.primitives[rn.render_prim as usize].key.targets.len();
+        let mut of_render_node = vec![NONE; view.render_nodes.len()];
+        for (i, rn) in view.render_nodes.iter().enumerate() {
+            let targets = view.primitives[rn.render_prim as usize].key.targets.len();
             if rn.skin == NONE && targets == 0 {
                 continue;
             }
@@ -223,7 +266,7 @@ impl Scene {
             } else if weighted.contains(&rn.node) {
                 WeightSource::Node(rn.node)
             } else {
-                WeightSource::Mesh(self.nodes.mesh[rn.node as usize])
+                WeightSource::Mesh(view.nodes.mesh[rn.node as usize])
             };
             let d = *index
                 .entry((rn.render_prim, rn.skin, source))
@@ -241,121 +284,121 @@ impl Scene {
             of_render_node[i] = d;
         }
         for (d, source) in list.iter_mut().zip(&sources) {
-            d.weights = self.resolve_weights(*source, d.render_prim);
+            d.weights = resolve_weights(src, view.primitives, *source, d.render_prim);
         }
-        self.deform.list = list;
-        self.deform.sources = sources;
-        self.deform.of_render_node = of_render_node;
+        self.list = list;
+        self.sources = sources;
+        self.of_render_node = of_render_node;
     }
 
-    fn diff_deformations(&mut self, previous: &DeformState) {
-        let len = self.deform.list.len();
+    fn diff_deformations(&self, previous: &DeformState, dirty: &mut DirtyFlags) {
+        let len = self.list.len();
         let same_shape = previous.list.len() == len
-            && previous.list.iter().zip(&self.deform.list).all(|(a, b)| {
+            && previous.list.iter().zip(&self.list).all(|(a, b)| {
                 a.render_prim == b.render_prim
                     && a.skin == b.skin
                     && a.render_nodes == b.render_nodes
             });
-        if !same_shape || self.dirty.primitives {
-            self.dirty.deformations = true;
-            self.dirty.deformed.set_all(len);
+        if !same_shape || dirty.primitives {
+            dirty.deformations = true;
+            dirty.deformed.set_all(len);
             return;
         }
-        self.dirty.deformed.resize(len);
-        for (d, (old, new)) in previous.list.iter().zip(&self.deform.list).enumerate() {
+        dirty.deformed.resize(len);
+        for (d, (old, new)) in previous.list.iter().zip(&self.list).enumerate() {
             let skin = new.skin as usize;
             let joints_moved = new.skin != NONE
-                && previous.joint_matrices.get(skin) != self.deform.joint_matrices.get(skin);
+                && previous.joint_matrices.get(skin) != self.joint_matrices.get(skin);
             if old.weights != new.weights || joints_moved {
-                self.dirty.deformed.insert(d as u32);
+                dirty.deformed.insert(d as u32);
             }
         }
     }
 
-    /// Morph weights of a source, one per target of the render primitive.
-    fn resolve_weights(&self, source: WeightSource, render_prim: u32) -> Vec<f32> {
-        let count = self.primitives[render_prim as usize].key.targets.len();
-        let doc = &self.model.doc;
-        let authored = match source {
-            WeightSource::None => return Vec::new(),
-            WeightSource::Node(n) => self
-                .posed_weights(n as usize)
-                .map(<[f32]>::to_vec)
-                .or_else(|| doc.nodes[n as usize].weights.as_deref().map(f32s))
-                .or_else(|| {
-                    let mesh = doc.nodes[n as usize].mesh?;
-                    doc.meshes.get(mesh.value())?.weights.as_deref().map(f32s)
-                }),
-            WeightSource::Mesh(m) => doc
-                .meshes
-                .get(m as usize)
-                .and_then(|mesh| mesh.weights.as_deref().map(f32s)),
-        };
-        let mut w = authored.unwrap_or_default();
-        w.resize(count, 0.0);
-        w
-    }
-
-    /// Posed morph weights of a node (the animation pose overrides the authored weights).
-    fn posed_weights(&self, node: usize) -> Option<&[f32]> {
-        self.pose.weights(node)
-    }
-
-    fn inverse_bind_matrices(&self, skin: usize) -> Result<Vec<Mat4>> {
-        let s = &self.model.doc.skins[skin];
-        let Some(acc) = s.inverse_bind_matrices else {
-            return Ok(vec![Mat4::IDENTITY; s.joints.len()]);
-        };
-        let m = accessor::read_vecs::<16>(&self.model, acc.value()).map_err(|e| {
-            SceneError::Reference {
-                what: "skin",
-                index: skin,
-                problem: format!("inverseBindMatrices: {e}"),
-            }
-        })?;
-        if m.len() < s.joints.len() {
-            return Err(SceneError::Reference {
-                what: "skin",
-                index: skin,
-                problem: format!(
-                    "has {} joints but {} inverse bind matrices",
-                    s.joints.len(),
-                    m.len()
-                ),
-            });
-        }
-        Ok(m.iter().map(Mat4::from_cols_array).collect())
-    }
-
-    fn compute_joint_matrices(&self, skin: usize) -> Vec<Mat4> {
-        let s = &self.model.doc.skins[skin];
+    fn compute_joint_matrices(&self, src: &Source, nodes: &NodeTable, skin: usize) -> Vec<Mat4> {
+        let s = &src.model.doc.skins[skin];
         s.joints
             .iter()
-            .zip(&self.deform.inverse_bind[skin])
-            .map(|(j, ibm)| Mat4::from(self.joint_world(j.value())) * *ibm)
+            .zip(&self.inverse_bind[skin])
+            .map(|(j, ibm)| Mat4::from(joint_world(src, nodes, j.value())) * *ibm)
             .collect()
     }
+}
 
-    /// A joint's world matrix: from the node table when the joint is in the flattened
-    /// scene, else by walking its ancestors in the document.
-    fn joint_world(&self, node: usize) -> Affine3A {
-        if self.nodes.in_scene(node) {
-            return self.nodes.world[node].to_affine3a();
-        }
-        let doc = &self.model.doc;
-        let local = |n: usize| self.pose.local_affine(n, &doc.nodes[n]);
-        let mut world = local(node);
-        let mut at = node;
-        while let Some(parent) = doc
-            .nodes
-            .iter()
-            .position(|p| p.children.iter().any(|c| c.value() == at))
-        {
-            world = local(parent) * world;
-            at = parent;
-        }
-        world
+/// Morph weights of a source, one per target of the render primitive.
+fn resolve_weights(
+    src: &Source,
+    primitives: &[RenderPrimitive],
+    source: WeightSource,
+    render_prim: u32,
+) -> Vec<f32> {
+    let count = primitives[render_prim as usize].key.targets.len();
+    let doc = &src.model.doc;
+    let authored = match source {
+        WeightSource::None => return Vec::new(),
+        WeightSource::Node(n) => src
+            .pose
+            .weights(n as usize)
+            .map(<[f32]>::to_vec)
+            .or_else(|| doc.nodes[n as usize].weights.as_deref().map(f32s))
+            .or_else(|| {
+                let mesh = doc.nodes[n as usize].mesh?;
+                doc.meshes.get(mesh.value())?.weights.as_deref().map(f32s)
+            }),
+        WeightSource::Mesh(m) => doc
+            .meshes
+            .get(m as usize)
+            .and_then(|mesh| mesh.weights.as_deref().map(f32s)),
+    };
+    let mut w = authored.unwrap_or_default();
+    w.resize(count, 0.0);
+    w
+}
+
+fn inverse_bind_matrices(src: &Source, skin: usize) -> Result<Vec<Mat4>> {
+    let s = &src.model.doc.skins[skin];
+    let Some(acc) = s.inverse_bind_matrices else {
+        return Ok(vec![Mat4::IDENTITY; s.joints.len()]);
+    };
+    let m =
+        accessor::read_vecs::<16>(src.model, acc.value()).map_err(|e| SceneError::Reference {
+            what: "skin",
+            index: skin,
+            problem: format!("inverseBindMatrices: {e}"),
+        })?;
+    if m.len() < s.joints.len() {
+        return Err(SceneError::Reference {
+            what: "skin",
+            index: skin,
+            problem: format!(
+                "has {} joints but {} inverse bind matrices",
+                s.joints.len(),
+                m.len()
+            ),
+        });
     }
+    Ok(m.iter().map(Mat4::from_cols_array).collect())
+}
+
+/// A joint's world matrix: from the node table when the joint is in the flattened
+/// scene, else by walking its ancestors in the document.
+fn joint_world(src: &Source, nodes: &NodeTable, node: usize) -> Affine3A {
+    if nodes.in_scene(node) {
+        return nodes.world[node].to_affine3a();
+    }
+    let doc = &src.model.doc;
+    let local = |n: usize| src.pose.local_affine(n, &doc.nodes[n]);
+    let mut world = local(node);
+    let mut at = node;
+    while let Some(parent) = doc
+        .nodes
+        .iter()
+        .position(|p| p.children.iter().any(|c| c.value() == at))
+    {
+        world = local(parent) * world;
+        at = parent;
+    }
+    world
 }
 
 /// Nodes whose morph weights are their own: they have `weights`, or an animation channel

@@ -9,8 +9,7 @@ use super::ops::{check_node, decompose, world_of, NodeTransform};
 use super::{EditReport, Undo};
 use crate::builder::empty_node;
 use crate::error::{Result, SceneError};
-use crate::flatten::Affine;
-use crate::scene::{Scene, IN_SCENE, VISIBLE};
+use crate::scene::Scene;
 
 #[derive(Debug, Clone)]
 pub(crate) struct ReparentUndo {
@@ -30,7 +29,11 @@ impl Scene {
     /// The scene edits apply to: the flattened one, else the default, creating one if the
     /// model has none.
     pub(crate) fn edit_scene_index(&mut self) -> usize {
-        if let Some(s) = self.flattened_scene.or_else(|| self.model.default_scene()) {
+        if let Some(s) = self
+            .view
+            .scene_index()
+            .or_else(|| self.model.default_scene())
+        {
             return s;
         }
         self.model
@@ -44,8 +47,8 @@ impl Scene {
     /// The parent of any node (in the scene or not): from the node table when the node is
     /// flattened, else by a scan of the children lists.
     pub(crate) fn parent_of(&self, node: usize) -> Option<usize> {
-        if self.nodes.in_scene(node) {
-            let p = self.nodes.parent[node];
+        if self.view.nodes().in_scene(node) {
+            let p = self.view.nodes().parent[node];
             return (p != NONE).then_some(p as usize);
         }
         self.model
@@ -80,22 +83,11 @@ impl Scene {
         }
         // Fast path: a node without a mesh adds no render nodes; only the tables grow.
         let in_scene = match parent {
-            Some(p) => self.nodes.in_scene(p),
-            None => Some(scenes[0]) == self.flattened_scene,
+            Some(p) => self.view.nodes().in_scene(p),
+            None => Some(scenes[0]) == self.view.scene_index(),
         };
         let world = world_of(self, parent);
-        let visible = parent.is_none_or(|p| self.nodes.visible(p));
-        self.nodes.world.push(Affine::from_affine3a(&world));
-        self.nodes.parent.push(parent.map_or(NONE, |p| p as u32));
-        self.nodes.flags.push(if in_scene {
-            IN_SCENE | if visible { VISIBLE } else { 0 }
-        } else {
-            0
-        });
-        self.registry
-            .node_start
-            .push(self.registry.nodes.len() as u32);
-        self.registry.node_count.push(0);
+        self.view.node_appended(&world, parent, in_scene);
         Ok((
             EditReport {
                 created_node: Some(node),
@@ -123,14 +115,7 @@ impl Scene {
             doc.scenes[s].nodes.retain(|r| r.value() != node);
         }
         doc.nodes.truncate(node);
-        self.nodes.world.truncate(node);
-        self.nodes.parent.truncate(node);
-        self.nodes.mesh.truncate(node);
-        self.nodes.skin.truncate(node);
-        self.nodes.flags.truncate(node);
-        self.registry.node_start.truncate(node);
-        self.registry.node_count.truncate(node);
-        self.dirty_node_marks.truncate(node);
+        self.view.nodes_truncated(node);
         Ok(())
     }
 
@@ -177,7 +162,7 @@ impl Scene {
                 )));
             }
         }
-        let was_in_scene = self.nodes.in_scene(node);
+        let was_in_scene = self.view.nodes().in_scene(node);
         let old_parent_index = self.parent_of(node);
         let doc = &mut self.model.doc;
         let old_transform = NodeTransform::of(&doc.nodes[node]);
@@ -258,16 +243,16 @@ impl Scene {
         was_in_scene: bool,
     ) -> Result<()> {
         let now_in_scene = match parent {
-            Some(p) => self.nodes.in_scene(p),
+            Some(p) => self.view.nodes().in_scene(p),
             None => self
                 .model
                 .doc
                 .scenes
-                .get(self.flattened_scene.unwrap_or(usize::MAX))
+                .get(self.view.scene_index().unwrap_or(usize::MAX))
                 .is_some_and(|s| s.nodes.iter().any(|r| r.value() == node)),
         };
         if was_in_scene && now_in_scene {
-            self.nodes.parent[node] = parent.map_or(NONE, |p| p as u32);
+            self.view.set_parent(node, parent);
             self.mark_node_dirty(node);
             self.update_world_matrices();
             Ok(())
@@ -277,7 +262,7 @@ impl Scene {
     }
 
     pub(super) fn revert_reparent(&mut self, u: ReparentUndo) -> Result<()> {
-        let was_in_scene = self.nodes.in_scene(u.node);
+        let was_in_scene = self.view.nodes().in_scene(u.node);
         let doc = &mut self.model.doc;
         match u.new_parent {
             Some(p) => {

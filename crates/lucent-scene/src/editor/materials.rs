@@ -8,7 +8,6 @@ use super::ops::check_node;
 use super::{EditReport, Undo};
 use crate::error::{Result, SceneError};
 use crate::extensions::normal_uv_set;
-use crate::flatten::parse_material_class;
 use crate::scene::Scene;
 
 #[derive(Debug, Clone)]
@@ -48,22 +47,7 @@ impl Scene {
     /// mark it for upload, and mark the TLAS instances of its render nodes when the class
     /// (opaque / no-cull) changed. No traversal.
     pub(crate) fn refresh_material(&mut self, material: usize) {
-        self.dirty.mark_material(material as u32);
-        if let Some(snapshot) = self.material_snapshot.get_mut(material) {
-            *snapshot = serde_json::to_vec(&self.model.doc.materials[material]).unwrap_or_default();
-        }
-        let class = parse_material_class(&self.model.doc, material as u32);
-        let old = self.material_class.get(material).copied();
-        if old != Some(class) {
-            if let Some(slot) = self.material_class.get_mut(material) {
-                *slot = class;
-            }
-            for (i, rn) in self.registry.nodes.iter().enumerate() {
-                if rn.material == material as u32 {
-                    self.dirty.tlas.insert(i as u32);
-                }
-            }
-        }
+        self.view.material_edited(&self.model.doc, material);
     }
 
     pub(super) fn edit_material(

@@ -9,10 +9,10 @@ pub mod registry;
 pub mod render;
 mod transform;
 mod traverse;
+pub(crate) mod view;
 
 pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
 pub use local::{local_affine, node_matrix, Trs};
-pub(crate) use parse::material_class as parse_material_class;
 pub use parse::{material_class, CLASS_NO_CULL, CLASS_OPAQUE};
 pub(crate) use prefetch::prefetch;
 pub use registry::RenderNodeRegistry;

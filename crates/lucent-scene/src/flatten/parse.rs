@@ -8,11 +8,12 @@ use glam::{Affine3A, Quat, Vec3};
 
 use super::render::{Affine, LightInstance, PrimitiveKey, RenderPrimitive, NONE};
 use super::traverse;
+use super::view::{Flattened, PrimTable, Source};
 use crate::accessor;
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::geometry;
-use crate::scene::{PrimTable, Scene};
+use crate::scene::Scene;
 
 /// TLAS instance-flag classes a material puts its instances in.
 pub const CLASS_OPAQUE: u8 = 1;
@@ -151,12 +152,24 @@ impl Scene {
         }
         // Indices may have moved since the pose was evaluated: pose the model as it is now.
         self.repose_for_flattening();
+        let src = Source {
+            model: &self.model,
+            pose: &self.pose,
+            options: self.options,
+        };
+        self.view.parse(&src)
+    }
+}
+
+impl Flattened {
+    /// The full flattening of `src` (see [`Scene::parse_scene`]).
+    pub(crate) fn parse(&mut self, src: &Source) -> Result<()> {
         // 1. Keep the previous render-node state (its allocation becomes the snapshot).
         std::mem::swap(&mut self.previous, &mut self.registry.nodes);
         let previous_primitives = std::mem::take(&mut self.primitives);
         let previous_class = std::mem::take(&mut self.material_class);
         let previous_lights = std::mem::take(&mut self.lights);
-        let result = self.flatten_into_registry(&previous_class);
+        let result = self.flatten_into_registry(src, &previous_class);
         if let Err(e) = result {
             self.registry.nodes.clear();
             self.registry.node_start.clear();
@@ -170,17 +183,17 @@ impl Scene {
         if self.primitives != previous_primitives {
             self.dirty.primitives = true;
         }
-        self.diff_materials();
-        self.diff_lights(&previous_lights);
-        self.rebuild_deformations()?;
+        self.diff_materials(src);
+        self.diff_lights(src, &previous_lights);
+        self.rebuild_deformations(src)?;
         self.dirty_nodes.clear();
         self.dirty_node_marks.iter_mut().for_each(|m| *m = false);
         Ok(())
     }
 
-    fn flatten_into_registry(&mut self, previous_class: &[u8]) -> Result<()> {
+    fn flatten_into_registry(&mut self, src: &Source, previous_class: &[u8]) -> Result<()> {
         // 2. Clear derived data.
-        let node_count = self.model.doc.nodes.len();
+        let node_count = src.model.doc.nodes.len();
         // Every entry is rewritten by the traversal.
         self.registry.node_start.resize(node_count, 0);
         self.registry.node_count.resize(node_count, 0);
@@ -194,24 +207,24 @@ impl Scene {
         nodes.skin.resize(node_count, NONE);
         nodes.flags.clear();
         nodes.flags.resize(node_count, 0);
-        self.material_class = (0..self.model.doc.materials.len() as u32)
-            .map(|m| material_class(&self.model.doc, m))
+        self.material_class = (0..src.model.doc.materials.len() as u32)
+            .map(|m| material_class(&src.model.doc, m))
             .collect();
 
         // 3. Tangents (and flat normals) for primitives that need them.
-        self.ensure_generated_attributes()?;
+        self.ensure_generated_attributes(src)?;
         // 4. Register render primitives in mesh/primitive order, before any traversal.
-        self.register_primitives();
+        self.register_primitives(src);
         // 5–7. Traverse the chosen scene depth first, fill the registry, diff the render nodes.
-        self.traverse(previous_class)
+        self.traverse(src, previous_class)
     }
 
-    fn ensure_generated_attributes(&mut self) -> Result<()> {
-        let doc = &self.model.doc;
+    fn ensure_generated_attributes(&mut self, src: &Source) -> Result<()> {
+        let doc = &src.model.doc;
         let mut wanted: Vec<(PrimitiveKey, u32, usize, usize, Option<usize>)> = Vec::new();
         for (m, mesh) in doc.meshes.iter().enumerate() {
             for (p, prim) in mesh.primitives.iter().enumerate() {
-                let material = resolve_material(prim, self.options.active_variant);
+                let material = resolve_material(prim, src.options.active_variant);
                 let material = (material != NONE).then_some(material as usize);
                 let needs_normals =
                     geometry::is_triangles(prim) && geometry::attribute(prim, "NORMAL").is_none();
@@ -221,11 +234,11 @@ impl Scene {
                     .attributes
                     .values()
                     .chain(&prim.indices)
-                    .all(|a| accessor::unavailable(&self.model, a.value()).is_none());
+                    .all(|a| accessor::unavailable(src.model, a.value()).is_none());
                 if readable && (geometry::needs_tangents(doc, prim, material) || needs_normals) {
                     let tangent_material =
                         material.filter(|_| geometry::needs_tangents(doc, prim, material));
-                    let tag = tangent_tag(doc, prim, self.options.active_variant);
+                    let tag = tangent_tag(doc, prim, src.options.active_variant);
                     wanted.push((primitive_key(prim), tag, m, p, tangent_material));
                 }
             }
@@ -239,7 +252,7 @@ impl Scene {
             }
             let g = match self.generated.remove(&id) {
                 Some(g) => g,
-                None => Arc::new(geometry::decode(&self.model, m, p, tangent_material)?),
+                None => Arc::new(geometry::decode(src.model, m, p, tangent_material)?),
             };
             keep.insert(id, g);
         }
@@ -247,8 +260,8 @@ impl Scene {
         Ok(())
     }
 
-    fn register_primitives(&mut self) {
-        let doc = &self.model.doc;
+    fn register_primitives(&mut self, src: &Source) {
+        let doc = &src.model.doc;
         let mut ids: HashMap<(PrimitiveKey, u32), u32> = HashMap::new();
         let table = &mut self.prim_table;
         *table = PrimTable::default();
@@ -257,16 +270,16 @@ impl Scene {
             table.mesh_first.push(table.render_prim.len() as u32);
             for (p, prim) in mesh.primitives.iter().enumerate() {
                 let key = primitive_key(prim);
-                let tag = tangent_tag(doc, prim, self.options.active_variant);
+                let tag = tangent_tag(doc, prim, src.options.active_variant);
                 let next = self.primitives.len() as u32;
                 let id = *ids.entry((key.clone(), tag)).or_insert_with(|| {
                     let vertex_count = geometry::attribute(prim, "POSITION")
                         .or_else(|| prim.attributes.values().next().map(|a| a.value()))
-                        .map_or(0, |a| accessor::count(&self.model, a))
+                        .map_or(0, |a| accessor::count(src.model, a))
                         as u32;
                     let index_count = prim
                         .indices
-                        .map_or(0, |i| accessor::count(&self.model, i.value()))
+                        .map_or(0, |i| accessor::count(src.model, i.value()))
                         as u32;
                     let generated_attributes = self.generated.contains_key(&(key.clone(), tag));
                     self.primitives.push(RenderPrimitive {
@@ -287,19 +300,19 @@ impl Scene {
                 );
                 table
                     .material
-                    .push(resolve_material(prim, self.options.active_variant));
+                    .push(resolve_material(prim, src.options.active_variant));
             }
         }
         table.mesh_first.push(table.render_prim.len() as u32);
     }
 
     /// Steps 5–7 for the render nodes: traversal, registry and diff, in one parallel pass.
-    fn traverse(&mut self, previous_class: &[u8]) -> Result<()> {
-        let doc = &self.model.doc;
-        let scene_index = match self.options.scene {
+    fn traverse(&mut self, src: &Source, previous_class: &[u8]) -> Result<()> {
+        let doc = &src.model.doc;
+        let scene_index = match src.options.scene {
             Some(s) if s >= doc.scenes.len() => return Err(SceneError::NoSuchScene(s)),
             Some(s) => Some(s),
-            None => self.model.default_scene(),
+            None => src.model.default_scene(),
         };
         self.flattened_scene = scene_index;
         let roots: &[doc::Index<doc::Node>] = match scene_index {
@@ -307,8 +320,8 @@ impl Scene {
             None => &[],
         };
         let t = traverse::traverse(
-            &self.model,
-            &self.pose,
+            src.model,
+            src.pose,
             &self.prim_table,
             roots,
             &mut self.nodes,
@@ -343,9 +356,9 @@ impl Scene {
         Ok(())
     }
 
-    fn diff_materials(&mut self) {
+    fn diff_materials(&mut self, src: &Source) {
         // What is rendered: posed materials while a pose drives them.
-        let snapshot: Vec<Vec<u8>> = self
+        let snapshot: Vec<Vec<u8>> = src
             .render_doc()
             .materials
             .iter()
@@ -364,8 +377,8 @@ impl Scene {
         self.material_snapshot = snapshot;
     }
 
-    fn diff_lights(&mut self, previous: &[LightInstance]) {
-        let defs = crate::anim::light_defs(self.render_doc());
+    fn diff_lights(&mut self, src: &Source, previous: &[LightInstance]) {
+        let defs = crate::anim::light_defs(src.render_doc());
         if defs != self.light_snapshot || self.lights != previous {
             self.dirty.lights = true;
         }

@@ -7,10 +7,11 @@ use glam::Affine3A;
 use super::local::Trs;
 use super::prefetch::prefetch;
 use super::render::{Affine, RenderNode, NONE};
+use super::view::{Flattened, Source, INSTANCED, IN_SCENE, VISIBLE};
 use crate::doc::number::f64s;
 use crate::error::{Result, SceneError};
 use crate::extensions;
-use crate::scene::{Scene, INSTANCED, IN_SCENE, VISIBLE};
+use crate::scene::Scene;
 
 impl Scene {
     fn check_node(&self, node: usize) -> Result<()> {
@@ -61,30 +62,38 @@ impl Scene {
 
     /// Records that a node's local transform or visibility changed in the model.
     pub fn mark_node_dirty(&mut self, node: usize) {
-        if self.dirty_node_marks.len() < self.model.doc.nodes.len() {
-            self.dirty_node_marks
-                .resize(self.model.doc.nodes.len(), false);
-        }
-        if !self.dirty_node_marks[node] {
-            self.dirty_node_marks[node] = true;
-            self.dirty_nodes.push(node as u32);
-        }
+        let count = self.model.doc.nodes.len();
+        self.view.mark_node_dirty(node, count);
     }
 
     /// Nodes marked dirty and not yet folded into the render nodes.
     pub fn dirty_nodes(&self) -> &[u32] {
-        &self.dirty_nodes
+        self.view.dirty_nodes()
     }
 
     /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
     /// render nodes, lights and cameras, and marks exactly the changed render nodes dirty.
     /// Cost: O(subtree) per dirty node; a subtree whose root did not move is skipped.
     pub fn update_world_matrices(&mut self) {
+        let src = Source {
+            model: &self.model,
+            pose: &self.pose,
+            options: self.options,
+        };
+        self.view.update_world_matrices(&src);
+    }
+}
+
+impl Flattened {
+    /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
+    /// render nodes, lights and cameras, and marks exactly the changed render nodes dirty.
+    /// Cost: O(subtree) per dirty node; a subtree whose root did not move is skipped.
+    pub(crate) fn update_world_matrices(&mut self, src: &Source) {
         let dirty = std::mem::take(&mut self.dirty_nodes);
         let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
         let mut lights_changed = false;
         for (k, &start) in dirty.iter().enumerate() {
-            self.prefetch_ahead(&dirty, k);
+            self.prefetch_ahead(src, &dirty, k);
             let start = start as usize;
             self.dirty_node_marks[start] = false;
             if !self.nodes.in_scene(start) {
@@ -103,16 +112,16 @@ impl Scene {
             stack.push((start as u32, parent_world, parent_visible));
             while let Some((n, parent_world, parent_visible)) = stack.pop() {
                 let n = n as usize;
-                let node = &self.model.doc.nodes[n];
+                let node = &src.model.doc.nodes[n];
                 // The pose overrides the animated components (see `crate::anim`).
-                let local = self.pose.local_affine(n, node);
+                let local = src.pose.local_affine(n, node);
                 let world3a = if self.nodes.parent[n] == NONE {
                     local
                 } else {
                     parent_world * local
                 };
                 let world = Affine::from_affine3a(&world3a);
-                let visible = parent_visible && self.pose.node_visible(n, node);
+                let visible = parent_visible && src.pose.node_visible(n, node);
                 if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
                     continue; // nothing below can change either
                 }
@@ -120,12 +129,12 @@ impl Scene {
                 self.nodes.flags[n] = (self.nodes.flags[n] & INSTANCED)
                     | IN_SCENE
                     | if visible { VISIBLE } else { 0 };
-                if self.has_joints() {
-                    self.note_moved_joint(n);
+                if self.deform.has_joints() {
+                    self.deform.note_moved_joint(n);
                 }
                 self.refresh_render_nodes(n, &world3a, visible);
-                lights_changed |= self.refresh_lights_and_cameras(n, &world3a, visible);
-                if let children @ [_, ..] = self.model.doc.nodes[n].children.as_slice() {
+                lights_changed |= self.refresh_lights_and_cameras(src, n, &world3a, visible);
+                if let children @ [_, ..] = src.model.doc.nodes[n].children.as_slice() {
                     stack.extend(
                         children
                             .iter()
@@ -137,21 +146,21 @@ impl Scene {
         if lights_changed {
             self.dirty.lights = true;
         }
-        self.refresh_moved_skins();
+        self.refresh_moved_skins(src);
     }
 
     /// Prefetches what the walk from `dirty[k + AHEAD]` reads first, in two stages: the
     /// per-node entries at twice the distance, then what those entries point to.
     #[inline]
-    fn prefetch_ahead(&self, dirty: &[u32], k: usize) {
+    fn prefetch_ahead(&self, src: &Source, dirty: &[u32], k: usize) {
         const AHEAD: usize = 8;
         if let Some(&far) = dirty.get(k + 2 * AHEAD) {
             let far = far as usize;
             prefetch(&self.nodes.parent, far);
             prefetch(&self.nodes.world, far);
             prefetch(&self.registry.node_start, far);
-            prefetch(&self.model.doc.nodes, far);
-            self.pose.prefetch(far);
+            prefetch(&src.model.doc.nodes, far);
+            src.pose.prefetch(far);
         }
         if let Some(&near) = dirty.get(k + AHEAD) {
             let near = near as usize;
@@ -161,7 +170,7 @@ impl Scene {
             if let Some(&first) = self.registry.node_start.get(near) {
                 prefetch(&self.registry.nodes, first as usize);
             }
-            self.pose.prefetch_values(near);
+            src.pose.prefetch_values(near);
         }
     }
 
@@ -192,8 +201,14 @@ impl Scene {
         }
     }
 
-    fn refresh_lights_and_cameras(&mut self, n: usize, world: &Affine3A, visible: bool) -> bool {
-        let node = &self.model.doc.nodes[n];
+    fn refresh_lights_and_cameras(
+        &mut self,
+        src: &Source,
+        n: usize,
+        world: &Affine3A,
+        visible: bool,
+    ) -> bool {
+        let node = &src.model.doc.nodes[n];
         let mut changed = false;
         let w = Affine::from_affine3a(world);
         if extensions::node_light(node).is_some() {

@@ -22,11 +22,11 @@ use rayon::prelude::*;
 
 use super::parse::{instance_transforms, CLASS_OPAQUE};
 use super::render::{Affine, CameraInstance, LightInstance, RenderNode, NONE};
+use super::view::{NodeTable, PrimTable, INSTANCED, IN_SCENE, VISIBLE};
 use crate::anim::Pose;
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::model::Model;
-use crate::scene::{NodeTable, PrimTable, INSTANCED, IN_SCENE, VISIBLE};
 
 /// Splitting the top of the hierarchy stops once there are this many tasks per thread…
 const TASKS_PER_THREAD: usize = 16;
