@@ -48,12 +48,8 @@ pub(crate) struct DeformState {
 impl Scene {
     /// Records that a node's morph weights may have changed (pose or edit).
     pub(crate) fn mark_weights_dirty(&mut self, node: usize) {
-        let src = Source {
-            model: &self.model,
-            pose: &self.pose,
-            options: self.options,
-        };
-        self.view.mark_weights_dirty(&src, node);
+        let (view, src) = self.view_and_source();
+        view.mark_weights_dirty(&src, node);
     }
 
     /// The deformed geometries, ordered by their first render node.

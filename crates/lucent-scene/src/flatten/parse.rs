@@ -13,7 +13,6 @@ use crate::accessor;
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::geometry;
-use crate::scene::Scene;
 
 /// TLAS instance-flag classes a material puts its instances in.
 pub const CLASS_OPAQUE: u8 = 1;
@@ -141,28 +140,8 @@ pub(crate) fn instance_transforms(
     Ok(Some(out.into()))
 }
 
-impl Scene {
-    /// Flattens the chosen scene into render nodes and render primitives and sets the dirty
-    /// flags from a diff against the previous flattening. On error the derived arrays are
-    /// left empty (and everything marked dirty); the model is untouched.
-    pub fn parse_scene(&mut self) -> Result<()> {
-        if self.unvalidated {
-            crate::validate::validate_model(&self.model)?;
-            self.unvalidated = false;
-        }
-        // Indices may have moved since the pose was evaluated: pose the model as it is now.
-        self.repose_for_flattening();
-        let src = Source {
-            model: &self.model,
-            pose: &self.pose,
-            options: self.options,
-        };
-        self.view.parse(&src)
-    }
-}
-
 impl Flattened {
-    /// The full flattening of `src` (see [`Scene::parse_scene`]).
+    /// The full flattening of `src` (see [`crate::Scene::parse_scene`]).
     pub(crate) fn parse(&mut self, src: &Source) -> Result<()> {
         // 1. Keep the previous render-node state (its allocation becomes the snapshot).
         std::mem::swap(&mut self.previous, &mut self.registry.nodes);

@@ -4,85 +4,10 @@
 
 use glam::Affine3A;
 
-use super::local::Trs;
 use super::prefetch::prefetch;
 use super::render::{Affine, RenderNode, NONE};
 use super::view::{Flattened, Source, INSTANCED, IN_SCENE, VISIBLE};
-use crate::doc::number::f64s;
-use crate::error::{Result, SceneError};
 use crate::extensions;
-use crate::scene::Scene;
-
-impl Scene {
-    fn check_node(&self, node: usize) -> Result<()> {
-        if node >= self.model.doc.nodes.len() {
-            return Err(SceneError::Node {
-                index: node,
-                problem: "does not exist".into(),
-            });
-        }
-        Ok(())
-    }
-
-    /// Sets a node's translation, rotation and scale (dropping any `matrix`) and marks it dirty.
-    pub fn set_node_trs(&mut self, node: usize, trs: Trs) -> Result<()> {
-        self.check_node(node)?;
-        let n = &mut self.model.doc.nodes[node];
-        n.matrix = None;
-        n.translation = Some(f64s(trs.translation));
-        n.rotation = Some(f64s(trs.rotation));
-        n.scale = Some(f64s(trs.scale));
-        self.mark_node_dirty(node);
-        Ok(())
-    }
-
-    /// Sets a node's local `matrix` (column-major) and marks it dirty.
-    pub fn set_node_matrix(&mut self, node: usize, matrix: [f32; 16]) -> Result<()> {
-        self.check_node(node)?;
-        let n = &mut self.model.doc.nodes[node];
-        n.matrix = Some(Box::new(f64s(matrix)));
-        n.translation = None;
-        n.rotation = None;
-        n.scale = None;
-        self.mark_node_dirty(node);
-        Ok(())
-    }
-
-    /// Sets `KHR_node_visibility` on a node (declaring the extension) and marks it dirty.
-    pub fn set_node_visible(&mut self, node: usize, visible: bool) -> Result<()> {
-        self.check_node(node)?;
-        extensions::set_node_visible(&mut self.model.doc.nodes[node], visible);
-        let used = &mut self.model.doc.extensions_used;
-        if !used.iter().any(|e| e == extensions::KHR_NODE_VISIBILITY) {
-            used.push(extensions::KHR_NODE_VISIBILITY.to_owned());
-        }
-        self.mark_node_dirty(node);
-        Ok(())
-    }
-
-    /// Records that a node's local transform or visibility changed in the model.
-    pub fn mark_node_dirty(&mut self, node: usize) {
-        let count = self.model.doc.nodes.len();
-        self.view.mark_node_dirty(node, count);
-    }
-
-    /// Nodes marked dirty and not yet folded into the render nodes.
-    pub fn dirty_nodes(&self) -> &[u32] {
-        self.view.dirty_nodes()
-    }
-
-    /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
-    /// render nodes, lights and cameras, and marks exactly the changed render nodes dirty.
-    /// Cost: O(subtree) per dirty node; a subtree whose root did not move is skipped.
-    pub fn update_world_matrices(&mut self) {
-        let src = Source {
-            model: &self.model,
-            pose: &self.pose,
-            options: self.options,
-        };
-        self.view.update_world_matrices(&src);
-    }
-}
 
 impl Flattened {
     /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their

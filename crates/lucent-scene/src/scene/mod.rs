@@ -1,5 +1,7 @@
 //! [`Scene`]: a model plus everything derived from it by flattening.
 
+mod flattening;
+
 use std::path::Path;
 use std::sync::Arc;
 
