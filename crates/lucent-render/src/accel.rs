@@ -288,11 +288,18 @@ impl TlasState {
         }
         let flags = material_flag_table(scene.render_doc());
         let count_changed = nodes.len() != self.mirror.len();
-        self.instances.resize(ctx, nodes.len())?;
+        let recreated = self.instances.resize(ctx, nodes.len())?;
         let mut references_changed = false;
         let mut to_write: Vec<u32> = Vec::new();
         let must_build = full || count_changed || !self.built;
-        let rewrite_all = must_build || dirty.iter().any(|d| d.is_all());
+        // An append or a cut of the last entries marks exactly the new indices, so the
+        // instances kept in the buffer need no rewrite; the build still follows the count.
+        let rewrite_all = full || !self.built || recreated || dirty.iter().any(|d| d.is_all());
+        // Entries past the old count hold whatever the buffer had there: always written.
+        let kept = self.mirror.len().min(nodes.len());
+        if !rewrite_all {
+            self.mirror.resize(nodes.len(), bytemuck::Zeroable::zeroed());
+        }
         let compute = |i: usize| {
             let entry = primitive_entry(scene, i);
             instance_of(&nodes[i], entry, blas.address(entry as usize), &flags)
@@ -325,10 +332,11 @@ impl TlasState {
             }
             candidates.sort_unstable();
             candidates.dedup();
+            candidates.retain(|&i| (i as usize) < nodes.len());
             for i in candidates {
                 let fresh = compute(i as usize);
                 let old = &mut self.mirror[i as usize];
-                if fresh != *old {
+                if fresh != *old || i as usize >= kept {
                     references_changed |= fresh.blas_address != old.blas_address;
                     *old = fresh;
                     to_write.push(i);

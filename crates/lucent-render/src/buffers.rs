@@ -63,7 +63,13 @@ impl GpuArray {
             self.len = len;
             return Ok(false);
         }
-        let capacity = len.max(1);
+        // Growth leaves headroom, so that appending edits (duplicate) after the first one
+        // keep the buffer and write only their new entries.
+        let capacity = if len > self.capacity {
+            len + len / 8
+        } else {
+            len.max(1)
+        };
         let buffer = create(
             ctx,
             self.name,

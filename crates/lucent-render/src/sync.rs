@@ -334,8 +334,10 @@ impl GpuScene {
         Ok(())
     }
 
-    /// Surgical upload of the dirty render nodes, or a full one when the buffer was re-created,
-    /// the count changed or the set is all-dirty.
+    /// Surgical upload of the dirty render nodes, or a full one when the buffer was re-created
+    /// or the set is all-dirty. A count that changed by appending or cutting the last entries
+    /// (duplicate and its undo) comes with exactly the new indices marked; any other count
+    /// change marks the set all-dirty (`DirtySet::resize`).
     fn sync_render_nodes(
         &mut self,
         ctx: &Context,
@@ -344,9 +346,8 @@ impl GpuScene {
         report: &mut SyncReport,
     ) -> Result<()> {
         let nodes = scene.render_nodes();
-        let count_changed = nodes.len() != self.render_nodes.len();
         let recreated = self.render_nodes.resize(ctx, nodes.len())?;
-        if count_changed || recreated || dirty.is_all() {
+        if recreated || dirty.is_all() {
             let all: Vec<GltfRenderNode> = (0..nodes.len())
                 .filter_map(|i| GltfRenderNode::for_scene(scene, i))
                 .collect();

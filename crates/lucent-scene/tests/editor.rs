@@ -39,6 +39,18 @@ fn assert_matches_fresh_flattening(scene: &Scene) {
         "render nodes equal a fresh flattening"
     );
     assert_eq!(scene.render_primitives(), fresh.render_primitives());
+    assert_eq!(scene.lights(), fresh.lights(), "lights equal a fresh flattening");
+    assert_eq!(scene.cameras(), fresh.cameras(), "cameras equal a fresh flattening");
+    for n in 0..scene.model().doc.nodes.len() {
+        assert_eq!(scene.node_world(n), fresh.node_world(n), "world of node {n}");
+        assert_eq!(scene.node_visible(n), fresh.node_visible(n), "visibility of node {n}");
+        assert_eq!(scene.node_parent(n), fresh.node_parent(n), "parent of node {n}");
+        assert_eq!(
+            scene.registry().render_nodes_for_node(n),
+            fresh.registry().render_nodes_for_node(n),
+            "render nodes of node {n}"
+        );
+    }
 }
 
 // --- One test per row of the dirty-flag table -------------------------------------------
@@ -83,16 +95,19 @@ fn add_empty_node_changes_nothing_on_the_gpu() {
 }
 
 #[test]
-fn delete_duplicate_and_merge_rebuild_everything() {
+fn duplicate_appends_delete_and_merge_rebuild_everything() {
     let mut scene = big_car();
     let wheel = node_named(&scene, "WheelFront");
     scene.apply(Edit::Duplicate { node: wheel }).unwrap();
     let d = scene.take_dirty();
-    assert!(
-        d.ssbo.is_all() && d.tlas.is_all() && !d.primitives,
-        "count changed, geometry reused"
-    );
     assert_eq!(scene.render_nodes().len(), 26);
+    assert_eq!(
+        (d.ssbo.sorted_indices(), d.tlas.sorted_indices()),
+        (vec![25], vec![25]),
+        "only the copy's render node, appended after the others"
+    );
+    assert!(!d.primitives && !d.materials, "geometry and materials reused");
+    assert_matches_fresh_flattening(&scene);
 
     scene.apply(Edit::Delete { node: wheel }).unwrap();
     let d = scene.take_dirty();
@@ -918,4 +933,59 @@ fn animation_pointer_channels_are_remapped_by_edits_and_round_trip() {
         .extensions_used
         .contains(&"KHR_animation_pointer".to_owned()));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Duplicating appends: on models with lights, cameras, GPU instancing, hidden nodes, skins
+/// and morph targets, each duplicate (after a pending move of its parent) and its undo leave
+/// exactly what a fresh flattening of the saved file derives, and a copy that needs no
+/// deformation marks only the render nodes after the old count.
+#[test]
+fn duplicate_matches_a_fresh_flattening_across_the_corpus() {
+    let Some(corpus) = lucent_testdata::corpus() else {
+        return;
+    };
+    let names = [
+        "Cameras",
+        "LightsPunctualLamp",
+        "SimpleInstancing",
+        "VirtualCity",
+        "CesiumMan",
+        "AnimatedMorphCube",
+        "2CylinderEngine",
+    ];
+    let mut rng = SplitMix::new(7);
+    let mut appended = 0;
+    for name in names {
+        let m = corpus.model(name);
+        let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
+        let node_count = scene.model().doc.nodes.len();
+        for step in 0..6 {
+            let node = (rng.next_u64() % node_count as u64) as usize;
+            if scene.node_world(node).is_none() {
+                continue; // outside the flattened scene
+            }
+            if let Some(p) = scene.node_parent(node) {
+                let offset = [0.25 * step as f32, 0.0, -0.5];
+                scene.apply(Edit::Translate { node: p, offset }).unwrap();
+            }
+            scene.take_dirty();
+            let before = scene.render_nodes().len();
+            scene.apply(Edit::Duplicate { node }).unwrap();
+            let d = scene.take_dirty();
+            let after = scene.render_nodes().len();
+            if !d.ssbo.is_all() {
+                let new: Vec<u32> = (before as u32..after as u32).collect();
+                assert_eq!(d.ssbo.sorted_indices(), new, "{name}: node {node}");
+                assert_eq!(d.tlas.sorted_indices(), new, "{name}: node {node}");
+                appended += 1;
+            }
+            assert_matches_fresh_flattening(&scene);
+            if step % 2 == 1 {
+                scene.undo().unwrap();
+                assert_eq!(scene.render_nodes().len(), before);
+                assert_matches_fresh_flattening(&scene);
+            }
+        }
+    }
+    assert!(appended > 5, "most copies were appended ({appended})");
 }

@@ -175,6 +175,13 @@ impl DeformState {
         }
     }
 
+    /// Render nodes without deformation were appended: the array now has `len` entries.
+    pub(crate) fn render_nodes_appended(&mut self, len: usize) {
+        if !self.of_render_node.is_empty() {
+            self.of_render_node.resize(len, NONE);
+        }
+    }
+
     /// Whether any node is a joint (the fast path need not look otherwise).
     #[inline]
     pub(crate) fn has_joints(&self) -> bool {

@@ -116,6 +116,10 @@ pub(crate) fn subtree(doc: &doc::Root, root: usize) -> Vec<usize> {
 impl Scene {
     pub(super) fn edit_duplicate(&mut self, node: usize) -> Result<(EditReport, Undo)> {
         check_node(self, node)?;
+        // The copy is flattened from its parent's world matrix: bring pending moves in.
+        if !self.dirty_nodes().is_empty() {
+            self.update_world_matrices();
+        }
         let mut undo = AppendUndo::capture(self);
         let parent = self.parent_of(node);
         match parent {
@@ -207,7 +211,8 @@ impl Scene {
                 }
             }
         }
-        self.parse_scene()?;
+        let root_of: Vec<usize> = undo.roots.iter().map(|&(s, _)| s).collect();
+        self.flatten_appended_subtree(copy_root, parent, &root_of)?;
         Ok((
             EditReport {
                 created_node: Some(copy_root),

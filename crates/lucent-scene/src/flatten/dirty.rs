@@ -68,6 +68,38 @@ impl DirtySet {
         }
     }
 
+    /// The render-node array grew to `len` by appending: the new indices become dirty, the
+    /// old ones keep their state (the all-dirty rule still applies).
+    pub fn grow(&mut self, len: usize) {
+        let old = self.len;
+        if len <= old {
+            return;
+        }
+        self.len = len;
+        for i in old..len {
+            self.insert(i as u32);
+        }
+    }
+
+    /// The render-node array was cut to `len` (its last entries removed): their marks go.
+    pub fn truncate(&mut self, len: usize) {
+        if len >= self.len {
+            return;
+        }
+        self.len = len;
+        if self.all {
+            return;
+        }
+        let marks = &mut self.marks;
+        self.indices.retain(|&i| {
+            let keep = (i as usize) < len;
+            if !keep {
+                marks[i as usize / 64] &= !(1u64 << (i % 64));
+            }
+            keep
+        });
+    }
+
     pub fn insert(&mut self, index: u32) {
         if self.all {
             return;

@@ -1,6 +1,7 @@
 //! Flattening: the default scene's hierarchy becomes flat arrays of render nodes and
 //! render primitives, diffed against the previous state into dirty flags.
 
+mod append;
 pub mod dirty;
 mod local;
 pub(crate) mod parse;
@@ -19,4 +20,5 @@ pub use registry::RenderNodeRegistry;
 pub use render::{
     Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE,
 };
+pub(crate) use append::AppendedUnder;
 pub(crate) use traverse::GroupOutput;

@@ -37,43 +37,43 @@ const EMIT_CHUNK: usize = 1 << 14;
 
 /// One ordered piece of the traversal.
 #[derive(Clone, Copy)]
-struct Task {
-    node: u32,
-    parent: u32,
-    parent_world: Affine3A,
-    parent_visible: bool,
+pub(super) struct Task {
+    pub node: u32,
+    pub parent: u32,
+    pub parent_world: Affine3A,
+    pub parent_visible: bool,
     /// Walk the subtree, or visit only this node (its children are tasks of their own).
-    descend: bool,
+    pub descend: bool,
 }
 
 /// A visited node: what the per-node table needs.
 #[derive(Debug, Clone, Copy)]
-struct Visit {
-    node: u32,
-    parent: u32,
+pub(super) struct Visit {
+    pub node: u32,
+    pub parent: u32,
     /// Mesh and skin (`NONE` when absent), so later passes never read the node again.
-    mesh: u32,
-    skin: u32,
-    visible: bool,
-    instanced: bool,
-    world: Affine,
+    pub mesh: u32,
+    pub skin: u32,
+    pub visible: bool,
+    pub instanced: bool,
+    pub world: Affine,
 }
 
 /// What one group of tasks produced. Kept between flattenings so that its buffers are
 /// already allocated next time.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct GroupOutput {
-    visits: Vec<Visit>,
-    lights: Vec<LightInstance>,
-    cameras: Vec<CameraInstance>,
+    pub(super) visits: Vec<Visit>,
+    pub(super) lights: Vec<LightInstance>,
+    pub(super) cameras: Vec<CameraInstance>,
 }
 
 /// What the diff needs to know of the previous flattening.
-struct Previous<'a> {
+pub(super) struct Previous<'a> {
     /// The previous render nodes, when their count equals the new one (else all are dirty).
-    nodes: Option<&'a [RenderNode]>,
-    class: &'a [u8],
-    current_class: &'a [u8],
+    pub nodes: Option<&'a [RenderNode]>,
+    pub class: &'a [u8],
+    pub current_class: &'a [u8],
 }
 
 /// Everything else the traversal derives from the model.
@@ -94,7 +94,7 @@ fn node_at(doc: &doc::Root, n: u32) -> Result<&doc::Node> {
 }
 
 /// Pass 1 for one group: depth-first visits with world matrices.
-fn visit_group(model: &Model, pose: &Pose, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
+pub(super) fn visit_group(model: &Model, pose: &Pose, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
     let doc = &model.doc;
     let mut stack: Vec<(u32, u32, Affine3A, bool)> = Vec::new();
     for task in tasks {
@@ -303,18 +303,18 @@ fn put(
 }
 
 /// A node with a mesh, as the emit pass sees it (from the node table).
-struct NodeAt<'a> {
-    n: u32,
-    mesh: usize,
-    skin: u32,
-    world: &'a Affine,
-    visible: bool,
+pub(super) struct NodeAt<'a> {
+    pub n: u32,
+    pub mesh: usize,
+    pub skin: u32,
+    pub world: &'a Affine,
+    pub visible: bool,
 }
 
 /// Render nodes of one node: primitive-major, then instance.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn emit_node(
+pub(super) fn emit_node(
     dst: &mut [RenderNode],
     base: usize,
     mut cursor: usize,

@@ -5,7 +5,7 @@ use crate::doc::number::f64s;
 use crate::error::{Result, SceneError};
 use crate::extensions;
 use crate::flatten::view::{Flattened, Source};
-use crate::flatten::Trs;
+use crate::flatten::{AppendedUnder, Trs};
 use crate::scene::Scene;
 
 impl Scene {
@@ -21,6 +21,33 @@ impl Scene {
         self.repose_for_flattening();
         let (view, src) = self.view_and_source();
         view.parse(&src)
+    }
+
+    /// The document gained nodes `first..`, one copied subtree linked under `parent` or as
+    /// a root of `root_of` (scene indices), and nothing else. Flattens only the copy when the
+    /// view can (see `flatten::append`), else the whole scene. Dirty nodes are folded in
+    /// first, so the copy sees its parent's current world matrix.
+    pub(crate) fn flatten_appended_subtree(
+        &mut self,
+        first: usize,
+        parent: Option<usize>,
+        root_of: &[usize],
+    ) -> Result<()> {
+        if self.unvalidated {
+            return self.parse_scene();
+        }
+        let under = match parent {
+            Some(p) => AppendedUnder::Node(p),
+            None => AppendedUnder::Root {
+                in_flattened_scene: self.view.scene_index().is_some_and(|s| root_of.contains(&s)),
+            },
+        };
+        let (view, src) = self.view_and_source();
+        if view.subtree_appended(&src, first, under)? {
+            Ok(())
+        } else {
+            self.parse_scene()
+        }
     }
 
     /// The view, mutably, beside the document it reads (a split borrow of `self`).
