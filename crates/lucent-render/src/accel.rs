@@ -15,8 +15,17 @@ use crate::error::{RenderError, Result};
 use crate::gpu_types::primitive_entry;
 use crate::vertex::GeometryBuffers;
 
-/// TLAS visibility mask of every instance.
+/// TLAS visibility mask of every visible instance (hidden ones have 0).
 pub const INSTANCE_MASK: u8 = 0xFF;
+
+/// The instance mask of a render node: [`INSTANCE_MASK`] when visible, else 0.
+pub(crate) fn instance_mask(rn: &lucent_scene::RenderNode) -> u8 {
+    if rn.is_visible() {
+        INSTANCE_MASK
+    } else {
+        0
+    }
+}
 
 /// Largest custom index a TLAS instance can carry (24 bits).
 const MAX_CUSTOM_INDEX: usize = 1 << 24;
@@ -185,13 +194,15 @@ pub(crate) fn instance_of(
     if rn.world.determinant() < 0.0 {
         flags |= vk::GeometryInstanceFlagsKHR::TRIANGLE_FLIP_FACING;
     }
+    // A hidden instance keeps its BLAS and gets mask 0: it stays active, so hiding and
+    // showing refit the TLAS instead of rebuilding it, and no ray (cull mask 0xFF) hits it.
     TlasInstance::new(
         rn.world.to_rows_3x4(),
         custom_index,
-        INSTANCE_MASK,
+        instance_mask(rn),
         0,
         flags,
-        if rn.is_visible() { blas_address } else { 0 },
+        blas_address,
     )
 }
 
@@ -298,7 +309,8 @@ impl TlasState {
         // Entries past the old count hold whatever the buffer had there: always written.
         let kept = self.mirror.len().min(nodes.len());
         if !rewrite_all {
-            self.mirror.resize(nodes.len(), bytemuck::Zeroable::zeroed());
+            self.mirror
+                .resize(nodes.len(), bytemuck::Zeroable::zeroed());
         }
         let compute = |i: usize| {
             let entry = primitive_entry(scene, i);

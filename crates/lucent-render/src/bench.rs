@@ -73,6 +73,21 @@ pub struct GpuBenchReport {
     pub surgical_sync_ms: f64,
     /// Its report.
     pub surgical_sync: SyncReport,
+    /// Structural edits of one leaf and the sync after each, in this order.
+    pub edits: Vec<EditSync>,
+}
+
+/// One edit and the `update_scene_changes` after it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EditSync {
+    /// What was done.
+    pub edit: &'static str,
+    /// The edit with the flattening it needs (CPU), milliseconds.
+    pub edit_ms: f64,
+    /// The sync after it, milliseconds.
+    pub sync_ms: f64,
+    /// Its report.
+    pub sync: SyncReport,
 }
 
 fn ms(t: Instant) -> f64 {
@@ -133,6 +148,7 @@ fn measure(
         surgical_edits: 0,
         surgical_sync_ms: 0.0,
         surgical_sync: SyncReport::default(),
+        edits: Vec::new(),
     };
     if ctx.ray_tracing() {
         let t = Instant::now();
@@ -193,7 +209,47 @@ fn measure(
     let t = Instant::now();
     report.surgical_sync = gpu.update_scene_changes(ctx, scene)?;
     report.surgical_sync_ms = ms(t);
+    report.edits = edit_syncs(ctx, scene, gpu, leaves[0])?;
     Ok(report)
+}
+
+/// Duplicates `leaf` twice (the first copy may grow the GPU arrays; the second shows the
+/// steady state), undoes the second copy, then hides and shows the leaf, syncing after each.
+fn edit_syncs(
+    ctx: &Context,
+    scene: &mut Scene,
+    gpu: &mut GpuScene,
+    leaf: usize,
+) -> Result<Vec<EditSync>> {
+    use lucent_scene::editor::Edit;
+    type Step = fn(&mut Scene, usize) -> lucent_scene::Result<()>;
+    let steps: [(&'static str, Step); 5] = [
+        ("duplicate (arrays grow)", |s, n| {
+            s.apply(Edit::Duplicate { node: n }).map(drop)
+        }),
+        ("duplicate", |s, n| {
+            s.apply(Edit::Duplicate { node: n }).map(drop)
+        }),
+        ("undo duplicate", |s, _| s.undo().map(drop)),
+        ("hide", |s, n| s.set_node_visible(n, false)),
+        ("show", |s, n| s.set_node_visible(n, true)),
+    ];
+    let mut out = Vec::new();
+    for (edit, step) in steps {
+        let t = Instant::now();
+        step(scene, leaf)?;
+        scene.update_world_matrices();
+        let edit_ms = ms(t);
+        let t = Instant::now();
+        let sync = gpu.update_scene_changes(ctx, scene)?;
+        out.push(EditSync {
+            edit,
+            edit_ms,
+            sync_ms: ms(t),
+            sync,
+        });
+    }
+    Ok(out)
 }
 
 /// One frame of [`bench_deform`]: the sync after the frame's pose, in fenced phases.

@@ -4,6 +4,14 @@ use lucent_vk::{vk, Buffer, BufferDesc, Context, MemLocation, StagingUploader};
 
 use crate::error::Result;
 
+/// Fewest spare entries a growing array gets (small scenes grow by a few entries per copy).
+const GROWTH_HEADROOM_MIN: usize = 64;
+
+/// The capacity an array growing to `len` entries gets.
+fn grown(len: usize) -> usize {
+    len + (len / 8).max(GROWTH_HEADROOM_MIN)
+}
+
 /// Usage of every SSBO-like array of the mirror: storage buffer with a device address,
 /// written through staging, readable back (validator), and AS build input when ray tracing
 /// is on (the flag is invalid without the extension).
@@ -58,7 +66,7 @@ impl GpuArray {
     /// Adopt a new length. Returns true when the buffer was re-created (its address changed and
     /// its contents are gone).
     pub(crate) fn resize(&mut self, ctx: &Context, len: usize) -> Result<bool> {
-        let shrink = len.max(1) * 4 < self.capacity;
+        let shrink = self.capacity > 4 * grown(len);
         if len <= self.capacity && !shrink {
             self.len = len;
             return Ok(false);
@@ -66,7 +74,7 @@ impl GpuArray {
         // Growth leaves headroom, so that appending edits (duplicate) after the first one
         // keep the buffer and write only their new entries.
         let capacity = if len > self.capacity {
-            len + len / 8
+            grown(len)
         } else {
             len.max(1)
         };

@@ -916,8 +916,10 @@ impl GpuScene {
             // primitive's (shared) BLAS.
             let entry = primitive_entry(scene, i);
             let prim = prims.get(entry as usize);
-            let active = rn.is_visible() && prim.is_some_and(|p| p.traceable);
-            let want_blas = active.then_some(entry as usize);
+            let traceable = prim.is_some_and(|p| p.traceable);
+            // Hidden instances keep their BLAS; their mask (0) keeps rays away.
+            let active = rn.is_visible() && traceable;
+            let want_blas = traceable.then_some(entry as usize);
             let got_blas = (g.blas_address != 0).then(|| blas_of.get(&g.blas_address).copied());
             match got_blas {
                 Some(None) if retired_of.contains_key(&g.blas_address) => out.push(
@@ -965,11 +967,16 @@ impl GpuScene {
             if g.flags() != flags {
                 out.push(K, Some(i), format!("flags {:?} != {flags:?}", g.flags()));
             }
-            if g.mask() != INSTANCE_MASK {
+            let want_mask = if rn.is_visible() { INSTANCE_MASK } else { 0 };
+            if g.mask() != want_mask {
                 out.push(
                     K,
                     Some(i),
-                    format!("mask {:#x} != {INSTANCE_MASK:#x}", g.mask()),
+                    format!(
+                        "mask {:#x} != {want_mask:#x} (visible: {})",
+                        g.mask(),
+                        rn.is_visible()
+                    ),
                 );
             }
             if g.sbt_offset() != 0 {

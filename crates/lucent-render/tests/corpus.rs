@@ -55,17 +55,17 @@ fn every_corpus_model_builds_a_validated_mirror() {
                 m.render_nodes
             ));
         }
-        // Points and lines stay out of the BLAS; hidden nodes are inactive.
+        // Points and lines stay out of the BLAS; hidden nodes have mask 0.
         let records = gpu.geometry().records();
         for (i, (inst, rn)) in instances.iter().zip(scene.render_nodes()).enumerate() {
             let r = &records[rn.render_prim as usize];
             let traceable = r.topology == topology::TRIANGLES && r.index_count >= 3;
-            let want_active = traceable && rn.is_visible();
-            if (inst.blas_address != 0) != want_active {
+            if (inst.blas_address != 0) != traceable || (inst.mask() != 0) != rn.is_visible() {
                 failures.push(format!(
-                    "{}: instance {i} BLAS {:#x}, topology {}, visible {}",
+                    "{}: instance {i} BLAS {:#x} mask {:#x}, topology {}, visible {}",
                     m.name,
                     inst.blas_address,
+                    inst.mask(),
                     r.topology,
                     rn.is_visible()
                 ));

@@ -278,6 +278,49 @@ fn one_leaf_edit_uploads_exactly_its_entries() {
     common::finish(ctx);
 }
 
+/// A duplicate appends: once the arrays have grown (with headroom), the next copy uploads
+/// only its own render nodes and TLAS instances, the TLAS is rebuilt for the new count, and
+/// the mirror stays in sync through the copy and its undo.
+#[test]
+fn a_duplicate_uploads_only_the_copy() {
+    let ctx = common::context();
+    let mut scene = Scene::new(lucent_scene::demo::demo_model()).unwrap();
+    let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+    let wheel = (0..scene.model().doc.nodes.len())
+        .find(|&n| scene.model().doc.nodes[n].name.as_deref() == Some("WheelFront"))
+        .unwrap();
+    let copies = scene.registry().render_nodes_for_node(wheel).len();
+    for round in 0..3 {
+        let what = format!("duplicate {round}");
+        let before = scene.render_nodes().len();
+        scene
+            .apply(lucent_scene::editor::Edit::Duplicate { node: wheel })
+            .unwrap();
+        assert_eq!(scene.render_nodes().len(), before + copies, "{what}");
+        let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+        common::assert_in_sync(&ctx, &gpu, &scene, &what);
+        if round > 0 {
+            assert!(
+                !report.render_nodes_full,
+                "{what}: no full upload: {before} + {copies}, {report:?}"
+            );
+            assert_eq!(report.render_node_entries, copies, "{what}: SSBO entries");
+            assert_eq!(report.tlas_instances, copies, "{what}: TLAS instances");
+            assert_eq!(
+                report.tlas_op,
+                TlasOp::Build,
+                "{what}: new count, new build"
+            );
+            assert_eq!(report.blas_built, 0, "{what}: geometry reused");
+        }
+    }
+    scene.undo().unwrap();
+    gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+    common::assert_in_sync(&ctx, &gpu, &scene, "after undo");
+    gpu.destroy(&ctx);
+    common::finish(ctx);
+}
+
 #[test]
 fn the_validator_catches_drift() {
     let ctx = common::context();
@@ -310,11 +353,8 @@ fn the_validator_catches_drift() {
         assert!(kinds.contains(k), "{k} drift not reported: {kinds:?}");
     }
     assert!(
-        found
-            .iter()
-            .any(|m| m.message.contains("references the BLAS")
-                && m.message.contains("expected none")),
-        "hidden node still active in the instance buffer"
+        found.iter().any(|m| m.message.contains("mask 0xff != 0x0")),
+        "hidden node still unmasked in the instance buffer"
     );
     assert!(
         found

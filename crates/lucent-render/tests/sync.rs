@@ -60,9 +60,9 @@ fn a_sync_with_pending_node_edits_applies_them() {
             "instance {i}"
         );
         assert_eq!(
-            instances[i].blas_address == 0,
+            instances[i].mask() == 0,
             !rn.is_visible(),
-            "instance {i} active iff visible"
+            "instance {i} masked iff hidden"
         );
     }
     common::assert_in_sync(&ctx, &gpu, &scene, "after the sync");

@@ -1,4 +1,5 @@
-//! Hidden render nodes are inactive TLAS instances (BLAS address 0, read back from the GPU),
+//! Hidden render nodes are TLAS instances with mask 0 that keep their BLAS (read back from
+//! the GPU), so hiding and showing refit the TLAS,
 //! and a traced image of the demo car shows the hit shader's view of the mirror: its
 //! gl_InstanceID indexes renderNodes[] (read through the scene table's device address) and
 //! gl_InstanceCustomIndexEXT equals that node's renderPrimID; hidden nodes never appear.
@@ -212,18 +213,19 @@ fn hidden_nodes_are_inactive_and_never_hit() {
     let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
     assert_eq!(
         report.tlas_op,
-        lucent_render::TlasOp::Build,
-        "active set changed: rebuild"
+        lucent_render::TlasOp::Update,
+        "the same instances stay active: a refit"
     );
     // 2 of 6 render nodes changed: over the all-dirty threshold, so all are rewritten.
     assert_eq!(report.tlas_instances, scene.render_nodes().len());
     common::assert_in_sync(&ctx, &gpu, &scene, "hidden");
     let instances = gpu.read_tlas_instances(&ctx).unwrap();
     for (i, (inst, rn)) in instances.iter().zip(scene.render_nodes()).enumerate() {
-        assert_eq!(inst.blas_address == 0, !rn.is_visible(), "instance {i}");
+        assert_eq!(inst.mask() == 0, !rn.is_visible(), "instance {i}");
+        assert_ne!(inst.blas_address, 0, "instance {i} keeps its BLAS");
     }
-    assert_eq!(instances[body_rn as usize].blas_address, 0);
-    assert_eq!(instances[ground_rn as usize].blas_address, 0);
+    assert_eq!(instances[body_rn as usize].mask(), 0);
+    assert_eq!(instances[ground_rn as usize].mask(), 0);
     let hidden = check_image(&tracer.trace(&ctx, &gpu), &scene);
     assert!(!hidden.contains(&body_rn) && !hidden.contains(&ground_rn));
     assert!(hidden.len() >= 3, "wheels and engine seen: {hidden:?}");
@@ -232,10 +234,17 @@ fn hidden_nodes_are_inactive_and_never_hit() {
     scene.set_node_visible(body, true).unwrap();
     scene.set_node_visible(ground, true).unwrap();
     scene.update_world_matrices();
-    gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+    let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+    assert_eq!(
+        report.tlas_op,
+        lucent_render::TlasOp::Update,
+        "shown: a refit"
+    );
     common::assert_in_sync(&ctx, &gpu, &scene, "shown");
     let instances = gpu.read_tlas_instances(&ctx).unwrap();
-    assert!(instances.iter().all(|i| i.blas_address != 0));
+    assert!(instances
+        .iter()
+        .all(|i| i.blas_address != 0 && i.mask() != 0));
     let shown = check_image(&tracer.trace(&ctx, &gpu), &scene);
     assert_eq!(shown, all, "the same instances are seen again");
 

@@ -39,12 +39,32 @@ fn assert_matches_fresh_flattening(scene: &Scene) {
         "render nodes equal a fresh flattening"
     );
     assert_eq!(scene.render_primitives(), fresh.render_primitives());
-    assert_eq!(scene.lights(), fresh.lights(), "lights equal a fresh flattening");
-    assert_eq!(scene.cameras(), fresh.cameras(), "cameras equal a fresh flattening");
+    assert_eq!(
+        scene.lights(),
+        fresh.lights(),
+        "lights equal a fresh flattening"
+    );
+    assert_eq!(
+        scene.cameras(),
+        fresh.cameras(),
+        "cameras equal a fresh flattening"
+    );
     for n in 0..scene.model().doc.nodes.len() {
-        assert_eq!(scene.node_world(n), fresh.node_world(n), "world of node {n}");
-        assert_eq!(scene.node_visible(n), fresh.node_visible(n), "visibility of node {n}");
-        assert_eq!(scene.node_parent(n), fresh.node_parent(n), "parent of node {n}");
+        assert_eq!(
+            scene.node_world(n),
+            fresh.node_world(n),
+            "world of node {n}"
+        );
+        assert_eq!(
+            scene.node_visible(n),
+            fresh.node_visible(n),
+            "visibility of node {n}"
+        );
+        assert_eq!(
+            scene.node_parent(n),
+            fresh.node_parent(n),
+            "parent of node {n}"
+        );
         assert_eq!(
             scene.registry().render_nodes_for_node(n),
             fresh.registry().render_nodes_for_node(n),
@@ -106,7 +126,10 @@ fn duplicate_appends_delete_and_merge_rebuild_everything() {
         (vec![25], vec![25]),
         "only the copy's render node, appended after the others"
     );
-    assert!(!d.primitives && !d.materials, "geometry and materials reused");
+    assert!(
+        !d.primitives && !d.materials,
+        "geometry and materials reused"
+    );
     assert_matches_fresh_flattening(&scene);
 
     scene.apply(Edit::Delete { node: wheel }).unwrap();
@@ -955,6 +978,7 @@ fn duplicate_matches_a_fresh_flattening_across_the_corpus() {
     ];
     let mut rng = SplitMix::new(7);
     let mut appended = 0;
+    let mut cut = 0;
     for name in names {
         let m = corpus.model(name);
         let mut scene = Scene::load(&m.path, &Default::default()).unwrap();
@@ -983,9 +1007,17 @@ fn duplicate_matches_a_fresh_flattening_across_the_corpus() {
             if step % 2 == 1 {
                 scene.undo().unwrap();
                 assert_eq!(scene.render_nodes().len(), before);
+                let d = scene.take_dirty();
+                if !d.ssbo.is_all() {
+                    // A cut of the copy leaves every remaining render node as it was.
+                    assert!(d.ssbo.sorted_indices().is_empty(), "{name}: node {node}");
+                    assert!(d.tlas.sorted_indices().is_empty(), "{name}: node {node}");
+                    cut += 1;
+                }
                 assert_matches_fresh_flattening(&scene);
             }
         }
     }
     assert!(appended > 5, "most copies were appended ({appended})");
+    assert!(cut > 2, "most undos cut the copy off ({cut})");
 }

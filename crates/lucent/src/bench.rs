@@ -51,6 +51,20 @@ fn gpu(args: &GpuBenchArgs) -> Result<()> {
                     r.surgical_upload.bytes,
                     r.surgical_upload.ms
                 );
+                for e in &r.edits {
+                    let s = &e.sync;
+                    println!(
+                        "  {}: edit {:.2} ms, sync {:.2} ms — {} render-node entries{}, {} TLAS instances, TLAS {:?}, {} bytes staged",
+                        e.edit,
+                        e.edit_ms,
+                        e.sync_ms,
+                        s.render_node_entries,
+                        if s.render_nodes_full { " (full)" } else { "" },
+                        s.tlas_instances,
+                        s.tlas_op,
+                        s.staged_bytes
+                    );
+                }
             }
             Err(e) => {
                 failed += 1;

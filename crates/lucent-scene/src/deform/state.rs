@@ -175,7 +175,8 @@ impl DeformState {
         }
     }
 
-    /// Render nodes without deformation were appended: the array now has `len` entries.
+    /// Render nodes without deformation were appended or the last ones removed: the array
+    /// now has `len` entries.
     pub(crate) fn render_nodes_appended(&mut self, len: usize) {
         if !self.of_render_node.is_empty() {
             self.of_render_node.resize(len, NONE);

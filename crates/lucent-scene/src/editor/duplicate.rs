@@ -223,6 +223,23 @@ impl Scene {
     }
 
     pub(super) fn revert_appended(&mut self, u: AppendUndo) -> Result<()> {
+        if !self.dirty_nodes().is_empty() {
+            self.update_world_matrices();
+        }
+        // Only nodes (and animation channels) were appended: the view drops them alone.
+        let nodes_only = AppendUndo::capture(self).lens[1..] == u.lens[1..]
+            && self.model.buffers.len() == u.model_buffers
+            && self.model.images.len() == u.model_images
+            && self.model.doc.extensions == u.root_extensions;
+        let first = u.lens[0];
+        self.truncate_appended(u);
+        if nodes_only && self.flatten_removed_subtree(first) {
+            return Ok(());
+        }
+        self.parse_scene()
+    }
+
+    fn truncate_appended(&mut self, u: AppendUndo) {
         let model = &mut self.model;
         let d = &mut model.doc;
         let [nodes, meshes, materials, accessors, views, buffers, images, textures, samplers, skins, cameras, animations] =
@@ -254,6 +271,5 @@ impl Scene {
         }
         d.extensions_used = u.extensions_used;
         d.extensions_required = u.extensions_required;
-        self.parse_scene()
     }
 }

@@ -20,7 +20,9 @@ use crate::error::Result;
 pub(crate) enum AppendedUnder {
     Node(usize),
     /// A root of the listed scenes; the flag says whether the flattened scene is one.
-    Root { in_flattened_scene: bool },
+    Root {
+        in_flattened_scene: bool,
+    },
 }
 
 impl Flattened {
@@ -70,7 +72,12 @@ impl Flattened {
             // A copy reaches only new nodes, each once; anything else is not a copy.
             out.visits.sort_unstable_by_key(|v| v.node);
             let fresh = out.visits.windows(2).all(|w| w[0].node != w[1].node);
-            if !fresh || out.visits.first().is_some_and(|v| (v.node as usize) < first) {
+            if !fresh
+                || out
+                    .visits
+                    .first()
+                    .is_some_and(|v| (v.node as usize) < first)
+            {
                 return Ok(false);
             }
         }
@@ -86,6 +93,41 @@ impl Flattened {
         self.dirty.ssbo.grow(len);
         self.dirty.tlas.grow(len);
         Ok(true)
+    }
+
+    /// The nodes `first..` appended by [`subtree_appended`](Self::subtree_appended) were
+    /// removed from the document again, with no other change: their render nodes, lights and
+    /// cameras (the last ones) go, and the remaining render nodes stay clean. Returns `false`,
+    /// changing nothing, when the view does not hold them as the last entries.
+    pub(crate) fn subtree_removed(&mut self, src: &Source, first: usize) -> bool {
+        let len = self.nodes.world.len();
+        let consistent = first <= len
+            && self.registry.node_start.len() == len
+            && self.dirty_nodes.is_empty()
+            && src.pose.is_empty()
+            && src.model.doc.nodes.len() == first;
+        if !consistent || self.deform.count() > 0 {
+            return false;
+        }
+        let cut = self
+            .registry
+            .node_start
+            .get(first)
+            .map_or(self.registry.nodes.len(), |&s| s as usize);
+        self.registry.nodes.truncate(cut);
+        self.nodes_truncated(first);
+        let first = first as u32;
+        let lights = self.lights.len();
+        self.lights.retain(|l| l.node < first);
+        if self.lights.len() != lights {
+            self.dirty.lights = true;
+        }
+        self.cameras.retain(|c| c.node < first);
+        self.instancing.retain(|&n, _| n < first);
+        self.deform.render_nodes_appended(cut);
+        self.dirty.ssbo.truncate(cut);
+        self.dirty.tlas.truncate(cut);
+        true
     }
 
     /// New nodes start outside the scene, with no render nodes.
@@ -159,7 +201,16 @@ impl Flattened {
             let instances = self.instancing.get(&v.node).map(|l| &l[..]);
             let cursor = self.registry.node_start[n] as usize - base;
             let table = &self.prim_table;
-            emit_node(dst, base, cursor, table, &at, instances, &no_diff, &mut unused);
+            emit_node(
+                dst,
+                base,
+                cursor,
+                table,
+                &at,
+                instances,
+                &no_diff,
+                &mut unused,
+            );
         }
         Ok(())
     }

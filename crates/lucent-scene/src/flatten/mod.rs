@@ -12,6 +12,7 @@ mod transform;
 mod traverse;
 pub(crate) mod view;
 
+pub(crate) use append::AppendedUnder;
 pub use dirty::{DirtyFlags, DirtySet, ALL_DIRTY_FRACTION};
 pub use local::{local_affine, node_matrix, Trs};
 pub use parse::{material_class, CLASS_NO_CULL, CLASS_OPAQUE};
@@ -20,5 +21,4 @@ pub use registry::RenderNodeRegistry;
 pub use render::{
     Affine, CameraInstance, LightInstance, PrimitiveKey, RenderNode, RenderPrimitive, NONE,
 };
-pub(crate) use append::AppendedUnder;
 pub(crate) use traverse::GroupOutput;

@@ -94,7 +94,12 @@ fn node_at(doc: &doc::Root, n: u32) -> Result<&doc::Node> {
 }
 
 /// Pass 1 for one group: depth-first visits with world matrices.
-pub(super) fn visit_group(model: &Model, pose: &Pose, tasks: &[Task], out: &mut GroupOutput) -> Result<()> {
+pub(super) fn visit_group(
+    model: &Model,
+    pose: &Pose,
+    tasks: &[Task],
+    out: &mut GroupOutput,
+) -> Result<()> {
     let doc = &model.doc;
     let mut stack: Vec<(u32, u32, Affine3A, bool)> = Vec::new();
     for task in tasks {

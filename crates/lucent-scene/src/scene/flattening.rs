@@ -39,7 +39,10 @@ impl Scene {
         let under = match parent {
             Some(p) => AppendedUnder::Node(p),
             None => AppendedUnder::Root {
-                in_flattened_scene: self.view.scene_index().is_some_and(|s| root_of.contains(&s)),
+                in_flattened_scene: self
+                    .view
+                    .scene_index()
+                    .is_some_and(|s| root_of.contains(&s)),
             },
         };
         let (view, src) = self.view_and_source();
@@ -48,6 +51,16 @@ impl Scene {
         } else {
             self.parse_scene()
         }
+    }
+
+    /// The nodes appended last (`first..`) were removed again with nothing else changed:
+    /// drops their derived data without a flattening. `false` when a full one is needed.
+    pub(crate) fn flatten_removed_subtree(&mut self, first: usize) -> bool {
+        if self.unvalidated {
+            return false;
+        }
+        let (view, src) = self.view_and_source();
+        view.subtree_removed(&src, first)
     }
 
     /// The view, mutably, beside the document it reads (a split borrow of `self`).
