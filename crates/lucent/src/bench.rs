@@ -17,6 +17,8 @@ pub enum BenchCommand {
     Render(crate::bench_render::RenderBenchArgs),
     /// Per-frame animation cost: pose and world update, deformation, BLAS refit, TLAS update.
     Anim(crate::bench_anim::AnimBenchArgs),
+    /// Loading a large .glb (read, parse, validate, flatten) against serde_json alone.
+    Load(crate::bench_load::LoadBenchArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -102,6 +104,7 @@ pub fn run(cmd: &BenchCommand) -> Result<()> {
         BenchCommand::Gpu(args) => gpu(args),
         BenchCommand::Render(args) => crate::bench_render::run(args),
         BenchCommand::Anim(args) => crate::bench_anim::run(args),
+        BenchCommand::Load(args) => crate::bench_load::run(args),
     }
 }
 

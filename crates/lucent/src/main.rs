@@ -2,6 +2,7 @@
 
 mod bench;
 mod bench_anim;
+mod bench_load;
 mod bench_render;
 mod devices;
 mod edit;
