@@ -2,7 +2,7 @@
 
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use lucent_scene::synthetic::{synthetic_scene, SyntheticParams};
 use lucent_scene::{RenderNode, Scene, Trs};
 use serde_json::json;
@@ -347,13 +347,7 @@ fn structural_edits(scene: &mut Scene) -> Result<EditTimes> {
         big = group;
     }
     let big_size = subtree_sizes(scene)[big];
-    // A new parent outside the moved subtree: a root of another subtree.
-    let roots = &scene.model().doc.scenes[scene.scene_index().unwrap_or(0)].nodes;
-    let target = roots
-        .iter()
-        .map(|r| r.value())
-        .find(|&r| r != big && !is_ancestor(scene, big, r))
-        .unwrap_or(0);
+    let target = reparent_target(scene, big)?;
     let (reparent, r) = time(|| {
         scene.apply(Edit::Reparent {
             node: big,
@@ -382,6 +376,27 @@ fn structural_edits(scene: &mut Scene) -> Result<EditTimes> {
         reparent,
         undo_bytes_1000_trs,
     })
+}
+
+/// A new parent outside the subtree of `big`: a root of another subtree, or (in a small
+/// scene whose roots were all gathered under `big`) an empty root added for it, not timed.
+fn reparent_target(scene: &mut Scene, big: usize) -> Result<usize> {
+    use lucent_scene::editor::Edit;
+    let roots = &scene.model().doc.scenes[scene.scene_index().unwrap_or(0)].nodes;
+    let other = roots
+        .iter()
+        .map(|r| r.value())
+        .find(|&r| !is_ancestor(scene, r, big) && !is_ancestor(scene, big, r));
+    match other {
+        Some(r) => Ok(r),
+        None => scene
+            .apply(Edit::AddNode {
+                parent: None,
+                name: Some("BenchTarget".into()),
+            })?
+            .created_node
+            .context("adding a node reports the node"),
+    }
 }
 
 /// Whether `node` lies in the subtree of `root`.

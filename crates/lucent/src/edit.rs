@@ -1,22 +1,27 @@
 //! `lucent edit IN -o OUT`: apply edits from the command line or an edit script, then save.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use lucent_scene::editor::{script, ScriptEdit};
+use lucent_scene::editor::script;
 use lucent_scene::save::{self, SaveOptions};
 
+use crate::edits;
 use crate::source::SceneArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct EditArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Where to write the result (.gltf or .glb).
-    #[arg(short, long)]
-    pub output: PathBuf,
+    /// Edit the built-in demo scene (instead of an input file).
+    #[arg(long, conflicts_with = "file")]
+    pub demo: bool,
+    /// Where to write the result (.gltf or .glb; the folder must exist).
+    #[arg(short, long, required_unless_present = "help_ops")]
+    pub output: Option<PathBuf>,
     /// An edit, e.g. `duplicate "Wheel"`, `delete 12`, `translate "Car" 1 0 0` (repeatable;
-    /// applied in order, after --script). See `lucent edit --help-ops`.
+    /// applied in order, after --script, each on the result of the ones before).
+    /// See `lucent edit --help-ops`.
     #[arg(long = "op", value_name = "OP")]
     pub ops: Vec<String>,
     /// A JSON file with an array of edit objects, e.g. [{"op": "delete", "node": "Car/Wheel"}].
@@ -25,53 +30,35 @@ pub struct EditArgs {
     /// Also write the tangents Lucent generated for normal-mapped primitives.
     #[arg(long)]
     pub write_generated_tangents: bool,
-    /// List the one-line edit syntax and exit.
+    /// List the edit operations and their syntax, and exit.
     #[arg(long, exclusive = true)]
     pub help_ops: bool,
 }
 
-const OPS_HELP: &str = "\
-translate NODE X Y Z        move NODE X Y Z          rotate NODE X Y Z W     scale NODE X Y Z
-hide NODE                   show NODE                rename NODE NAME
-duplicate NODE              delete NODE              add-node NAME [PARENT]
-reparent NODE PARENT|root [keep-world]               material INDEX JSON-MERGE-PATCH
-assign-material NODE PRIMITIVE MATERIAL|none         merge-mesh NODE
-merge FILE                  compact
-
-NODE is an index, a name, or a /-separated path of names from a scene root.
-An --op starting with '{' is one JSON edit object, as in --script files.";
-
 pub fn run(args: &EditArgs) -> Result<()> {
     if args.help_ops {
-        println!("{OPS_HELP}");
+        println!("{}", script::help());
         return Ok(());
     }
-    let mut edits: Vec<(String, ScriptEdit)> = Vec::new();
+    let Some(output) = &args.output else {
+        bail!("no output given (-o OUT.gltf or OUT.glb)");
+    };
+    if args.scene.file.is_none() && !args.demo {
+        bail!("no input file given (lucent edit IN -o OUT; --demo edits the built-in demo)");
+    }
+    check_output(output)?;
+    let mut list = Vec::new();
     if let Some(path) = &args.script {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        let list: Vec<ScriptEdit> = serde_json::from_str(&text)
-            .with_context(|| format!("{}: not a valid edit script", path.display()))?;
-        edits.extend(
-            list.into_iter()
-                .enumerate()
-                .map(|(i, e)| (format!("{} edit {}", path.display(), i + 1), e)),
-        );
+        list.extend(edits::read_script(path)?);
     }
     for op in &args.ops {
-        let edit = script::parse_op(op).map_err(|e| anyhow::anyhow!("--op {op:?}: {e}"))?;
-        edits.push((format!("--op {op:?}"), edit));
+        list.push(edits::parse_op_line(op)?);
     }
-    if edits.is_empty() {
+    if list.is_empty() {
         bail!("no edits given (use --op or --script)");
     }
     let mut scene = args.scene.load()?;
-    for (label, edit) in &edits {
-        let report = scene.apply_script(edit).with_context(|| label.clone())?;
-        for note in report.notes {
-            eprintln!("lucent: note: {label}: {note}");
-        }
-    }
+    edits::apply_all(&mut scene, &list)?;
     let mut options = SaveOptions {
         write_generated_tangents: args.write_generated_tangents,
         ..Default::default()
@@ -80,18 +67,22 @@ pub fn run(args: &EditArgs) -> Result<()> {
         options.generated_tangents = generated_tangents(&scene);
     }
     // Nothing is written unless every edit succeeded.
-    let saved = save::save(scene.model(), &args.output, &options)
-        .with_context(|| args.output.display().to_string())?;
+    let saved = save::save(scene.model(), output, &options)?;
     for w in saved.warnings {
         eprintln!("lucent: warning: {w}");
     }
-    eprintln!(
-        "lucent: {} edit(s) applied; wrote {} ({} render nodes)",
-        edits.len(),
-        args.output.display(),
-        scene.render_nodes().len()
-    );
     Ok(())
+}
+
+/// Refuses an output that cannot be written, before any work is done.
+pub fn check_output(path: &Path) -> Result<()> {
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !matches!(ext.as_deref(), Some("gltf" | "glb")) {
+        bail!("{}: the output must end in .gltf or .glb", path.display());
+    }
+    crate::source::check_output_folder(path)
 }
 
 /// Tangents generated for primitives whose vertices were kept as they are.

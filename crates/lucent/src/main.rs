@@ -3,15 +3,21 @@
 mod bench;
 mod bench_anim;
 mod bench_render;
+mod convert;
 mod devices;
 mod edit;
+mod edits;
 mod gpu;
+mod image_out;
 mod info;
+mod progress;
 mod render;
 mod sequence;
 mod source;
+mod validate;
 mod view;
 
+use std::io::IsTerminal;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +44,10 @@ enum Command {
     Devices(devices::DevicesArgs),
     /// Apply edits to a glTF file and save the result.
     Edit(edit::EditArgs),
+    /// Rewrite a glTF file as .gltf (with its files) or .glb, changing nothing else.
+    Convert(convert::ConvertArgs),
+    /// Check a glTF file as loading does and report every problem found; exit 1 on errors.
+    Validate(validate::ValidateArgs),
     /// Open the interactive editor window (the built-in demo when no file is given).
     View(Box<view::ViewArgs>),
     /// Measure Lucent's own performance.
@@ -52,11 +62,15 @@ fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_env("LUCENT_LOG"))
         .with_writer(std::io::stderr)
+        // Colour codes only for a terminal, not in a redirected log.
+        .with_ansi(std::io::stderr().is_terminal())
         .init();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info(args) => info::run(&args),
         Command::Edit(args) => edit::run(&args),
+        Command::Convert(args) => convert::run(&args),
+        Command::Validate(args) => validate::run(&args),
         Command::Render(args) => render::run(&args),
         Command::Devices(args) => devices::run(&args),
         Command::View(args) => view::run(&args),
@@ -65,9 +79,21 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("lucent: error: {}", chain.join(": "));
+            eprintln!("lucent: error: {}", error_line(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes on one line. A cause whose text its parent already shows (an
+/// error type that prints its source) is not repeated.
+fn error_line(e: &anyhow::Error) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !parts.last().is_some_and(|p| p.ends_with(&text)) {
+            parts.push(text);
+        }
+    }
+    parts.join(": ")
 }

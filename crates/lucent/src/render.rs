@@ -9,10 +9,11 @@ use glam::Vec3;
 use lucent_render::output::{self, Aov, ToneMapper};
 use lucent_render::view::{Camera, Environment, Frame, Projection};
 use lucent_render::GpuScene;
-use lucent_scene::editor::ScriptEdit;
-use lucent_scene::Scene;
+use lucent_scene::{extensions, Scene};
 
 use crate::gpu::{check_validation, GpuArgs};
+use crate::image_out::{self, Format, Look};
+use crate::progress::{Progress, ProgressMode};
 use crate::sequence::{AnimationArgs, SequenceOutput};
 use crate::source::SceneArgs;
 
@@ -26,13 +27,13 @@ pub enum Renderer {
 pub struct RenderArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Output image: .png (tone-mapped sRGB) or .exr (linear float).
+    /// Output image: .png or .jpg (tone-mapped sRGB) or .exr (linear float).
     #[arg(short, long, default_value = "out.png")]
     pub output: PathBuf,
     #[arg(long, value_enum, default_value_t = Renderer::Raster)]
     pub renderer: Renderer,
-    /// Path-tracing samples per pixel.
-    #[arg(long, default_value_t = 64)]
+    /// Path-tracing samples per pixel (at least 1).
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "640x400", value_parser = parse_size_arg)]
@@ -43,8 +44,8 @@ pub struct RenderArgs {
     /// Place the camera: "EYE_X,EYE_Y,EYE_Z,TARGET_X,TARGET_Y,TARGET_Z".
     #[arg(long, value_parser = parse_look_at)]
     pub look_at: Option<(Vec3, Vec3)>,
-    /// Vertical field of view in degrees (perspective cameras).
-    #[arg(long)]
+    /// Vertical field of view in degrees (perspective cameras), 1 to 179.
+    #[arg(long, value_parser = parse_fov)]
     pub fov: Option<f32>,
     /// Environment: `sky`, `black`, `white`, or an equirectangular .hdr/.exr file.
     #[arg(long, default_value = "sky")]
@@ -58,21 +59,29 @@ pub struct RenderArgs {
     /// Tone mapper for PNG output: neutral (Khronos PBR Neutral), agx, aces.
     #[arg(long, default_value = "neutral")]
     pub tonemap: ToneMapper,
-    /// Exposure in stops (EV).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// Exposure in stops (EV), a finite number.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_finite)]
     pub exposure: f32,
     /// Path-tracing bounces.
     #[arg(long, default_value_t = 8)]
     pub bounces: u32,
-    /// Clamp path samples brighter than this luminance (fireflies).
-    #[arg(long)]
+    /// Clamp path samples brighter than this luminance (fireflies), a positive number.
+    #[arg(long, value_parser = parse_positive)]
     pub clamp: Option<f32>,
     /// Random seed of the path tracer (same inputs and seed give the same image).
     #[arg(long, default_value_t = 1)]
     pub seed: u32,
-    /// Rasterizer anti-aliasing samples (1 or 4).
-    #[arg(long, default_value_t = 4)]
+    /// Rasterizer anti-aliasing samples: 1 (off) or 4.
+    #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
     pub msaa: u32,
+    /// How a long render shows progress: auto (a bar on a terminal, else a line every
+    /// 10 s), lines (a line at every tenth), none.
+    #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
+    pub progress: ProgressMode,
+    /// Make the background transparent: PNG alpha is the coverage of the scene (pixels at
+    /// the edges keep the background's colour blended in, as the renderers resolve them).
+    #[arg(long)]
+    pub transparent: bool,
     #[command(flatten)]
     pub animation: AnimationArgs,
     #[command(flatten)]
@@ -103,7 +112,44 @@ fn parse_look_at(s: &str) -> Result<(Vec3, Vec3), String> {
     if v.len() != 6 {
         return Err("expected six numbers: eye x,y,z then target x,y,z".into());
     }
-    Ok((Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5])))
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err("the numbers must be finite".into());
+    }
+    let (eye, target) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
+    if eye == target {
+        return Err("the eye and the target are the same point: no direction to look in".into());
+    }
+    Ok((eye, target))
+}
+
+fn parse_finite(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("{s:?} is not a finite number")),
+    }
+}
+
+fn parse_positive(s: &str) -> Result<f32, String> {
+    match parse_finite(s)? {
+        v if v > 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a positive number")),
+    }
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    match parse_finite(s)? {
+        v if (1.0..=179.0).contains(&v) => Ok(v),
+        _ => Err(format!("{s:?} is not between 1 and 179 degrees")),
+    }
+}
+
+/// The sample counts the rasterizer is built for: what the help says is what runs.
+fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s.trim() {
+        "1" => Ok(1),
+        "4" => Ok(4),
+        _ => Err(format!("{s:?}: the rasterizer supports 1 (off) or 4 samples")),
+    }
 }
 
 /// The camera the options ask for.
@@ -139,9 +185,6 @@ pub fn choose_camera(
         );
     }
     if let (Some(deg), Projection::Perspective { znear, zfar, .. }) = (fov, camera.projection) {
-        if !(1.0..179.0).contains(&deg) {
-            bail!("--fov must be between 1 and 179 degrees");
-        }
         camera.projection = Projection::Perspective {
             yfov: deg.to_radians(),
             znear,
@@ -202,17 +245,28 @@ fn load_equirect(path: &Path) -> Result<Environment> {
     })
 }
 
-fn apply_edits(scene: &mut Scene, path: &Path) -> Result<()> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let edits: Vec<ScriptEdit> = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a valid edit script", path.display()))?;
-    for (i, e) in edits.iter().enumerate() {
-        scene
-            .apply_script(e)
-            .with_context(|| format!("{} edit {}", path.display(), i + 1))?;
+/// Says so when the image will show nothing of the scene: a user would otherwise get an
+/// empty or black picture and exit code 0 without a word.
+fn warn_if_empty(scene: &Scene, args: &RenderArgs) {
+    let label = args.scene.label();
+    let doc = &scene.model().doc;
+    if doc.scenes.is_empty() {
+        eprintln!("lucent: warning: {label}: the file has no scenes: the image shows only the environment");
+    } else if scene.render_nodes().is_empty() {
+        eprintln!("lucent: warning: {label}: the scene has no meshes: the image shows only the environment");
     }
-    Ok(())
+    let black = args.env == "black";
+    let glows = doc.materials.iter().any(|m| {
+        m.emissive_factor().iter().any(|&c| c > 0.0)
+            || lucent_scene::doc::extension(&m.extensions, extensions::KHR_MATERIALS_UNLIT)
+                .is_some()
+    });
+    if black && scene.lights().is_empty() && !glows && !scene.render_nodes().is_empty() {
+        eprintln!(
+            "lucent: warning: {label}: the scene has no lights and no emissive or unlit \
+             materials, and --env black gives no light: the image will be black"
+        );
+    }
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
@@ -220,11 +274,12 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         Some(_) => Some(SequenceOutput::for_path(&args.output)?),
         None => None,
     };
-    check_output(&args.output, sequence.as_ref())?;
+    check_output(args, sequence.as_ref())?;
     let mut scene = args.scene.load()?;
-    if let Some(edits) = &args.edits {
-        apply_edits(&mut scene, edits)?;
+    if let Some(path) = &args.edits {
+        crate::edits::apply_all(&mut scene, &crate::edits::read_script(path)?)?;
     }
+    warn_if_empty(&scene, args);
     let selection = args.animation.selection(&scene)?;
     let times = match (&args.animation.frames, &selection) {
         (Some(range), _) => range.times(),
@@ -256,6 +311,8 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             framing,
             environment,
         };
+        // The speed is that of the frames, without the scene's upload and pipeline set-up.
+        let frames_started = Instant::now();
         let r = match (&sequence, &selection) {
             (Some(out), Some(sel)) => render_sequence(
                 &ctx,
@@ -271,19 +328,19 @@ pub fn run(args: &RenderArgs) -> Result<()> {
                 .render(&ctx, &gpu, &scene, &job, true)
                 .and_then(|(frame, spp)| write_frame(&frame, args, &args.output).map(|_| spp)),
         };
+        let frame_seconds = frames_started.elapsed().as_secs_f64();
         renderer.destroy(&ctx);
-        r
+        r.map(|spp| (spp, frame_seconds))
     });
     gpu.destroy(&ctx);
-    let samples = result?;
+    let (samples, frame_seconds) = result?;
     let elapsed = started.elapsed().as_secs_f64();
     if args.gpu.validate {
         check_validation(&ctx)?;
     }
     let frames = times.len().max(1);
-    let rate = (samples as f64 * frames as f64) * width as f64 * height as f64 / elapsed.max(1e-9);
     eprintln!(
-        "lucent: {} {}x{} {}{} in {:.2} s ({:.2} Msamples/s) on {} → {}",
+        "lucent: {} {}x{} {}{} in {:.2} s ({}) on {} → {}",
         args.scene.label(),
         width,
         height,
@@ -297,45 +354,65 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             String::new()
         },
         elapsed,
-        rate / 1e6,
+        speed(args, samples, frames, frame_seconds),
         ctx.info().name,
         args.output.display()
     );
     Ok(())
 }
 
-/// Refuses an output the render could not write, before any work is done.
-fn check_output(path: &Path, sequence: Option<&SequenceOutput>) -> Result<()> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let allowed = match sequence {
-        Some(SequenceOutput::Gif(_)) => true,
-        _ => matches!(ext.as_deref(), Some("png" | "exr")),
-    };
-    if !allowed {
-        bail!(
-            "{}: the output must end in .png or .exr{}",
-            path.display(),
-            if sequence.is_some() { " (or .gif)" } else { "" }
-        );
-    }
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
-            bail!(
-                "{}: the folder {} does not exist",
-                path.display(),
-                dir.display()
-            );
+/// The speed of a render as its renderer is measured: the rasterizer draws frames (one
+/// sample per pixel says nothing of it), the path tracer accumulates samples.
+fn speed(args: &RenderArgs, spp: u32, frames: usize, seconds: f64) -> String {
+    match args.renderer {
+        Renderer::Raster => format!("{:.1} ms per frame", seconds * 1e3 / frames as f64),
+        Renderer::Pathtrace => {
+            let (w, h) = args.size;
+            let samples = spp as f64 * frames as f64 * w as f64 * h as f64;
+            format!("{:.2} Msamples/s", samples / seconds.max(1e-9) / 1e6)
         }
     }
-    Ok(())
+}
+
+/// Refuses an output the render could not write, before any work is done.
+fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<()> {
+    let path = &args.output;
+    let format = Format::of(path);
+    match (sequence, format) {
+        (Some(SequenceOutput::Gif(_)), _) if args.transparent => {
+            bail!("{}: --transparent needs .png or .exr output", path.display())
+        }
+        (Some(SequenceOutput::Gif(_)), _) => {}
+        (_, None) => bail!(
+            "{}: the output must end in .png, .jpg or .exr{}",
+            path.display(),
+            if sequence.is_some() { " (or .gif)" } else { "" }
+        ),
+        (_, Some(Format::Jpeg)) if args.aov.is_some() => {
+            bail!("{}: AOVs are written as .png or .exr", path.display())
+        }
+        (_, Some(Format::Jpeg)) if args.transparent => {
+            bail!("{}: JPEG has no alpha; --transparent needs .png or .exr", path.display())
+        }
+        _ => {}
+    }
+    crate::source::check_output_folder(path)
 }
 
 fn write_frame(frame: &Frame, args: &RenderArgs, path: &Path) -> Result<()> {
-    match args.aov {
-        Some(aov) => output::write_aov(frame, aov, path)?,
-        None => output::write_color(frame, path, args.tonemap, args.exposure)?,
+    let look = Look {
+        tonemap: args.tonemap,
+        exposure: args.exposure,
+        transparent: args.transparent,
+    };
+    match (args.aov, Format::of(path)) {
+        (Some(aov), _) => output::write_aov(frame, aov, path)?,
+        (None, Some(Format::Jpeg)) => image_out::write(frame, path, Format::Jpeg, look)?,
+        (None, Some(Format::Png)) if args.transparent => {
+            image_out::write(frame, path, Format::Png, look)?
+        }
+        // EXR keeps the coverage in its alpha channel either way.
+        (None, _) => output::write_color(frame, path, args.tonemap, args.exposure)?,
     }
     Ok(())
 }
@@ -373,13 +450,7 @@ fn render_sequence(
     times: &[f32],
     out: &SequenceOutput,
 ) -> Result<u32> {
-    let bar = indicatif::ProgressBar::new(times.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} rendering [{bar:32}] frame {pos}/{len}, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let mut bar = Progress::new(job.args.progress, "rendering", "frames", times.len() as u64);
     let mut gif = match out {
         SequenceOutput::Gif(path) => Some(GifWriter::create(path, job.args)?),
         SequenceOutput::Numbered(_) => None,
@@ -402,9 +473,9 @@ fn render_sequence(
             (SequenceOutput::Gif(_), Some(g)) => g.push(&frame, job.args)?,
             (SequenceOutput::Gif(_), None) => unreachable!("created above"),
         }
-        bar.inc(1);
+        bar.set(k as u64 + 1);
     }
-    bar.finish_and_clear();
+    bar.finish();
     if let Some(g) = gif {
         g.finish()?;
     }
@@ -510,21 +581,17 @@ impl FrameRenderer {
                     seed: args.seed,
                     ..Default::default()
                 };
-                let bar = if progress {
-                    indicatif::ProgressBar::new(settings.spp as u64)
+                // A sequence reports frames, not the samples of each.
+                let mode = if progress {
+                    args.progress
                 } else {
-                    indicatif::ProgressBar::hidden()
+                    ProgressMode::None
                 };
-                bar.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{spinner} path tracing [{bar:32}] {pos}/{len} spp, {eta} left",
-                    )
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                );
+                let mut bar = Progress::new(mode, "path tracing", "spp", settings.spp as u64);
                 let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| {
-                    bar.set_position(done as u64)
+                    bar.set(done as u64)
                 });
-                bar.finish_and_clear();
+                bar.finish();
                 Ok((frame?, settings.spp))
             }
         }

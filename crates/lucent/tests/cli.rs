@@ -266,7 +266,7 @@ fn render_writes_png_exr_and_aovs_and_refuses_bad_requests() {
     );
 
     for (args, needle) in [
-        (vec!["render", "-o", "x.jpg"], ".png or .exr"),
+        (vec!["render", "-o", "x.bmp"], ".png, .jpg or .exr"),
         (
             vec!["render", "--camera", "9", "-o", "x.png"],
             "no camera 9",
@@ -296,6 +296,7 @@ fn edit_applies_ops_and_writes_nothing_on_error() {
     let out_path = dir.join("car.glb");
     let out = lucent(&[
         "edit",
+        "--demo",
         "-o",
         out_path.to_str().unwrap(),
         "--op",
@@ -315,6 +316,7 @@ fn edit_applies_ops_and_writes_nothing_on_error() {
     let bad = dir.join("bad.glb");
     let out = lucent(&[
         "edit",
+        "--demo",
         "-o",
         bad.to_str().unwrap(),
         "--op",
