@@ -258,15 +258,21 @@ impl PathTracer {
             done += count;
             batches += 1;
             progress(done, settings.spp);
+            if settings
+                .time_limit
+                .is_some_and(|limit| trace_start.elapsed() >= limit)
+            {
+                break;
+            }
         }
         let trace_time = trace_start.elapsed();
 
         let color_bytes = ctx.read_image_raw(&targets.accum, 0, vk::ImageLayout::GENERAL)?;
         let aov_bytes = ctx.read_buffer(&targets.aov, 0, targets.aov.size())?;
         let frame = assemble_frame(w, h, &color_bytes, &aov_bytes);
-        let pixel_samples = w as f64 * h as f64 * settings.spp as f64;
+        let pixel_samples = w as f64 * h as f64 * done as f64;
         self.stats = RenderStats {
-            spp: settings.spp,
+            spp: done,
             batches,
             trace_time,
             total_time: start.elapsed(),

@@ -2,6 +2,7 @@
 //! `shaders/common.glsl`, std140).
 
 use std::mem::{offset_of, size_of};
+use std::time::Duration;
 
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -32,6 +33,10 @@ pub struct PathTraceSettings {
     /// Samples per pixel per GPU dispatch (progress is reported between dispatches);
     /// `None` picks a batch of about [`AUTO_BATCH_PATHS`] paths.
     pub samples_per_batch: Option<u32>,
+    /// Stop accumulating once this much time has gone into tracing (checked between
+    /// dispatches, so at least one batch is traced); the frame holds the samples reached,
+    /// which [`crate::RenderStats::spp`] reports. `None`: trace all `spp`.
+    pub time_limit: Option<Duration>,
 }
 
 /// Paths per dispatch when [`PathTraceSettings::samples_per_batch`] is `None`: big enough to
@@ -51,6 +56,7 @@ impl Default for PathTraceSettings {
             firefly_clamp: None,
             seed: 0,
             samples_per_batch: None,
+            time_limit: None,
         }
     }
 }

@@ -3,16 +3,18 @@
 use std::io::{BufWriter, Write};
 
 use anyhow::Result;
+use glam::Vec3;
 use lucent_scene::{doc, extensions, Scene};
 use serde_json::{json as js, Value};
 
+use crate::inspect;
 use crate::source::SceneArgs;
 
 #[derive(clap::Args, Debug)]
 pub struct InfoArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Print the node hierarchy of the flattened scene.
+    /// Print the node hierarchy of the flattened scene, with meshes, cameras and lights.
     #[arg(long)]
     pub tree: bool,
     /// Print machine-readable JSON instead of text.
@@ -71,6 +73,28 @@ fn opt(v: Option<u32>) -> Value {
     v.map_or(Value::Null, |v| js!(v))
 }
 
+/// World-space bounds of render node `i` (the box of its primitive's POSITION min/max,
+/// transformed); `null` for deformed geometry, whose box moves with its pose.
+fn bounds_json(scene: &Scene, i: usize) -> Value {
+    let r = &scene.render_nodes()[i];
+    if scene.deformation_of(i as u32).is_some() {
+        return Value::Null;
+    }
+    let Some((lo, hi)) = scene.primitive_bounds(r.render_prim as usize) else {
+        return Value::Null;
+    };
+    let world = r.world.to_affine3a();
+    let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for corner in 0..8 {
+        let pick = |bit: usize, a: f32, b: f32| if corner & bit == 0 { a } else { b };
+        let p = Vec3::new(pick(1, lo.x, hi.x), pick(2, lo.y, hi.y), pick(4, lo.z, hi.z));
+        let w = world.transform_point3(p);
+        min = min.min(w);
+        max = max.max(w);
+    }
+    js!({"min": min.to_array(), "max": max.to_array()})
+}
+
 fn to_json(label: &str, scene: &Scene, tree: bool) -> Value {
     let c = counts(scene);
     let prims: Vec<Value> = scene
@@ -81,10 +105,12 @@ fn to_json(label: &str, scene: &Scene, tree: bool) -> Value {
     let nodes: Vec<Value> = scene
         .render_nodes()
         .iter()
-        .map(|r| {
-            js!({"node": r.node, "primitive": r.primitive, "instance": r.instance, "material": opt(r.material()),
+        .enumerate()
+        .map(|(i, r)| {
+            js!({"node": r.node, "name": scene.model().doc.nodes[r.node as usize].name,
+                 "primitive": r.primitive, "instance": r.instance, "material": opt(r.material()),
                  "render_prim": r.render_prim, "skin": opt(r.skin()), "visible": r.is_visible(),
-                 "world": r.world.to_cols_array().to_vec()})
+                 "world": r.world.to_cols_array().to_vec(), "bounds": bounds_json(scene, i)})
         })
         .collect();
     let mut v = js!({
@@ -93,6 +119,10 @@ fn to_json(label: &str, scene: &Scene, tree: bool) -> Value {
         "counts": {"nodes": c.nodes, "meshes": c.meshes, "primitives": c.primitives, "render_nodes": c.render_nodes,
                    "render_primitives": c.render_primitives, "materials": c.materials, "lights": c.lights,
                    "cameras": c.cameras, "animations": c.animations, "skins": c.skins},
+        "extensions": inspect::extensions_json(scene.model()),
+        "variants": inspect::variants_json(scene.model()),
+        "materials": inspect::materials_json(scene.model()),
+        "textures": inspect::textures_json(scene.model()),
         "render_primitives": prims,
         "render_nodes": nodes,
         "animations": lucent_scene::anim::summaries(scene.model()).iter().map(|a| js!({
@@ -140,6 +170,7 @@ fn tree_json(scene: &Scene) -> Value {
             .map(|(n, depth)| {
                 let node = &doc.nodes[n];
                 js!({"node": n, "depth": depth, "name": node.name, "mesh": node.mesh.map(|m| m.value()),
+                     "camera": node.camera.map(|c| c.value()), "light": extensions::node_light(node),
                      "render_nodes": scene.registry().render_nodes_for_node(n).len()})
             })
             .collect(),
@@ -176,6 +207,7 @@ fn write_text(out: &mut impl Write, label: &str, scene: &Scene, tree: bool) -> R
     if !doc.extensions_used.is_empty() {
         writeln!(out, "extensions: {}", doc.extensions_used.join(", "))?;
     }
+    inspect::write_text(out, scene.model())?;
     let animations = lucent_scene::anim::summaries(scene.model());
     if !animations.is_empty() {
         writeln!(out, "animations:")?;
@@ -219,13 +251,24 @@ fn write_text(out: &mut impl Write, label: &str, scene: &Scene, tree: bool) -> R
                 .mesh
                 .map(|m| format!(" mesh {}", m.value()))
                 .unwrap_or_default();
+            let camera = node
+                .camera
+                .map(|c| format!(" camera {}", c.value()))
+                .unwrap_or_default();
+            let light = extensions::node_light(node)
+                .map(|l| format!(" light {l}"))
+                .unwrap_or_default();
             let rn = scene.registry().render_nodes_for_node(n).len();
             let rn = if rn > 0 {
                 format!(" → {rn} render node(s)")
             } else {
                 String::new()
             };
-            writeln!(out, "{indent}{deep}{}{mesh}{rn}", node_label(doc, n))?;
+            writeln!(
+                out,
+                "{indent}{deep}{}{mesh}{camera}{light}{rn}",
+                node_label(doc, n)
+            )?;
         }
     }
     writeln!(out, "render nodes:")?;

@@ -2,7 +2,7 @@
 //! tracer, to PNG (tone-mapped) or EXR (linear), beauty or an AOV.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _, Result};
 use glam::Vec3;
@@ -12,8 +12,13 @@ use lucent_render::GpuScene;
 use lucent_scene::{extensions, Scene};
 
 use crate::gpu::{check_validation, GpuArgs};
-use crate::image_out::{self, Format, Look};
-use crate::progress::{Progress, ProgressMode};
+use crate::image_out::Format;
+use crate::progress::ProgressMode;
+use crate::render_args::{
+    parse_duration, parse_finite, parse_fov, parse_look_at, parse_msaa, parse_positive,
+};
+pub use crate::render_args::parse_size_arg;
+use crate::render_frames::{self as frames, FrameRenderer, Job, Sequence};
 use crate::sequence::{AnimationArgs, SequenceOutput};
 use crate::source::SceneArgs;
 
@@ -41,6 +46,9 @@ pub struct RenderArgs {
     /// Use the file's camera number N (in node order); default: the first, else framing.
     #[arg(long)]
     pub camera: Option<usize>,
+    /// Frame the scene's bounds even when the file has cameras.
+    #[arg(long, conflicts_with_all = ["camera", "look_at"])]
+    pub auto_frame: bool,
     /// Place the camera: "EYE_X,EYE_Y,EYE_Z,TARGET_X,TARGET_Y,TARGET_Z".
     #[arg(long, value_parser = parse_look_at)]
     pub look_at: Option<(Vec3, Vec3)>,
@@ -82,74 +90,19 @@ pub struct RenderArgs {
     /// the edges keep the background's colour blended in, as the renderers resolve them).
     #[arg(long)]
     pub transparent: bool,
+    /// Path tracing: stop accumulating after this long (10s, 500ms, 2m) and write what was
+    /// reached, at most --spp samples. In a sequence, each frame gets this long.
+    #[arg(long, value_parser = parse_duration)]
+    pub time_limit: Option<Duration>,
+    /// Render N frames turning the camera once around the vertical axis through the centre
+    /// of the scene's bounds, to `-o name_####.png` or `-o name.gif` (at --time, if given).
+    #[arg(long, value_name = "N", conflicts_with = "frames",
+          value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub turntable: Option<u32>,
     #[command(flatten)]
     pub animation: AnimationArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
-}
-
-pub fn parse_size_arg(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or("expected WIDTHxHEIGHT, e.g. 640x400")?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("bad width {w:?}"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("bad height {h:?}"))?;
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err("width and height must be 1..=16384".into());
-    }
-    Ok((w, h))
-}
-
-fn parse_look_at(s: &str) -> Result<(Vec3, Vec3), String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f32>()
-                .map_err(|_| format!("bad number {p:?}"))
-        })
-        .collect::<Result<_, _>>()?;
-    if v.len() != 6 {
-        return Err("expected six numbers: eye x,y,z then target x,y,z".into());
-    }
-    if v.iter().any(|x| !x.is_finite()) {
-        return Err("the numbers must be finite".into());
-    }
-    let (eye, target) = (Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5]));
-    if eye == target {
-        return Err("the eye and the target are the same point: no direction to look in".into());
-    }
-    Ok((eye, target))
-}
-
-fn parse_finite(s: &str) -> Result<f32, String> {
-    match s.trim().parse::<f32>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(format!("{s:?} is not a finite number")),
-    }
-}
-
-fn parse_positive(s: &str) -> Result<f32, String> {
-    match parse_finite(s)? {
-        v if v > 0.0 => Ok(v),
-        _ => Err(format!("{s:?} is not a positive number")),
-    }
-}
-
-fn parse_fov(s: &str) -> Result<f32, String> {
-    match parse_finite(s)? {
-        v if (1.0..=179.0).contains(&v) => Ok(v),
-        _ => Err(format!("{s:?} is not between 1 and 179 degrees")),
-    }
-}
-
-/// The sample counts the rasterizer is built for: what the help says is what runs.
-fn parse_msaa(s: &str) -> Result<u32, String> {
-    match s.trim() {
-        "1" => Ok(1),
-        "4" => Ok(4),
-        _ => Err(format!("{s:?}: the rasterizer supports 1 (off) or 4 samples")),
-    }
 }
 
 /// The camera the options ask for.
@@ -159,8 +112,10 @@ pub fn choose_camera(
     look_at: Option<(Vec3, Vec3)>,
     fov: Option<f32>,
     aspect: f32,
+    auto_frame: bool,
 ) -> Result<Camera> {
     let mut camera = match index {
+        _ if auto_frame => Camera::framing(scene, aspect),
         Some(i) => Camera::from_scene(scene, i).with_context(|| {
             format!(
                 "the scene has no camera {i} (it has {})",
@@ -270,11 +225,14 @@ fn warn_if_empty(scene: &Scene, args: &RenderArgs) {
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let sequence = match args.animation.frames {
-        Some(_) => Some(SequenceOutput::for_path(&args.output)?),
-        None => None,
+    let sequence = match (args.animation.frames, args.turntable) {
+        (None, None) => None,
+        _ => Some(SequenceOutput::for_path(&args.output)?),
     };
     check_output(args, sequence.as_ref())?;
+    if args.time_limit.is_some() && args.renderer == Renderer::Raster {
+        bail!("--time-limit is for --renderer pathtrace: the rasterizer draws one frame");
+    }
     let mut scene = args.scene.load()?;
     if let Some(path) = &args.edits {
         crate::edits::apply_all(&mut scene, &crate::edits::read_script(path)?)?;
@@ -289,11 +247,23 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let (Some(sel), Some(&t)) = (&selection, times.first()) {
         scene.set_pose(sel, t).context("cannot pose the scene")?;
     }
+    let shots = frames::shots(args, &times);
     let (width, height) = args.size;
     let aspect = width as f32 / height as f32;
     // A framing camera is chosen once (at the first pose), so a sequence does not jitter.
-    let framing = choose_camera(&scene, args.camera, args.look_at, args.fov, aspect)?;
-    let environment = environment(&args.env)?;
+    let framing = if args.auto_frame {
+        choose_camera(&scene, None, None, args.fov, aspect, true)?
+    } else {
+        choose_camera(&scene, args.camera, args.look_at, args.fov, aspect, false)?
+    };
+    let job = Job {
+        args,
+        framing,
+        environment: environment(&args.env)?,
+        centre: scene
+            .world_bounds()
+            .map_or(Vec3::ZERO, |(lo, hi)| (lo + hi) * 0.5),
+    };
     let ctx = args.gpu.context()?;
     if args.renderer == Renderer::Pathtrace && !ctx.ray_tracing() {
         bail!(
@@ -306,27 +276,28 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let started = Instant::now();
     let mut gpu = GpuScene::new(&ctx, &mut scene).context("cannot build the GPU scene")?;
     let result = FrameRenderer::new(&ctx, &gpu, args.renderer).and_then(|mut renderer| {
-        let job = Job {
-            args,
-            framing,
-            environment,
-        };
         // The speed is that of the frames, without the scene's upload and pipeline set-up.
         let frames_started = Instant::now();
-        let r = match (&sequence, &selection) {
-            (Some(out), Some(sel)) => render_sequence(
-                &ctx,
-                &mut gpu,
-                &mut scene,
-                &mut renderer,
-                &job,
-                sel,
-                &times,
-                out,
-            ),
-            _ => renderer
-                .render(&ctx, &gpu, &scene, &job, true)
-                .and_then(|(frame, spp)| write_frame(&frame, args, &args.output).map(|_| spp)),
+        let r = match &sequence {
+            Some(out) => {
+                let seq = Sequence {
+                    out,
+                    selection: selection.as_ref(),
+                    shots: &shots,
+                };
+                frames::render_sequence(&ctx, &mut gpu, &mut scene, &mut renderer, &job, &seq)
+            }
+            None => {
+                let shot = frames::Shot {
+                    time: times.first().copied(),
+                    turn: 0.0,
+                };
+                renderer
+                    .render(&ctx, &gpu, &scene, &job, shot, true)
+                    .and_then(|(frame, spp)| {
+                        frames::write_frame(&frame, args, &args.output).map(|_| spp as u64)
+                    })
+            }
         };
         let frame_seconds = frames_started.elapsed().as_secs_f64();
         renderer.destroy(&ctx);
@@ -338,7 +309,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if args.gpu.validate {
         check_validation(&ctx)?;
     }
-    let frames = times.len().max(1);
+    let frames = shots.len().max(1);
     eprintln!(
         "lucent: {} {}x{} {}{} in {:.2} s ({}) on {} → {}",
         args.scene.label(),
@@ -346,6 +317,7 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         height,
         match args.renderer {
             Renderer::Raster => "raster".to_owned(),
+            Renderer::Pathtrace if frames > 1 => format!("path-traced, {samples} spp in all"),
             Renderer::Pathtrace => format!("path-traced, {samples} spp"),
         },
         if sequence.is_some() {
@@ -363,13 +335,13 @@ pub fn run(args: &RenderArgs) -> Result<()> {
 
 /// The speed of a render as its renderer is measured: the rasterizer draws frames (one
 /// sample per pixel says nothing of it), the path tracer accumulates samples.
-fn speed(args: &RenderArgs, spp: u32, frames: usize, seconds: f64) -> String {
+fn speed(args: &RenderArgs, samples: u64, frames: usize, seconds: f64) -> String {
     match args.renderer {
         Renderer::Raster => format!("{:.1} ms per frame", seconds * 1e3 / frames as f64),
         Renderer::Pathtrace => {
             let (w, h) = args.size;
-            let samples = spp as f64 * frames as f64 * w as f64 * h as f64;
-            format!("{:.2} Msamples/s", samples / seconds.max(1e-9) / 1e6)
+            let total = samples as f64 * w as f64 * h as f64;
+            format!("{:.2} Msamples/s", total / seconds.max(1e-9) / 1e6)
         }
     }
 }
@@ -399,208 +371,3 @@ fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<
     crate::source::check_output_folder(path)
 }
 
-fn write_frame(frame: &Frame, args: &RenderArgs, path: &Path) -> Result<()> {
-    let look = Look {
-        tonemap: args.tonemap,
-        exposure: args.exposure,
-        transparent: args.transparent,
-    };
-    match (args.aov, Format::of(path)) {
-        (Some(aov), _) => output::write_aov(frame, aov, path)?,
-        (None, Some(Format::Jpeg)) => image_out::write(frame, path, Format::Jpeg, look)?,
-        (None, Some(Format::Png)) if args.transparent => {
-            image_out::write(frame, path, Format::Png, look)?
-        }
-        // EXR keeps the coverage in its alpha channel either way.
-        (None, _) => output::write_color(frame, path, args.tonemap, args.exposure)?,
-    }
-    Ok(())
-}
-
-/// What every frame of a render shares.
-struct Job<'a> {
-    args: &'a RenderArgs,
-    framing: Camera,
-    environment: Environment,
-}
-
-impl Job<'_> {
-    /// The camera of the current pose: a scene camera follows its (animated) node.
-    fn camera(&self, scene: &Scene) -> Camera {
-        match self.args.camera {
-            Some(i) if self.args.look_at.is_none() => {
-                let (w, h) = self.args.size;
-                choose_camera(scene, Some(i), None, self.args.fov, w as f32 / h as f32)
-                    .unwrap_or(self.framing)
-            }
-            _ => self.framing,
-        }
-    }
-}
-
-/// Poses, syncs, renders and writes every frame of a sequence; returns the spp per frame.
-#[allow(clippy::too_many_arguments)]
-fn render_sequence(
-    ctx: &lucent_vk::Context,
-    gpu: &mut GpuScene,
-    scene: &mut Scene,
-    renderer: &mut FrameRenderer,
-    job: &Job<'_>,
-    selection: &lucent_scene::anim::AnimationSelection,
-    times: &[f32],
-    out: &SequenceOutput,
-) -> Result<u32> {
-    let mut bar = Progress::new(job.args.progress, "rendering", "frames", times.len() as u64);
-    let mut gif = match out {
-        SequenceOutput::Gif(path) => Some(GifWriter::create(path, job.args)?),
-        SequenceOutput::Numbered(_) => None,
-    };
-    let mut spp = 1;
-    for (k, &t) in times.iter().enumerate() {
-        scene
-            .set_pose(selection, t)
-            .with_context(|| format!("cannot pose the scene at {t} s"))?;
-        gpu.update_scene_changes(ctx, scene)
-            .with_context(|| format!("frame {k}: GPU sync"))?;
-        let (frame, s) = renderer.render(ctx, gpu, scene, job, false)?;
-        spp = s;
-        match (out, &mut gif) {
-            (SequenceOutput::Numbered(pattern), _) => {
-                let path = SequenceOutput::frame_path(pattern, k);
-                write_frame(&frame, job.args, &path)
-                    .with_context(|| format!("frame {k}: {}", path.display()))?;
-            }
-            (SequenceOutput::Gif(_), Some(g)) => g.push(&frame, job.args)?,
-            (SequenceOutput::Gif(_), None) => unreachable!("created above"),
-        }
-        bar.set(k as u64 + 1);
-    }
-    bar.finish();
-    if let Some(g) = gif {
-        g.finish()?;
-    }
-    Ok(spp)
-}
-
-/// An animated GIF written frame by frame (tone-mapped like PNG output), atomically.
-struct GifWriter {
-    encoder: image::codecs::gif::GifEncoder<std::io::BufWriter<std::fs::File>>,
-    temporary: PathBuf,
-    path: PathBuf,
-    delay: image::Delay,
-}
-
-impl GifWriter {
-    fn create(path: &Path, args: &RenderArgs) -> Result<GifWriter> {
-        if args.aov.is_some() {
-            bail!("a .gif holds tone-mapped colour: use numbered .png frames for an AOV");
-        }
-        let fps = args.animation.frames.map_or(24.0, |f| f.fps);
-        let temporary = path.with_extension("gif.partial");
-        let file = std::fs::File::create(&temporary)
-            .with_context(|| format!("cannot create {}", temporary.display()))?;
-        let mut encoder = image::codecs::gif::GifEncoder::new(std::io::BufWriter::new(file));
-        encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
-        Ok(GifWriter {
-            encoder,
-            temporary,
-            path: path.to_owned(),
-            delay: image::Delay::from_numer_denom_ms(1000, (fps.round() as u32).max(1)),
-        })
-    }
-
-    fn push(&mut self, frame: &Frame, args: &RenderArgs) -> Result<()> {
-        let rgba = output::to_rgba8(frame, args.tonemap, args.exposure);
-        let image = image::RgbaImage::from_raw(frame.width, frame.height, rgba)
-            .context("frame size does not match its pixels")?;
-        self.encoder
-            .encode_frame(image::Frame::from_parts(image, 0, 0, self.delay))
-            .context("cannot encode a GIF frame")?;
-        Ok(())
-    }
-
-    fn finish(self) -> Result<()> {
-        drop(self.encoder);
-        std::fs::rename(&self.temporary, &self.path)
-            .with_context(|| format!("cannot write {}", self.path.display()))
-    }
-}
-
-/// The renderer of a job, created once for every frame.
-enum FrameRenderer {
-    Raster(Box<lucent_raster::RasterRenderer>),
-    Pathtrace(Box<lucent_pathtrace::PathTracer>),
-}
-
-impl FrameRenderer {
-    fn new(ctx: &lucent_vk::Context, gpu: &GpuScene, kind: Renderer) -> Result<FrameRenderer> {
-        Ok(match kind {
-            Renderer::Raster => FrameRenderer::Raster(Box::new(
-                lucent_raster::RasterRenderer::new(ctx).context("cannot create the rasterizer")?,
-            )),
-            Renderer::Pathtrace => FrameRenderer::Pathtrace(Box::new(
-                lucent_pathtrace::PathTracer::new(ctx, gpu)
-                    .context("cannot create the path tracer")?,
-            )),
-        })
-    }
-
-    /// Renders one frame of the current pose; returns it and its samples per pixel.
-    fn render(
-        &mut self,
-        ctx: &lucent_vk::Context,
-        gpu: &GpuScene,
-        scene: &Scene,
-        job: &Job<'_>,
-        progress: bool,
-    ) -> Result<(Frame, u32)> {
-        let args = job.args;
-        let (width, height) = args.size;
-        let camera = job.camera(scene);
-        match self {
-            FrameRenderer::Raster(raster) => {
-                let settings = lucent_raster::RasterSettings {
-                    width,
-                    height,
-                    camera,
-                    environment: job.environment.clone(),
-                    msaa_samples: args.msaa,
-                };
-                Ok((raster.render(ctx, gpu, scene, &settings)?, 1))
-            }
-            FrameRenderer::Pathtrace(pt) => {
-                let settings = lucent_pathtrace::PathTraceSettings {
-                    width,
-                    height,
-                    camera,
-                    environment: job.environment.clone(),
-                    spp: args.spp.max(1),
-                    max_bounces: args.bounces,
-                    firefly_clamp: args.clamp,
-                    // The same seed every frame: a sequence's noise does not flicker.
-                    seed: args.seed,
-                    ..Default::default()
-                };
-                // A sequence reports frames, not the samples of each.
-                let mode = if progress {
-                    args.progress
-                } else {
-                    ProgressMode::None
-                };
-                let mut bar = Progress::new(mode, "path tracing", "spp", settings.spp as u64);
-                let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| {
-                    bar.set(done as u64)
-                });
-                bar.finish();
-                Ok((frame?, settings.spp))
-            }
-        }
-    }
-
-    fn destroy(self, ctx: &lucent_vk::Context) {
-        match self {
-            FrameRenderer::Raster(r) => (*r).destroy(ctx),
-            FrameRenderer::Pathtrace(p) => (*p).destroy(ctx),
-        }
-    }
-}

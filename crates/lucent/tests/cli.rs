@@ -46,6 +46,10 @@ fn info_json_has_exactly_the_documented_shape() {
             "file",
             "scene",
             "counts",
+            "extensions",
+            "variants",
+            "materials",
+            "textures",
             "render_primitives",
             "render_nodes",
             "animations",
@@ -79,13 +83,15 @@ fn info_json_has_exactly_the_documented_shape() {
         keys,
         [
             "node",
+            "name",
             "primitive",
             "instance",
             "material",
             "render_prim",
             "skin",
             "visible",
-            "world"
+            "world",
+            "bounds"
         ]
     );
     assert_eq!(rn["skin"], serde_json::Value::Null);

@@ -304,7 +304,7 @@ fn renders_that_show_nothing_are_warned_about() {
     let empty = dir.join("empty.gltf");
     std::fs::write(&empty, r#"{"asset": {"version": "2.0"}}"#).unwrap();
     let render = |extra: &[&str]| {
-        let mut args = vec!["render", "--size", "32x20", "-o", s(&png)];
+        let mut args = vec!["render", "--validate", "--size", "32x20", "-o", s(&png)];
         args.extend(extra);
         let out = lucent(&args);
         succeeds(&out);
