@@ -30,8 +30,8 @@ pub struct EditArgs {
     /// Also write the tangents Lucent generated for normal-mapped primitives.
     #[arg(long)]
     pub write_generated_tangents: bool,
-    /// List the edit operations and their syntax, and exit.
-    #[arg(long, exclusive = true)]
+    /// List the edit operations and their syntax, and exit (whatever else is given).
+    #[arg(long)]
     pub help_ops: bool,
 }
 

@@ -104,6 +104,11 @@ fn help_ops_is_reachable_and_lists_every_operation() {
         assert!(text.contains(&format!("  {name} ")), "{name}: {text}");
     }
     assert!(text.contains("one at a time"), "{text}");
+    // With the other arguments of an edit too: the help wins, nothing is written.
+    let out = lucent(&["edit", "in.glb", "-o", "never-written.glb", "--help-ops"]);
+    succeeds(&out);
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), text);
+    assert!(!Path::new("never-written.glb").exists());
 }
 
 #[test]
