@@ -1,5 +1,6 @@
-//! Compacting: removing everything nothing refers to, and the buffer bytes no buffer view
-//! uses. Undo restores a snapshot (compact is the one edit that keeps one).
+//! Compacting: removing everything nothing refers to, and the buffer bytes nothing reads
+//! (also inside a buffer view that kept accessors share with removed ones). Undo restores a
+//! snapshot (compact is the one edit that keeps one).
 
 use serde_json::Value;
 
@@ -38,6 +39,46 @@ fn collect_textures(v: &Value, out: &mut Vec<usize>) {
         Value::Array(items) => items.iter().for_each(|i| collect_textures(i, out)),
         _ => {}
     }
+}
+
+/// A run of used bytes of a buffer view (`start..end`, relative to the view) and where it
+/// starts in the repacked view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Span {
+    start: u64,
+    end: u64,
+    new_start: u64,
+}
+
+/// The used ranges merged into spans, packed one after another; each span starts at the same
+/// offset modulo 4 as before, so what it holds keeps its alignment.
+fn spans(mut ranges: Vec<(u64, u64)>) -> Vec<Span> {
+    ranges.sort_unstable();
+    let mut out: Vec<Span> = Vec::new();
+    for (start, end) in ranges {
+        match out.last_mut() {
+            Some(last) if start <= last.end => last.end = last.end.max(end),
+            _ => out.push(Span {
+                start,
+                end,
+                new_start: 0,
+            }),
+        }
+    }
+    let mut cursor = 0u64;
+    for span in &mut out {
+        span.new_start = cursor + (span.start % 4 + 4 - cursor % 4) % 4;
+        cursor = span.new_start + (span.end - span.start);
+    }
+    out
+}
+
+/// Where byte `offset` of a view lies after repacking (`offset` inside one of `spans`).
+fn moved(spans: &[Span], offset: u64) -> u64 {
+    spans
+        .iter()
+        .find(|s| s.start <= offset && offset <= s.end)
+        .map_or(offset, |s| s.new_start + (offset - s.start))
 }
 
 impl Scene {
@@ -173,10 +214,51 @@ impl Scene {
             }
         }
 
-        // Repack each kept buffer: only bytes of kept views, each view keeping its offset
-        // modulo 16 so every accessor stays aligned.
+        // Which bytes of each kept view are read: the element ranges of the kept accessors
+        // based on it; a view an image or a sparse substitution reads is kept whole.
+        let mut used: Vec<Vec<(u64, u64)>> = vec![Vec::new(); doc.buffer_views.len()];
+        for (a, acc) in doc.accessors.iter().enumerate() {
+            if !keep_accessor[a] {
+                continue;
+            }
+            if let Some(v) = acc.buffer_view {
+                let view = &doc.buffer_views[v.value()];
+                let layout = crate::accessor::layout(&self.model, a)?;
+                let start = acc.byte_offset.unwrap_or(0);
+                let end = if layout.count == 0 {
+                    start
+                } else {
+                    let columns = (layout.components / layout.rows) as u64;
+                    let element = layout.column_stride as u64 * columns;
+                    (start + layout.stride as u64 * (layout.count as u64 - 1) + element)
+                        .min(view.byte_length)
+                };
+                used[v.value()].push((start, end));
+            }
+            if let Some(s) = &acc.sparse {
+                for v in [s.indices.buffer_view, s.values.buffer_view] {
+                    used[v.value()].push((0, doc.buffer_views[v.value()].byte_length));
+                }
+            }
+        }
+        for (i, image) in doc.images.iter().enumerate() {
+            if let (true, Some(v)) = (keep_image[i], image.buffer_view) {
+                used[v.value()].push((0, doc.buffer_views[v.value()].byte_length));
+            }
+        }
+        for (v, ranges) in used.iter_mut().enumerate() {
+            // Only empty accessors read it: keep it whole rather than write an empty view.
+            if keep_view[v] && ranges.iter().all(|(s, e)| s == e) {
+                ranges.push((0, doc.buffer_views[v].byte_length));
+            }
+        }
+        let spans: Vec<Vec<Span>> = used.into_iter().map(spans).collect();
+
+        // Repack each kept buffer: only the used bytes of kept views, each view keeping its
+        // offset modulo 16 and each span its offset modulo 4, so every accessor stays aligned.
         let mut new_buffers: Vec<Vec<u8>> = vec![Vec::new(); doc.buffers.len()];
         let mut new_offsets = vec![0u64; doc.buffer_views.len()];
+        let mut new_lengths = vec![0u64; doc.buffer_views.len()];
         for (v, view) in doc.buffer_views.iter().enumerate() {
             if !keep_view[v] {
                 continue;
@@ -187,14 +269,20 @@ impl Scene {
                     "compact: buffer {b} is unavailable ({why}), so its bytes cannot be repacked"
                 )));
             }
-            let start = view.offset() as usize;
-            let len = view.byte_length as usize;
+            let start = view.offset();
             let out = &mut new_buffers[b];
-            while out.len() % 16 != start % 16 {
+            while out.len() % 16 != (start % 16) as usize {
                 out.push(0);
             }
             new_offsets[v] = out.len() as u64;
-            out.extend_from_slice(&self.model.buffers[b][start..start + len]);
+            let source = &self.model.buffers[b];
+            for span in &spans[v] {
+                let (from, to) = ((start + span.start) as usize, (start + span.end) as usize);
+                let at = (new_offsets[v] + span.new_start) as usize;
+                out.resize(at, 0);
+                out.extend_from_slice(&source[from..to]);
+            }
+            new_lengths[v] = spans[v].last().map_or(0, |s| s.new_start + (s.end - s.start));
         }
 
         let (t_mesh, t_mat, t_acc, t_view) = (
@@ -251,6 +339,19 @@ impl Scene {
             for (i, view) in views.iter_mut().enumerate() {
                 if keep_view[i] {
                     view["byteOffset"] = Value::from(new_offsets[i]);
+                    view["byteLength"] = Value::from(new_lengths[i]);
+                }
+            }
+        }
+        if let Some(Value::Array(accessors)) = v.get_mut("accessors") {
+            for (a, acc) in doc.accessors.iter().enumerate() {
+                let (true, Some(view)) = (keep_accessor[a], acc.buffer_view) else {
+                    continue;
+                };
+                let old = acc.byte_offset.unwrap_or(0);
+                let new = moved(&spans[view.value()], old);
+                if new != old {
+                    accessors[a]["byteOffset"] = Value::from(new);
                 }
             }
         }
@@ -307,5 +408,32 @@ impl Scene {
             )],
         };
         Ok((report, Undo::Snapshot(snapshot)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn span(start: u64, end: u64, new_start: u64) -> Span {
+        Span {
+            start,
+            end,
+            new_start,
+        }
+    }
+
+    /// Overlapping ranges (two accessors of one interleaved view) merge; the gaps go; a
+    /// span that started 2 bytes past a multiple of 4 still does.
+    #[test]
+    fn used_ranges_pack_into_aligned_spans() {
+        let s = spans(vec![(1200, 1300), (0, 100), (50, 120), (1302, 1310), (1300, 1300)]);
+        assert_eq!(s, [span(0, 120, 0), span(1200, 1300, 120), span(1302, 1310, 222)]);
+        assert_eq!(moved(&s, 0), 0);
+        assert_eq!(moved(&s, 64), 64);
+        assert_eq!(moved(&s, 1212), 132);
+        assert_eq!(moved(&s, 1306), 226);
+        // Nothing removed: nothing moves.
+        assert_eq!(spans(vec![(0, 40), (40, 80)]), [span(0, 80, 0)]);
     }
 }
