@@ -96,14 +96,22 @@ fn embed(model: &mut Model) {
 /// image files. A buffer view that held an image stays (unreferenced) in its buffer.
 fn extract(model: &mut Model) {
     for buffer in &mut model.doc.buffers {
-        if buffer.uri.as_deref().is_some_and(|u| u.starts_with("data:")) {
+        if buffer
+            .uri
+            .as_deref()
+            .is_some_and(|u| u.starts_with("data:"))
+        {
             buffer.uri = None; // the saver names it after the output
         }
     }
     for i in 0..model.doc.images.len() {
         let bytes = match model.doc.images[i].buffer_view {
             Some(view) => view_bytes(model, view.value()),
-            None if model.doc.images[i].uri.as_deref().is_some_and(|u| u.starts_with("data:")) => {
+            None if model.doc.images[i]
+                .uri
+                .as_deref()
+                .is_some_and(|u| u.starts_with("data:")) =>
+            {
                 model.images.get(i).and_then(|im| im.bytes.clone())
             }
             None => continue, // already a file
@@ -124,7 +132,13 @@ fn view_bytes(model: &Model, view: usize) -> Option<Vec<u8>> {
     let v = model.doc.buffer_views.get(view)?;
     let start = v.offset() as usize;
     let end = start.checked_add(v.byte_length as usize)?;
-    Some(model.buffers.get(v.buffer.value())?.get(start..end)?.to_vec())
+    Some(
+        model
+            .buffers
+            .get(v.buffer.value())?
+            .get(start..end)?
+            .to_vec(),
+    )
 }
 
 fn file_extension(mime: &str) -> &'static str {

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use lucent_scene::editor::script;
 use lucent_scene::save::{self, SaveOptions};
 

@@ -64,7 +64,9 @@ pub fn apply_all(scene: &mut Scene, edits: &[Labelled]) -> Result<()> {
                 .map(|n| lowest_in_subtree(scene, n)),
             _ => None,
         };
-        let report = scene.apply_script(&e.edit).with_context(|| e.label.clone())?;
+        let report = scene
+            .apply_script(&e.edit)
+            .with_context(|| e.label.clone())?;
         if let Some(low) = removed_from {
             let from = renumbered.map_or(low, |(f, _)| f.min(low));
             renumbered = Some((from, &e.label));

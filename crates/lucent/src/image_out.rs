@@ -50,7 +50,12 @@ fn rgba8(frame: &Frame, look: Look) -> Vec<u8> {
             } else {
                 255
             };
-            [output::srgb8(t.x), output::srgb8(t.y), output::srgb8(t.z), a]
+            [
+                output::srgb8(t.x),
+                output::srgb8(t.y),
+                output::srgb8(t.z),
+                a,
+            ]
         })
         .collect()
 }

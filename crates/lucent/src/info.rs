@@ -87,7 +87,11 @@ fn bounds_json(scene: &Scene, i: usize) -> Value {
     let (mut min, mut max) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for corner in 0..8 {
         let pick = |bit: usize, a: f32, b: f32| if corner & bit == 0 { a } else { b };
-        let p = Vec3::new(pick(1, lo.x, hi.x), pick(2, lo.y, hi.y), pick(4, lo.z, hi.z));
+        let p = Vec3::new(
+            pick(1, lo.x, hi.x),
+            pick(2, lo.y, hi.y),
+            pick(4, lo.z, hi.z),
+        );
         let w = world.transform_point3(p);
         min = min.min(w);
         max = max.max(w);

@@ -11,7 +11,10 @@ use serde_json::{json, Value};
 fn texture_slots(m: &doc::Material) -> Vec<(&'static str, usize)> {
     let pbr = m.pbr_metallic_roughness.as_ref();
     [
-        ("baseColorTexture", pbr.and_then(|p| p.base_color_texture.as_ref())),
+        (
+            "baseColorTexture",
+            pbr.and_then(|p| p.base_color_texture.as_ref()),
+        ),
         (
             "metallicRoughnessTexture",
             pbr.and_then(|p| p.metallic_roughness_texture.as_ref()),
@@ -34,7 +37,9 @@ fn alpha_mode(m: &doc::Material) -> &'static str {
 }
 
 fn extension_names(e: &Option<doc::Extensions>) -> Vec<&str> {
-    e.iter().flat_map(|m| m.keys().map(String::as_str)).collect()
+    e.iter()
+        .flat_map(|m| m.keys().map(String::as_str))
+        .collect()
 }
 
 /// The image a texture shows: its core `source`, else the `source` of an extension
@@ -121,7 +126,11 @@ pub fn textures_json(model: &Model) -> Value {
 pub fn write_text(out: &mut impl Write, model: &Model) -> Result<()> {
     let d = &model.doc;
     if !d.extensions_required.is_empty() {
-        writeln!(out, "extensions required: {}", d.extensions_required.join(", "))?;
+        writeln!(
+            out,
+            "extensions required: {}",
+            d.extensions_required.join(", ")
+        )?;
     }
     let variants = extensions::variant_names(d);
     if !variants.is_empty() {
@@ -136,8 +145,16 @@ pub fn write_text(out: &mut impl Write, model: &Model) -> Result<()> {
         writeln!(out, "materials:")?;
     }
     for (i, m) in d.materials.iter().enumerate() {
-        let name = m.name.as_deref().map(|n| format!(" {n:?}")).unwrap_or_default();
-        let sided = if m.double_sided() { ", double-sided" } else { "" };
+        let name = m
+            .name
+            .as_deref()
+            .map(|n| format!(" {n:?}"))
+            .unwrap_or_default();
+        let sided = if m.double_sided() {
+            ", double-sided"
+        } else {
+            ""
+        };
         let textures: Vec<String> = texture_slots(m)
             .into_iter()
             .map(|(slot, t)| format!("{slot} {t}"))
@@ -152,15 +169,17 @@ pub fn write_text(out: &mut impl Write, model: &Model) -> Result<()> {
         writeln!(out, "textures:")?;
     }
     for (i, t) in d.textures.iter().enumerate() {
-        let name = t.name.as_deref().map(|n| format!(" {n:?}")).unwrap_or_default();
+        let name = t
+            .name
+            .as_deref()
+            .map(|n| format!(" {n:?}"))
+            .unwrap_or_default();
         let Some(image) = texture_image(t) else {
             writeln!(out, "  {i}{name}: no image")?;
             continue;
         };
-        let size = image_size(model, image).map_or_else(
-            || "size unknown".to_owned(),
-            |(w, h)| format!("{w}x{h}"),
-        );
+        let size = image_size(model, image)
+            .map_or_else(|| "size unknown".to_owned(), |(w, h)| format!("{w}x{h}"));
         let mime = mime(model, image).unwrap_or_else(|| "type unknown".to_owned());
         writeln!(out, "  {i}{name}: image {image}, {mime}, {size}")?;
     }

@@ -73,7 +73,9 @@ impl Progress {
             bar.set_position(done);
         }
         if let Some(lines) = &mut self.lines {
-            lines.set(done);
+            if let Some(line) = lines.set_at(done, Instant::now()) {
+                eprintln!("lucent: {line}");
+            }
         }
     }
 
@@ -85,9 +87,10 @@ impl Progress {
 }
 
 impl Lines {
-    fn set(&mut self, done: u64) {
+    /// The line to write when `done` units are finished at `now`, if one is due.
+    fn set_at(&mut self, done: u64, now: Instant) -> Option<String> {
         let due = match self.every {
-            Some(every) => self.last_line.elapsed() >= every && done < self.total,
+            Some(every) => now.duration_since(self.last_line) >= every && done < self.total,
             None => {
                 let tenth = done.min(self.total) * 10 / self.total;
                 let due = tenth > self.last_tenth;
@@ -95,14 +98,15 @@ impl Lines {
                 due
             }
         };
-        if due {
-            self.last_line = Instant::now();
-            eprintln!("lucent: {}", self.line(done));
+        if !due {
+            return None;
         }
+        self.last_line = now;
+        Some(self.line(done, now))
     }
 
-    fn line(&self, done: u64) -> String {
-        let elapsed = self.started.elapsed().as_secs_f64();
+    fn line(&self, done: u64, now: Instant) -> String {
+        let elapsed = now.duration_since(self.started).as_secs_f64();
         let left = if done > 0 && done < self.total {
             let rest = elapsed / done as f64 * (self.total - done) as f64;
             format!(", about {rest:.0} s left")
@@ -127,4 +131,59 @@ fn bar(what: &str, unit: &str, total: u64) -> indicatif::ProgressBar {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     bar
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lines(every: Option<Duration>, total: u64) -> Lines {
+        let t0 = Instant::now();
+        Lines {
+            what: "path tracing",
+            unit: "spp",
+            total,
+            started: t0,
+            every,
+            last_line: t0,
+            last_tenth: 0,
+        }
+    }
+
+    /// Time-paced lines (a log): one once 10 s have passed since the last, none at the end
+    /// (the render's summary line follows). The clock is passed in, so nothing here waits.
+    #[test]
+    fn auto_lines_come_every_ten_seconds() {
+        let mut l = lines(Some(LINE_INTERVAL), 64);
+        let t0 = l.started;
+        let at = |s: u64| t0 + Duration::from_secs(s);
+        assert_eq!(l.set_at(4, at(5)), None);
+        let line = l.set_at(10, at(11)).expect("a line after 11 s");
+        assert_eq!(
+            line,
+            "path tracing 10/64 spp (15%), 11 s elapsed, about 59 s left"
+        );
+        assert_eq!(l.set_at(14, at(15)), None, "only 4 s since the last line");
+        assert!(l.set_at(30, at(22)).is_some());
+        assert_eq!(
+            l.set_at(64, at(40)),
+            None,
+            "done: the summary says the rest"
+        );
+    }
+
+    /// `--progress lines`: one line at each tenth reached, whatever the time.
+    #[test]
+    fn lines_mode_writes_each_tenth_once() {
+        let mut l = lines(None, 20);
+        let now = l.started;
+        let written: Vec<u64> = (1..=20).filter(|&d| l.set_at(d, now).is_some()).collect();
+        assert_eq!(written, [2, 4, 6, 8, 10, 12, 14, 16, 18, 20]);
+        let mut l = lines(None, 3);
+        let written: Vec<u64> = [1, 3]
+            .into_iter()
+            .filter(|&d| l.set_at(d, now).is_some())
+            .collect();
+        assert_eq!(written, [1, 3]);
+    }
 }

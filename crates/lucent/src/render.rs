@@ -6,18 +6,18 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _, Result};
 use glam::Vec3;
-use lucent_render::output::{self, Aov, ToneMapper};
-use lucent_render::view::{Camera, Environment, Frame, Projection};
+use lucent_render::output::{Aov, ToneMapper};
+use lucent_render::view::{Camera, Environment, Projection};
 use lucent_render::GpuScene;
 use lucent_scene::{extensions, Scene};
 
 use crate::gpu::{check_validation, GpuArgs};
 use crate::image_out::Format;
 use crate::progress::ProgressMode;
+pub use crate::render_args::parse_size_arg;
 use crate::render_args::{
     parse_duration, parse_finite, parse_fov, parse_look_at, parse_msaa, parse_positive,
 };
-pub use crate::render_args::parse_size_arg;
 use crate::render_frames::{self as frames, FrameRenderer, Job, Sequence};
 use crate::sequence::{AnimationArgs, SequenceOutput};
 use crate::source::SceneArgs;
@@ -352,7 +352,10 @@ fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<
     let format = Format::of(path);
     match (sequence, format) {
         (Some(SequenceOutput::Gif(_)), _) if args.transparent => {
-            bail!("{}: --transparent needs .png or .exr output", path.display())
+            bail!(
+                "{}: --transparent needs .png or .exr output",
+                path.display()
+            )
         }
         (Some(SequenceOutput::Gif(_)), _) => {}
         (_, None) => bail!(
@@ -364,10 +367,12 @@ fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<
             bail!("{}: AOVs are written as .png or .exr", path.display())
         }
         (_, Some(Format::Jpeg)) if args.transparent => {
-            bail!("{}: JPEG has no alpha; --transparent needs .png or .exr", path.display())
+            bail!(
+                "{}: JPEG has no alpha; --transparent needs .png or .exr",
+                path.display()
+            )
         }
         _ => {}
     }
     crate::source::check_output_folder(path)
 }
-

@@ -65,7 +65,9 @@ pub fn parse_msaa(s: &str) -> Result<u32, String> {
     match s.trim() {
         "1" => Ok(1),
         "4" => Ok(4),
-        _ => Err(format!("{s:?}: the rasterizer supports 1 (off) or 4 samples")),
+        _ => Err(format!(
+            "{s:?}: the rasterizer supports 1 (off) or 4 samples"
+        )),
     }
 }
 

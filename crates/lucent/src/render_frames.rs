@@ -58,8 +58,15 @@ impl Job<'_> {
         let mut camera = match self.args.camera {
             Some(i) if self.args.look_at.is_none() => {
                 let (w, h) = self.args.size;
-                choose_camera(scene, Some(i), None, self.args.fov, w as f32 / h as f32, false)
-                    .unwrap_or(self.framing)
+                choose_camera(
+                    scene,
+                    Some(i),
+                    None,
+                    self.args.fov,
+                    w as f32 / h as f32,
+                    false,
+                )
+                .unwrap_or(self.framing)
             }
             _ => self.framing,
         };

@@ -52,10 +52,16 @@ fn convert_round_trips_between_containers() {
     let gltf = dir.join("back.gltf");
     let out = lucent(&["convert", &truck, s(&glb)]);
     succeeds(&out);
-    assert!(out.stderr.is_empty() && out.stdout.is_empty(), "quiet success");
+    assert!(
+        out.stderr.is_empty() && out.stdout.is_empty(),
+        "quiet success"
+    );
     assert_eq!(&std::fs::read(&glb).unwrap()[..4], b"glTF");
     succeeds(&lucent(&["convert", s(&glb), s(&gltf)]));
-    assert!(dir.join("back.bin").exists(), "the GLB's binary chunk became a file");
+    assert!(
+        dir.join("back.bin").exists(),
+        "the GLB's binary chunk became a file"
+    );
     let (a, b) = (info_json(&truck), info_json(s(&gltf)));
     assert_eq!(a["counts"], b["counts"]);
     assert_eq!(a["render_nodes"], b["render_nodes"]);
@@ -223,10 +229,16 @@ fn info_lists_what_the_file_holds() {
         let image = t["image"].as_u64().unwrap() as usize;
         let file = folder.join(doc["images"][image]["uri"].as_str().unwrap());
         let (w, h) = image::image_dimensions(&file).unwrap();
-        assert_eq!((t["width"].as_u64(), t["height"].as_u64()), (Some(w.into()), Some(h.into())));
+        assert_eq!(
+            (t["width"].as_u64(), t["height"].as_u64()),
+            (Some(w.into()), Some(h.into()))
+        );
     }
     let text = String::from_utf8(lucent(&["info", "--tree", &lamp]).stdout).unwrap();
-    assert!(text.contains("light 4") && text.contains("textures:"), "{text}");
+    assert!(
+        text.contains("light 4") && text.contains("textures:"),
+        "{text}"
+    );
 
     let Some(cameras) = corpus("Cameras/glTF/Cameras.gltf") else {
         return;
@@ -326,7 +338,10 @@ fn convert_extracts_and_embeds_buffers_and_images() {
     assert_eq!(files_in(&together), ["box.gltf"]);
     let back: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&joined).unwrap()).unwrap();
-    assert!(back["buffers"][0]["uri"].as_str().unwrap().starts_with("data:"));
+    assert!(back["buffers"][0]["uri"]
+        .as_str()
+        .unwrap()
+        .starts_with("data:"));
     assert!(back["images"][0]["uri"]
         .as_str()
         .unwrap()
@@ -354,15 +369,36 @@ fn auto_frame_frames_the_scene_even_with_cameras() {
     let dir = temp("frame");
     let bare = dir.join("bare.gltf");
     succeeds(&lucent(&[
-        "edit", &cameras, "-o", s(&bare), "--op", "delete 2", "--op", "delete 1",
+        "edit",
+        &cameras,
+        "-o",
+        s(&bare),
+        "--op",
+        "delete 2",
+        "--op",
+        "delete 1",
     ]));
-    assert_eq!(lucent_json(&["info", "--json", s(&bare)])["counts"]["nodes"], 1);
+    assert_eq!(
+        lucent_json(&["info", "--json", s(&bare)])["counts"]["nodes"],
+        1
+    );
     let (framed, plain, own) = (dir.join("a.png"), dir.join("b.png"), dir.join("c.png"));
-    render_ok(&[&cameras, "--auto-frame", "--size", "48x32", "-o", s(&framed)]);
+    render_ok(&[
+        &cameras,
+        "--auto-frame",
+        "--size",
+        "48x32",
+        "-o",
+        s(&framed),
+    ]);
     render_ok(&[s(&bare), "--size", "48x32", "-o", s(&plain)]);
     render_ok(&[&cameras, "--size", "48x32", "-o", s(&own)]);
     assert_eq!(rgba(&framed), rgba(&plain));
-    assert_ne!(rgba(&framed), rgba(&own), "the file's camera sees otherwise");
+    assert_ne!(
+        rgba(&framed),
+        rgba(&own),
+        "the file's camera sees otherwise"
+    );
     let out = lucent(&["render", &cameras, "--auto-frame", "--camera", "0"]);
     assert_eq!(out.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
@@ -431,8 +467,7 @@ fn exr_aovs_have_named_channels() {
     use exr::prelude::*;
     let dir = temp("aov");
     let read = |path: &Path| {
-        read_all_flat_layers_from_file(path)
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        read_all_flat_layers_from_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
     };
     let depth = dir.join("depth.exr");
     render_ok(&["--aov", "depth", "--size", "32x20", "-o", s(&depth)]);
@@ -456,6 +491,9 @@ fn exr_aovs_have_named_channels() {
         panic!("ids are 32-bit integers");
     };
     assert_eq!(ids[0], u32::MAX, "nothing hit in the corner");
-    assert!(ids[10 * 32 + 16] < 6, "a render node of the demo in the middle");
+    assert!(
+        ids[10 * 32 + 16] < 6,
+        "a render node of the demo in the middle"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

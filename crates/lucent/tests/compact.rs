@@ -40,7 +40,11 @@ fn glb_parts(path: &Path) -> (Value, usize) {
     let json_len = word(12);
     let json = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
     let bin_at = 20 + json_len;
-    let bin_len = if bin_at < bytes.len() { word(bin_at) } else { 0 };
+    let bin_len = if bin_at < bytes.len() {
+        word(bin_at)
+    } else {
+        0
+    };
     (json, bin_len)
 }
 
@@ -72,7 +76,9 @@ fn khronos_validator(path: &Path) -> Option<Value> {
     let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/validator");
     let required = std::env::var("CI").is_ok_and(|v| v == "true")
         || std::env::var("LUCENT_REQUIRE_VALIDATOR").is_ok_and(|v| v == "1");
-    let installed = tool.join("node_modules/gltf-validator/package.json").exists();
+    let installed = tool
+        .join("node_modules/gltf-validator/package.json")
+        .exists();
     let out = installed
         .then(|| {
             Command::new("node")
@@ -110,7 +116,14 @@ fn compact_prunes_bytes_inside_shared_buffer_views() {
     let dir = temp("engine");
     let (deleted, compacted) = (dir.join("deleted.glb"), dir.join("compacted.glb"));
     // Node 13 holds the crankshaft and pistons: a subtree with meshes of its own.
-    succeeds(&lucent(&["edit", engine, "-o", s(&deleted), "--op", "delete 13"]));
+    succeeds(&lucent(&[
+        "edit",
+        engine,
+        "-o",
+        s(&deleted),
+        "--op",
+        "delete 13",
+    ]));
     let err = succeeds(&lucent(&[
         "edit",
         s(&deleted),

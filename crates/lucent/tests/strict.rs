@@ -115,7 +115,10 @@ fn help_ops_is_reachable_and_lists_every_operation() {
 fn extra_words_and_unknown_operations_are_refused() {
     let dir = temp("words");
     let out_path = dir.join("x.glb");
-    let err = fails_with(&edit_demo(&out_path, &["delete 4 3"]), "takes no more words");
+    let err = fails_with(
+        &edit_demo(&out_path, &["delete 4 3"]),
+        "takes no more words",
+    );
     assert!(err.contains("\"3\""), "{err}");
     let err = fails_with(&edit_demo(&out_path, &["explode 3"]), "explode");
     for name in OP_NAMES {
@@ -172,7 +175,10 @@ fn verbs_add_or_set_as_their_names_say() {
     let engine = node_named(&saved_nodes(&out_path), "Engine").clone();
     assert_eq!(floats(&engine["translation"]), [3.0, 2.0, 3.0]);
     let r = floats(&engine["rotation"]);
-    assert!((r[1] - 0.6).abs() < 1e-6 && (r[3] - 0.8).abs() < 1e-6, "{r:?}");
+    assert!(
+        (r[1] - 0.6).abs() < 1e-6 && (r[3] - 0.8).abs() < 1e-6,
+        "{r:?}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -209,10 +215,7 @@ fn variants_by_index_or_name_and_nothing_else() {
     };
     assert_eq!(material("beach"), material("1"));
     assert_eq!(material("street"), serde_json::json!(2));
-    fails_with(
-        &lucent(&["info", &shoe, "--variant", "9"]),
-        "3 variant(s)",
-    );
+    fails_with(&lucent(&["info", &shoe, "--variant", "9"]), "3 variant(s)");
     let err = fails_with(&lucent(&["info", &shoe, "--variant", "nope"]), "nope");
     assert!(err.contains("midnight") && err.contains("street"), "{err}");
     let Some(bx) = corpus("Box/glTF/Box.gltf") else {
@@ -287,7 +290,11 @@ fn render_output_is_checked_before_anything_else() {
 fn a_json_syntax_error_is_said_once() {
     let dir = temp("json");
     let bad = dir.join("bad.gltf");
-    std::fs::write(&bad, "{\"asset\": {\"version\": \"2.0\"},\n \"nodes\": [,]}").unwrap();
+    std::fs::write(
+        &bad,
+        "{\"asset\": {\"version\": \"2.0\"},\n \"nodes\": [,]}",
+    )
+    .unwrap();
     let err = fails_with(&lucent(&["info", s(&bad)]), "bad.gltf");
     assert_eq!(err.matches("line 2 column").count(), 1, "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -316,15 +323,24 @@ fn renders_that_show_nothing_are_warned_about() {
         stderr(&out)
     };
     let err = render(&[s(&empty)]);
-    assert!(err.contains("warning") && err.contains("no scenes"), "{err}");
+    assert!(
+        err.contains("warning") && err.contains("no scenes"),
+        "{err}"
+    );
     let err = render(&["--env", "black"]);
     assert!(!err.contains("warning"), "the demo has a sun: {err}");
-    assert!(err.contains("ms per frame") && !err.contains("Msamples"), "{err}");
+    assert!(
+        err.contains("ms per frame") && !err.contains("Msamples"),
+        "{err}"
+    );
     let Some(bx) = corpus("Box/glTF/Box.gltf") else {
         return;
     };
     let err = render(&[&bx, "--env", "black"]);
-    assert!(err.contains("warning") && err.contains("no lights"), "{err}");
+    assert!(
+        err.contains("warning") && err.contains("no lights"),
+        "{err}"
+    );
     let err = render(&[&bx]);
     assert!(!err.contains("warning"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();

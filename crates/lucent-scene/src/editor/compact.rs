@@ -282,7 +282,9 @@ impl Scene {
                 out.resize(at, 0);
                 out.extend_from_slice(&source[from..to]);
             }
-            new_lengths[v] = spans[v].last().map_or(0, |s| s.new_start + (s.end - s.start));
+            new_lengths[v] = spans[v]
+                .last()
+                .map_or(0, |s| s.new_start + (s.end - s.start));
         }
 
         let (t_mesh, t_mat, t_acc, t_view) = (
@@ -427,8 +429,21 @@ mod tests {
     /// span that started 2 bytes past a multiple of 4 still does.
     #[test]
     fn used_ranges_pack_into_aligned_spans() {
-        let s = spans(vec![(1200, 1300), (0, 100), (50, 120), (1302, 1310), (1300, 1300)]);
-        assert_eq!(s, [span(0, 120, 0), span(1200, 1300, 120), span(1302, 1310, 222)]);
+        let s = spans(vec![
+            (1200, 1300),
+            (0, 100),
+            (50, 120),
+            (1302, 1310),
+            (1300, 1300),
+        ]);
+        assert_eq!(
+            s,
+            [
+                span(0, 120, 0),
+                span(1200, 1300, 120),
+                span(1302, 1310, 222)
+            ]
+        );
         assert_eq!(moved(&s, 0), 0);
         assert_eq!(moved(&s, 64), 64);
         assert_eq!(moved(&s, 1212), 132);

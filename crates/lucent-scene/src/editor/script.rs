@@ -115,7 +115,8 @@ const REFUSED: &[(&str, &str)] = &[
 
 /// The text of `lucent edit --help-ops`.
 pub fn help() -> String {
-    let mut out = String::from("Operations (--op 'NAME ARGS...'; NAME is the \"op\" of the JSON form):\n");
+    let mut out =
+        String::from("Operations (--op 'NAME ARGS...'; NAME is the \"op\" of the JSON form):\n");
     for op in OPERATIONS {
         let call = format!("{} {}", op.name, op.words);
         out.push_str(&format!("  {call}\n      {}\n", op.summary));
@@ -311,7 +312,9 @@ pub fn parse_op(line: &str) -> Result<ScriptEdit, String> {
                 visible: match visible {
                     "true" => true,
                     "false" => false,
-                    other => return Err(format!("{other:?} is not true or false ({})", args.usage())),
+                    other => {
+                        return Err(format!("{other:?} is not true or false ({})", args.usage()))
+                    }
                 },
             }
         }
@@ -349,9 +352,13 @@ pub fn parse_op(line: &str) -> Result<ScriptEdit, String> {
             // The patch is the raw rest of the line: JSON has quotes of its own.
             let raw = after_words(line, 2);
             if raw.is_empty() {
-                return Err(format!("`set_material` needs a JSON merge patch ({})", args.usage()));
+                return Err(format!(
+                    "`set_material` needs a JSON merge patch ({})",
+                    args.usage()
+                ));
             }
-            let patch = serde_json::from_str(raw).map_err(|e| format!("bad material patch: {e}"))?;
+            let patch =
+                serde_json::from_str(raw).map_err(|e| format!("bad material patch: {e}"))?;
             return Ok(EditOp::SetMaterial { material, patch });
         }
         "assign_material" => {
@@ -402,7 +409,10 @@ fn set_trs(args: &mut Args<'_>) -> Result<ScriptEdit, String> {
         }
     }
     if translation.is_none() && rotation.is_none() && scale.is_none() {
-        return Err(format!("`set_trs` needs at least one part ({})", args.usage()));
+        return Err(format!(
+            "`set_trs` needs at least one part ({})",
+            args.usage()
+        ));
     }
     Ok(EditOp::SetTrs {
         node,
@@ -476,8 +486,14 @@ mod tests {
 
     #[test]
     fn old_unambiguous_spellings_still_work() {
-        assert_eq!(parse_op("hide 3").unwrap(), parse_op("set_visible 3 false").unwrap());
-        assert_eq!(parse_op("show 3").unwrap(), parse_op("set_visible 3 true").unwrap());
+        assert_eq!(
+            parse_op("hide 3").unwrap(),
+            parse_op("set_visible 3 false").unwrap()
+        );
+        assert_eq!(
+            parse_op("show 3").unwrap(),
+            parse_op("set_visible 3 true").unwrap()
+        );
         assert_eq!(
             parse_op("add-node Group 2").unwrap(),
             EditOp::AddNode {
@@ -566,7 +582,9 @@ mod tests {
         assert!(parse_op("translate Car 1 0 nan")
             .unwrap_err()
             .contains("finite"));
-        assert!(parse_op("set_trs Car").unwrap_err().contains("at least one"));
+        assert!(parse_op("set_trs Car")
+            .unwrap_err()
+            .contains("at least one"));
         assert!(parse_op("set_trs Car scale 1 1 1 scale 2 2 2")
             .unwrap_err()
             .contains("twice"));
