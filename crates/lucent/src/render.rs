@@ -349,6 +349,8 @@ fn speed(args: &RenderArgs, samples: u64, frames: usize, seconds: f64) -> String
 /// Refuses an output the render could not write, before any work is done.
 fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<()> {
     let path = &args.output;
+    // A folder, or a file in a missing folder, whatever its extension.
+    crate::source::check_output_folder(path)?;
     let format = Format::of(path);
     match (sequence, format) {
         (Some(SequenceOutput::Gif(_)), _) if args.transparent => {
@@ -374,5 +376,5 @@ fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<
         }
         _ => {}
     }
-    crate::source::check_output_folder(path)
+    Ok(())
 }

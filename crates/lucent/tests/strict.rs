@@ -302,8 +302,15 @@ fn a_json_syntax_error_is_said_once() {
 
 #[test]
 fn log_lines_have_no_colour_codes_when_redirected() {
-    let out = lucent_with(&["devices"], &[("LUCENT_LOG", "info")]);
+    let dir = temp("log");
+    let png = dir.join("x.png");
+    // Creating the Vulkan context logs an INFO line.
+    let out = lucent_with(
+        &["render", "--size", "8x8", "-o", s(&png)],
+        &[("LUCENT_LOG", "info")],
+    );
     succeeds(&out);
+    std::fs::remove_dir_all(&dir).unwrap();
     let err = stderr(&out);
     assert!(err.contains("INFO"), "a log line: {err}");
     assert!(!err.contains('\u{1b}'), "no escape codes: {err:?}");
