@@ -71,6 +71,7 @@ fn furnace(albedo: f32) -> Outcome {
         firefly_clamp: None,
         seed: 7,
         samples_per_batch: None,
+        time_limit: None,
     };
     let frame = rig.render(&ctx, &settings);
     common::dump(&frame, &format!("furnace-{albedo}"));

@@ -10,6 +10,8 @@ use crate::edits;
 use crate::source::SceneArgs;
 
 #[derive(clap::Args, Debug)]
+// The shared FILE help says "the demo when omitted": not so here, where an input is required.
+#[command(mut_arg("file", |a| a.help("glTF file to edit (.gltf or .glb); required unless --demo")))]
 pub struct EditArgs {
     #[command(flatten)]
     pub scene: SceneArgs,

@@ -41,7 +41,7 @@ struct Cli {
 enum Command {
     /// Show what a glTF file contains and how it flattens into render nodes.
     Info(info::InfoArgs),
-    /// Render a scene headless to PNG or EXR (the built-in demo when no file is given).
+    /// Render a scene headless to PNG, JPEG or EXR (the built-in demo when no file is given).
     Render(Box<render::RenderArgs>),
     /// List the Vulkan devices and what they support.
     Devices(devices::DevicesArgs),

@@ -451,7 +451,7 @@ fn time_limit_stops_the_path_tracer_and_writes() {
         .and_then(|r| r.split(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no spp in {err}"));
-    assert!(spp >= 1 && spp < 1_000_000, "{err}");
+    assert!((1..1_000_000).contains(&spp), "{err}");
     assert_eq!(rgba(&png).dimensions(), (32, 20));
     let out = lucent(&["render", "--time-limit", "1s", "-o", s(&png)]);
     assert_eq!(out.status.code(), Some(1));
