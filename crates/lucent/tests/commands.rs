@@ -188,6 +188,42 @@ fn progress_lines_for_a_log() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The default progress over a pipe (a log, a CI job): plain lines every 10 s, no bar. The
+/// time limit makes the render last at least 11 s whatever the machine's speed, and the
+/// progress is reported before the limit is checked, so a line is due by the last batch.
+#[test]
+fn default_progress_writes_lines_when_stderr_is_not_a_terminal() {
+    let dir = temp("progress-auto");
+    let out = lucent(&[
+        "render",
+        "--renderer",
+        "pathtrace",
+        "--spp",
+        "1000000",
+        "--time-limit",
+        "11s",
+        "--size",
+        "16x10",
+        "-o",
+        s(&dir.join("pt.png")),
+    ]);
+    succeeds(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("lucent: path tracing "))
+        .unwrap_or_else(|| panic!("a progress line: {err}"));
+    assert!(
+        line.contains("/1000000 spp") && line.contains("s elapsed"),
+        "{line}"
+    );
+    assert!(
+        !err.contains('\r') && !err.contains('\u{1b}'),
+        "no bar: {err:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `--validate` on every render: any validation-layer message fails the command.
 fn render_ok(extra: &[&str]) -> Output {
     let mut args = vec!["render", "--validate"];
