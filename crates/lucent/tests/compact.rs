@@ -70,11 +70,11 @@ fn accessor_bytes(a: &Value) -> u64 {
 }
 
 /// The Khronos glTF-Validator's error count and codes for `path` (tools/validator, installed
-/// by scripts/setup.sh). `None` when it cannot run, which fails under CI or
-/// `LUCENT_REQUIRE_VALIDATOR=1`.
+/// by scripts/setup.sh). `None` when it cannot run, which fails where data is required
+/// (`CI=true`, `LUCENT_REQUIRE_DATA=1`) or `LUCENT_REQUIRE_VALIDATOR=1`.
 fn khronos_validator(path: &Path) -> Option<Value> {
     let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tools/validator");
-    let required = std::env::var("CI").is_ok_and(|v| v == "true")
+    let required = lucent_testdata::data_required()
         || std::env::var("LUCENT_REQUIRE_VALIDATOR").is_ok_and(|v| v == "1");
     let installed = tool
         .join("node_modules/gltf-validator/package.json")
