@@ -49,7 +49,7 @@ enum Command {
     Edit(edit::EditArgs),
     /// Rewrite a glTF file as .gltf (with its files) or .glb, changing nothing else.
     Convert(convert::ConvertArgs),
-    /// Check a glTF file as loading does and report every problem found; exit 1 on errors.
+    /// Check a file as loading does (warnings, the first error, JSON pointers); exit 1 on error.
     Validate(validate::ValidateArgs),
     /// Open the interactive editor window (the built-in demo when no file is given).
     View(Box<view::ViewArgs>),

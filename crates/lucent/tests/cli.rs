@@ -22,7 +22,11 @@ fn help_lists_the_commands() {
     let out = lucent(&["--help"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("info") && text.contains("bench"), "{text}");
+    for command in [
+        "info", "render", "edit", "convert", "validate", "view", "devices", "bench",
+    ] {
+        assert!(text.contains(&format!("  {command} ")), "{command}: {text}");
+    }
 }
 
 #[test]
