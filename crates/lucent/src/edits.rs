@@ -43,8 +43,10 @@ pub fn parse_op_line(line: &str) -> Result<Labelled> {
 }
 
 /// Applies the edits one at a time, each on the model the ones before it left, printing
-/// their notes. An `--op` that names by number a node an earlier delete renumbered is refused.
+/// their notes. An `--op` that names by number a node an earlier delete renumbered, or a
+/// material after a compact (which renumbers materials), is refused.
 pub fn apply_all(scene: &mut Scene, edits: &[Labelled]) -> Result<()> {
+    check_materials_after_compact(edits)?;
     let mut renumbered: Option<(usize, &str)> = None;
     for e in edits {
         if let (true, Some((from, by))) = (e.from_op_line, renumbered) {
@@ -76,6 +78,33 @@ pub fn apply_all(scene: &mut Scene, edits: &[Labelled]) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Refuses, before anything runs, an `--op` naming a material by number after a compact.
+fn check_materials_after_compact(edits: &[Labelled]) -> Result<()> {
+    let mut compacted: Option<&str> = None;
+    for e in edits {
+        if let (true, Some(by), Some(m)) = (e.from_op_line, compacted, material_number(&e.edit)) {
+            bail!(
+                "{}: material {m} may have been renumbered by {by} (it drops unused \
+                 materials); edits run one at a time, so put compact last",
+                e.label
+            );
+        }
+        if matches!(e.edit, EditOp::Compact) {
+            compacted = Some(&e.label);
+        }
+    }
+    Ok(())
+}
+
+/// The material number an edit names, if it names one.
+fn material_number(edit: &ScriptEdit) -> Option<usize> {
+    match edit {
+        EditOp::SetMaterial { material, .. } => Some(*material),
+        EditOp::AssignMaterial { material, .. } => *material,
+        _ => None,
+    }
 }
 
 /// The node numbers an edit names.

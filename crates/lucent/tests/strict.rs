@@ -140,6 +140,15 @@ fn node_numbers_renumbered_by_an_earlier_delete_are_refused() {
     );
     assert!(err.contains("--op \"delete 2\""), "{err}");
     assert!(!out_path.exists());
+    let err = fails_with(
+        &edit_demo(
+            &out_path,
+            &["compact", r#"set_material 0 {"doubleSided": true}"#],
+        ),
+        "put compact last",
+    );
+    assert!(err.contains("--op \"compact\""), "{err}");
+    assert!(!out_path.exists());
     succeeds(&edit_demo(
         &out_path,
         &["delete WheelFront", "translate Engine 0 1 0"],

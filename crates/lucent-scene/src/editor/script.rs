@@ -129,7 +129,8 @@ NODE is an index, a name, or a /-separated path of names from a scene root; quot
 spaces ('Big Car/Wheel'). Edits run one at a time, in order (--script first, then each --op):
 each sees the model the edits before it left. `delete` renumbers the nodes after the deleted
 ones, so an --op that names such a node by number after a delete is refused; name it by name
-or path, or delete the highest numbers first.
+or path, or delete the highest numbers first. `compact` renumbers materials, so an --op that
+names a material after it is refused: put compact last.
 
 An --op starting with '{' is one JSON edit object, as in --script files, e.g.
   {\"op\": \"set_trs\", \"node\": \"Car\", \"rotation\": [0, 0.7071068, 0, 0.7071068]}
