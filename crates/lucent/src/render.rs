@@ -2,17 +2,23 @@
 //! tracer, to PNG (tone-mapped) or EXR (linear), beauty or an AOV.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context as _, Result};
 use glam::Vec3;
-use lucent_render::output::{self, Aov, ToneMapper};
-use lucent_render::view::{Camera, Environment, Frame, Projection};
+use lucent_render::output::{Aov, ToneMapper};
+use lucent_render::view::{Camera, Environment, Projection};
 use lucent_render::GpuScene;
-use lucent_scene::editor::ScriptEdit;
-use lucent_scene::Scene;
+use lucent_scene::{extensions, Scene};
 
 use crate::gpu::{check_validation, GpuArgs};
+use crate::image_out::Format;
+use crate::progress::ProgressMode;
+pub use crate::render_args::parse_size_arg;
+use crate::render_args::{
+    parse_duration, parse_finite, parse_fov, parse_look_at, parse_msaa, parse_positive,
+};
+use crate::render_frames::{self as frames, FrameRenderer, Job, Sequence};
 use crate::sequence::{AnimationArgs, SequenceOutput};
 use crate::source::SceneArgs;
 
@@ -26,13 +32,13 @@ pub enum Renderer {
 pub struct RenderArgs {
     #[command(flatten)]
     pub scene: SceneArgs,
-    /// Output image: .png (tone-mapped sRGB) or .exr (linear float).
+    /// Output image: .png or .jpg (tone-mapped sRGB) or .exr (linear float).
     #[arg(short, long, default_value = "out.png")]
     pub output: PathBuf,
     #[arg(long, value_enum, default_value_t = Renderer::Raster)]
     pub renderer: Renderer,
-    /// Path-tracing samples per pixel.
-    #[arg(long, default_value_t = 64)]
+    /// Path-tracing samples per pixel (at least 1).
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: u32,
     /// Image size, WIDTHxHEIGHT.
     #[arg(long, default_value = "640x400", value_parser = parse_size_arg)]
@@ -40,11 +46,14 @@ pub struct RenderArgs {
     /// Use the file's camera number N (in node order); default: the first, else framing.
     #[arg(long)]
     pub camera: Option<usize>,
+    /// Frame the scene's bounds even when the file has cameras.
+    #[arg(long, conflicts_with_all = ["camera", "look_at"])]
+    pub auto_frame: bool,
     /// Place the camera: "EYE_X,EYE_Y,EYE_Z,TARGET_X,TARGET_Y,TARGET_Z".
     #[arg(long, value_parser = parse_look_at)]
     pub look_at: Option<(Vec3, Vec3)>,
-    /// Vertical field of view in degrees (perspective cameras).
-    #[arg(long)]
+    /// Vertical field of view in degrees (perspective cameras), 1 to 179.
+    #[arg(long, value_parser = parse_fov)]
     pub fov: Option<f32>,
     /// Environment: `sky`, `black`, `white`, or an equirectangular .hdr/.exr file.
     #[arg(long, default_value = "sky")]
@@ -58,52 +67,42 @@ pub struct RenderArgs {
     /// Tone mapper for PNG output: neutral (Khronos PBR Neutral), agx, aces.
     #[arg(long, default_value = "neutral")]
     pub tonemap: ToneMapper,
-    /// Exposure in stops (EV).
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    /// Exposure in stops (EV), a finite number.
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = parse_finite)]
     pub exposure: f32,
     /// Path-tracing bounces.
     #[arg(long, default_value_t = 8)]
     pub bounces: u32,
-    /// Clamp path samples brighter than this luminance (fireflies).
-    #[arg(long)]
+    /// Clamp path samples brighter than this luminance (fireflies), a positive number.
+    #[arg(long, value_parser = parse_positive)]
     pub clamp: Option<f32>,
     /// Random seed of the path tracer (same inputs and seed give the same image).
     #[arg(long, default_value_t = 1)]
     pub seed: u32,
-    /// Rasterizer anti-aliasing samples (1 or 4).
-    #[arg(long, default_value_t = 4)]
+    /// Rasterizer anti-aliasing samples: 1 (off) or 4.
+    #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
     pub msaa: u32,
+    /// How a long render shows progress: auto (a bar on a terminal, else a line every
+    /// 10 s), lines (a line at every tenth), none.
+    #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]
+    pub progress: ProgressMode,
+    /// Make the background transparent: PNG alpha is the coverage of the scene (pixels at
+    /// the edges keep the background's colour blended in, as the renderers resolve them).
+    #[arg(long)]
+    pub transparent: bool,
+    /// Path tracing: stop accumulating after this long (10s, 500ms, 2m) and write what was
+    /// reached, at most --spp samples. In a sequence, each frame gets this long.
+    #[arg(long, value_parser = parse_duration)]
+    pub time_limit: Option<Duration>,
+    /// Render N frames turning the camera once around the vertical axis through the centre
+    /// of the scene's bounds, to `-o name_####.png` or `-o name.gif` (at --time, if given).
+    #[arg(long, value_name = "N", conflicts_with = "frames",
+          value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub turntable: Option<u32>,
     #[command(flatten)]
     pub animation: AnimationArgs,
     #[command(flatten)]
     pub gpu: GpuArgs,
-}
-
-pub fn parse_size_arg(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or("expected WIDTHxHEIGHT, e.g. 640x400")?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("bad width {w:?}"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("bad height {h:?}"))?;
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err("width and height must be 1..=16384".into());
-    }
-    Ok((w, h))
-}
-
-fn parse_look_at(s: &str) -> Result<(Vec3, Vec3), String> {
-    let v: Vec<f32> = s
-        .split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f32>()
-                .map_err(|_| format!("bad number {p:?}"))
-        })
-        .collect::<Result<_, _>>()?;
-    if v.len() != 6 {
-        return Err("expected six numbers: eye x,y,z then target x,y,z".into());
-    }
-    Ok((Vec3::new(v[0], v[1], v[2]), Vec3::new(v[3], v[4], v[5])))
 }
 
 /// The camera the options ask for.
@@ -113,8 +112,10 @@ pub fn choose_camera(
     look_at: Option<(Vec3, Vec3)>,
     fov: Option<f32>,
     aspect: f32,
+    auto_frame: bool,
 ) -> Result<Camera> {
     let mut camera = match index {
+        _ if auto_frame => Camera::framing(scene, aspect),
         Some(i) => Camera::from_scene(scene, i).with_context(|| {
             format!(
                 "the scene has no camera {i} (it has {})",
@@ -139,9 +140,6 @@ pub fn choose_camera(
         );
     }
     if let (Some(deg), Projection::Perspective { znear, zfar, .. }) = (fov, camera.projection) {
-        if !(1.0..179.0).contains(&deg) {
-            bail!("--fov must be between 1 and 179 degrees");
-        }
         camera.projection = Projection::Perspective {
             yfov: deg.to_radians(),
             znear,
@@ -202,29 +200,44 @@ fn load_equirect(path: &Path) -> Result<Environment> {
     })
 }
 
-fn apply_edits(scene: &mut Scene, path: &Path) -> Result<()> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let edits: Vec<ScriptEdit> = serde_json::from_str(&text)
-        .with_context(|| format!("{}: not a valid edit script", path.display()))?;
-    for (i, e) in edits.iter().enumerate() {
-        scene
-            .apply_script(e)
-            .with_context(|| format!("{} edit {}", path.display(), i + 1))?;
+/// Says so when the image will show nothing of the scene: a user would otherwise get an
+/// empty or black picture and exit code 0 without a word.
+fn warn_if_empty(scene: &Scene, args: &RenderArgs) {
+    let label = args.scene.label();
+    let doc = &scene.model().doc;
+    if doc.scenes.is_empty() {
+        eprintln!("lucent: warning: {label}: the file has no scenes: the image shows only the environment");
+    } else if scene.render_nodes().is_empty() {
+        eprintln!("lucent: warning: {label}: the scene has no meshes: the image shows only the environment");
     }
-    Ok(())
+    let black = args.env == "black";
+    let glows = doc.materials.iter().any(|m| {
+        m.emissive_factor().iter().any(|&c| c > 0.0)
+            || lucent_scene::doc::extension(&m.extensions, extensions::KHR_MATERIALS_UNLIT)
+                .is_some()
+    });
+    if black && scene.lights().is_empty() && !glows && !scene.render_nodes().is_empty() {
+        eprintln!(
+            "lucent: warning: {label}: the scene has no lights and no emissive or unlit \
+             materials, and --env black gives no light: the image will be black"
+        );
+    }
 }
 
 pub fn run(args: &RenderArgs) -> Result<()> {
-    let sequence = match args.animation.frames {
-        Some(_) => Some(SequenceOutput::for_path(&args.output)?),
-        None => None,
+    let sequence = match (args.animation.frames, args.turntable) {
+        (None, None) => None,
+        _ => Some(SequenceOutput::for_path(&args.output)?),
     };
-    check_output(&args.output, sequence.as_ref())?;
-    let mut scene = args.scene.load()?;
-    if let Some(edits) = &args.edits {
-        apply_edits(&mut scene, edits)?;
+    check_output(args, sequence.as_ref())?;
+    if args.time_limit.is_some() && args.renderer == Renderer::Raster {
+        bail!("--time-limit is for --renderer pathtrace: the rasterizer draws one frame");
     }
+    let mut scene = args.scene.load()?;
+    if let Some(path) = &args.edits {
+        crate::edits::apply_all(&mut scene, &crate::edits::read_script(path)?)?;
+    }
+    warn_if_empty(&scene, args);
     let selection = args.animation.selection(&scene)?;
     let times = match (&args.animation.frames, &selection) {
         (Some(range), _) => range.times(),
@@ -234,11 +247,23 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     if let (Some(sel), Some(&t)) = (&selection, times.first()) {
         scene.set_pose(sel, t).context("cannot pose the scene")?;
     }
+    let shots = frames::shots(args, &times);
     let (width, height) = args.size;
     let aspect = width as f32 / height as f32;
     // A framing camera is chosen once (at the first pose), so a sequence does not jitter.
-    let framing = choose_camera(&scene, args.camera, args.look_at, args.fov, aspect)?;
-    let environment = environment(&args.env)?;
+    let framing = if args.auto_frame {
+        choose_camera(&scene, None, None, args.fov, aspect, true)?
+    } else {
+        choose_camera(&scene, args.camera, args.look_at, args.fov, aspect, false)?
+    };
+    let job = Job {
+        args,
+        framing,
+        environment: environment(&args.env)?,
+        centre: scene
+            .world_bounds()
+            .map_or(Vec3::ZERO, |(lo, hi)| (lo + hi) * 0.5),
+    };
     let ctx = args.gpu.context()?;
     if args.renderer == Renderer::Pathtrace && !ctx.ray_tracing() {
         bail!(
@@ -251,44 +276,48 @@ pub fn run(args: &RenderArgs) -> Result<()> {
     let started = Instant::now();
     let mut gpu = GpuScene::new(&ctx, &mut scene).context("cannot build the GPU scene")?;
     let result = FrameRenderer::new(&ctx, &gpu, args.renderer).and_then(|mut renderer| {
-        let job = Job {
-            args,
-            framing,
-            environment,
+        // The speed is that of the frames, without the scene's upload and pipeline set-up.
+        let frames_started = Instant::now();
+        let r = match &sequence {
+            Some(out) => {
+                let seq = Sequence {
+                    out,
+                    selection: selection.as_ref(),
+                    shots: &shots,
+                };
+                frames::render_sequence(&ctx, &mut gpu, &mut scene, &mut renderer, &job, &seq)
+            }
+            None => {
+                let shot = frames::Shot {
+                    time: times.first().copied(),
+                    turn: 0.0,
+                };
+                renderer
+                    .render(&ctx, &gpu, &scene, &job, shot, true)
+                    .and_then(|(frame, spp)| {
+                        frames::write_frame(&frame, args, &args.output).map(|_| spp as u64)
+                    })
+            }
         };
-        let r = match (&sequence, &selection) {
-            (Some(out), Some(sel)) => render_sequence(
-                &ctx,
-                &mut gpu,
-                &mut scene,
-                &mut renderer,
-                &job,
-                sel,
-                &times,
-                out,
-            ),
-            _ => renderer
-                .render(&ctx, &gpu, &scene, &job, true)
-                .and_then(|(frame, spp)| write_frame(&frame, args, &args.output).map(|_| spp)),
-        };
+        let frame_seconds = frames_started.elapsed().as_secs_f64();
         renderer.destroy(&ctx);
-        r
+        r.map(|spp| (spp, frame_seconds))
     });
     gpu.destroy(&ctx);
-    let samples = result?;
+    let (samples, frame_seconds) = result?;
     let elapsed = started.elapsed().as_secs_f64();
     if args.gpu.validate {
         check_validation(&ctx)?;
     }
-    let frames = times.len().max(1);
-    let rate = (samples as f64 * frames as f64) * width as f64 * height as f64 / elapsed.max(1e-9);
+    let frames = shots.len().max(1);
     eprintln!(
-        "lucent: {} {}x{} {}{} in {:.2} s ({:.2} Msamples/s) on {} → {}",
+        "lucent: {} {}x{} {}{} in {:.2} s ({}) on {} → {}",
         args.scene.label(),
         width,
         height,
         match args.renderer {
             Renderer::Raster => "raster".to_owned(),
+            Renderer::Pathtrace if frames > 1 => format!("path-traced, {samples} spp in all"),
             Renderer::Pathtrace => format!("path-traced, {samples} spp"),
         },
         if sequence.is_some() {
@@ -297,243 +326,55 @@ pub fn run(args: &RenderArgs) -> Result<()> {
             String::new()
         },
         elapsed,
-        rate / 1e6,
+        speed(args, samples, frames, frame_seconds),
         ctx.info().name,
         args.output.display()
     );
     Ok(())
 }
 
+/// The speed of a render as its renderer is measured: the rasterizer draws frames (one
+/// sample per pixel says nothing of it), the path tracer accumulates samples.
+fn speed(args: &RenderArgs, samples: u64, frames: usize, seconds: f64) -> String {
+    match args.renderer {
+        Renderer::Raster => format!("{:.1} ms per frame", seconds * 1e3 / frames as f64),
+        Renderer::Pathtrace => {
+            let (w, h) = args.size;
+            let total = samples as f64 * w as f64 * h as f64;
+            format!("{:.2} Msamples/s", total / seconds.max(1e-9) / 1e6)
+        }
+    }
+}
+
 /// Refuses an output the render could not write, before any work is done.
-fn check_output(path: &Path, sequence: Option<&SequenceOutput>) -> Result<()> {
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let allowed = match sequence {
-        Some(SequenceOutput::Gif(_)) => true,
-        _ => matches!(ext.as_deref(), Some("png" | "exr")),
-    };
-    if !allowed {
-        bail!(
-            "{}: the output must end in .png or .exr{}",
+fn check_output(args: &RenderArgs, sequence: Option<&SequenceOutput>) -> Result<()> {
+    let path = &args.output;
+    // A folder, or a file in a missing folder, whatever its extension.
+    crate::source::check_output_folder(path)?;
+    let format = Format::of(path);
+    match (sequence, format) {
+        (Some(SequenceOutput::Gif(_)), _) if args.transparent => {
+            bail!(
+                "{}: --transparent needs .png or .exr output",
+                path.display()
+            )
+        }
+        (Some(SequenceOutput::Gif(_)), _) => {}
+        (_, None) => bail!(
+            "{}: the output must end in .png, .jpg or .exr{}",
             path.display(),
             if sequence.is_some() { " (or .gif)" } else { "" }
-        );
-    }
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
+        ),
+        (_, Some(Format::Jpeg)) if args.aov.is_some() => {
+            bail!("{}: AOVs are written as .png or .exr", path.display())
+        }
+        (_, Some(Format::Jpeg)) if args.transparent => {
             bail!(
-                "{}: the folder {} does not exist",
-                path.display(),
-                dir.display()
-            );
+                "{}: JPEG has no alpha; --transparent needs .png or .exr",
+                path.display()
+            )
         }
+        _ => {}
     }
     Ok(())
-}
-
-fn write_frame(frame: &Frame, args: &RenderArgs, path: &Path) -> Result<()> {
-    match args.aov {
-        Some(aov) => output::write_aov(frame, aov, path)?,
-        None => output::write_color(frame, path, args.tonemap, args.exposure)?,
-    }
-    Ok(())
-}
-
-/// What every frame of a render shares.
-struct Job<'a> {
-    args: &'a RenderArgs,
-    framing: Camera,
-    environment: Environment,
-}
-
-impl Job<'_> {
-    /// The camera of the current pose: a scene camera follows its (animated) node.
-    fn camera(&self, scene: &Scene) -> Camera {
-        match self.args.camera {
-            Some(i) if self.args.look_at.is_none() => {
-                let (w, h) = self.args.size;
-                choose_camera(scene, Some(i), None, self.args.fov, w as f32 / h as f32)
-                    .unwrap_or(self.framing)
-            }
-            _ => self.framing,
-        }
-    }
-}
-
-/// Poses, syncs, renders and writes every frame of a sequence; returns the spp per frame.
-#[allow(clippy::too_many_arguments)]
-fn render_sequence(
-    ctx: &lucent_vk::Context,
-    gpu: &mut GpuScene,
-    scene: &mut Scene,
-    renderer: &mut FrameRenderer,
-    job: &Job<'_>,
-    selection: &lucent_scene::anim::AnimationSelection,
-    times: &[f32],
-    out: &SequenceOutput,
-) -> Result<u32> {
-    let bar = indicatif::ProgressBar::new(times.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{spinner} rendering [{bar:32}] frame {pos}/{len}, {eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let mut gif = match out {
-        SequenceOutput::Gif(path) => Some(GifWriter::create(path, job.args)?),
-        SequenceOutput::Numbered(_) => None,
-    };
-    let mut spp = 1;
-    for (k, &t) in times.iter().enumerate() {
-        scene
-            .set_pose(selection, t)
-            .with_context(|| format!("cannot pose the scene at {t} s"))?;
-        gpu.update_scene_changes(ctx, scene)
-            .with_context(|| format!("frame {k}: GPU sync"))?;
-        let (frame, s) = renderer.render(ctx, gpu, scene, job, false)?;
-        spp = s;
-        match (out, &mut gif) {
-            (SequenceOutput::Numbered(pattern), _) => {
-                let path = SequenceOutput::frame_path(pattern, k);
-                write_frame(&frame, job.args, &path)
-                    .with_context(|| format!("frame {k}: {}", path.display()))?;
-            }
-            (SequenceOutput::Gif(_), Some(g)) => g.push(&frame, job.args)?,
-            (SequenceOutput::Gif(_), None) => unreachable!("created above"),
-        }
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    if let Some(g) = gif {
-        g.finish()?;
-    }
-    Ok(spp)
-}
-
-/// An animated GIF written frame by frame (tone-mapped like PNG output), atomically.
-struct GifWriter {
-    encoder: image::codecs::gif::GifEncoder<std::io::BufWriter<std::fs::File>>,
-    temporary: PathBuf,
-    path: PathBuf,
-    delay: image::Delay,
-}
-
-impl GifWriter {
-    fn create(path: &Path, args: &RenderArgs) -> Result<GifWriter> {
-        if args.aov.is_some() {
-            bail!("a .gif holds tone-mapped colour: use numbered .png frames for an AOV");
-        }
-        let fps = args.animation.frames.map_or(24.0, |f| f.fps);
-        let temporary = path.with_extension("gif.partial");
-        let file = std::fs::File::create(&temporary)
-            .with_context(|| format!("cannot create {}", temporary.display()))?;
-        let mut encoder = image::codecs::gif::GifEncoder::new(std::io::BufWriter::new(file));
-        encoder.set_repeat(image::codecs::gif::Repeat::Infinite)?;
-        Ok(GifWriter {
-            encoder,
-            temporary,
-            path: path.to_owned(),
-            delay: image::Delay::from_numer_denom_ms(1000, (fps.round() as u32).max(1)),
-        })
-    }
-
-    fn push(&mut self, frame: &Frame, args: &RenderArgs) -> Result<()> {
-        let rgba = output::to_rgba8(frame, args.tonemap, args.exposure);
-        let image = image::RgbaImage::from_raw(frame.width, frame.height, rgba)
-            .context("frame size does not match its pixels")?;
-        self.encoder
-            .encode_frame(image::Frame::from_parts(image, 0, 0, self.delay))
-            .context("cannot encode a GIF frame")?;
-        Ok(())
-    }
-
-    fn finish(self) -> Result<()> {
-        drop(self.encoder);
-        std::fs::rename(&self.temporary, &self.path)
-            .with_context(|| format!("cannot write {}", self.path.display()))
-    }
-}
-
-/// The renderer of a job, created once for every frame.
-enum FrameRenderer {
-    Raster(Box<lucent_raster::RasterRenderer>),
-    Pathtrace(Box<lucent_pathtrace::PathTracer>),
-}
-
-impl FrameRenderer {
-    fn new(ctx: &lucent_vk::Context, gpu: &GpuScene, kind: Renderer) -> Result<FrameRenderer> {
-        Ok(match kind {
-            Renderer::Raster => FrameRenderer::Raster(Box::new(
-                lucent_raster::RasterRenderer::new(ctx).context("cannot create the rasterizer")?,
-            )),
-            Renderer::Pathtrace => FrameRenderer::Pathtrace(Box::new(
-                lucent_pathtrace::PathTracer::new(ctx, gpu)
-                    .context("cannot create the path tracer")?,
-            )),
-        })
-    }
-
-    /// Renders one frame of the current pose; returns it and its samples per pixel.
-    fn render(
-        &mut self,
-        ctx: &lucent_vk::Context,
-        gpu: &GpuScene,
-        scene: &Scene,
-        job: &Job<'_>,
-        progress: bool,
-    ) -> Result<(Frame, u32)> {
-        let args = job.args;
-        let (width, height) = args.size;
-        let camera = job.camera(scene);
-        match self {
-            FrameRenderer::Raster(raster) => {
-                let settings = lucent_raster::RasterSettings {
-                    width,
-                    height,
-                    camera,
-                    environment: job.environment.clone(),
-                    msaa_samples: args.msaa,
-                };
-                Ok((raster.render(ctx, gpu, scene, &settings)?, 1))
-            }
-            FrameRenderer::Pathtrace(pt) => {
-                let settings = lucent_pathtrace::PathTraceSettings {
-                    width,
-                    height,
-                    camera,
-                    environment: job.environment.clone(),
-                    spp: args.spp.max(1),
-                    max_bounces: args.bounces,
-                    firefly_clamp: args.clamp,
-                    // The same seed every frame: a sequence's noise does not flicker.
-                    seed: args.seed,
-                    ..Default::default()
-                };
-                let bar = if progress {
-                    indicatif::ProgressBar::new(settings.spp as u64)
-                } else {
-                    indicatif::ProgressBar::hidden()
-                };
-                bar.set_style(
-                    indicatif::ProgressStyle::with_template(
-                        "{spinner} path tracing [{bar:32}] {pos}/{len} spp, {eta} left",
-                    )
-                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                );
-                let frame = pt.render(ctx, gpu, scene, &settings, &mut |done, _| {
-                    bar.set_position(done as u64)
-                });
-                bar.finish_and_clear();
-                Ok((frame?, settings.spp))
-            }
-        }
-    }
-
-    fn destroy(self, ctx: &lucent_vk::Context) {
-        match self {
-            FrameRenderer::Raster(r) => (*r).destroy(ctx),
-            FrameRenderer::Pathtrace(p) => (*p).destroy(ctx),
-        }
-    }
 }

@@ -22,7 +22,11 @@ fn help_lists_the_commands() {
     let out = lucent(&["--help"]);
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("info") && text.contains("bench"), "{text}");
+    for command in [
+        "info", "render", "edit", "convert", "validate", "view", "devices", "bench",
+    ] {
+        assert!(text.contains(&format!("  {command} ")), "{command}: {text}");
+    }
 }
 
 #[test]
@@ -46,6 +50,10 @@ fn info_json_has_exactly_the_documented_shape() {
             "file",
             "scene",
             "counts",
+            "extensions",
+            "variants",
+            "materials",
+            "textures",
             "render_primitives",
             "render_nodes",
             "animations",
@@ -79,13 +87,15 @@ fn info_json_has_exactly_the_documented_shape() {
         keys,
         [
             "node",
+            "name",
             "primitive",
             "instance",
             "material",
             "render_prim",
             "skin",
             "visible",
-            "world"
+            "world",
+            "bounds"
         ]
     );
     assert_eq!(rn["skin"], serde_json::Value::Null);
@@ -266,7 +276,7 @@ fn render_writes_png_exr_and_aovs_and_refuses_bad_requests() {
     );
 
     for (args, needle) in [
-        (vec!["render", "-o", "x.jpg"], ".png or .exr"),
+        (vec!["render", "-o", "x.bmp"], ".png, .jpg or .exr"),
         (
             vec!["render", "--camera", "9", "-o", "x.png"],
             "no camera 9",
@@ -296,6 +306,7 @@ fn edit_applies_ops_and_writes_nothing_on_error() {
     let out_path = dir.join("car.glb");
     let out = lucent(&[
         "edit",
+        "--demo",
         "-o",
         out_path.to_str().unwrap(),
         "--op",
@@ -315,6 +326,7 @@ fn edit_applies_ops_and_writes_nothing_on_error() {
     let bad = dir.join("bad.glb");
     let out = lucent(&[
         "edit",
+        "--demo",
         "-o",
         bad.to_str().unwrap(),
         "--op",
