@@ -15,7 +15,9 @@ vec3 safeNormalize(vec3 v, vec3 fallback) {
 }
 
 // An orthonormal tangent for normal mapping when the primitive has no TANGENT stream: from
-// the triangle's UV parametrisation (the same construction MikkTSpace starts from).
+// the triangle's UV parametrisation (the same construction MikkTSpace starts from). glTF's
+// UV origin is the image's top-left corner, so the bitangent (the normal map's +Y, up the
+// image) runs along -dP/dv: w is -1 where cross(n, t) follows +dP/dv.
 vec4 uvTangent(vec3 e1, vec3 e2, vec2 d1, vec2 d2, vec3 n) {
     float r = d1.x * d2.y - d2.x * d1.y;
     if (abs(r) < 1e-20) {
@@ -24,7 +26,7 @@ vec4 uvTangent(vec3 e1, vec3 e2, vec2 d1, vec2 d2, vec3 n) {
     }
     vec3 t = (e1 * d2.y - e2 * d1.y) / r;
     vec3 b = (e2 * d1.x - e1 * d2.x) / r;
-    return vec4(t, dot(cross(n, t), b) < 0.0 ? -1.0 : 1.0);
+    return vec4(t, dot(cross(n, t), b) > 0.0 ? -1.0 : 1.0);
 }
 
 void main() {
@@ -61,7 +63,10 @@ void main() {
         vec4 t;
         if (present(prim.tangents)) {
             t = interp4(prim.tangents, idx, w);
-            t = vec4(objToWorld * t.xyz, t.w < 0.0 ? -1.0 : 1.0);
+            // A mirroring world matrix flips the handedness of the tangent frame (as in
+            // the rasterizer's vertex shader).
+            float mirror = determinant(objToWorld) < 0.0 ? -1.0 : 1.0;
+            t = vec4(objToWorld * t.xyz, (t.w < 0.0 ? -1.0 : 1.0) * mirror);
         } else {
             bool second = m.normalTexture.texCoord == 1 && present(prim.uv1);
             LucentFloats uvs = second ? prim.uv1 : prim.uv0;

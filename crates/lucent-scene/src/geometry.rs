@@ -260,10 +260,15 @@ impl bevy_mikktspace::Geometry for MikkInput<'_> {
             .unwrap_or([0.0, 0.0, 1.0])
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        self.uvs
+        // glTF puts the UV origin at the image's top-left corner, MikkTSpace (like OpenGL)
+        // at the bottom-left: flipping v makes MikkTSpace's bitangent point up the image,
+        // which is glTF's +Y of tangent space (bitangent = cross(normal, tangent) * w).
+        let [u, v] = self
+            .uvs
             .get(self.vertex(face, vert))
             .copied()
-            .unwrap_or([0.0, 0.0])
+            .unwrap_or([0.0, 0.0]);
+        [u, 1.0 - v]
     }
     fn set_tangent(
         &mut self,
@@ -278,8 +283,10 @@ impl bevy_mikktspace::Geometry for MikkInput<'_> {
     }
 }
 
-/// MikkTSpace tangents per vertex. Vertices MikkTSpace leaves without a tangent (no UVs,
-/// degenerate faces) get any unit vector orthogonal to their normal.
+/// MikkTSpace tangents per vertex, in glTF's convention (bitangent = cross(normal,
+/// tangent.xyz) * tangent.w points towards the top of the texture). Every tangent is a unit
+/// vector orthogonal to its vertex normal: where MikkTSpace has none (no UVs, degenerate UVs
+/// or faces), any such vector is used, so a written TANGENT attribute is always valid.
 pub fn generate_tangents(
     positions: &[[f32; 3]],
     normals: &[[f32; 3]],
@@ -300,12 +307,27 @@ pub fn generate_tangents(
     }
     let mut tangents = input.tangents;
     for (i, t) in tangents.iter_mut().enumerate() {
-        if *t == UNSET {
-            let n = glam::Vec3::from(normals.get(i).copied().unwrap_or([0.0, 0.0, 1.0]));
-            *t = n.any_orthonormal_vector().extend(1.0).to_array();
-        }
+        *t = unit_tangent(*t, normals.get(i).copied());
     }
     tangents
+}
+
+/// `t` made orthogonal to the normal and of unit length, with w = ±1; a vector of no usable
+/// direction (zero, along the normal, not finite) becomes any unit vector orthogonal to the
+/// normal, with w = +1.
+fn unit_tangent(t: [f32; 4], normal: Option<[f32; 3]>) -> [f32; 4] {
+    let n = normal
+        .map(glam::Vec3::from)
+        .and_then(|n| n.try_normalize())
+        .unwrap_or(glam::Vec3::Z);
+    let w = if t[3] < 0.0 { -1.0 } else { 1.0 };
+    let direction = glam::Vec3::new(t[0], t[1], t[2]).try_normalize();
+    let orthogonal = direction.map(|d| d - n * n.dot(d));
+    match orthogonal {
+        // Shorter than this (of a unit vector), what is left is rounding noise.
+        Some(o) if o.length() > 1e-3 => o.normalize().extend(w).to_array(),
+        _ => n.any_orthonormal_vector().extend(1.0).to_array(),
+    }
 }
 
 #[cfg(test)]
