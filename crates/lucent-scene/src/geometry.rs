@@ -351,7 +351,9 @@ mod tests {
 
     #[test]
     fn tangents_follow_the_u_direction() {
-        // A quad in the XY plane with U along +X: tangents must be +X with w = +1.
+        // A quad in the XY plane with U along +X and V down the image along -Y (glTF's UV
+        // origin is the top-left corner): tangents must be +X, and the bitangent
+        // cross(n, t) * w must be +Y, up the image, so w = +1.
         let positions = [
             [0.0, 0.0, 0.0],
             [1.0, 0.0, 0.0],
@@ -366,7 +368,25 @@ mod tests {
                 (v[0] - 1.0).abs() < 1e-5 && v[1].abs() < 1e-5 && v[2].abs() < 1e-5,
                 "{v:?}"
             );
-            assert!(v[3].abs() == 1.0);
+            assert_eq!(v[3], 1.0, "{v:?}: the bitangent points down the image");
         }
+    }
+
+    #[test]
+    fn tangents_without_a_direction_become_unit_tangents_orthogonal_to_the_normal() {
+        // MikkTSpace hands back (0, 0, 0, -1) on DamagedHelmet's vertex 2760 (degenerate
+        // UVs); a tangent along the normal says as little. Both must become valid TANGENT
+        // values, and a usable one keeps its direction and sign.
+        let n = glam::Vec3::new(0.3, 0.2, 1.0).normalize();
+        let along = n.extend(1.0).to_array();
+        for t in [[0.0, 0.0, 0.0, -1.0], along, [f32::NAN, 0.0, 0.0, 1.0]] {
+            let u = unit_tangent(t, Some(n.to_array()));
+            let xyz = glam::Vec3::new(u[0], u[1], u[2]);
+            assert!((xyz.length() - 1.0).abs() < 1e-5, "{t:?} -> {u:?}");
+            assert!(xyz.dot(n).abs() < 1e-5, "{t:?} -> {u:?}");
+            assert!(u[3] == 1.0 || u[3] == -1.0, "{t:?} -> {u:?}");
+        }
+        let kept = unit_tangent([2.0, 0.0, 0.0, -1.0], Some([0.0, 0.0, 1.0]));
+        assert_eq!(kept, [1.0, 0.0, 0.0, -1.0]);
     }
 }

@@ -220,6 +220,35 @@ fn generated_tangents_are_written_only_when_asked() {
     }
 }
 
+/// DamagedHelmet has triangles with degenerate UVs (vertex 2760 among them), where
+/// MikkTSpace finds no tangent direction: what is written must still be a unit tangent, as the
+/// validator checks every TANGENT value (`ACCESSOR_VECTOR3_NON_UNIT`, `ACCESSOR_INVALID_SIGN`).
+#[test]
+fn written_generated_tangents_of_damaged_helmet_pass_the_validator() {
+    let Some(corpus) = lucent_testdata::corpus_needed_by(validator::requirement()) else {
+        return;
+    };
+    let model = load(&corpus.model("DamagedHelmet").path, &LoadOptions::default()).expect("loads");
+    let tangents = generated_tangents(&model);
+    assert!(!tangents.is_empty(), "the helmet needs generated tangents");
+    let options = SaveOptions {
+        write_generated_tangents: true,
+        generated_tangents: tangents,
+        ..SaveOptions::default()
+    };
+    let path = out_dir("helmet-tangents").join("helmet.glb");
+    let outcome = save::save(&model, &path, &options).expect("saves");
+    assert!(outcome.warnings.is_empty(), "{:?}", outcome.warnings);
+    let Some(reports) = validator::validate(&[&path]) else {
+        eprintln!("skipped validation: the glTF-Validator is not installed");
+        return;
+    };
+    let report = &reports[0];
+    eprintln!("{}: {:?}", report.file.display(), report.codes);
+    assert!(report.fatal.is_none(), "{report:?}");
+    assert!(report.error_codes().is_empty(), "{report:?}");
+}
+
 #[test]
 fn tangents_that_do_not_fit_are_left_out_with_a_warning() {
     let Some(corpus) = lucent_testdata::corpus() else {
