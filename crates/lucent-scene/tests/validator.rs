@@ -246,6 +246,13 @@ fn written_generated_tangents_of_damaged_helmet_pass_the_validator() {
     let report = &reports[0];
     eprintln!("{}: {:?}", report.file.display(), report.codes);
     assert!(report.fatal.is_none(), "{report:?}");
+    let tangent_codes = ["ACCESSOR_VECTOR3_NON_UNIT", "ACCESSOR_INVALID_SIGN"];
+    for code in report.codes.keys() {
+        assert!(
+            !tangent_codes.iter().any(|c| code.ends_with(c)),
+            "the written tangents are invalid: {report:?}"
+        );
+    }
     assert!(report.error_codes().is_empty(), "{report:?}");
 }
 
