@@ -24,7 +24,13 @@ fn rate(ctx: &lucent_vk::Context, corpus: &lucent_testdata::Corpus, name: &str) 
         max_bounces: 4,
         ..Default::default()
     };
-    rig.render(ctx, &PathTraceSettings { spp: 1, ..settings });
+    rig.render(
+        ctx,
+        &PathTraceSettings {
+            spp: 1,
+            ..settings.clone()
+        },
+    );
     let frame = rig.render(ctx, &settings);
     common::dump(&frame, name);
     let hit = frame.id.iter().filter(|&&id| id != lucent_render::view::NO_HIT);
