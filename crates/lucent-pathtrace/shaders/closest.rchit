@@ -5,6 +5,7 @@
 // evaluates the material's textures. Lighting happens in the ray generation shader, which
 // keeps the pipeline at recursion depth 1.
 #include "surface.glsl"
+#include "shading_normal.glsl"
 
 layout(location = 0) rayPayloadInEXT PathPayload payload;
 hitAttributeEXT vec2 bary;
@@ -12,21 +13,6 @@ hitAttributeEXT vec2 bary;
 vec3 safeNormalize(vec3 v, vec3 fallback) {
     float l2 = dot(v, v);
     return (l2 > 1e-30 && !isinf(l2)) ? v * inversesqrt(l2) : fallback;
-}
-
-// An orthonormal tangent for normal mapping when the primitive has no TANGENT stream: from
-// the triangle's UV parametrisation (the same construction MikkTSpace starts from). glTF's
-// UV origin is the image's top-left corner, so the bitangent (the normal map's +Y, up the
-// image) runs along -dP/dv: w is -1 where cross(n, t) follows +dP/dv.
-vec4 uvTangent(vec3 e1, vec3 e2, vec2 d1, vec2 d2, vec3 n) {
-    float r = d1.x * d2.y - d2.x * d1.y;
-    if (abs(r) < 1e-20) {
-        vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
-        return vec4(normalize(cross(a, n)), 1.0);
-    }
-    vec3 t = (e1 * d2.y - e2 * d1.y) / r;
-    vec3 b = (e2 * d1.x - e1 * d2.x) / r;
-    return vec4(t, dot(cross(n, t), b) > 0.0 ? -1.0 : 1.0);
 }
 
 void main() {
@@ -73,15 +59,10 @@ void main() {
             vec2 a = present(uvs) ? load2(uvs, idx.x) : vec2(0.0);
             vec2 b = present(uvs) ? load2(uvs, idx.y) : vec2(1.0, 0.0);
             vec2 c = present(uvs) ? load2(uvs, idx.z) : vec2(0.0, 1.0);
-            t = uvTangent(objToWorld * (p1 - p0), objToWorld * (p2 - p0), b - a, c - a, n);
+            t = lucent_uv_tangent(objToWorld * (p1 - p0), objToWorld * (p2 - p0), b - a, c - a, n);
         }
-        vec3 tw = safeNormalize(t.xyz - n * dot(n, t.xyz), vec3(0.0));
-        if (dot(tw, tw) > 0.0) {
-            vec3 bw = cross(n, tw) * t.w;
-            vec3 tn = sampleTexture(m.normalTexture, uv0, uv1).xyz * 2.0 - 1.0;
-            tn.xy *= m.normalScale;
-            n = safeNormalize(tn.x * tw + tn.y * bw + tn.z * n, n);
-        }
+        vec3 texel = sampleTexture(m.normalTexture, uv0, uv1).xyz;
+        n = lucent_normal_mapped(n, t, texel, m.normalScale);
     }
     vec3 emission = m.emissiveFactor * m.emissiveStrength;
     if (m.emissiveTexture.index >= 0 && any(greaterThan(emission, vec3(0.0)))) {

@@ -4,6 +4,7 @@
 #define LUCENT_RASTER_MATERIAL_GLSL
 
 #include "common.glsl"
+#include "shading_normal.glsl"
 
 layout(set = 0, binding = 1) uniform sampler2D textures[];
 
@@ -73,24 +74,13 @@ Surface evalSurface(bool frontFacing) {
     s.unlit = (vFlags & 4u) != 0u || (m.flags & 1) != 0;
 
     vec3 n = normalize(vNormal);
-    // Gram-Schmidt: interpolation leaves T slightly off the normal.
-    vec3 t = vTangent.xyz - n * dot(n, vTangent.xyz);
-    t = dot(t, t) > 0.0 ? normalize(t) : vec3(1.0, 0.0, 0.0);
-    vec3 b = cross(n, t) * vTangent.w;
-    if (!frontFacing) {
-        // Double-sided back faces shade with the whole frame flipped (single-sided ones are
-        // culled before they get here).
-        n = -n;
-        t = -t;
-        b = -b;
-    }
     if (m.normalTexture.index >= 0 && (vFlags & 3u) == 3u) {
-        vec3 tn = sampleSlot(m.normalTexture).xyz * 2.0 - 1.0;
-        tn.xy *= m.normalScale;
-        vec3 mapped = mat3(t, b, n) * tn;
-        if (dot(mapped, mapped) > 0.0) {
-            n = normalize(mapped);
-        }
+        n = lucent_normal_mapped(n, vTangent, sampleSlot(m.normalTexture).xyz, m.normalScale);
+    }
+    // Double-sided back faces shade with the whole frame flipped (single-sided ones are
+    // culled before they get here).
+    if (!frontFacing) {
+        n = -n;
     }
     s.N = n;
     return s;

@@ -5,7 +5,25 @@
 
 layout(location = 0) out vec4 outColor;
 
+// The triangle's own normal (unnormalised, either side): vWorldPos is linear over the
+// triangle, so its screen derivatives span the triangle's plane.
+vec3 facePlaneNormal() {
+    return cross(dFdx(vWorldPos), dFdy(vWorldPos));
+}
+
+// `c` made a unit vector facing V; `fallback` where the face is seen edge-on.
+vec3 facing(vec3 c, vec3 V, vec3 fallback) {
+    float c2 = dot(c, c);
+    if (!(c2 > 1e-36) || isinf(c2)) {
+        return fallback;
+    }
+    c *= inversesqrt(c2);
+    return dot(c, V) < 0.0 ? -c : c;
+}
+
 void main() {
+    // Derivatives before any discard or branch, where all of the quad still runs.
+    vec3 face = facePlaneNormal();
     Surface s = evalSurface(gl_FrontFacing);
     float alpha = s.baseColor.a;
     if (s.alphaMode == 1) {
@@ -25,10 +43,13 @@ void main() {
         if (frame.cameraPos.w > 0.5) {
             V = -frame.cameraForward.xyz;
         }
+        // As in the path tracer: a mapped normal whose mirror direction enters the surface
+        // is bent toward the face's own normal before it lights anything.
+        vec3 N = lucent_reflectable_normal(s.N, facing(face, V, s.N), V);
         vec3 base = s.baseColor.rgb;
         color = s.emissive;
-        color += punctualLights(vWorldPos, s.N, V, base, s.metallic, s.roughness);
-        color += s.occlusion * environmentLight(s.N, V, base, s.metallic, s.roughness);
+        color += punctualLights(vWorldPos, N, V, base, s.metallic, s.roughness);
+        color += s.occlusion * environmentLight(N, V, base, s.metallic, s.roughness);
     }
     // Blending uses (src alpha, 1 - src alpha) for colour and (1, 1 - src alpha) for coverage.
     outColor = vec4(color, alpha);

@@ -1,10 +1,69 @@
 //! Generated tangents on real models follow glTF's tangent-space convention and are valid
-//! TANGENT data: checked against a frame computed independently, per triangle, from the UV
-//! derivatives, and for unit length, orthogonality and w = ±1 on every vertex.
+//! TANGENT data: checked against the tangents the models' authors exported (a frame Lucent
+//! did not compute), against a frame computed per triangle from the UV derivatives, and for
+//! unit length, orthogonality and w = ±1 on every vertex.
 
 use glam::{Vec2, Vec3};
-use lucent_scene::geometry::PrimitiveGeometry;
-use lucent_scene::Scene;
+use lucent_scene::geometry::{self, PrimitiveGeometry};
+use lucent_scene::{LoadOptions, Scene};
+
+/// Per primitive of `name` that has a TANGENT attribute: the authored tangents, and the
+/// tangents Lucent generates from the same positions, normals, UVs and indices.
+fn authored_and_generated(name: &str) -> Option<Vec<(Vec<[f32; 4]>, Vec<[f32; 4]>)>> {
+    let corpus = lucent_testdata::corpus()?;
+    let model = lucent_scene::load(&corpus.model(name).path, &LoadOptions::default())
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut out = Vec::new();
+    for (m, mesh) in model.doc.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if geometry::attribute(prim, "TANGENT").is_none() {
+                continue;
+            }
+            let g = geometry::decode(&model, m, p, None).expect("decodes");
+            assert!(!g.generated_tangents && g.tangents.len() == g.positions.len());
+            let generated = geometry::generate_tangents(&g.positions, &g.normals, &g.uv0, &g.indices);
+            out.push((g.tangents, generated));
+        }
+    }
+    assert!(!out.is_empty(), "{name}: no primitive has authored tangents");
+    Some(out)
+}
+
+/// Generated tangents agree with the exported ones: the same handedness (w) almost
+/// everywhere — a flipped bitangent convention gets it wrong almost everywhere — and the same
+/// direction within a few degrees on most vertices (exporters weld and split vertices their
+/// own way, which moves tangents at seams).
+fn assert_generated_tangents_match_the_authored_ones(name: &str) {
+    let Some(prims) = authored_and_generated(name) else {
+        return;
+    };
+    let (mut vertices, mut same_w, mut close) = (0usize, 0usize, 0usize);
+    for (authored, generated) in &prims {
+        for (a, g) in authored.iter().zip(generated) {
+            let (ta, tg) = (Vec3::new(a[0], a[1], a[2]), Vec3::new(g[0], g[1], g[2]));
+            vertices += 1;
+            same_w += usize::from((a[3] < 0.0) == (g[3] < 0.0));
+            let cos = ta.normalize_or_zero().dot(tg.normalize_or_zero());
+            close += usize::from(cos > 10f32.to_radians().cos());
+        }
+    }
+    let same_w = same_w as f64 / vertices as f64;
+    let close = close as f64 / vertices as f64;
+    eprintln!("{name}: {vertices} vertices, same w {same_w:.4}, direction within 10° {close:.4}");
+    assert!(vertices > 50, "{name}: only {vertices} vertices");
+    assert!(same_w > 0.99, "{name}: handedness agrees on {same_w:.4} of the vertices");
+    assert!(close > 0.9, "{name}: direction agrees on {close:.4} of the vertices");
+}
+
+#[test]
+fn generated_tangents_match_the_authored_ones_on_lights_punctual_lamp() {
+    assert_generated_tangents_match_the_authored_ones("LightsPunctualLamp");
+}
+
+#[test]
+fn generated_tangents_match_the_authored_ones_on_alpha_blend_mode_test() {
+    assert_generated_tangents_match_the_authored_ones("AlphaBlendModeTest");
+}
 
 /// The primitives of a corpus model whose tangents Lucent generated.
 fn generated(name: &str) -> Option<Vec<PrimitiveGeometry>> {
