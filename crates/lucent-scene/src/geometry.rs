@@ -1,6 +1,7 @@
 //! Decoded vertex data of one primitive, as the GPU wants it: float attributes, u32 indices,
-//! strips and fans turned into lists, and generated flat normals and MikkTSpace tangents
-//! where the file has none. All of it is derived; none of it is written back to the file.
+//! strips and fans turned into lists whose triangles are in spatial order
+//! (`triangle_order`), and generated flat normals and MikkTSpace tangents where the file has
+//! none. All of it is derived; none of it is written back to the file.
 
 use crate::doc;
 
@@ -26,6 +27,8 @@ pub struct PrimitiveGeometry {
     pub uv1: Vec<[f32; 2]>,
     pub colors: Vec<[f32; 4]>,
     /// Points, line-list or triangle-list indices; always present (0..n for non-indexed).
+    /// Triangles are in spatial order, not the file's (`triangle_order`), each with its
+    /// corners in the file's order.
     pub indices: Vec<u32>,
     pub topology: Option<Topology>,
     /// NORMAL was missing: flat normals were generated (and the vertices unwelded for it).
@@ -156,6 +159,11 @@ pub fn decode(
         };
         g.tangents = generate_tangents(&g.positions, &g.normals, &uvs, &g.indices);
         g.generated_tangents = true;
+    }
+    if topology == Topology::Triangles {
+        // After tangent generation, so that generated tangents follow the file's order. The
+        // acceleration structures are built from this order: see `triangle_order`.
+        g.indices = crate::triangle_order::spatially_ordered(&g.positions, &g.indices);
     }
     Ok(g)
 }

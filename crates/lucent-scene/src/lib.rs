@@ -20,6 +20,7 @@ pub mod model;
 pub mod save;
 mod scene;
 pub mod synthetic;
+pub mod triangle_order;
 pub mod uri;
 pub mod validate;
 
