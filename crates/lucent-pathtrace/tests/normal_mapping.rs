@@ -137,11 +137,7 @@ const FRONT_CENTRE: [f32; 2] = [0.0, -0.125];
 fn front_camera() -> Camera {
     let half = FRONT as f32 * PIXEL * 0.5;
     Camera {
-        world_from_camera: Mat4::from_translation(Vec3::new(
-            FRONT_CENTRE[0],
-            FRONT_CENTRE[1],
-            2.0,
-        )),
+        world_from_camera: Mat4::from_translation(Vec3::new(FRONT_CENTRE[0], FRONT_CENTRE[1], 2.0)),
         projection: Projection::Orthographic {
             xmag: half,
             ymag: half,
@@ -204,7 +200,10 @@ fn assert_twins_agree(renderer: &str, frame: &Frame) {
     }
     for (k, (error, tilt)) in errors.iter().enumerate() {
         // Enough relief that a mirrored frame could not pass unnoticed.
-        assert!(*tilt > 10.0, "{renderer} pair {k}: the geometry is flat ({tilt:.2}°)");
+        assert!(
+            *tilt > 10.0,
+            "{renderer} pair {k}: the geometry is flat ({tilt:.2}°)"
+        );
         assert!(
             *error < 5.0,
             "{renderer} pair {k}: the normal-mapped quad is {error:.2}° off its geometry \

@@ -33,8 +33,14 @@ fn rate(ctx: &lucent_vk::Context, corpus: &lucent_testdata::Corpus, name: &str) 
     );
     let frame = rig.render(ctx, &settings);
     common::dump(&frame, name);
-    let hit = frame.id.iter().filter(|&&id| id != lucent_render::view::NO_HIT);
-    assert!(hit.count() > 200, "{name}: the framed model covers too little");
+    let hit = frame
+        .id
+        .iter()
+        .filter(|&&id| id != lucent_render::view::NO_HIT);
+    assert!(
+        hit.count() > 200,
+        "{name}: the framed model covers too little"
+    );
     let rate = rig.pt.last_stats().samples_per_second;
     common::assert_clean_so_far(ctx);
     rig.destroy(ctx);

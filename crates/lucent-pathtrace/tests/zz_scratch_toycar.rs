@@ -18,7 +18,9 @@ fn extent(p: &[[f32; 3]], t: &[u32]) -> f32 {
 
 fn morton(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> u64 {
     let mut code = 0u64;
-    let q: Vec<u64> = (0..3).map(|j| (((p[j] - lo[j]) / (hi[j] - lo[j]).max(1e-9)).clamp(0.0, 1.0) * 1023.0) as u64).collect();
+    let q: Vec<u64> = (0..3)
+        .map(|j| (((p[j] - lo[j]) / (hi[j] - lo[j]).max(1e-9)).clamp(0.0, 1.0) * 1023.0) as u64)
+        .collect();
     for bit in (0..10).rev() {
         for j in 0..3 {
             code = (code << 1) | ((q[j] >> bit) & 1);
@@ -29,14 +31,22 @@ fn morton(p: [f32; 3], lo: [f32; 3], hi: [f32; 3]) -> u64 {
 
 fn body(mode: &str, limit: f32) -> Scene {
     let corpus = lucent_testdata::corpus().unwrap();
-    let name = if mode.starts_with("h") { "DamagedHelmet" } else { "ToyCar" };
+    let name = if mode.starts_with("h") {
+        "DamagedHelmet"
+    } else {
+        "ToyCar"
+    };
     let model = lucent_scene::load(&corpus.model(name).path, &Default::default()).unwrap();
     let g = lucent_scene::geometry::decode(&model, 0, 0, None).unwrap();
     let mut positions = g.positions.clone();
     let mut normals = g.normals.clone();
     let mut uvs = g.uv0.clone();
     let mut indices = Vec::new();
-    let mut stack: Vec<[u32; 3]> = g.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+    let mut stack: Vec<[u32; 3]> = g
+        .indices
+        .chunks_exact(3)
+        .map(|t| [t[0], t[1], t[2]])
+        .collect();
     while let Some(t) = stack.pop() {
         let e = extent(&positions, &t);
         if e <= limit || mode != "split" && mode != "drop" {
@@ -57,10 +67,19 @@ fn body(mode: &str, limit: f32) -> Scene {
             .max_by(|x, y| len(t[x.0], t[x.1]).total_cmp(&len(t[y.0], t[y.1])))
             .unwrap();
         let (ia, ib) = (t[a] as usize, t[b] as usize);
-        let mid = |u: [f32; 3], v: [f32; 3]| [(u[0] + v[0]) / 2.0, (u[1] + v[1]) / 2.0, (u[2] + v[2]) / 2.0];
+        let mid = |u: [f32; 3], v: [f32; 3]| {
+            [
+                (u[0] + v[0]) / 2.0,
+                (u[1] + v[1]) / 2.0,
+                (u[2] + v[2]) / 2.0,
+            ]
+        };
         positions.push(mid(positions[ia], positions[ib]));
         normals.push(mid(normals[ia], normals[ib]));
-        uvs.push([(uvs[ia][0] + uvs[ib][0]) / 2.0, (uvs[ia][1] + uvs[ib][1]) / 2.0]);
+        uvs.push([
+            (uvs[ia][0] + uvs[ib][0]) / 2.0,
+            (uvs[ia][1] + uvs[ib][1]) / 2.0,
+        ]);
         let m = (positions.len() - 1) as u32;
         let mut t1 = t;
         t1[b] = m;
@@ -75,13 +94,23 @@ fn body(mode: &str, limit: f32) -> Scene {
     }
     if mode == "stride" {
         let k = limit as usize;
-        indices = indices.chunks_exact(3).enumerate().filter(|(i, _)| i % k == 0).flat_map(|(_, t)| t.to_vec()).collect();
+        indices = indices
+            .chunks_exact(3)
+            .enumerate()
+            .filter(|(i, _)| i % k == 0)
+            .flat_map(|(_, t)| t.to_vec())
+            .collect();
     }
     if mode.ends_with("shuffle") {
-        let mut tris: Vec<[u32; 3]> = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let mut tris: Vec<[u32; 3]> = indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
         let mut rng = 0x12345678u64;
         for i in (1..tris.len()).rev() {
-            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let j = (rng >> 33) as usize % (i + 1);
             tris.swap(i, j);
         }
@@ -90,11 +119,24 @@ fn body(mode: &str, limit: f32) -> Scene {
     if mode.ends_with("morton") {
         let mut lo = [f32::MAX; 3];
         let mut hi = [f32::MIN; 3];
-        for p in &positions { for j in 0..3 { lo[j] = lo[j].min(p[j]); hi[j] = hi[j].max(p[j]); } }
-        let mut tris: Vec<(u64, [u32; 3])> = indices.chunks_exact(3).map(|t| {
-            let c: [f32; 3] = std::array::from_fn(|j| (positions[t[0] as usize][j] + positions[t[1] as usize][j] + positions[t[2] as usize][j]) / 3.0);
-            (morton(c, lo, hi), [t[0], t[1], t[2]])
-        }).collect();
+        for p in &positions {
+            for j in 0..3 {
+                lo[j] = lo[j].min(p[j]);
+                hi[j] = hi[j].max(p[j]);
+            }
+        }
+        let mut tris: Vec<(u64, [u32; 3])> = indices
+            .chunks_exact(3)
+            .map(|t| {
+                let c: [f32; 3] = std::array::from_fn(|j| {
+                    (positions[t[0] as usize][j]
+                        + positions[t[1] as usize][j]
+                        + positions[t[2] as usize][j])
+                        / 3.0
+                });
+                (morton(c, lo, hi), [t[0], t[1], t[2]])
+            })
+            .collect();
         tris.sort_by_key(|t| t.0);
         indices = tris.iter().flat_map(|t| t.1).collect();
     }
@@ -104,8 +146,18 @@ fn body(mode: &str, limit: f32) -> Scene {
     let mut prims = Vec::new();
     if mode == "two" {
         let half = indices.len() / 6 * 3;
-        let g1 = b.add_geometry(&positions, Some(&normals), Some(&uvs), Some(&indices[..half]));
-        let g2 = b.add_geometry(&positions, Some(&normals), Some(&uvs), Some(&indices[half..]));
+        let g1 = b.add_geometry(
+            &positions,
+            Some(&normals),
+            Some(&uvs),
+            Some(&indices[..half]),
+        );
+        let g2 = b.add_geometry(
+            &positions,
+            Some(&normals),
+            Some(&uvs),
+            Some(&indices[half..]),
+        );
         prims.push((g1, Some(mat)));
         prims.push((g2, Some(mat)));
     } else {
@@ -127,7 +179,11 @@ fn scratch() {
         let (mode, limit) = item.split_once(':').unwrap_or((item, "1e9"));
         let mut scene = if mode == "helmet" || mode == "car" {
             let corpus = lucent_testdata::corpus().unwrap();
-            let name = if mode == "helmet" { "DamagedHelmet" } else { "ToyCar" };
+            let name = if mode == "helmet" {
+                "DamagedHelmet"
+            } else {
+                "ToyCar"
+            };
             Scene::load(&corpus.model(name).path, &Default::default()).unwrap()
         } else {
             body(mode, limit.parse().unwrap())
@@ -135,7 +191,15 @@ fn scratch() {
         let camera = Camera::framing(&scene, 1.0);
         let gpu = GpuScene::new(&ctx, &mut scene).unwrap();
         let p = pt.get_or_insert_with(|| PathTracer::new(&ctx, &gpu).unwrap());
-        let s = PathTraceSettings { width: 48, height: 48, camera, environment: Environment::Sky, spp: 1, max_bounces: 0, ..Default::default() };
+        let s = PathTraceSettings {
+            width: 48,
+            height: 48,
+            camera,
+            environment: Environment::Sky,
+            spp: 1,
+            max_bounces: 0,
+            ..Default::default()
+        };
         for _ in 0..2 {
             let f = p.render(&ctx, &gpu, &scene, &s, &mut |_, _| {}).unwrap();
             common::dump(&f, item);

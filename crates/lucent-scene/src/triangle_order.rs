@@ -26,10 +26,8 @@ pub fn spatially_ordered(positions: &[[f32; 3]], indices: &[u32]) -> Vec<u32> {
         .chunks_exact(3)
         .map(|t| [t[0], t[1], t[2]])
         .collect();
-    let centroids: Vec<Option<glam::Vec3>> = triangles
-        .iter()
-        .map(|t| centroid(positions, t))
-        .collect();
+    let centroids: Vec<Option<glam::Vec3>> =
+        triangles.iter().map(|t| centroid(positions, t)).collect();
     let (lo, hi) = bounds(centroids.iter().flatten());
     let mut keyed: Vec<(u64, usize)> = centroids
         .iter()

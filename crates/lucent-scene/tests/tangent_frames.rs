@@ -21,11 +21,15 @@ fn authored_and_generated(name: &str) -> Option<Vec<(Vec<[f32; 4]>, Vec<[f32; 4]
             }
             let g = geometry::decode(&model, m, p, None).expect("decodes");
             assert!(!g.generated_tangents && g.tangents.len() == g.positions.len());
-            let generated = geometry::generate_tangents(&g.positions, &g.normals, &g.uv0, &g.indices);
+            let generated =
+                geometry::generate_tangents(&g.positions, &g.normals, &g.uv0, &g.indices);
             out.push((g.tangents, generated));
         }
     }
-    assert!(!out.is_empty(), "{name}: no primitive has authored tangents");
+    assert!(
+        !out.is_empty(),
+        "{name}: no primitive has authored tangents"
+    );
     Some(out)
 }
 
@@ -51,8 +55,14 @@ fn assert_generated_tangents_match_the_authored_ones(name: &str) {
     let close = close as f64 / vertices as f64;
     eprintln!("{name}: {vertices} vertices, same w {same_w:.4}, direction within 10° {close:.4}");
     assert!(vertices > 50, "{name}: only {vertices} vertices");
-    assert!(same_w > 0.99, "{name}: handedness agrees on {same_w:.4} of the vertices");
-    assert!(close > 0.9, "{name}: direction agrees on {close:.4} of the vertices");
+    assert!(
+        same_w > 0.99,
+        "{name}: handedness agrees on {same_w:.4} of the vertices"
+    );
+    assert!(
+        close > 0.9,
+        "{name}: direction agrees on {close:.4} of the vertices"
+    );
 }
 
 #[test]
@@ -74,7 +84,10 @@ fn generated(name: &str) -> Option<Vec<PrimitiveGeometry>> {
         .filter(|g| g.generated_tangents)
         .map(|g| (**g).clone())
         .collect();
-    assert!(!all.is_empty(), "{name}: no primitive got generated tangents");
+    assert!(
+        !all.is_empty(),
+        "{name}: no primitive got generated tangents"
+    );
     Some(all)
 }
 
@@ -129,10 +142,15 @@ fn assert_frames_follow_the_uvs(name: &str) {
     };
     for (k, g) in prims.iter().enumerate() {
         let (along_u, up, corners) = agreement(g);
-        eprintln!("{name} #{k}: {corners} corners, tangent along +U {along_u:.4}, bitangent up {up:.4}");
+        eprintln!(
+            "{name} #{k}: {corners} corners, tangent along +U {along_u:.4}, bitangent up {up:.4}"
+        );
         assert!(corners > 100, "{name} #{k}: only {corners} usable corners");
         // Seams and vertices shared by mirrored UV islands disagree; almost nothing else may.
-        assert!(along_u > 0.97, "{name} #{k}: tangent along +U at {along_u:.4}");
+        assert!(
+            along_u > 0.97,
+            "{name} #{k}: tangent along +U at {along_u:.4}"
+        );
         assert!(up > 0.97, "{name} #{k}: bitangent up the image at {up:.4}");
     }
 }
