@@ -7,9 +7,15 @@ use glam::{Vec2, Vec3};
 use lucent_scene::geometry::{self, PrimitiveGeometry};
 use lucent_scene::{LoadOptions, Scene};
 
+/// One primitive's tangents: as the file has them, and as Lucent generates them.
+struct TangentPair {
+    authored: Vec<[f32; 4]>,
+    generated: Vec<[f32; 4]>,
+}
+
 /// Per primitive of `name` that has a TANGENT attribute: the authored tangents, and the
 /// tangents Lucent generates from the same positions, normals, UVs and indices.
-fn authored_and_generated(name: &str) -> Option<Vec<(Vec<[f32; 4]>, Vec<[f32; 4]>)>> {
+fn authored_and_generated(name: &str) -> Option<Vec<TangentPair>> {
     let corpus = lucent_testdata::corpus()?;
     let model = lucent_scene::load(&corpus.model(name).path, &LoadOptions::default())
         .unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -23,7 +29,10 @@ fn authored_and_generated(name: &str) -> Option<Vec<(Vec<[f32; 4]>, Vec<[f32; 4]
             assert!(!g.generated_tangents && g.tangents.len() == g.positions.len());
             let generated =
                 geometry::generate_tangents(&g.positions, &g.normals, &g.uv0, &g.indices);
-            out.push((g.tangents, generated));
+            out.push(TangentPair {
+                authored: g.tangents,
+                generated,
+            });
         }
     }
     assert!(
@@ -42,8 +51,8 @@ fn assert_generated_tangents_match_the_authored_ones(name: &str) {
         return;
     };
     let (mut vertices, mut same_w, mut close) = (0usize, 0usize, 0usize);
-    for (authored, generated) in &prims {
-        for (a, g) in authored.iter().zip(generated) {
+    for pair in &prims {
+        for (a, g) in pair.authored.iter().zip(&pair.generated) {
             let (ta, tg) = (Vec3::new(a[0], a[1], a[2]), Vec3::new(g[0], g[1], g[2]));
             vertices += 1;
             same_w += usize::from((a[3] < 0.0) == (g[3] < 0.0));
