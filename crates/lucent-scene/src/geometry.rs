@@ -1,6 +1,7 @@
 //! Decoded vertex data of one primitive, as the GPU wants it: float attributes, u32 indices,
-//! strips and fans turned into lists, and generated flat normals and MikkTSpace tangents
-//! where the file has none. All of it is derived; none of it is written back to the file.
+//! strips and fans turned into lists whose triangles are in spatial order
+//! (`triangle_order`), and generated flat normals and MikkTSpace tangents where the file has
+//! none. All of it is derived; none of it is written back to the file.
 
 use crate::doc;
 
@@ -26,6 +27,8 @@ pub struct PrimitiveGeometry {
     pub uv1: Vec<[f32; 2]>,
     pub colors: Vec<[f32; 4]>,
     /// Points, line-list or triangle-list indices; always present (0..n for non-indexed).
+    /// Triangles are in spatial order, not the file's (`triangle_order`), each with its
+    /// corners in the file's order.
     pub indices: Vec<u32>,
     pub topology: Option<Topology>,
     /// NORMAL was missing: flat normals were generated (and the vertices unwelded for it).
@@ -157,6 +160,11 @@ pub fn decode(
         g.tangents = generate_tangents(&g.positions, &g.normals, &uvs, &g.indices);
         g.generated_tangents = true;
     }
+    if topology == Topology::Triangles {
+        // After tangent generation, so that generated tangents follow the file's order. The
+        // acceleration structures are built from this order: see `triangle_order`.
+        g.indices = crate::triangle_order::spatially_ordered(&g.positions, &g.indices);
+    }
     Ok(g)
 }
 
@@ -260,10 +268,15 @@ impl bevy_mikktspace::Geometry for MikkInput<'_> {
             .unwrap_or([0.0, 0.0, 1.0])
     }
     fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        self.uvs
+        // glTF puts the UV origin at the image's top-left corner, MikkTSpace (like OpenGL)
+        // at the bottom-left: flipping v makes MikkTSpace's bitangent point up the image,
+        // which is glTF's +Y of tangent space (bitangent = cross(normal, tangent) * w).
+        let [u, v] = self
+            .uvs
             .get(self.vertex(face, vert))
             .copied()
-            .unwrap_or([0.0, 0.0])
+            .unwrap_or([0.0, 0.0]);
+        [u, 1.0 - v]
     }
     fn set_tangent(
         &mut self,
@@ -278,8 +291,10 @@ impl bevy_mikktspace::Geometry for MikkInput<'_> {
     }
 }
 
-/// MikkTSpace tangents per vertex. Vertices MikkTSpace leaves without a tangent (no UVs,
-/// degenerate faces) get any unit vector orthogonal to their normal.
+/// MikkTSpace tangents per vertex, in glTF's convention (bitangent = cross(normal,
+/// tangent.xyz) * tangent.w points towards the top of the texture). Every tangent is a unit
+/// vector orthogonal to its vertex normal: where MikkTSpace has none (no UVs, degenerate UVs
+/// or faces), any such vector is used, so a written TANGENT attribute is always valid.
 pub fn generate_tangents(
     positions: &[[f32; 3]],
     normals: &[[f32; 3]],
@@ -300,12 +315,27 @@ pub fn generate_tangents(
     }
     let mut tangents = input.tangents;
     for (i, t) in tangents.iter_mut().enumerate() {
-        if *t == UNSET {
-            let n = glam::Vec3::from(normals.get(i).copied().unwrap_or([0.0, 0.0, 1.0]));
-            *t = n.any_orthonormal_vector().extend(1.0).to_array();
-        }
+        *t = unit_tangent(*t, normals.get(i).copied());
     }
     tangents
+}
+
+/// `t` made orthogonal to the normal and of unit length, with w = ±1; a vector of no usable
+/// direction (zero, along the normal, not finite) becomes any unit vector orthogonal to the
+/// normal, with w = +1.
+fn unit_tangent(t: [f32; 4], normal: Option<[f32; 3]>) -> [f32; 4] {
+    let n = normal
+        .map(glam::Vec3::from)
+        .and_then(|n| n.try_normalize())
+        .unwrap_or(glam::Vec3::Z);
+    let w = if t[3] < 0.0 { -1.0 } else { 1.0 };
+    let direction = glam::Vec3::new(t[0], t[1], t[2]).try_normalize();
+    let orthogonal = direction.map(|d| d - n * n.dot(d));
+    match orthogonal {
+        // Shorter than this (of a unit vector), what is left is rounding noise.
+        Some(o) if o.length() > 1e-3 => o.normalize().extend(w).to_array(),
+        _ => n.any_orthonormal_vector().extend(1.0).to_array(),
+    }
 }
 
 #[cfg(test)]
@@ -329,7 +359,9 @@ mod tests {
 
     #[test]
     fn tangents_follow_the_u_direction() {
-        // A quad in the XY plane with U along +X: tangents must be +X with w = +1.
+        // A quad in the XY plane with U along +X and V down the image along -Y (glTF's UV
+        // origin is the top-left corner): tangents must be +X, and the bitangent
+        // cross(n, t) * w must be +Y, up the image, so w = +1.
         let positions = [
             [0.0, 0.0, 0.0],
             [1.0, 0.0, 0.0],
@@ -344,7 +376,25 @@ mod tests {
                 (v[0] - 1.0).abs() < 1e-5 && v[1].abs() < 1e-5 && v[2].abs() < 1e-5,
                 "{v:?}"
             );
-            assert!(v[3].abs() == 1.0);
+            assert_eq!(v[3], 1.0, "{v:?}: the bitangent points down the image");
         }
+    }
+
+    #[test]
+    fn tangents_without_a_direction_become_unit_tangents_orthogonal_to_the_normal() {
+        // MikkTSpace hands back (0, 0, 0, -1) on DamagedHelmet's vertex 2760 (degenerate
+        // UVs); a tangent along the normal says as little. Both must become valid TANGENT
+        // values, and a usable one keeps its direction and sign.
+        let n = glam::Vec3::new(0.3, 0.2, 1.0).normalize();
+        let along = n.extend(1.0).to_array();
+        for t in [[0.0, 0.0, 0.0, -1.0], along, [f32::NAN, 0.0, 0.0, 1.0]] {
+            let u = unit_tangent(t, Some(n.to_array()));
+            let xyz = glam::Vec3::new(u[0], u[1], u[2]);
+            assert!((xyz.length() - 1.0).abs() < 1e-5, "{t:?} -> {u:?}");
+            assert!(xyz.dot(n).abs() < 1e-5, "{t:?} -> {u:?}");
+            assert!(u[3] == 1.0 || u[3] == -1.0, "{t:?} -> {u:?}");
+        }
+        let kept = unit_tangent([2.0, 0.0, 0.0, -1.0], Some([0.0, 0.0, 1.0]));
+        assert_eq!(kept, [1.0, 0.0, 0.0, -1.0]);
     }
 }
