@@ -23,7 +23,7 @@ pub struct RenderBenchArgs {
     /// Path-tracing samples per pixel of the timed render.
     #[arg(long, default_value_t = 16)]
     pub spp: u32,
-    /// The shared corpus folder (for DamagedHelmet, 2CylinderEngine, SimpleInstancing).
+    /// The shared corpus folder (for DamagedHelmet, 2CylinderEngine, SimpleInstancing, ToyCar).
     #[arg(long, env = "LUCENT_CORPUS", default_value = "../shared/corpus")]
     pub corpus: PathBuf,
     /// Render nodes of the synthetic scene.
@@ -57,6 +57,7 @@ fn scenes(args: &RenderBenchArgs) -> Vec<(String, Result<Scene>)> {
             "SimpleInstancing",
             "SimpleInstancing/glTF-Binary/SimpleInstancing.glb",
         ),
+        ("ToyCar", "ToyCar/glTF/ToyCar.gltf"),
     ] {
         let path = args.corpus.join(rel);
         out.push((
