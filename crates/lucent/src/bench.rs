@@ -212,6 +212,7 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
         "bytes_per_render_node": std::mem::size_of::<RenderNode>(),
         "duplicate_subtree_nodes": edits.duplicate_nodes,
         "duplicate_ms": ms(edits.duplicate),
+        "duplicate_first_ms": ms(edits.duplicate_first),
         "delete_ms": ms(edits.delete),
         "undo_duplicate_ms": ms(edits.undo_duplicate),
         "undo_delete_ms": ms(edits.undo_delete),
@@ -254,9 +255,10 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
             std::mem::size_of::<RenderNode>()
         );
         println!(
-            "duplicate {}-node subtree: {:.2} ms (undo {:.2} ms)   delete it: {:.2} ms (undo {:.2} ms)   vs parse {:.2} ms",
+            "duplicate {}-node subtree: {:.2} ms (first one {:.2} ms; undo {:.2} ms)   delete it: {:.2} ms (undo {:.2} ms)   vs parse {:.2} ms",
             edits.duplicate_nodes,
             ms(edits.duplicate),
+            ms(edits.duplicate_first),
             ms(edits.undo_duplicate),
             ms(edits.delete),
             ms(edits.undo_delete),
@@ -281,6 +283,8 @@ fn scene(args: &SceneBenchArgs) -> Result<()> {
 
 struct EditTimes {
     duplicate_nodes: usize,
+    /// The first duplicate of the session (arrays grow).
+    duplicate_first: Duration,
     duplicate: Duration,
     undo_duplicate: Duration,
     delete: Duration,
@@ -325,6 +329,12 @@ fn structural_edits(scene: &mut Scene) -> Result<EditTimes> {
             .unwrap_or(0)
     };
     let small = closest(10);
+    // The first copy grows every per-node array past its exact load-time size (a
+    // reallocation of each); its undo keeps the capacity, so the second copy is the steady
+    // state of an editing session.
+    let (duplicate_first, r) = time(|| scene.apply(Edit::Duplicate { node: small }));
+    r?;
+    scene.undo()?;
     let (duplicate, r) = time(|| scene.apply(Edit::Duplicate { node: small }));
     r?;
     let (undo_duplicate, r) = time(|| scene.undo());
@@ -385,6 +395,7 @@ fn structural_edits(scene: &mut Scene) -> Result<EditTimes> {
     let undo_bytes_1000_trs = scene.history().approx_bytes() - before;
     Ok(EditTimes {
         duplicate_nodes: sizes[small],
+        duplicate_first,
         duplicate,
         undo_duplicate,
         delete,
