@@ -383,3 +383,7 @@ fn assemble_frame(width: u32, height: u32, color: &[u8], aov: &[u8]) -> Frame {
     }
     frame
 }
+
+// Progressive tracing for an interactive viewport (no readback); a child module so it reuses
+// `prepare` and the targets.
+mod progressive;

@@ -417,3 +417,7 @@ fn draw_list(rec: &Recorder<'_>, draws: &[Draw], pipelines: &[vk::Pipeline; 3]) 
         rec.draw_indexed(d.index_count, d.node);
     }
 }
+
+// Rendering for an interactive viewport (no readback); a child module so it reuses
+// `prepare` and `record`.
+mod viewport;

@@ -270,86 +270,83 @@ pub fn write_color(
     }
 }
 
-/// Writes an AOV: ids as false-colour PNG (or their values in EXR), float AOVs as EXR (or,
-/// for PNG, normals mapped to 0..1, albedo as sRGB, depth normalised to the covered range).
+/// An AOV as 8-bit RGBA, as the PNG writer shows it: ids in false colour, normals mapped to
+/// 0..1, albedo as sRGB, depth normalised to the covered range (near bright, misses black).
+pub fn aov_rgba8(frame: &Frame, aov: Aov) -> Vec<u8> {
+    let ids = match aov {
+        Aov::Id => &frame.id,
+        Aov::Material => &frame.material,
+        Aov::Primitive => &frame.primitive,
+        Aov::Normal => return float_rgba8(&frame.normal, |n| n * 0.5 + 0.5),
+        Aov::Albedo => return frame
+            .albedo
+            .iter()
+            .flat_map(|a| [srgb8(a[0]), srgb8(a[1]), srgb8(a[2]), 255])
+            .collect(),
+        Aov::Depth => return depth_rgba8(&frame.depth),
+    };
+    ids.iter().flat_map(|&i| id_colour(i)).collect()
+}
+
+fn float_rgba8(v: &[[f32; 3]], map: impl Fn(f32) -> f32) -> Vec<u8> {
+    v.iter()
+        .flat_map(|n| {
+            [0, 1, 2]
+                .map(|k| (map(n[k]) * 255.0 + 0.5) as u8)
+                .into_iter()
+                .chain([255])
+        })
+        .collect()
+}
+
+fn depth_rgba8(depth: &[f32]) -> Vec<u8> {
+    let finite = depth.iter().copied().filter(|d| d.is_finite());
+    let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), d| {
+        (a.min(d), b.max(d))
+    });
+    depth
+        .iter()
+        .flat_map(|&d| {
+            let v = if d.is_finite() && hi > lo {
+                255 - ((d - lo) / (hi - lo) * 235.0) as u8
+            } else if d.is_finite() {
+                255
+            } else {
+                0
+            };
+            [v, v, v, 255]
+        })
+        .collect()
+}
+
+/// Writes an AOV: `.png` as [`aov_rgba8`] shows it, `.exr` with the values (ids as floats,
+/// misses -1).
 pub fn write_aov(frame: &Frame, aov: Aov, path: &Path) -> Result<(), OutputError> {
-    let ext = extension(path)?;
+    if extension(path)? == "png" {
+        return write_png(path, frame.width, frame.height, &aov_rgba8(frame, aov));
+    }
     let ids = match aov {
         Aov::Id => Some(&frame.id),
         Aov::Material => Some(&frame.material),
         Aov::Primitive => Some(&frame.primitive),
         _ => None,
     };
-    if let Some(ids) = ids {
-        return if ext == "png" {
-            let rgba: Vec<u8> = ids.iter().flat_map(|&i| id_colour(i)).collect();
-            write_png(path, frame.width, frame.height, &rgba)
-        } else {
-            let px: Vec<[f32; 4]> = ids
-                .iter()
-                .map(|&i| {
-                    if i == NO_HIT {
-                        [-1.0, -1.0, -1.0, 0.0]
-                    } else {
-                        [i as f32; 4]
-                    }
-                })
-                .collect();
-            write_exr(path, frame.width, frame.height, &px)
-        };
-    }
-    let float: Vec<[f32; 4]> = match aov {
-        Aov::Normal => frame
-            .normal
+    let float: Vec<[f32; 4]> = match (ids, aov) {
+        (Some(ids), _) => ids
             .iter()
-            .map(|n| [n[0], n[1], n[2], 1.0])
-            .collect(),
-        Aov::Albedo => frame
-            .albedo
-            .iter()
-            .map(|a| [a[0], a[1], a[2], 1.0])
-            .collect(),
-        _ => frame.depth.iter().map(|&d| [d, d, d, 1.0]).collect(),
-    };
-    if ext == "exr" {
-        return write_exr(path, frame.width, frame.height, &float);
-    }
-    let rgba: Vec<u8> = match aov {
-        Aov::Normal => float
-            .iter()
-            .flat_map(|n| {
-                [0, 1, 2]
-                    .map(|k| ((n[k] * 0.5 + 0.5) * 255.0 + 0.5) as u8)
-                    .into_iter()
-                    .chain([255])
+            .map(|&i| {
+                if i == NO_HIT {
+                    [-1.0, -1.0, -1.0, 0.0]
+                } else {
+                    [i as f32; 4]
+                }
             })
             .collect(),
-        Aov::Albedo => float
-            .iter()
-            .flat_map(|a| [srgb8(a[0]), srgb8(a[1]), srgb8(a[2]), 255])
-            .collect(),
-        _ => {
-            let finite = frame.depth.iter().copied().filter(|d| d.is_finite());
-            let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), d| {
-                (a.min(d), b.max(d))
-            });
-            frame
-                .depth
-                .iter()
-                .flat_map(|&d| {
-                    let v = if d.is_finite() && hi > lo {
-                        255 - ((d - lo) / (hi - lo) * 235.0) as u8
-                    } else if d.is_finite() {
-                        255
-                    } else {
-                        0
-                    };
-                    [v, v, v, 255]
-                })
-                .collect()
-        }
+        (None, Aov::Normal) => frame.normal.iter().map(|n| [n[0], n[1], n[2], 1.0]).collect(),
+        (None, Aov::Albedo) => frame.albedo.iter().map(|a| [a[0], a[1], a[2], 1.0]).collect(),
+        _ => frame.depth.iter().map(|&d| [d, d, d, 1.0]).collect(),
     };
-    write_png(path, frame.width, frame.height, &rgba)
+    write_exr(path, frame.width, frame.height, &float)
 }
 
 #[cfg(test)]

@@ -148,6 +148,46 @@ pub enum Step {
         /// Render-node SSBO entries written.
         render_node_entries: usize,
     },
+    /// Change render settings as the panel would (only the parts given).
+    RenderSettings {
+        /// `raster` or `path_trace`.
+        #[serde(default)]
+        mode: Option<String>,
+        /// `sky`, `white`, `black`, or an .hdr / .exr file.
+        #[serde(default)]
+        environment: Option<String>,
+        /// `pbr-neutral`, `agx` or `aces` (as `lucent render --tone-mapper`).
+        #[serde(default)]
+        tone_mapper: Option<String>,
+        /// Exposure in EV.
+        #[serde(default)]
+        exposure: Option<f32>,
+        /// Path tracing's sample target.
+        #[serde(default)]
+        spp: Option<u32>,
+        /// Path tracing's bounce limit.
+        #[serde(default)]
+        bounces: Option<u32>,
+        /// `beauty`, `id`, `material`, `normal`, `albedo` or `depth`.
+        #[serde(default)]
+        aov: Option<String>,
+    },
+    /// Let frames pass until path tracing has accumulated `spp` samples per pixel (at most
+    /// `max_frames`, then fail).
+    WaitSpp {
+        /// The samples per pixel.
+        spp: u32,
+        /// The limit.
+        #[serde(default = "many_frames")]
+        max_frames: u32,
+    },
+    /// Path tracing has accumulated exactly this many samples per pixel for what is on screen.
+    AssertSpp {
+        /// The samples per pixel.
+        spp: u32,
+    },
+    /// The status bar shows a measured frame rate (frames were timed; no threshold).
+    AssertFpsReported,
     /// Quit (as Ctrl+Q).
     Quit,
 }

@@ -4,13 +4,7 @@ use glam::{EulerRot, Quat};
 use lucent_scene::editor::Edit;
 
 use crate::editor::Document;
-
-/// Which renderer draws the viewport.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum RenderMode {
-    Raster,
-    PathTrace,
-}
+use crate::settings::{DisplaySettings, RenderSettings};
 
 /// Width of the scene-tree panel (logical pixels); the viewport starts right of it.
 pub const TREE_WIDTH: f32 = 220.0;
@@ -23,6 +17,8 @@ pub const STATUS_HEIGHT: f32 = 24.0;
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Status {
     pub fps: f32,
+    /// Path tracing: samples per pixel accumulated so far.
+    pub spp: u32,
     pub device: String,
     pub sync: String,
     pub message: String,
@@ -30,7 +26,8 @@ pub(crate) struct Status {
 
 /// UI state that is not part of the document.
 pub(crate) struct UiState {
-    pub mode: RenderMode,
+    pub render: RenderSettings,
+    pub display: DisplaySettings,
     /// Why path tracing is off (None: available).
     pub pathtrace_unavailable: Option<String>,
     pub renaming: Option<(usize, String)>,
@@ -38,6 +35,26 @@ pub(crate) struct UiState {
     pub vsync: bool,
     /// The quit prompt is open.
     pub confirm_quit: bool,
+    /// The environment-file field of the render panel.
+    pub env_path: String,
+    /// The panel asked for this environment file (the app loads it after the UI pass).
+    pub env_request: Option<std::path::PathBuf>,
+}
+
+impl UiState {
+    pub fn new(pathtrace_unavailable: Option<String>, status: Status, vsync: bool) -> UiState {
+        UiState {
+            render: RenderSettings::default(),
+            display: DisplaySettings::default(),
+            pathtrace_unavailable,
+            renaming: None,
+            status,
+            vsync,
+            confirm_quit: false,
+            env_path: String::new(),
+            env_request: None,
+        }
+    }
 }
 
 /// Draws the side panels and the status bar; the central panel (viewport) is left to the
@@ -51,6 +68,13 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
             ui.horizontal(|ui| {
                 ui.label(format!("{:.1} fps", state.status.fps));
                 ui.separator();
+                if state.render.mode == crate::settings::RenderMode::PathTrace {
+                    ui.label(format!(
+                        "{} / {} spp",
+                        state.status.spp, state.render.spp_target
+                    ));
+                    ui.separator();
+                }
                 ui.label(format!("{} render nodes", doc.scene.render_nodes().len()));
                 ui.separator();
                 ui.label(format!("sync: {}", state.status.sync));
@@ -80,28 +104,14 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
         .resizable(false)
         .exact_size(INSPECTOR_WIDTH)
         .show(root, |ui| {
-            ui.heading("Render");
-            ui.horizontal(|ui| {
-                ui.radio_value(&mut state.mode, RenderMode::Raster, "Raster");
-                let pt = ui.add_enabled(
-                    state.pathtrace_unavailable.is_none(),
-                    egui::RadioButton::new(state.mode == RenderMode::PathTrace, "Path tracing"),
-                );
-                if let Some(why) = &state.pathtrace_unavailable {
-                    pt.on_disabled_hover_text(why.as_str());
-                } else if pt.clicked() {
-                    state.mode = RenderMode::PathTrace;
-                }
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                crate::render_panel::show(ui, state);
+                ui.separator();
+                ui.heading("Inspector");
+                inspector(ui, doc);
+                ui.separator();
+                ui.label(format!("History: {} edits", doc.scene.history().len()));
             });
-            if let Some(why) = &state.pathtrace_unavailable {
-                ui.small(format!("Path tracing unavailable: {why}"));
-            }
-            ui.checkbox(&mut state.vsync, "VSync");
-            ui.separator();
-            ui.heading("Inspector");
-            inspector(ui, doc);
-            ui.separator();
-            ui.label(format!("History: {} edits", doc.scene.history().len()));
         });
     let mut quit = None;
     if state.confirm_quit {

@@ -220,3 +220,155 @@ fn a_real_x11_click_through_xdotool_selects_the_wheel() {
         .expect("xvfb-run runs");
     check(&out);
 }
+
+/// The viewport pixel at (`dx`, `dy`) from its top-left corner.
+fn viewport_pixel(img: &image::RgbaImage, dx: u32, dy: u32) -> [u8; 4] {
+    img.get_pixel(lucent_view::TREE_WIDTH as u32 + dx, dy).0
+}
+
+#[test]
+fn switching_the_environment_changes_the_background_and_keeps_the_scene() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-environment");
+    let (x, y) = front_wheel_pixel(&demo());
+    let shots = ["sky", "black", "white"].map(|e| dir.join(format!("{e}.png")));
+    let mut script = vec![serde_json::json!({"step": "wait_frames", "frames": 2})];
+    for (env, shot) in ["sky", "black", "white"].iter().zip(&shots) {
+        script.extend([
+            serde_json::json!({"step": "render_settings", "environment": env}),
+            serde_json::json!({"step": "wait_frames", "frames": 2}),
+            serde_json::json!({"step": "screenshot", "path": shot}),
+            serde_json::json!({"step": "wait_frames", "frames": 1}),
+        ]);
+    }
+    check(&view(&bin, &dir, &serde_json::Value::Array(script)));
+
+    let [sky, black, white] = shots.map(|p| image::open(&p).expect("screenshot").to_rgba8());
+    // The viewport's top-left corner sees only the background.
+    let (s, b, w) = (
+        viewport_pixel(&sky, 4, 4),
+        viewport_pixel(&black, 4, 4),
+        viewport_pixel(&white, 4, 4),
+    );
+    assert!(b[..3].iter().all(|&c| c < 8), "black background is {b:?}");
+    assert!(w[..3].iter().all(|&c| c > 180), "white background is {w:?}");
+    assert!(
+        s[2] > s[0] && s != b && s != w,
+        "the sky is blue and neither black nor white: {s:?}"
+    );
+    // The tyre stays dark whatever lights it.
+    for (name, img) in [("sky", &sky), ("black", &black), ("white", &white)] {
+        let px = img.get_pixel(x as u32, y as u32).0;
+        assert!(px[..3].iter().all(|&c| c < 90), "{name}: tyre is {px:?}");
+    }
+}
+
+#[test]
+fn path_tracing_accumulates_restarts_on_an_edit_and_still_picks() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-pathtrace");
+    let (x, y) = front_wheel_pixel(&demo());
+    let shot = dir.join("traced.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "render_settings", "mode": "path_trace", "spp": 16, "bounces": 4},
+        {"step": "wait_spp", "spp": 16, "max_frames": 200},
+        {"step": "assert_spp", "spp": 16},
+        {"step": "screenshot", "path": shot},
+        {"step": "edit", "edit": {"op": "set_trs", "node": "Engine", "translation": [0.0, 1.28, 1.1]}},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "assert_spp", "spp": 1},
+        // Accumulating never holds input up: a click is picked from the traced ids at once.
+        {"step": "click", "x": x, "y": y},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "WheelFront"},
+        {"step": "wait_spp", "spp": 16, "max_frames": 200},
+        {"step": "assert_spp", "spp": 16},
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_spp", "spp": 16}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let img = image::open(&shot).expect("screenshot").to_rgba8();
+    let px = img.get_pixel(x as u32, y as u32).0;
+    assert!(px[..3].iter().all(|&c| c < 90), "traced tyre is {px:?}");
+    let top = viewport_pixel(&img, 4, 4);
+    assert!(top[2] > top[0], "the traced sky is blue: {top:?}");
+}
+
+#[test]
+fn aov_views_show_the_chosen_aov() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-aov");
+    let (x, y) = front_wheel_pixel(&demo());
+    let shots = ["id", "normal", "beauty"].map(|a| dir.join(format!("{a}.png")));
+    let mut script = vec![serde_json::json!({"step": "wait_frames", "frames": 2})];
+    for (aov, shot) in ["id", "normal", "beauty"].iter().zip(&shots) {
+        script.extend([
+            serde_json::json!({"step": "render_settings", "aov": aov}),
+            serde_json::json!({"step": "wait_frames", "frames": 3}),
+            serde_json::json!({"step": "screenshot", "path": shot}),
+            serde_json::json!({"step": "wait_frames", "frames": 1}),
+        ]);
+    }
+    check(&view(&bin, &dir, &serde_json::Value::Array(script)));
+    let [id, normal, beauty] = shots.map(|p| image::open(&p).expect("screenshot").to_rgba8());
+    // Misses are black in the id view; the wheel has its id's false colour.
+    assert_eq!(viewport_pixel(&id, 4, 4), [0, 0, 0, 255]);
+    let scene = demo();
+    let wheel = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let own = scene.registry().render_nodes_for_node(wheel);
+    let colours: Vec<[u8; 4]> = own
+        .map(|rn| lucent_render::output::id_colour(rn as u32))
+        .collect();
+    let px = id.get_pixel(x as u32, y as u32).0;
+    assert!(colours.contains(&px), "wheel pixel {px:?} is none of {colours:?}");
+    // Normals: misses (zero) map to mid grey.
+    assert_eq!(viewport_pixel(&normal, 4, 4)[..3], [128, 128, 128]);
+    // Back to beauty: the background is the sky again.
+    let top = viewport_pixel(&beauty, 4, 4);
+    assert!(top[2] > top[0], "beauty shows the sky: {top:?}");
+}
+
+#[test]
+fn a_benchmark_run_times_frames_and_the_status_bar_reports_fps() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-bench");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(&bin)
+        .args(["view", "--validate", "--size", "640x360", "--bench-frames", "4"])
+        .output()
+        .expect("xvfb-run runs");
+    check(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("bench: 4 frames"))
+        .unwrap_or_else(|| panic!("no bench line in {stdout:?}"));
+    let fps: f64 = line
+        .rsplit(", ")
+        .next()
+        .and_then(|f| f.strip_suffix(" fps"))
+        .and_then(|f| f.parse().ok())
+        .unwrap_or_else(|| panic!("no frame rate in {line:?}"));
+    assert!(fps > 0.0, "{line}");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 200},
+        {"step": "assert_fps_reported"}
+    ]);
+    check(&view(&bin, &dir, &script));
+}

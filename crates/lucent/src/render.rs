@@ -161,7 +161,7 @@ pub fn environment(spec: &str) -> Result<Environment> {
     }
 }
 
-fn load_equirect(path: &Path) -> Result<Environment> {
+pub(crate) fn load_equirect(path: &Path) -> Result<Environment> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())

@@ -28,6 +28,10 @@ pub struct ViewArgs {
     /// Present without waiting for vertical blank (MAILBOX or IMMEDIATE where offered).
     #[arg(long)]
     pub no_vsync: bool,
+    /// Time this many frames, each re-rendering the viewport (the camera orbits a little
+    /// between them), print the frame rate and quit.
+    #[arg(long, value_name = "FRAMES")]
+    pub bench_frames: Option<u32>,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }
@@ -46,9 +50,13 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         validate: args.gpu.validate,
         script,
         record: args.record.clone(),
-        no_prompt: args.no_prompt || args.script.is_some(),
+        no_prompt: args.no_prompt || args.script.is_some() || args.bench_frames.is_some(),
         size: args.size,
         vsync: !args.no_vsync,
+        bench_frames: args.bench_frames,
+        env_loader: Some(Box::new(|path| {
+            crate::render::load_equirect(path).map_err(|e| format!("{e:#}"))
+        })),
     })
     .context("lucent view")
 }

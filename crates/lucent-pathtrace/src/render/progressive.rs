@@ -1,0 +1,148 @@
+//! Progressive path tracing for an interactive viewport: each call adds a few samples to the
+//! running mean in the accumulation image and reads nothing back; the window presents the
+//! image itself and reads back only the id texel a click needs.
+
+use lucent_render::GpuScene;
+use lucent_render::TEXTURE_LAYOUT;
+use lucent_scene::Scene;
+use lucent_vk::{
+    cmd_memory_barrier, cmd_transition_image, vk, write_descriptor_set, Access, Context,
+    DescriptorWrite, Image,
+};
+
+use super::{PathTracer, GpuAov};
+use crate::error::{PathTraceError, Result};
+use crate::pipeline;
+use crate::settings::PathTraceSettings;
+
+impl PathTracer {
+    /// Adds `count` samples per pixel to the accumulation, as samples `first ..
+    /// first + count` of the sequence `settings` describes (`first == 0` starts over; later
+    /// calls must continue where the previous one stopped, with the same settings apart from
+    /// `spp`, which is ignored). One dispatch, waited for; nothing is read back: the running
+    /// mean is in [`PathTracer::accumulation`] (RGBA32F, `GENERAL` layout).
+    pub fn trace_progressive(
+        &mut self,
+        ctx: &Context,
+        gpu: &GpuScene,
+        scene: &Scene,
+        settings: &PathTraceSettings,
+        first: u32,
+        count: u32,
+    ) -> Result<()> {
+        let settings = PathTraceSettings {
+            spp: first.saturating_add(count).max(1),
+            ..settings.clone()
+        };
+        settings.validate()?;
+        gpu.check_usable()?;
+        let tlas = gpu.tlas().ok_or(PathTraceError::NoTlas)?;
+        self.prepare(ctx, gpu, scene, &settings)?;
+        let targets = self.targets.as_ref().expect("prepared");
+        let env = self.env.as_ref().expect("prepared");
+        let extras = self.extras.as_ref().expect("prepared");
+        let p = &self.pipeline;
+        // Every submission of this tracer is waited for, so the set is not in use.
+        let mut writes = vec![
+            DescriptorWrite::AccelerationStructure {
+                binding: pipeline::B_TLAS,
+                accel: tlas,
+            },
+            DescriptorWrite::StorageImage {
+                binding: pipeline::B_ACCUM,
+                view: targets.accum.view(),
+                layout: vk::ImageLayout::GENERAL,
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_AOV,
+                buffer: &targets.aov,
+            },
+            DescriptorWrite::UniformBuffer {
+                binding: pipeline::B_GLOBALS,
+                buffer: &self.globals,
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_SCENE,
+                buffer: gpu.scene_table(),
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_EXTRAS,
+                buffer: extras,
+            },
+            DescriptorWrite::SampledImage {
+                binding: pipeline::B_ENV_MAP,
+                element: 0,
+                view: env.image.view(),
+                sampler: env.sampler.raw(),
+                layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_ENV_CDF,
+                buffer: &env.cdf,
+            },
+        ];
+        for (i, t) in gpu.textures().iter().enumerate() {
+            writes.push(DescriptorWrite::SampledImage {
+                binding: pipeline::B_TEXTURES,
+                element: i as u32,
+                view: t.view,
+                sampler: t.sampler,
+                layout: TEXTURE_LAYOUT,
+            });
+        }
+        write_descriptor_set(ctx, p.set, &writes);
+        let push: [u32; 2] = [first, count.max(1)];
+        let (w, h) = (settings.width, settings.height);
+        ctx.submit_and_wait(|cmd| {
+            if first == 0 {
+                // Sample 0 writes every pixel: old contents do not matter.
+                cmd_transition_image(
+                    ctx,
+                    cmd,
+                    &targets.accum,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::GENERAL,
+                );
+            } else {
+                // Earlier samples (and whoever read the image since) before this dispatch.
+                cmd_memory_barrier(ctx, cmd, Access::ALL, Access::ALL);
+            }
+            p.pipeline.pipeline().cmd_bind(
+                ctx,
+                cmd,
+                &p.layout,
+                &[p.set],
+                bytemuck::bytes_of(&push),
+                vk::ShaderStageFlags::RAYGEN_KHR,
+            );
+            p.sbt.cmd_trace_rays(ctx, cmd, w, h, 1)
+        })??;
+        Ok(())
+    }
+
+    /// The accumulation image (linear radiance, running mean; `TRANSFER_SRC` usage) and its
+    /// layout, once something was traced.
+    pub fn accumulation(&self) -> Option<(&Image, vk::ImageLayout)> {
+        self.targets
+            .as_ref()
+            .map(|t| (&t.accum, vk::ImageLayout::GENERAL))
+    }
+
+    /// The id AOV (render-node index, `NO_HIT` for a miss) of pixel (`x`, `y`) from the
+    /// pixel-centre sample of the current accumulation; `None` outside the image or before
+    /// anything was traced.
+    pub fn read_id(&self, ctx: &Context, x: u32, y: u32) -> Result<Option<u32>> {
+        let Some(t) = self.targets.as_ref() else {
+            return Ok(None);
+        };
+        if x >= t.width || y >= t.height {
+            return Ok(None);
+        }
+        let stride = std::mem::size_of::<GpuAov>() as u64;
+        let offset = (y as u64 * t.width as u64 + x as u64) * stride;
+        let bytes = ctx.read_buffer(&t.aov, offset, 4)?;
+        Ok(Some(u32::from_le_bytes([
+            bytes[0], bytes[1], bytes[2], bytes[3],
+        ])))
+    }
+}

@@ -1,0 +1,227 @@
+//! One frame: the egui pass (panels, the viewport's input), then the queued edits, the sync
+//! and the viewport render, then presentation — the viewport image drawn by the display pass
+//! straight from GPU memory, the UI on top.
+
+use lucent_vk::{vk, FrameOutcome};
+
+use crate::error::ViewError;
+use crate::settings::AovView;
+use crate::ui;
+use crate::window::App;
+
+/// Clear colour behind everything (visible only before the first viewport frame).
+const BACKGROUND: [f32; 4] = [0.1, 0.1, 0.1, 1.0];
+
+impl App {
+    /// Runs the UI, applies what it queued and renders the viewport. None: no window yet.
+    pub(crate) fn run_ui(&mut self) -> Result<Option<(egui::FullOutput, f32)>, ViewError> {
+        let Some(g) = &self.gfx else { return Ok(None) };
+        let window = g.window.clone();
+        let ppp = window.scale_factor() as f32;
+        let size = window.inner_size();
+        let mut raw = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(size.width as f32, size.height as f32) / ppp,
+            )),
+            time: Some(self.started.elapsed().as_secs_f64()),
+            max_texture_side: Some(8192),
+            events: std::mem::take(&mut self.events),
+            ..Default::default()
+        };
+        raw.viewports
+            .entry(egui::ViewportId::ROOT)
+            .or_default()
+            .native_pixels_per_point = Some(ppp);
+        let egui_ctx = self.egui.clone();
+        let mut click = None;
+        let output = egui_ctx.run_ui(raw, |root| {
+            let ctx = root.ctx().clone();
+            self.shortcuts(&ctx);
+            if let Some(save_first) = ui::panels(root, &mut self.doc, &mut self.ui) {
+                if save_first {
+                    self.save();
+                }
+                self.quit = true;
+            }
+            egui::CentralPanel::default()
+                .frame(egui::Frame::NONE)
+                .show(root, |ui| click = self.viewport_ui(ui, ppp));
+        });
+        if let Some(path) = self.ui.env_request.take() {
+            if let Err(e) = self.load_environment(&path) {
+                self.doc.last_error = Some(e);
+            }
+        }
+        // The click picks from the frame on screen, before this frame's edits change ids.
+        if let Some(px) = click {
+            self.pick(px)?;
+        }
+        if self.doc.apply_pending() {
+            self.view.needs_render = true;
+        }
+        self.render_viewport(ppp)?;
+        Ok(Some((output, ppp)))
+    }
+
+    /// The viewport's area: camera input and clicks (returned in physical pixels from the
+    /// viewport's corner). The image itself is drawn under the UI by the display pass; an AOV
+    /// view is an egui image.
+    fn viewport_ui(&mut self, ui: &mut egui::Ui, ppp: f32) -> Option<(u32, u32)> {
+        let (rect, resp) =
+            ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
+        self.view.rect = rect;
+        if let Some(tex) = self.view.aov_texture() {
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            ui.painter().image(tex, rect, uv, egui::Color32::WHITE);
+        }
+        let d = resp.drag_delta();
+        if d != egui::Vec2::ZERO {
+            if resp.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
+                self.view.camera.orbit(d.x, d.y);
+            } else {
+                self.view.camera.pan(d.x, d.y, rect.height());
+            }
+            self.view.needs_render = true;
+        }
+        if resp.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.view.camera.zoom(scroll / 50.0);
+                self.view.needs_render = true;
+            }
+        }
+        let pos = resp.interact_pointer_pos().filter(|_| resp.clicked())?;
+        let rel = (pos - rect.min) * ppp;
+        (rel.x >= 0.0 && rel.y >= 0.0).then(|| (rel.x.floor() as u32, rel.y.floor() as u32))
+    }
+
+    fn pick(&mut self, px: (u32, u32)) -> Result<(), ViewError> {
+        let (Some(ctx), Some(g)) = (self.ctx.as_ref(), self.gfx.as_ref()) else {
+            return Ok(());
+        };
+        self.doc.selection = self.view.pick(ctx, g, &self.doc, &self.ui.render, px)?;
+        Ok(())
+    }
+
+    fn render_viewport(&mut self, ppp: f32) -> Result<(), ViewError> {
+        let (Some(ctx), Some(g)) = (self.ctx.as_ref(), self.gfx.as_mut()) else {
+            return Ok(());
+        };
+        let r = self.view.rect;
+        if !r.is_positive() {
+            return Ok(());
+        }
+        let size = (
+            ((r.width() * ppp).round() as u32).max(1),
+            ((r.height() * ppp).round() as u32).max(1),
+        );
+        let synced = self
+            .view
+            .update(ctx, g, &mut self.doc, &self.ui.render, size, &self.egui)?;
+        if let Some(s) = synced {
+            self.ui.status.sync = s;
+        }
+        self.ui.status.spp = self.view.spp;
+        Ok(())
+    }
+
+    /// Draws the display pass and the UI into the next swapchain image and presents it (and
+    /// writes the screenshot a script asked for).
+    pub(crate) fn present(&mut self, output: egui::FullOutput, ppp: f32) -> Result<(), ViewError> {
+        let (Some(ctx), Some(g)) = (self.ctx.as_ref(), self.gfx.as_mut()) else {
+            return Ok(());
+        };
+        let Some(renderer) = g.renderer.as_mut() else {
+            return Ok(());
+        };
+        let textures = output.textures_delta;
+        g.swapchain.set_vsync(self.ui.vsync);
+        g.swapchain.wait_frame(ctx)?;
+        let pool = g.swapchain.upload_pool();
+        for (id, deltas) in &textures.set {
+            for delta in deltas {
+                ctx.with_queue(|q| renderer.set_texture(q, pool, *id, delta))?;
+            }
+        }
+        let primitives = self.egui.tessellate(output.shapes, ppp);
+        let display = &g.display;
+        let beauty = self.ui.render.aov == AovView::Beauty;
+        let shown = self.view.rect;
+        let (mapper, exposure) = (self.ui.display.tone_mapper, self.ui.display.exposure);
+        let mut draw_error = None;
+        let (outcome, capture) = g.swapchain.draw_frame(
+            ctx,
+            BACKGROUND,
+            self.capture.is_some(),
+            |cmd: vk::CommandBuffer, extent| {
+                if beauty {
+                    let rect = physical_rect(shown, ppp, extent);
+                    display.cmd_draw(ctx, cmd, rect, mapper, exposure);
+                }
+                if let Err(e) = renderer.cmd_draw(cmd, extent, ppp, &primitives) {
+                    draw_error = Some(e);
+                }
+            },
+        )?;
+        if let Some(e) = draw_error {
+            return Err(e.into());
+        }
+        if !textures.free.is_empty() {
+            g.swapchain.wait_frame(ctx)?;
+            for id in &textures.free {
+                renderer.free_texture(*id)?;
+            }
+        }
+        if outcome != FrameOutcome::Presented {
+            // A skipped frame takes no screenshot: the script tries again next frame.
+            if self.capture.take().is_some() {
+                if let Some(s) = &mut self.script {
+                    s.retry_last();
+                }
+            }
+            return Ok(());
+        }
+        if let Some(fps) = self.clock.tick() {
+            self.ui.status.fps = fps;
+            tracing::info!(fps, "frame rate");
+        }
+        if !self.ready && self.view.shown.is_some() {
+            self.ready = true;
+            g.window
+                .set_title(&format!("Lucent — {} [ready]", self.options.label));
+        }
+        match (self.capture.take(), capture) {
+            (Some(path), Some(c)) => save_capture(&path, c),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// `rect` (logical pixels) in physical pixels, inside `extent`.
+fn physical_rect(rect: egui::Rect, ppp: f32, extent: vk::Extent2D) -> vk::Rect2D {
+    let x0 = (rect.min.x * ppp).round().clamp(0.0, extent.width as f32);
+    let y0 = (rect.min.y * ppp).round().clamp(0.0, extent.height as f32);
+    let x1 = (rect.max.x * ppp).round().clamp(x0, extent.width as f32);
+    let y1 = (rect.max.y * ppp).round().clamp(y0, extent.height as f32);
+    vk::Rect2D {
+        offset: vk::Offset2D {
+            x: x0 as i32,
+            y: y0 as i32,
+        },
+        extent: vk::Extent2D {
+            width: (x1 - x0) as u32,
+            height: (y1 - y0) as u32,
+        },
+    }
+}
+
+fn save_capture(path: &std::path::Path, c: lucent_vk::Capture) -> Result<(), ViewError> {
+    let io = |message: String| ViewError::Io {
+        path: path.to_owned(),
+        message,
+    };
+    let img = image::RgbaImage::from_raw(c.width, c.height, c.rgba)
+        .ok_or_else(|| io("capture size mismatch".into()))?;
+    img.save(path).map_err(|e| io(e.to_string()))
+}

@@ -1,0 +1,110 @@
+//! The render-settings panel: renderer, path-tracing sample target and bounces, environment,
+//! tone mapper, exposure, AOV view, vsync.
+
+use std::path::PathBuf;
+
+use lucent_render::output::ToneMapper;
+
+use crate::settings::{AovView, EnvChoice, RenderMode};
+use crate::ui::UiState;
+
+const TONE_MAPPERS: [(ToneMapper, &str); 3] = [
+    (ToneMapper::PbrNeutral, "PBR Neutral"),
+    (ToneMapper::Agx, "AgX"),
+    (ToneMapper::AcesFit, "ACES (fit)"),
+];
+
+pub(crate) fn show(ui: &mut egui::Ui, state: &mut UiState) {
+    ui.heading("Render");
+    mode(ui, state);
+    let r = &mut state.render;
+    ui.add_enabled_ui(r.mode == RenderMode::PathTrace, |ui| {
+        egui::Grid::new("pathtrace").num_columns(2).show(ui, |ui| {
+            ui.label("Samples (spp)");
+            ui.add(egui::DragValue::new(&mut r.spp_target).range(1..=65536));
+            ui.end_row();
+            ui.label("Bounces");
+            ui.add(egui::DragValue::new(&mut r.bounces).range(0..=64));
+            ui.end_row();
+        });
+    });
+    environment(ui, state);
+    let d = &mut state.display;
+    egui::Grid::new("display").num_columns(2).show(ui, |ui| {
+        ui.label("Tone mapper");
+        let current = TONE_MAPPERS
+            .iter()
+            .find(|(t, _)| *t == d.tone_mapper)
+            .map_or("?", |(_, n)| n);
+        egui::ComboBox::from_id_salt("tone mapper")
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                for (t, name) in TONE_MAPPERS {
+                    ui.selectable_value(&mut d.tone_mapper, t, name);
+                }
+            });
+        ui.end_row();
+        ui.label("Exposure (EV)");
+        ui.add(egui::Slider::new(&mut d.exposure, -8.0..=8.0).step_by(0.1));
+        ui.end_row();
+        ui.label("View");
+        let aov = &mut state.render.aov;
+        egui::ComboBox::from_id_salt("aov")
+            .selected_text(aov.label())
+            .show_ui(ui, |ui| {
+                for a in AovView::ALL {
+                    ui.selectable_value(aov, a, a.label());
+                }
+            });
+        ui.end_row();
+    });
+    ui.checkbox(&mut state.vsync, "VSync");
+}
+
+fn mode(ui: &mut egui::Ui, state: &mut UiState) {
+    let r = &mut state.render;
+    ui.horizontal(|ui| {
+        ui.radio_value(&mut r.mode, RenderMode::Raster, "Raster");
+        let pt = ui.add_enabled(
+            state.pathtrace_unavailable.is_none(),
+            egui::RadioButton::new(r.mode == RenderMode::PathTrace, "Path tracing"),
+        );
+        if let Some(why) = &state.pathtrace_unavailable {
+            pt.on_disabled_hover_text(why.as_str());
+        } else if pt.clicked() {
+            r.mode = RenderMode::PathTrace;
+        }
+    });
+    if let Some(why) = &state.pathtrace_unavailable {
+        ui.small(format!("Path tracing unavailable: {why}"));
+    }
+}
+
+fn environment(ui: &mut egui::Ui, state: &mut UiState) {
+    let r = &mut state.render;
+    ui.horizontal(|ui| {
+        ui.label("Environment");
+        for (choice, name) in [
+            (EnvChoice::Sky, "Sky"),
+            (EnvChoice::White, "White"),
+            (EnvChoice::Black, "Black"),
+        ] {
+            if ui.selectable_label(r.env == choice, name).clicked() && r.env != choice {
+                r.set_builtin(choice);
+            }
+        }
+    });
+    ui.horizontal(|ui| {
+        let field = egui::TextEdit::singleline(&mut state.env_path)
+            .hint_text(".hdr / .exr file")
+            .desired_width(170.0);
+        let edited = ui.add(field);
+        let entered = edited.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        if (ui.button("Load").clicked() || entered) && !state.env_path.trim().is_empty() {
+            state.env_request = Some(PathBuf::from(state.env_path.trim()));
+        }
+    });
+    if let EnvChoice::File(p) = &r.env {
+        ui.small(format!("using {}", p.display()));
+    }
+}

@@ -1,0 +1,321 @@
+//! Running a `--script`: each frame feeds the next steps as input (the same path window-system
+//! input takes), lets frames pass for waits, and checks assertions against the editor state.
+
+use egui::Modifiers;
+use lucent_scene::editor::NodeRef;
+
+use crate::error::ViewError;
+use crate::input::{Button, Input};
+use crate::script::{self, Step};
+use crate::settings::{AovView, EnvChoice, RenderMode};
+use crate::window::App;
+
+/// Where a script is.
+pub(crate) struct ScriptRunner {
+    steps: Vec<Step>,
+    /// Index of the next step.
+    next: usize,
+    /// Frames still to let pass.
+    wait: u32,
+    /// A click's release, sent the frame after its press.
+    release: Option<Button>,
+    /// Frames a `wait_until_*` step has waited.
+    tries: u32,
+}
+
+impl ScriptRunner {
+    pub fn new(steps: Vec<Step>) -> ScriptRunner {
+        ScriptRunner {
+            steps,
+            next: 0,
+            wait: 0,
+            release: None,
+            tries: 0,
+        }
+    }
+
+    /// A screenshot step could not be taken this frame (nothing presented): run it again.
+    pub fn retry_last(&mut self) {
+        self.next = self.next.saturating_sub(1);
+    }
+}
+
+/// What a step asks of the frame loop.
+enum Flow {
+    /// Go on with the next step in this frame.
+    Next,
+    /// Let a frame pass first.
+    Yield,
+}
+
+impl App {
+    /// Feeds the script's steps for this frame; an error is a failed assertion.
+    pub(crate) fn advance_script(&mut self) -> Result<(), ViewError> {
+        let Some(mut s) = self.script.take() else {
+            return Ok(());
+        };
+        let r = self.run_steps(&mut s);
+        self.script = Some(s);
+        r
+    }
+
+    fn run_steps(&mut self, s: &mut ScriptRunner) -> Result<(), ViewError> {
+        if let Some(b) = s.release.take() {
+            self.input(Input::MouseButton(b, false));
+            return Ok(());
+        }
+        if s.wait > 0 {
+            s.wait -= 1;
+            return Ok(());
+        }
+        while let Some(step) = s.steps.get(s.next).cloned() {
+            s.next += 1;
+            let n = s.next;
+            let flow = self
+                .step(s, step)
+                .map_err(|message| ViewError::Assertion { step: n, message })?;
+            if let Flow::Yield = flow {
+                return Ok(());
+            }
+        }
+        // The script ran to its end: quit without a prompt.
+        if s.wait == 0 && s.release.is_none() {
+            self.quit = true;
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, s: &mut ScriptRunner, step: Step) -> Result<Flow, String> {
+        match step {
+            Step::MouseMove { x, y } => {
+                self.input(Input::MouseMove(x, y));
+                return Ok(Flow::Next);
+            }
+            Step::MousePress { button } => self.input(Input::MouseButton(button, true)),
+            Step::MouseRelease { button } => self.input(Input::MouseButton(button, false)),
+            Step::Click { x, y, button } => {
+                self.input(Input::MouseMove(x, y));
+                self.input(Input::MouseButton(button, true));
+                s.release = Some(button);
+            }
+            Step::Key { key, ctrl, shift } => self.key(&key, ctrl, shift)?,
+            Step::Text { text } => self.input(Input::Text(text)),
+            Step::Scroll { delta } => self.input(Input::Scroll(delta)),
+            Step::Resize { width, height } => {
+                self.resize_to = Some((width, height));
+                s.wait = 2;
+            }
+            Step::DropFile { path } => self.input(Input::DropFile(path)),
+            Step::Edit { edit } => {
+                let scene = &self.doc.scene;
+                let e = edit
+                    .try_map_nodes(|r| scene.resolve_node(&r))
+                    .map_err(|e| e.to_string())?;
+                self.doc.pending.push(e);
+            }
+            Step::WaitFrames { frames } => s.wait = frames.saturating_sub(1),
+            Step::WaitUntilSelected { node, max_frames } => {
+                let want = self.resolve(&node)?;
+                let done = self.doc.selection == Some(want);
+                return wait_until(s, done, max_frames, || {
+                    format!(
+                        "node {want} was not selected within {max_frames} frames (selection: {:?})",
+                        self.doc.selection
+                    )
+                });
+            }
+            Step::WaitSpp { spp, max_frames } => {
+                let done = self.view.spp >= spp;
+                return wait_until(s, done, max_frames, || {
+                    format!(
+                        "path tracing reached {} spp, not {spp}, within {max_frames} frames",
+                        self.view.spp
+                    )
+                });
+            }
+            Step::Screenshot { path } => self.capture = Some(path),
+            Step::RenderSettings {
+                mode,
+                environment,
+                tone_mapper,
+                exposure,
+                spp,
+                bounces,
+                aov,
+            } => {
+                if let Some(m) = mode {
+                    let m = parse_mode(&m)?;
+                    if let (RenderMode::PathTrace, Some(why)) = (m, &self.ui.pathtrace_unavailable) {
+                        return Err(format!("path tracing is unavailable: {why}"));
+                    }
+                    self.ui.render.mode = m;
+                }
+                if let Some(e) = environment {
+                    self.set_environment(&e)?;
+                }
+                if let Some(t) = tone_mapper {
+                    self.ui.display.tone_mapper = t.parse()?;
+                }
+                if let Some(x) = exposure {
+                    self.ui.display.exposure = x;
+                }
+                if let Some(n) = spp {
+                    self.ui.render.spp_target = n.max(1);
+                }
+                if let Some(b) = bounces {
+                    self.ui.render.bounces = b;
+                }
+                if let Some(a) = aov {
+                    self.ui.render.aov = parse_aov(&a)?;
+                }
+            }
+            Step::Quit => self.quit = true,
+            assertion => {
+                self.check(assertion)?;
+                return Ok(Flow::Next);
+            }
+        }
+        Ok(Flow::Yield)
+    }
+
+    fn key(&mut self, key: &str, ctrl: bool, shift: bool) -> Result<(), String> {
+        let k = script::key(key).ok_or_else(|| format!("unknown key {key:?}"))?;
+        let mods = Modifiers {
+            ctrl,
+            command: ctrl,
+            shift,
+            ..Modifiers::NONE
+        };
+        self.input(Input::Modifiers(mods));
+        for pressed in [true, false] {
+            self.input(Input::Key { key: k, pressed });
+        }
+        self.input(Input::Modifiers(Modifiers::NONE));
+        Ok(())
+    }
+
+    fn set_environment(&mut self, name: &str) -> Result<(), String> {
+        let builtin = match name {
+            "sky" => Some(EnvChoice::Sky),
+            "white" => Some(EnvChoice::White),
+            "black" => Some(EnvChoice::Black),
+            _ => None,
+        };
+        match builtin {
+            Some(choice) => {
+                self.ui.render.set_builtin(choice);
+                Ok(())
+            }
+            None => self.load_environment(std::path::Path::new(name)),
+        }
+    }
+
+    fn check(&mut self, assertion: Step) -> Result<(), String> {
+        match assertion {
+            Step::AssertSelection { node } => {
+                let want = node.as_ref().map(|r| self.resolve(r)).transpose()?;
+                if self.doc.selection != want {
+                    return Err(format!(
+                        "selection is {:?}, expected {want:?}",
+                        self.doc.selection
+                    ));
+                }
+            }
+            Step::AssertTrs {
+                node,
+                translation,
+                rotation,
+                scale,
+                tolerance,
+            } => {
+                let i = self.resolve(&node)?;
+                let trs = self.doc.trs(i).ok_or(format!("node {i} has no TRS"))?;
+                let checks = [
+                    ("translation", translation.map(|v| v.to_vec()), &trs.translation[..]),
+                    ("rotation", rotation.map(|v| v.to_vec()), &trs.rotation[..]),
+                    ("scale", scale.map(|v| v.to_vec()), &trs.scale[..]),
+                ];
+                for (what, want, have) in checks {
+                    let Some(want) = want else { continue };
+                    if !want.iter().zip(have).all(|(a, b)| (a - b).abs() <= tolerance) {
+                        return Err(format!("node {i} {what} is {have:?}, expected {want:?}"));
+                    }
+                }
+            }
+            Step::AssertHistory { len } => {
+                let have = self.doc.scene.history().len();
+                if have != len {
+                    return Err(format!("history holds {have} edits, expected {len}"));
+                }
+            }
+            Step::AssertDirty { dirty } => {
+                if self.doc.dirty() != dirty {
+                    return Err(format!("document dirty is {}, expected {dirty}", !dirty));
+                }
+            }
+            Step::AssertLastSync {
+                render_node_entries,
+            } => {
+                let last = self.view.last_upload.as_ref();
+                let have = last.map_or(0, |r| r.render_node_entries);
+                if have != render_node_entries {
+                    return Err(format!(
+                        "the last sync wrote {have} render-node entries, expected {render_node_entries} ({last:?})"
+                    ));
+                }
+            }
+            Step::AssertSpp { spp } => {
+                if self.view.spp != spp {
+                    return Err(format!("{} spp accumulated, expected {spp}", self.view.spp));
+                }
+            }
+            Step::AssertFpsReported => {
+                let fps = self.ui.status.fps;
+                if !(fps.is_finite() && fps > 0.0) {
+                    return Err(format!("the status bar shows {fps} fps"));
+                }
+            }
+            other => return Err(format!("{other:?} is not an assertion")),
+        }
+        Ok(())
+    }
+
+    fn resolve(&self, r: &NodeRef) -> Result<usize, String> {
+        self.doc.scene.resolve_node(r).map_err(|e| e.to_string())
+    }
+}
+
+/// One frame of a `wait_until_*` step: done goes on, else the step runs again next frame
+/// until `max_frames` have passed.
+fn wait_until(
+    s: &mut ScriptRunner,
+    done: bool,
+    max_frames: u32,
+    why: impl FnOnce() -> String,
+) -> Result<Flow, String> {
+    if done {
+        s.tries = 0;
+        return Ok(Flow::Next);
+    }
+    s.tries += 1;
+    if s.tries > max_frames {
+        return Err(why());
+    }
+    s.next -= 1;
+    Ok(Flow::Yield)
+}
+
+fn parse_mode(name: &str) -> Result<RenderMode, String> {
+    match name {
+        "raster" => Ok(RenderMode::Raster),
+        "path_trace" | "pathtrace" => Ok(RenderMode::PathTrace),
+        other => Err(format!("unknown render mode {other:?} (raster, path_trace)")),
+    }
+}
+
+fn parse_aov(name: &str) -> Result<AovView, String> {
+    AovView::ALL
+        .into_iter()
+        .find(|a| a.label().eq_ignore_ascii_case(name))
+        .ok_or_else(|| format!("unknown AOV view {name:?} (beauty, id, material, normal, albedo, depth)"))
+}
