@@ -2,15 +2,44 @@
 // Shows the viewport's linear radiance on the (UNORM) swapchain image: exposure, the tone
 // mapper chosen in the UI, the sRGB transfer function. The curves are those of
 // lucent-render's output.rs (the PNG writer), so a screenshot matches a headless render.
+// The frame's render-node ids outline the selection and brighten what the pointer is over.
 layout(location = 0) in vec2 uv;
 layout(location = 0) out vec4 outColor;
 
 layout(set = 0, binding = 0) uniform sampler2D radiance;
+// R32_UINT (rasterizer) or RGBA32_UINT records of idStride texels (path tracer), id first.
+layout(set = 0, binding = 1) uniform usampler2D ids;
 
 layout(push_constant) uniform Push {
     uint mapper;     // 0 PBR Neutral, 1 AgX, 2 ACES fit
     float exposure;  // EV
+    uvec2 selected;  // render nodes selected.x .. selected.y (empty: none)
+    uvec2 hovered;
+    uint idStride;
 } pc;
+
+const vec3 OUTLINE = vec3(1.0, 0.55, 0.1);
+
+uint idAt(ivec2 p, ivec2 size) {
+    p = clamp(p, ivec2(0), size - 1);
+    return texelFetch(ids, ivec2(p.x * int(pc.idStride), p.y), 0).r;
+}
+
+bool within(uint id, uvec2 range) {
+    return id >= range.x && id < range.y;
+}
+
+// The selection's silhouette: a pixel inside whose neighbour is outside, or the reverse.
+bool onOutline(ivec2 p, ivec2 size) {
+    bool inside = within(idAt(p, size), pc.selected);
+    const ivec2 taps[4] = ivec2[](ivec2(1, 0), ivec2(-1, 0), ivec2(0, 1), ivec2(0, -1));
+    for (int i = 0; i < 4; i++) {
+        if (within(idAt(p + taps[i], size), pc.selected) != inside) {
+            return true;
+        }
+    }
+    return false;
+}
 
 vec3 pbrNeutral(vec3 c) {
     const float start = 0.8 - 0.04;
@@ -64,5 +93,15 @@ void main() {
     vec3 c = max(texture(radiance, uv).rgb * exp2(pc.exposure), vec3(0.0));
     vec3 t = pc.mapper == 1u ? agx(c) : (pc.mapper == 2u ? acesFit(c) : pbrNeutral(c));
     t = clamp(t, vec3(0.0), vec3(1.0));
+    ivec2 size = textureSize(ids, 0);
+    size.x /= int(max(pc.idStride, 1u));
+    ivec2 p = ivec2(uv * vec2(size));
+    uint id = idAt(p, size);
+    if (within(id, pc.hovered) && !within(id, pc.selected)) {
+        t = mix(t, vec3(1.0), 0.15);
+    }
+    if (pc.selected.y > pc.selected.x && onOutline(p, size)) {
+        t = OUTLINE;
+    }
     outColor = vec4(srgb(t.r), srgb(t.g), srgb(t.b), 1.0);
 }

@@ -92,8 +92,27 @@ impl App {
         if quit {
             self.request_quit();
         }
-        if frame && !ctx.egui_wants_keyboard_input() {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        if frame {
             self.frame_selection();
+        }
+        self.gizmo_keys(ctx);
+    }
+
+    /// W / E / R pick the gizmo's mode (as in most editors), unmodified.
+    fn gizmo_keys(&mut self, ctx: &egui::Context) {
+        use crate::gizmo::GizmoMode;
+        let pressed = |k: Key| ctx.input(|i| i.key_pressed(k) && i.modifiers.is_none());
+        for (k, mode) in [
+            (Key::W, GizmoMode::Translate),
+            (Key::E, GizmoMode::Rotate),
+            (Key::R, GizmoMode::Scale),
+        ] {
+            if pressed(k) {
+                self.ui.gizmo.mode = mode;
+            }
         }
     }
 

@@ -1,18 +1,17 @@
 //! The viewport on screen without a trip through the CPU: the renderer's linear colour target
-//! is blitted (on the GPU) into an image this module owns, and a full-viewport triangle in the
-//! swapchain's render pass tone-maps it under the UI (`shaders/display.frag`).
+//! is blitted (on the GPU) into an image this module owns, its id AOV copied beside it, and a
+//! full-viewport triangle in the swapchain's render pass tone-maps the colour under the UI and
+//! outlines the selection from the ids (`shaders/display.frag`).
 
 use lucent_render::output::ToneMapper;
 use lucent_vk::{
-    cmd_image_transitions, vk, write_descriptor_set, Access, Context, DescriptorBinding,
-    DescriptorPool, DescriptorSetLayout, DescriptorWrite, Image, ImageDesc, ImageTransition,
-    PipelineLayout, Sampler, SamplerDesc, ShaderModule, VkError,
+    vk, write_descriptor_set, Access, Buffer, Context, DescriptorBinding, DescriptorPool,
+    DescriptorSetLayout, DescriptorWrite, Image, ImageDesc, PipelineLayout, Sampler, SamplerDesc,
 };
 
+use crate::display_copy::{record_blit, record_id_buffer_copy, record_id_image_copy};
+use crate::display_pipeline::create_pipeline;
 use crate::error::ViewError;
-
-const DISPLAY_VERT: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/display.vert.spv"));
-const DISPLAY_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/display.frag.spv"));
 
 /// What the display image holds: half floats keep the radiance's range for tone mapping.
 const DISPLAY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -23,19 +22,46 @@ const DISPLAY_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
 struct Push {
     mapper: u32,
     exposure: f32,
+    /// Render nodes `selected[0] .. selected[1]` are outlined, `hovered` brightened.
+    selected: [u32; 2],
+    hovered: [u32; 2],
+    /// Texels of the id image per pixel (the id is the first component of the first).
+    id_stride: u32,
+    _pad: u32,
 }
 
 /// Any earlier command (the last frame's sampling of the image), nothing to make visible.
-const AFTER_ALL: Access = Access::new(
+pub(crate) const AFTER_ALL: Access = Access::new(
     vk::PipelineStageFlags2::ALL_COMMANDS,
     vk::AccessFlags2::NONE,
 );
-const FRAGMENT_READ: Access = Access::new(
+pub(crate) const FRAGMENT_READ: Access = Access::new(
     vk::PipelineStageFlags2::FRAGMENT_SHADER,
     vk::AccessFlags2::SHADER_SAMPLED_READ,
 );
 
-/// The display pass: its pipeline, the image it samples and the descriptor pointing at it.
+/// Where the frame's render-node ids are.
+pub(crate) enum Ids<'a> {
+    /// An R32_UINT image in `layout` (the rasterizer's id AOV).
+    Image(&'a Image, vk::ImageLayout),
+    /// A buffer of `width`×`height` records of `stride` 16-byte texels, the id first (the
+    /// path tracer's AOV buffer).
+    Buffer {
+        buffer: &'a Buffer,
+        width: u32,
+        height: u32,
+        stride: u32,
+    },
+}
+
+/// What the display pass highlights: render-node ranges.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct Highlight {
+    pub selected: Option<(u32, u32)>,
+    pub hovered: Option<(u32, u32)>,
+}
+
+/// The display pass: its pipeline, the images it samples and the descriptor pointing at them.
 pub(crate) struct Display {
     set_layout: DescriptorSetLayout,
     pool: DescriptorPool,
@@ -43,19 +69,23 @@ pub(crate) struct Display {
     layout: PipelineLayout,
     pipeline: vk::Pipeline,
     sampler: Sampler,
+    id_sampler: Sampler,
     image: Option<Image>,
+    ids: Option<Image>,
+    id_stride: u32,
 }
 
 impl Display {
     /// Builds the pipeline for subpass 0 of `render_pass` (the swapchain's).
     pub fn new(ctx: &Context, render_pass: vk::RenderPass) -> Result<Display, ViewError> {
+        let frag = vk::ShaderStageFlags::FRAGMENT;
+        let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let set_layout = DescriptorSetLayout::create(
             ctx,
-            &[DescriptorBinding::new(
-                0,
-                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                vk::ShaderStageFlags::FRAGMENT,
-            )],
+            &[
+                DescriptorBinding::new(0, sampled, frag),
+                DescriptorBinding::new(1, sampled, frag),
+            ],
         )?;
         let pool = DescriptorPool::for_layouts(ctx, &[&set_layout], 1)?;
         let set = pool.allocate(ctx, &set_layout)?;
@@ -63,16 +93,24 @@ impl Display {
             ctx,
             &[&set_layout],
             std::mem::size_of::<Push>() as u32,
-            vk::ShaderStageFlags::FRAGMENT,
+            frag,
         )?;
-        let sampler = Sampler::create(
+        let clamp = SamplerDesc {
+            address_u: lucent_vk::AddressMode::ClampToEdge,
+            address_v: lucent_vk::AddressMode::ClampToEdge,
+            address_w: lucent_vk::AddressMode::ClampToEdge,
+            max_lod: Some(0.0),
+            ..Default::default()
+        };
+        let sampler = Sampler::create(ctx, &clamp)?;
+        // Integer ids are fetched, never filtered.
+        let id_sampler = Sampler::create(
             ctx,
             &SamplerDesc {
-                address_u: lucent_vk::AddressMode::ClampToEdge,
-                address_v: lucent_vk::AddressMode::ClampToEdge,
-                address_w: lucent_vk::AddressMode::ClampToEdge,
-                max_lod: Some(0.0),
-                ..Default::default()
+                mag_filter: lucent_vk::Filter::Nearest,
+                min_filter: lucent_vk::Filter::Nearest,
+                mipmap_mode: lucent_vk::MipmapMode::Nearest,
+                ..clamp
             },
         )?;
         let pipeline = create_pipeline(ctx, render_pass, layout.raw())?;
@@ -83,58 +121,75 @@ impl Display {
             layout,
             pipeline,
             sampler,
+            id_sampler,
             image: None,
+            ids: None,
+            id_stride: 1,
         })
     }
 
-    /// Whether a frame has been shown (the pass has something to draw).
-    pub fn has_image(&self) -> bool {
-        self.image.is_some()
-    }
-
     /// Copies `src` (in `layout`, `TRANSFER_SRC` usage; RGBA16F or RGBA32F linear radiance)
-    /// into the display image, scaling it to `src`'s size. The caller has waited for the last
-    /// frame (its draw sampled the old image).
+    /// into the display image and the frame's ids into the id image, in one submission. The
+    /// caller has waited for the last frame (its draw sampled the old images).
     pub fn show(
         &mut self,
         ctx: &Context,
         src: &Image,
         layout: vk::ImageLayout,
+        ids: Ids<'_>,
     ) -> Result<(), ViewError> {
-        let (w, h) = (src.width(), src.height());
-        if self
-            .image
-            .as_ref()
-            .is_none_or(|i| (i.width(), i.height()) != (w, h))
-        {
-            let fresh = Image::create(
-                ctx,
-                &ImageDesc::new(
-                    "viewport display",
-                    w,
-                    h,
-                    DISPLAY_FORMAT,
-                    vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                ),
-            )?;
-            write_descriptor_set(
-                ctx,
-                self.set,
-                &[DescriptorWrite::SampledImage {
+        let (id_w, id_h, id_format, stride) = match ids {
+            Ids::Image(i, _) => (i.width(), i.height(), vk::Format::R32_UINT, 1),
+            Ids::Buffer {
+                width,
+                height,
+                stride,
+                ..
+            } => (width * stride, height, vk::Format::R32G32B32A32_UINT, stride),
+        };
+        let fresh_colour = ensure(ctx, &mut self.image, src.width(), src.height(), DISPLAY_FORMAT)?;
+        let fresh_ids = ensure(ctx, &mut self.ids, id_w, id_h, id_format)?;
+        self.id_stride = stride;
+        if fresh_colour || fresh_ids {
+            self.write_set(ctx);
+        }
+        let dst = self.image.as_ref().expect("made above");
+        let id_dst = self.ids.as_ref().expect("made above");
+        ctx.submit_and_wait(|cmd| {
+            record_blit(ctx, cmd, src, layout, dst);
+            match ids {
+                Ids::Image(i, l) => record_id_image_copy(ctx, cmd, i, l, id_dst),
+                Ids::Buffer { buffer, .. } => record_id_buffer_copy(ctx, cmd, buffer, id_dst),
+            }
+        })?;
+        Ok(())
+    }
+
+    fn write_set(&self, ctx: &Context) {
+        let (Some(image), Some(ids)) = (&self.image, &self.ids) else {
+            return;
+        };
+        let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        write_descriptor_set(
+            ctx,
+            self.set,
+            &[
+                DescriptorWrite::SampledImage {
                     binding: 0,
                     element: 0,
-                    view: fresh.view(),
+                    view: image.view(),
                     sampler: self.sampler.raw(),
-                    layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                }],
-            );
-            if let Some(old) = self.image.replace(fresh) {
-                old.destroy(ctx);
-            }
-        }
-        let dst = self.image.as_ref().expect("created above");
-        ctx.submit_and_wait(|cmd| record_blit(ctx, cmd, src, layout, dst))?;
-        Ok(())
+                    layout: read,
+                },
+                DescriptorWrite::SampledImage {
+                    binding: 1,
+                    element: 0,
+                    view: ids.view(),
+                    sampler: self.id_sampler.raw(),
+                    layout: read,
+                },
+            ],
+        );
     }
 
     /// Draws the display image into `rect` (physical pixels) of the current render pass.
@@ -143,12 +198,13 @@ impl Display {
         ctx: &Context,
         cmd: vk::CommandBuffer,
         rect: vk::Rect2D,
-        mapper: ToneMapper,
-        exposure: f32,
+        (mapper, exposure): (ToneMapper, f32),
+        highlight: Highlight,
     ) {
         if self.image.is_none() || rect.extent.width == 0 || rect.extent.height == 0 {
             return;
         }
+        let range = |r: Option<(u32, u32)>| r.map_or([0, 0], |(a, b)| [a, b]);
         let push = Push {
             mapper: match mapper {
                 ToneMapper::PbrNeutral => 0,
@@ -156,6 +212,10 @@ impl Display {
                 ToneMapper::AcesFit => 2,
             },
             exposure,
+            selected: range(highlight.selected),
+            hovered: range(highlight.hovered),
+            id_stride: self.id_stride,
+            _pad: 0,
         };
         let viewport = vk::Viewport {
             x: rect.offset.x as f32,
@@ -167,8 +227,8 @@ impl Display {
         };
         let d = ctx.device();
         // SAFETY: `cmd` is recording inside the swapchain render pass this pipeline was made
-        // for; the set points at the live display image in SHADER_READ_ONLY_OPTIMAL (`show`
-        // left it there); the push block matches the layout's range.
+        // for; the set points at the live display images in SHADER_READ_ONLY_OPTIMAL (`show`
+        // left them there); the push block matches the layout's range.
         unsafe {
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
             d.cmd_set_viewport(cmd, 0, &[viewport]);
@@ -194,7 +254,7 @@ impl Display {
 
     /// Destroys everything (the GPU must be idle).
     pub fn destroy(self, ctx: &Context) {
-        if let Some(i) = self.image {
+        for i in [self.image, self.ids].into_iter().flatten() {
             i.destroy(ctx);
         }
         // SAFETY: the device is idle (caller); the pipeline was created here.
@@ -203,154 +263,37 @@ impl Display {
         self.pool.destroy(ctx);
         self.set_layout.destroy(ctx);
         self.sampler.destroy(ctx);
+        self.id_sampler.destroy(ctx);
     }
 }
 
-/// Blit `src` into `dst` (same size: a format conversion), `dst` left ready for sampling and
-/// `src` back in its layout.
-fn record_blit(
+/// Makes `slot` a sampled, copy-target image of this size and format unless it is one;
+/// returns whether it was made anew.
+fn ensure(
     ctx: &Context,
-    cmd: vk::CommandBuffer,
-    src: &Image,
-    layout: vk::ImageLayout,
-    dst: &Image,
-) {
-    let src_layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-    let dst_layout = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
-    let mut before = vec![ImageTransition::whole(
-        dst,
-        vk::ImageLayout::UNDEFINED,
-        dst_layout,
-        AFTER_ALL,
-        Access::TRANSFER_WRITE,
-    )];
-    before.push(ImageTransition::whole(
-        src,
-        layout,
-        src_layout,
-        Access::ALL,
-        Access::TRANSFER_READ,
-    ));
-    cmd_image_transitions(ctx, cmd, &before);
-    let full = |i: &Image| {
-        [
-            vk::Offset3D::default(),
-            vk::Offset3D {
-                x: i.width() as i32,
-                y: i.height() as i32,
-                z: 1,
-            },
-        ]
-    };
-    let layers = vk::ImageSubresourceLayers {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        mip_level: 0,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
-    let region = vk::ImageBlit::default()
-        .src_subresource(layers)
-        .src_offsets(full(src))
-        .dst_subresource(layers)
-        .dst_offsets(full(dst));
-    // SAFETY: `cmd` is recording; both images are live, colour, single-mip, in the layouts
-    // the transitions above put them in; float formats blit on every Vulkan device.
-    unsafe {
-        ctx.device().cmd_blit_image(
-            cmd,
-            src.raw(),
-            src_layout,
-            dst.raw(),
-            dst_layout,
-            &[region],
-            vk::Filter::NEAREST,
-        )
-    };
-    let mut after = vec![ImageTransition::whole(
-        dst,
-        dst_layout,
-        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        Access::TRANSFER_WRITE,
-        FRAGMENT_READ,
-    )];
-    if layout != src_layout {
-        after.push(ImageTransition::whole(
-            src,
-            src_layout,
-            layout,
-            Access::TRANSFER_READ,
-            Access::ALL,
-        ));
+    slot: &mut Option<Image>,
+    width: u32,
+    height: u32,
+    format: vk::Format,
+) -> Result<bool, ViewError> {
+    let fits = slot
+        .as_ref()
+        .is_some_and(|i| (i.width(), i.height(), i.format()) == (width, height, format));
+    if fits {
+        return Ok(false);
     }
-    cmd_image_transitions(ctx, cmd, &after);
-}
-
-fn create_pipeline(
-    ctx: &Context,
-    render_pass: vk::RenderPass,
-    layout: vk::PipelineLayout,
-) -> Result<vk::Pipeline, ViewError> {
-    let vert = ShaderModule::create(ctx, &lucent_vk::spirv_words(DISPLAY_VERT)?)?;
-    let frag = match ShaderModule::create(ctx, &lucent_vk::spirv_words(DISPLAY_FRAG)?) {
-        Ok(f) => f,
-        Err(e) => {
-            vert.destroy(ctx);
-            return Err(e.into());
-        }
-    };
-    let entry = c"main";
-    let stages = [
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vert.raw())
-            .name(entry),
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::FRAGMENT)
-            .module(frag.raw())
-            .name(entry),
-    ];
-    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
-    let raster = vk::PipelineRasterizationStateCreateInfo::default()
-        .polygon_mode(vk::PolygonMode::FILL)
-        .cull_mode(vk::CullModeFlags::NONE)
-        .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-    let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-        .color_write_mask(vk::ColorComponentFlags::RGBA)];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
-        .input_assembly_state(&assembly)
-        .viewport_state(&viewport)
-        .rasterization_state(&raster)
-        .multisample_state(&multisample)
-        .color_blend_state(&blend)
-        .dynamic_state(&dynamic)
-        .layout(layout)
-        .render_pass(render_pass)
-        .subpass(0);
-    // SAFETY: every structure `info` points at lives across the call; the modules are valid
-    // SPIR-V built with this crate; the render pass and layout are live.
-    let made = unsafe {
-        ctx.device()
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-    };
-    vert.destroy(ctx);
-    frag.destroy(ctx);
-    match made {
-        Ok(p) => Ok(p[0]),
-        Err((_, result)) => Err(ViewError::Vulkan(VkError::Vulkan {
-            call: "vkCreateGraphicsPipelines",
-            result,
-        })),
+    let fresh = Image::create(
+        ctx,
+        &ImageDesc::new(
+            "viewport display",
+            width,
+            height,
+            format,
+            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        ),
+    )?;
+    if let Some(old) = slot.replace(fresh) {
+        old.destroy(ctx);
     }
+    Ok(true)
 }

@@ -17,6 +17,10 @@ pub(crate) struct Document {
     pub pending: Vec<Edit>,
     /// Undo / redo requests queued the same way (true: redo).
     pub pending_history: Vec<bool>,
+    /// This frame's edit of an ongoing drag, with the drag's key (see `apply_live`).
+    pub pending_live: Option<(u64, Edit)>,
+    /// The drag whose edit is the last one applied.
+    live: Option<u64>,
     /// Applied edits in order (for `--record`); undo moves the last to `unrecorded`.
     pub recorded: Vec<Edit>,
     unrecorded: Vec<Edit>,
@@ -37,6 +41,8 @@ impl Document {
             selection: None,
             pending: Vec::new(),
             pending_history: Vec::new(),
+            pending_live: None,
+            live: None,
             recorded: Vec::new(),
             unrecorded: Vec::new(),
             versions: Vec::new(),
@@ -65,56 +71,15 @@ impl Document {
     pub fn apply_pending(&mut self) -> bool {
         let mut changed = false;
         for edit in std::mem::take(&mut self.pending) {
-            match self.scene.apply(edit.clone()) {
-                Ok(report) => {
-                    changed = true;
-                    self.versions.push(self.next_version);
-                    self.next_version += 1;
-                    self.undone_versions.clear();
-                    self.recorded.push(edit.clone());
-                    self.unrecorded.clear();
-                    match edit {
-                        Edit::Duplicate { .. } | Edit::AddNode { .. } => {
-                            if let Some(n) = report.created_node {
-                                self.selection = Some(n);
-                            }
-                        }
-                        Edit::Delete { .. } => self.selection = None,
-                        _ => {}
-                    }
-                    self.last_error = None;
-                }
-                Err(e) => self.last_error = Some(e.to_string()),
-            }
+            self.live = None;
+            changed |= self.apply_edit(edit);
+        }
+        if let Some((key, edit)) = self.pending_live.take() {
+            changed |= self.apply_live(key, edit);
         }
         for redo in std::mem::take(&mut self.pending_history) {
-            let r = if redo {
-                self.scene.redo()
-            } else {
-                self.scene.undo()
-            };
-            match r {
-                Ok(true) => {
-                    changed = true;
-                    if redo {
-                        if let Some(v) = self.undone_versions.pop() {
-                            self.versions.push(v);
-                        }
-                        if let Some(e) = self.unrecorded.pop() {
-                            self.recorded.push(e);
-                        }
-                    } else {
-                        if let Some(v) = self.versions.pop() {
-                            self.undone_versions.push(v);
-                        }
-                        if let Some(e) = self.recorded.pop() {
-                            self.unrecorded.push(e);
-                        }
-                    }
-                }
-                Ok(false) => {}
-                Err(e) => self.last_error = Some(e.to_string()),
-            }
+            self.live = None;
+            changed |= self.step_history(redo);
         }
         if let Some(s) = self.selection {
             if s >= self.scene.model().doc.nodes.len() {
@@ -122,6 +87,90 @@ impl Document {
             }
         }
         changed
+    }
+
+    /// A drag's edit (gizmo, inspector field): it replaces the same drag's previous edit, so
+    /// a whole drag is one undo step (and one recorded edit), each frame still a real edit
+    /// through `Scene::apply`.
+    fn apply_live(&mut self, key: u64, edit: Edit) -> bool {
+        let ours = self.live == Some(key) && !self.versions.is_empty();
+        if ours {
+            match self.scene.undo() {
+                Ok(true) => {
+                    self.versions.pop();
+                    self.recorded.pop();
+                }
+                Ok(false) => {}
+                Err(e) => {
+                    self.last_error = Some(e.to_string());
+                    return false;
+                }
+            }
+        }
+        let applied = self.apply_edit(edit);
+        self.live = applied.then_some(key);
+        applied || ours
+    }
+
+    fn apply_edit(&mut self, edit: Edit) -> bool {
+        let report = match self.scene.apply(edit.clone()) {
+            Ok(r) => r,
+            Err(e) => {
+                self.last_error = Some(e.to_string());
+                return false;
+            }
+        };
+        self.versions.push(self.next_version);
+        self.next_version += 1;
+        self.undone_versions.clear();
+        self.recorded.push(edit.clone());
+        self.unrecorded.clear();
+        match edit {
+            Edit::Duplicate { .. } | Edit::AddNode { .. } => {
+                if let Some(n) = report.created_node {
+                    self.selection = Some(n);
+                }
+            }
+            Edit::Delete { .. } => self.selection = None,
+            _ => {}
+        }
+        self.last_error = None;
+        true
+    }
+
+    /// One undo (`redo` false) or redo step.
+    fn step_history(&mut self, redo: bool) -> bool {
+        let r = if redo {
+            self.scene.redo()
+        } else {
+            self.scene.undo()
+        };
+        match r {
+            Ok(true) => {
+                let (from, to) = if redo {
+                    (&mut self.undone_versions, &mut self.versions)
+                } else {
+                    (&mut self.versions, &mut self.undone_versions)
+                };
+                if let Some(v) = from.pop() {
+                    to.push(v);
+                }
+                let (from, to) = if redo {
+                    (&mut self.unrecorded, &mut self.recorded)
+                } else {
+                    (&mut self.recorded, &mut self.unrecorded)
+                };
+                if let Some(e) = from.pop() {
+                    to.push(e);
+                }
+                true
+            }
+            Ok(false) => false,
+            Err(e) => {
+                self.last_error = Some(e.to_string());
+                false
+            }
+        }
     }
 
     /// A node's local TRS as the model holds it (a matrix node is decomposed; None when it

@@ -4,6 +4,7 @@
 
 use lucent_vk::{vk, FrameOutcome};
 
+use crate::display::Highlight;
 use crate::error::ViewError;
 use crate::settings::AovView;
 use crate::ui;
@@ -57,6 +58,7 @@ impl App {
         if let Some(px) = click {
             self.pick(px)?;
         }
+        self.hover()?;
         if self.doc.apply_pending() {
             self.view.needs_render = true;
         }
@@ -75,14 +77,23 @@ impl App {
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
             ui.painter().image(tex, rect, uv, egui::Color32::WHITE);
         }
+        let vp = crate::viewproj::ViewProj::new(&self.view.camera, rect);
+        self.ui.gizmo.ui(ui, &resp, &vp, &mut self.doc);
         let d = resp.drag_delta();
-        if d != egui::Vec2::ZERO {
+        if d != egui::Vec2::ZERO && !self.ui.gizmo.dragging() {
             if resp.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
                 self.view.camera.orbit(d.x, d.y);
             } else {
                 self.view.camera.pan(d.x, d.y, rect.height());
             }
             self.view.needs_render = true;
+        }
+        let moved = ui.input(|i| i.pointer.delta() != egui::Vec2::ZERO);
+        let pointer = resp.hover_pos().filter(|_| !self.ui.gizmo.dragging());
+        match pointer {
+            Some(p) if moved => self.view.hover_at = Some(to_pixel(p - rect.min, ppp)),
+            Some(_) => {}
+            None => self.view.hovered = None,
         }
         if resp.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
@@ -91,9 +102,35 @@ impl App {
                 self.view.needs_render = true;
             }
         }
+        if self.ui.gizmo.hovered() {
+            return None;
+        }
         let pos = resp.interact_pointer_pos().filter(|_| resp.clicked())?;
-        let rel = (pos - rect.min) * ppp;
-        (rel.x >= 0.0 && rel.y >= 0.0).then(|| (rel.x.floor() as u32, rel.y.floor() as u32))
+        Some(to_pixel(pos - rect.min, ppp))
+    }
+
+    /// The node under the pointer, read from the ids on screen when the pointer moved.
+    fn hover(&mut self) -> Result<(), ViewError> {
+        let Some(px) = self.view.hover_at.take() else {
+            return Ok(());
+        };
+        let (Some(ctx), Some(g)) = (self.ctx.as_ref(), self.gfx.as_ref()) else {
+            return Ok(());
+        };
+        self.view.hovered = self.view.pick(ctx, g, &self.doc, &self.ui.render, px)?;
+        Ok(())
+    }
+
+    /// What the display pass outlines (the selection) and brightens (the hovered node).
+    fn highlight(&self) -> Highlight {
+        let range = |node: Option<usize>| {
+            let r = self.doc.scene.registry().render_nodes_for_node(node?);
+            (!r.is_empty()).then_some((r.start as u32, r.end as u32))
+        };
+        Highlight {
+            selected: range(self.doc.selection),
+            hovered: range(self.view.hovered),
+        }
     }
 
     fn pick(&mut self, px: (u32, u32)) -> Result<(), ViewError> {
@@ -148,7 +185,8 @@ impl App {
         let display = &g.display;
         let beauty = self.ui.render.aov == AovView::Beauty;
         let shown = self.view.rect;
-        let (mapper, exposure) = (self.ui.display.tone_mapper, self.ui.display.exposure);
+        let mapping = (self.ui.display.tone_mapper, self.ui.display.exposure);
+        let highlight = self.highlight();
         let mut draw_error = None;
         let (outcome, capture) = g.swapchain.draw_frame(
             ctx,
@@ -157,7 +195,7 @@ impl App {
             |cmd: vk::CommandBuffer, extent| {
                 if beauty {
                     let rect = physical_rect(shown, ppp, extent);
-                    display.cmd_draw(ctx, cmd, rect, mapper, exposure);
+                    display.cmd_draw(ctx, cmd, rect, mapping, highlight);
                 }
                 if let Err(e) = renderer.cmd_draw(cmd, extent, ppp, &primitives) {
                     draw_error = Some(e);
@@ -196,6 +234,12 @@ impl App {
             _ => Ok(()),
         }
     }
+}
+
+/// An offset from the viewport's corner (logical pixels) as a physical pixel.
+fn to_pixel(rel: egui::Vec2, ppp: f32) -> (u32, u32) {
+    let p = rel * ppp;
+    (p.x.max(0.0).floor() as u32, p.y.max(0.0).floor() as u32)
 }
 
 /// `rect` (logical pixels) in physical pixels, inside `extent`.

@@ -20,13 +20,18 @@ mod error;
 mod events;
 mod frame;
 mod gfx;
+mod gizmo;
 pub mod input;
+mod material_panel;
 mod render_panel;
 pub mod script;
 mod script_run;
 mod settings;
+mod tree;
 mod ui;
 mod viewport;
+mod viewproj;
+pub use gizmo::{GIZMO_DEAD, GIZMO_SIZE};
 pub use ui::{INSPECTOR_WIDTH, STATUS_HEIGHT, TREE_WIDTH};
 mod window;
 

@@ -54,6 +54,27 @@ pub enum Step {
         #[serde(default = "left")]
         button: Button,
     },
+    /// Move the pointer to a named widget's centre (plus an offset): `tree/<node name>`,
+    /// `menu/<item>`, `inspector/translation/x` (`rotation`, `scale`; `x`, `y`, `z`), as the
+    /// UI laid them out in the last frame. Fails when no such widget is on screen.
+    MoveToWidget {
+        /// The widget's name.
+        widget: String,
+        /// Offset right, logical pixels.
+        #[serde(default)]
+        dx: f32,
+        /// Offset down.
+        #[serde(default)]
+        dy: f32,
+    },
+    /// Move to a named widget's centre, press and release (over two frames).
+    ClickWidget {
+        /// The widget's name.
+        widget: String,
+        /// Which (default left).
+        #[serde(default = "left")]
+        button: Button,
+    },
     /// Press and release a key (an egui key name: `A`…`Z`, `F`, `Enter`, `Escape`, ...).
     Key {
         /// The key.
@@ -131,6 +152,18 @@ pub enum Step {
         /// Largest difference per component.
         #[serde(default = "tolerance")]
         tolerance: f32,
+    },
+    /// A node's parent (`null`: a root).
+    AssertParent {
+        /// The node.
+        node: NodeRef,
+        /// Its expected parent.
+        parent: Option<NodeRef>,
+    },
+    /// The document holds this many nodes.
+    AssertNodeCount {
+        /// The count.
+        count: usize,
     },
     /// The editor history holds this many undoable edits.
     AssertHistory {

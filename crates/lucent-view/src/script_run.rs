@@ -98,6 +98,17 @@ impl App {
                 self.input(Input::MouseButton(button, true));
                 s.release = Some(button);
             }
+            Step::MoveToWidget { widget, dx, dy } => {
+                let c = self.widget(&widget)?;
+                self.input(Input::MouseMove(c.x + dx, c.y + dy));
+                return Ok(Flow::Next);
+            }
+            Step::ClickWidget { widget, button } => {
+                let c = self.widget(&widget)?;
+                self.input(Input::MouseMove(c.x, c.y));
+                self.input(Input::MouseButton(button, true));
+                s.release = Some(button);
+            }
             Step::Key { key, ctrl, shift } => self.key(&key, ctrl, shift)?,
             Step::Text { text } => self.input(Input::Text(text)),
             Step::Scroll { delta } => self.input(Input::Scroll(delta)),
@@ -242,6 +253,20 @@ impl App {
                     }
                 }
             }
+            Step::AssertParent { node, parent } => {
+                let i = self.resolve(&node)?;
+                let want = parent.as_ref().map(|p| self.resolve(p)).transpose()?;
+                let have = self.doc.scene.node_parent(i);
+                if have != want {
+                    return Err(format!("node {i}'s parent is {have:?}, expected {want:?}"));
+                }
+            }
+            Step::AssertNodeCount { count } => {
+                let have = self.doc.scene.model().doc.nodes.len();
+                if have != count {
+                    return Err(format!("the document holds {have} nodes, expected {count}"));
+                }
+            }
             Step::AssertHistory { len } => {
                 let have = self.doc.scene.history().len();
                 if have != len {
@@ -278,6 +303,15 @@ impl App {
             other => return Err(format!("{other:?} is not an assertion")),
         }
         Ok(())
+    }
+
+    /// The centre of a widget the last frame laid out.
+    fn widget(&self, name: &str) -> Result<egui::Pos2, String> {
+        self.ui.widgets.get(name).map(|r| r.center()).ok_or_else(|| {
+            let mut known: Vec<_> = self.ui.widgets.keys().cloned().collect();
+            known.sort();
+            format!("no widget {name:?} on screen (there are: {})", known.join(", "))
+        })
     }
 
     fn resolve(&self, r: &NodeRef) -> Result<usize, String> {

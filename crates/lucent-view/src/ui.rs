@@ -2,6 +2,7 @@
 
 use glam::{EulerRot, Quat};
 use lucent_scene::editor::Edit;
+use lucent_scene::flatten::Trs;
 
 use crate::editor::Document;
 use crate::settings::{DisplaySettings, RenderSettings};
@@ -39,6 +40,13 @@ pub(crate) struct UiState {
     pub env_path: String,
     /// The panel asked for this environment file (the app loads it after the UI pass).
     pub env_request: Option<std::path::PathBuf>,
+    /// The transform gizmo's mode, space, snapping and drag.
+    pub gizmo: crate::gizmo::Gizmo,
+    /// Where the last frame put the widgets scripts address by name (`tree/Body`,
+    /// `menu/Delete`, `inspector/translation/x`).
+    pub widgets: std::collections::HashMap<String, egui::Rect>,
+    /// Counts drags of inspector fields: the key of the live edit (one undo step per drag).
+    pub field_drags: u64,
 }
 
 impl UiState {
@@ -53,6 +61,9 @@ impl UiState {
             confirm_quit: false,
             env_path: String::new(),
             env_request: None,
+            gizmo: crate::gizmo::Gizmo::new(),
+            widgets: Default::default(),
+            field_drags: 0,
         }
     }
 }
@@ -61,6 +72,7 @@ impl UiState {
 /// caller. Returns whether the user chose to quit from the prompt (`Some(save_first)`).
 pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiState) -> Option<bool> {
     let ctx = root.ctx().clone();
+    state.widgets.clear();
     egui::Panel::bottom("status")
         .resizable(false)
         .exact_size(STATUS_HEIGHT)
@@ -98,7 +110,7 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
         .exact_size(TREE_WIDTH)
         .show(root, |ui| {
             ui.heading("Scene");
-            egui::ScrollArea::vertical().show(ui, |ui| tree(ui, doc, state));
+            egui::ScrollArea::vertical().show(ui, |ui| crate::tree::show(ui, doc, state));
         });
     egui::Panel::right("inspector")
         .resizable(false)
@@ -108,7 +120,8 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
                 crate::render_panel::show(ui, state);
                 ui.separator();
                 ui.heading("Inspector");
-                inspector(ui, doc);
+                gizmo_settings(ui, &mut state.gizmo);
+                inspector(ui, doc, state);
                 ui.separator();
                 ui.label(format!("History: {} edits", doc.scene.history().len()));
             });
@@ -136,130 +149,80 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
     quit
 }
 
-fn roots(doc: &Document) -> Vec<usize> {
-    let d = &doc.scene.model().doc;
-    match doc.scene.scene_index().and_then(|s| d.scenes.get(s)) {
-        Some(s) => s.nodes.iter().map(|n| n.value()).collect(),
-        None => Vec::new(),
-    }
-}
-
-fn tree(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
-    // Iterative depth-first walk (deep hierarchies must not overflow the stack).
-    let mut stack: Vec<(usize, usize)> = roots(doc).into_iter().rev().map(|n| (n, 0)).collect();
-    let mut shown = 0usize;
-    while let Some((node, depth)) = stack.pop() {
-        shown += 1;
-        if shown > 5000 {
-            ui.label("… (more nodes)");
-            break;
-        }
-        let Some(n) = doc.scene.model().doc.nodes.get(node) else {
-            continue;
-        };
-        for c in n.children.iter().rev() {
-            stack.push((c.value(), depth + 1));
-        }
-        let name = doc.node_name(node);
-        let visible = doc.scene.node_visible(node).unwrap_or(true);
-        ui.horizontal(|ui| {
-            ui.add_space(depth as f32 * 12.0);
-            let mut v = visible;
-            if ui.checkbox(&mut v, "").on_hover_text("visible").changed() {
-                doc.pending.push(Edit::SetVisible { node, visible: v });
-            }
-            if let Some((rn, text)) = state.renaming.as_mut().filter(|(r, _)| *r == node) {
-                let r = ui.text_edit_singleline(text);
-                if r.lost_focus() {
-                    let name = (!text.is_empty()).then(|| text.clone());
-                    doc.pending.push(Edit::Rename { node: *rn, name });
-                    state.renaming = None;
-                } else {
-                    r.request_focus();
-                }
-                return;
-            }
-            let selected = doc.selection == Some(node);
-            let label = ui.selectable_label(selected, name.as_str());
-            if label.clicked() {
-                doc.selection = Some(node);
-            }
-            label.context_menu(|ui| {
-                if ui.button("Duplicate").clicked() {
-                    doc.pending.push(Edit::Duplicate { node });
-                    ui.close();
-                }
-                if ui.button("Delete").clicked() {
-                    doc.pending.push(Edit::Delete { node });
-                    ui.close();
-                }
-                if ui.button("Add empty child").clicked() {
-                    doc.pending.push(Edit::AddNode {
-                        parent: Some(node),
-                        name: Some("Empty".into()),
-                    });
-                    ui.close();
-                }
-                if ui.button("Rename").clicked() {
-                    state.renaming = Some((node, name.clone()));
-                    ui.close();
-                }
-            });
-        });
-    }
-}
-
-fn inspector(ui: &mut egui::Ui, doc: &mut Document) {
+fn inspector(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
     let Some(node) = doc.selection else {
         ui.label("Nothing selected (click a node in the viewport or the tree).");
         return;
     };
     ui.label(format!("Node {node}: {}", doc.node_name(node)));
-    let Some(trs) = doc.trs(node) else {
-        return;
-    };
-    let mut t = trs.translation;
+    if let Some(trs) = doc.trs(node) {
+        trs_fields(ui, doc, state, node, &trs);
+    }
+    mesh_summary(ui, doc, node);
+    for material in node_materials(doc, node) {
+        crate::material_panel::show(ui, doc, state, material);
+    }
+}
+
+/// The materials the node's primitives use, each once, in primitive order.
+fn node_materials(doc: &Document, node: usize) -> Vec<usize> {
+    let d = &doc.scene.model().doc;
+    let mut out = Vec::new();
+    let mesh = d.nodes.get(node).and_then(|n| n.mesh);
+    for p in mesh.and_then(|m| d.meshes.get(m.value())).map_or(&[][..], |m| &m.primitives) {
+        if let Some(i) = p.material.map(|m| m.value()) {
+            if !out.contains(&i) {
+                out.push(i);
+            }
+        }
+    }
+    out
+}
+
+/// Translation, rotation (XYZ Euler degrees) and scale fields. Dragging a field edits live,
+/// one undo step per drag; typing a value is one edit.
+fn trs_fields(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, node: usize, trs: &Trs) {
     let q = Quat::from_array(trs.rotation);
     let (ex, ey, ez) = q.to_euler(EulerRot::XYZ);
-    let mut e = [ex.to_degrees(), ey.to_degrees(), ez.to_degrees()];
-    let mut s = trs.scale;
-    let mut changed_t = false;
-    let mut changed_r = false;
-    let mut changed_s = false;
+    let mut rows = [
+        ("translation", trs.translation, 0.01),
+        ("rotation", [ex.to_degrees(), ey.to_degrees(), ez.to_degrees()], 0.5),
+        ("scale", trs.scale, 0.01),
+    ];
+    let mut changed = [false; 3];
+    let mut drag = crate::material_panel::Drag::default();
     egui::Grid::new("trs").num_columns(4).show(ui, |ui| {
-        ui.label("Translation");
-        for v in &mut t {
-            changed_t |= ui.add(egui::DragValue::new(v).speed(0.01)).changed();
+        for (row, (what, values, speed)) in rows.iter_mut().enumerate() {
+            ui.label(*what);
+            for (v, axis) in values.iter_mut().zip(["x", "y", "z"]) {
+                let r = ui.add(egui::DragValue::new(v).speed(*speed));
+                state
+                    .widgets
+                    .insert(format!("inspector/{what}/{axis}"), r.rect);
+                changed[row] |= r.changed();
+                drag.note(&r);
+            }
+            ui.end_row();
         }
-        ui.end_row();
-        ui.label("Rotation °");
-        for v in &mut e {
-            changed_r |= ui.add(egui::DragValue::new(v).speed(0.5)).changed();
-        }
-        ui.end_row();
-        ui.label("Scale");
-        for v in &mut s {
-            changed_s |= ui.add(egui::DragValue::new(v).speed(0.01)).changed();
-        }
-        ui.end_row();
     });
-    if changed_t || changed_r || changed_s {
-        let rotation = changed_r.then(|| {
-            Quat::from_euler(
-                EulerRot::XYZ,
-                e[0].to_radians(),
-                e[1].to_radians(),
-                e[2].to_radians(),
-            )
-            .to_array()
-        });
-        doc.pending.push(Edit::SetTrs {
-            node,
-            translation: changed_t.then_some(t),
-            rotation,
-            scale: changed_s.then_some(s),
-        });
+    if !changed.iter().any(|c| *c) {
+        return;
     }
+    let [(_, t, _), (_, e, _), (_, s, _)] = rows;
+    let rotation = changed[1].then(|| {
+        let r = e.map(f32::to_radians);
+        Quat::from_euler(EulerRot::XYZ, r[0], r[1], r[2]).to_array()
+    });
+    let edit = Edit::SetTrs {
+        node,
+        translation: changed[0].then_some(t),
+        rotation,
+        scale: changed[2].then_some(s),
+    };
+    state.queue(doc, edit, drag);
+}
+
+fn mesh_summary(ui: &mut egui::Ui, doc: &Document, node: usize) {
     if let Some(mesh) = doc.scene.model().doc.nodes.get(node).and_then(|n| n.mesh) {
         let d = &doc.scene.model().doc;
         if let Some(m) = d.meshes.get(mesh.value()) {
@@ -280,4 +243,18 @@ fn inspector(ui: &mut egui::Ui, doc: &mut Document) {
             }
         }
     }
+}
+
+fn gizmo_settings(ui: &mut egui::Ui, g: &mut crate::gizmo::Gizmo) {
+    use crate::gizmo::{GizmoMode, GizmoSpace};
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut g.mode, GizmoMode::Translate, "Move (W)");
+        ui.selectable_value(&mut g.mode, GizmoMode::Rotate, "Rotate (E)");
+        ui.selectable_value(&mut g.mode, GizmoMode::Scale, "Scale (R)");
+    });
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut g.space, GizmoSpace::World, "World");
+        ui.selectable_value(&mut g.space, GizmoSpace::Local, "Local");
+        ui.checkbox(&mut g.snap, "Snap");
+    });
 }

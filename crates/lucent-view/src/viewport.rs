@@ -7,6 +7,7 @@ use lucent_render::SyncReport;
 use lucent_vk::Context;
 
 use crate::camera::OrbitCamera;
+use crate::display::Ids;
 use crate::editor::Document;
 use crate::error::ViewError;
 use crate::gfx::{pt_error, Gfx};
@@ -29,6 +30,9 @@ pub(crate) struct Viewport {
     pub renders: u64,
     /// The last sync that uploaded anything.
     pub last_upload: Option<SyncReport>,
+    /// The node under the pointer (highlighted), and where to look for it next frame.
+    pub hovered: Option<usize>,
+    pub hover_at: Option<(u32, u32)>,
     /// The settings the frame on screen was made with.
     rendered_with: Option<RenderSettings>,
     /// An AOV view: the AOV as an egui image (read back; a debugging view, not the fast path).
@@ -48,6 +52,8 @@ impl Viewport {
             shown: None,
             renders: 0,
             last_upload: None,
+            hovered: None,
+            hover_at: None,
             rendered_with: None,
             aov: None,
             aov_fresh: false,
@@ -140,8 +146,11 @@ impl Viewport {
             .render_on_gpu(ctx, &g.gpu, &doc.scene, &raster_settings)?;
         // The display image is about to change: the last frame must be done sampling it.
         g.swapchain.wait_frame(ctx)?;
-        if let Some((image, layout)) = g.raster.color_target() {
-            g.display.show(ctx, image, layout)?;
+        if let (Some((image, layout)), Some((ids, id_layout))) =
+            (g.raster.color_target(), g.raster.id_target())
+        {
+            g.display
+                .show(ctx, image, layout, Ids::Image(ids, id_layout))?;
         }
         self.shown = Some(RenderMode::Raster);
         self.renders += 1;
@@ -167,8 +176,18 @@ impl Viewport {
             .map_err(pt_error)?;
         self.spp += count;
         g.swapchain.wait_frame(ctx)?;
-        if let Some((image, layout)) = g.pathtracer.as_ref().and_then(|p| p.accumulation()) {
-            g.display.show(ctx, image, layout)?;
+        let pt = g.pathtracer.as_ref();
+        if let (Some((image, layout)), Some((buffer, width, height, stride))) = (
+            pt.and_then(|p| p.accumulation()),
+            pt.and_then(|p| p.aov_buffer()),
+        ) {
+            let ids = Ids::Buffer {
+                buffer,
+                width,
+                height,
+                stride,
+            };
+            g.display.show(ctx, image, layout, ids)?;
         }
         self.shown = Some(RenderMode::PathTrace);
         self.renders += 1;

@@ -372,3 +372,145 @@ fn a_benchmark_run_times_frames_and_the_status_bar_reports_fps() {
     ]);
     check(&view(&bin, &dir, &script));
 }
+
+#[test]
+fn dragging_the_gizmos_x_handle_moves_the_node_along_x_in_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-gizmo");
+    let scene = demo();
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let origin = Vec3::from(scene.node_world(node).expect("world").translation);
+    let (lo, hi) = scene.world_bounds().expect("bounds");
+    let eye = OrbitCamera::framing(lo, hi).eye();
+    // Grab the X handle between its dead zone and its tip, and drag until the grabbed point
+    // would lie 0.5 further along world X.
+    let length = lucent_view::GIZMO_SIZE * (eye - origin).length();
+    let grab = length * (lucent_view::GIZMO_DEAD + 1.0) * 0.5;
+    let from = project(&scene, origin + Vec3::X * grab);
+    let mid = project(&scene, origin + Vec3::X * (grab + 0.25));
+    let to = project(&scene, origin + Vec3::X * (grab + 0.5));
+    let parent = scene.node_parent(node).and_then(|p| scene.node_world(p));
+    let local = parent.map_or(Vec3::X * 0.5, |p| p.inverse().transform_vector3(Vec3::X * 0.5));
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .map_or([0.0; 3], |t| t.map(|v| v as f32));
+    let moved = (Vec3::from(t0) + local).to_array();
+    let own = scene.registry().render_nodes_for_node(node).len();
+    let (wx, wy) = front_wheel_pixel(&scene);
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click", "x": wx, "y": wy},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 20},
+        {"step": "mouse_move", "x": from.0, "y": from.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "mouse_move", "x": mid.0, "y": mid.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_move", "x": to.0, "y": to.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "WheelFront", "translation": moved, "tolerance": 1e-3},
+        {"step": "assert_selection", "node": "WheelFront"},
+        // Every frame of the drag was an edit; the drag is one undo step.
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_last_sync", "render_node_entries": own},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "WheelFront", "translation": t0, "tolerance": 0.0},
+        {"step": "assert_history", "len": 0}
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn the_tree_reparents_by_drag_and_deletes_from_its_menu_and_undo_restores_both() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-tree");
+    let scene = demo();
+    let nodes = scene.model().doc.nodes.len();
+    let world = |name: &str| {
+        let n = scene
+            .resolve_node(&lucent_scene::editor::NodeRef::Name(name.into()))
+            .expect("node");
+        Vec3::from(scene.node_world(n).expect("world").translation)
+    };
+    // Under Body the wheel keeps its place in the world.
+    let local = (world("WheelFront") - world("Body")).to_array();
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "move_to_widget", "widget": "tree/WheelFront"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "move_to_widget", "widget": "tree/WheelFront", "dy": 8},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "move_to_widget", "widget": "tree/Body"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_parent", "node": "WheelFront", "parent": "Body"},
+        {"step": "assert_trs", "node": "WheelFront", "translation": local, "tolerance": 1e-5},
+        {"step": "assert_history", "len": 1},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_parent", "node": "WheelFront", "parent": "Car"},
+        {"step": "click_widget", "widget": "tree/WheelRear", "button": "right"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "menu/Delete"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_node_count", "count": nodes - 1},
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_dirty", "dirty": true},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_node_count", "count": nodes},
+        {"step": "assert_parent", "node": "WheelRear", "parent": "Car"},
+        {"step": "assert_dirty", "dirty": false}
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-inspector");
+    let scene = demo();
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("Engine".into()))
+        .expect("Engine");
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .map_or([0.0; 3], |t| t.map(|v| v as f32));
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "tree/Engine"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "Engine"},
+        {"step": "move_to_widget", "widget": "inspector/translation/y"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "move_to_widget", "widget": "inspector/translation/y", "dx": 20},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "move_to_widget", "widget": "inspector/translation/y", "dx": 30},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_trs", "node": "Engine", "translation": [t0[0], t0[1] + 0.3, t0[2]], "tolerance": 0.02},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "Engine", "translation": t0, "tolerance": 0.0}
+    ]);
+    check(&view(&bin, &dir, &script));
+}

@@ -128,6 +128,17 @@ impl PathTracer {
             .map(|t| (&t.accum, vk::ImageLayout::GENERAL))
     }
 
+    /// The AOV buffer (`TRANSFER_SRC` usage), its width and height, and the size of one
+    /// pixel's record in 16-byte units: each record starts with the render-node id (`NO_HIT`
+    /// for a miss) of the pixel-centre sample.
+    pub fn aov_buffer(&self) -> Option<(&lucent_vk::Buffer, u32, u32, u32)> {
+        const _: () = assert!(std::mem::size_of::<GpuAov>() % 16 == 0);
+        let stride = (std::mem::size_of::<GpuAov>() / 16) as u32;
+        self.targets
+            .as_ref()
+            .map(|t| (&t.aov, t.width, t.height, stride))
+    }
+
     /// The id AOV (render-node index, `NO_HIT` for a miss) of pixel (`x`, `y`) from the
     /// pixel-centre sample of the current accumulation; `None` outside the image or before
     /// anything was traced.

@@ -33,6 +33,12 @@ impl RasterRenderer {
         self.targets.as_ref().map(|t| (&t.color, TARGET_LAYOUT))
     }
 
+    /// The id AOV image of the last frame (R32_UINT render-node indices, `NO_HIT` for the
+    /// background; `TRANSFER_SRC` usage) and its layout, if a frame was rendered.
+    pub fn id_target(&self) -> Option<(&Image, vk::ImageLayout)> {
+        self.targets.as_ref().map(|t| (&t.aovs[0], TARGET_LAYOUT))
+    }
+
     /// The id AOV (render-node index, `NO_HIT` for the background) of pixel (`x`, `y`) of
     /// the last frame: a one-texel copy, waited for. `None` outside the image or before any
     /// frame.

@@ -1,0 +1,127 @@
+//! The inspector's material section: the factors both renderers read (base colour, metallic,
+//! roughness, emissive, alpha cutoff, double-sided) as fields, the texture slots listed. A
+//! change is a `SetMaterial` merge patch; dragging a slider edits live, one undo step per drag.
+
+use lucent_scene::doc::number::f64_of;
+use lucent_scene::doc::Material;
+use lucent_scene::editor::Edit;
+use serde_json::{json, Value};
+
+use crate::editor::Document;
+use crate::ui::UiState;
+
+/// Material `index`'s fields.
+pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, index: usize) {
+    let Some(m) = doc.scene.model().doc.materials.get(index).cloned() else {
+        return;
+    };
+    let title = format!("Material {index}: {}", m.name.as_deref().unwrap_or("unnamed"));
+    egui::CollapsingHeader::new(title)
+        .id_salt(("material", index))
+        .default_open(true)
+        .show(ui, |ui| {
+            if let Some((patch, drag)) = fields(ui, state, &m) {
+                let edit = Edit::SetMaterial {
+                    material: index,
+                    patch,
+                };
+                state.queue(doc, edit, drag);
+            }
+            textures(ui, &m);
+        });
+}
+
+/// The fields; returns the patch of what changed and whether it came from a drag.
+fn fields(ui: &mut egui::Ui, state: &mut UiState, m: &Material) -> Option<(Value, Drag)> {
+    let pbr = m.pbr();
+    let mut base = pbr.base_color_factor().map(|v| v as f32);
+    let mut metallic = pbr.metallic_factor() as f32;
+    let mut roughness = pbr.roughness_factor() as f32;
+    let mut emissive = m.emissive_factor().map(|v| v as f32);
+    let mut cutoff = m.alpha_cutoff() as f32;
+    let mut double_sided = m.double_sided();
+    let mut drag = Drag::default();
+    let mut patch = serde_json::Map::new();
+    let mut pbr_patch = serde_json::Map::new();
+    egui::Grid::new("material").num_columns(2).show(ui, |ui| {
+        ui.label("Base colour");
+        if ui.color_edit_button_rgba_unmultiplied(&mut base).changed() {
+            pbr_patch.insert("baseColorFactor".into(), json!(floats(&base)));
+        }
+        ui.end_row();
+        for (name, key, v) in [
+            ("Metallic", "metallicFactor", &mut metallic),
+            ("Roughness", "roughnessFactor", &mut roughness),
+        ] {
+            ui.label(name);
+            let r = ui.add(egui::Slider::new(v, 0.0..=1.0));
+            state.widgets.insert(format!("inspector/{key}"), r.rect);
+            drag.note(&r);
+            if r.changed() {
+                pbr_patch.insert(key.into(), json!(f64_of(*v)));
+            }
+            ui.end_row();
+        }
+        if !pbr_patch.is_empty() {
+            patch.insert("pbrMetallicRoughness".into(), Value::Object(pbr_patch));
+        }
+        ui.label("Emissive");
+        if ui.color_edit_button_rgb(&mut emissive).changed() {
+            patch.insert("emissiveFactor".into(), json!(floats(&emissive)));
+        }
+        ui.end_row();
+        ui.label(format!("Alpha ({:?})", m.alpha_mode()));
+        let r = ui.add(egui::Slider::new(&mut cutoff, 0.0..=1.0).text("cutoff"));
+        drag.note(&r);
+        if r.changed() {
+            patch.insert("alphaCutoff".into(), json!(f64_of(cutoff)));
+        }
+        ui.end_row();
+        ui.label("Double-sided");
+        if ui.checkbox(&mut double_sided, "").changed() {
+            patch.insert("doubleSided".into(), json!(double_sided));
+        }
+        ui.end_row();
+    });
+    (!patch.is_empty()).then(|| (Value::Object(patch), drag))
+}
+
+fn floats(v: &[f32]) -> Vec<f64> {
+    v.iter().map(|x| f64_of(*x)).collect()
+}
+
+fn textures(ui: &mut egui::Ui, m: &Material) {
+    for (slot, info) in m.core_textures() {
+        if let Some(t) = info {
+            ui.small(format!("{slot}: texture {} (uv {})", t.index.value(), t.tex_coord()));
+        }
+    }
+}
+
+/// Whether a change came from dragging a widget, and whether that drag started this frame.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Drag {
+    pub dragging: bool,
+    pub started: bool,
+}
+
+impl Drag {
+    pub fn note(&mut self, r: &egui::Response) {
+        self.dragging |= r.dragged();
+        self.started |= r.drag_started();
+    }
+}
+
+impl UiState {
+    /// Queues an edit from a field: live while the field is dragged (one undo step per
+    /// drag), a plain edit otherwise.
+    pub(crate) fn queue(&mut self, doc: &mut Document, edit: Edit, drag: Drag) {
+        if drag.dragging {
+            self.field_drags += u64::from(drag.started);
+            // Field drags are told apart from gizmo drags by the top bit.
+            doc.pending_live = Some((self.field_drags | 1 << 63, edit));
+        } else {
+            doc.pending.push(edit);
+        }
+    }
+}
