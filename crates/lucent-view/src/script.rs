@@ -126,6 +126,12 @@ pub enum Step {
         #[serde(default = "many_frames")]
         max_frames: u32,
     },
+    /// Save the document to this file (.gltf or .glb) through the lossless saver, as
+    /// File ▸ Save as does; later Ctrl+S saves there too.
+    SaveAs {
+        /// The file.
+        path: PathBuf,
+    },
     /// Write the window's image (scene and UI) to a PNG.
     Screenshot {
         /// The file.

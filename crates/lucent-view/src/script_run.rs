@@ -21,7 +21,13 @@ pub(crate) struct ScriptRunner {
     release: Option<Button>,
     /// Frames a `wait_until_*` step has waited.
     tries: u32,
+    /// A `resize` step waits until the window and the viewport render have this size
+    /// (logical pixels), and for how many frames it has waited.
+    resizing: Option<((u32, u32), u32)>,
 }
+
+/// How many frames a `resize` step waits for the window system.
+const RESIZE_FRAMES: u32 = 600;
 
 impl ScriptRunner {
     pub fn new(steps: Vec<Step>) -> ScriptRunner {
@@ -31,6 +37,7 @@ impl ScriptRunner {
             wait: 0,
             release: None,
             tries: 0,
+            resizing: None,
         }
     }
 
@@ -67,6 +74,22 @@ impl App {
         if s.wait > 0 {
             s.wait -= 1;
             return Ok(());
+        }
+        if let Some((size, waited)) = s.resizing {
+            if !self.resized(size) {
+                if waited >= RESIZE_FRAMES {
+                    return Err(ViewError::Assertion {
+                        step: s.next,
+                        message: format!(
+                            "the window did not reach {}x{} within {RESIZE_FRAMES} frames",
+                            size.0, size.1
+                        ),
+                    });
+                }
+                s.resizing = Some((size, waited + 1));
+                return Ok(());
+            }
+            s.resizing = None;
         }
         while let Some(step) = s.steps.get(s.next).cloned() {
             s.next += 1;
@@ -114,7 +137,7 @@ impl App {
             Step::Scroll { delta } => self.input(Input::Scroll(delta)),
             Step::Resize { width, height } => {
                 self.resize_to = Some((width, height));
-                s.wait = 2;
+                s.resizing = Some(((width, height), 0));
             }
             Step::DropFile { path } => self.input(Input::DropFile(path)),
             Step::Edit { edit } => {
@@ -123,6 +146,9 @@ impl App {
                     .try_map_nodes(|r| scene.resolve_node(&r))
                     .map_err(|e| e.to_string())?;
                 self.doc.pending.push(e);
+                // Applied, rendered and presented by this frame: a screenshot step right
+                // after it shows the frame that applied it.
+                return Ok(Flow::Next);
             }
             Step::WaitFrames { frames } => s.wait = frames.saturating_sub(1),
             Step::WaitUntilSelected { node, max_frames } => {
@@ -145,6 +171,14 @@ impl App {
                 });
             }
             Step::Screenshot { path } => self.capture = Some(path),
+            Step::SaveAs { path } => {
+                self.doc.path = Some(path);
+                self.doc.last_error = None;
+                self.save();
+                if let Some(e) = &self.doc.last_error {
+                    return Err(e.clone());
+                }
+            }
             Step::RenderSettings {
                 mode,
                 environment,
@@ -303,6 +337,23 @@ impl App {
             other => return Err(format!("{other:?} is not an assertion")),
         }
         Ok(())
+    }
+
+    /// Whether the window has `size` (logical pixels) and the viewport on screen was
+    /// rendered for it.
+    fn resized(&self, size: (u32, u32)) -> bool {
+        let Some(g) = &self.gfx else { return false };
+        let ppp = g.window.scale_factor();
+        let inner = g.window.inner_size().to_logical::<f64>(ppp);
+        let window = (inner.width.round() as u32, inner.height.round() as u32);
+        let r = self.view.rect;
+        let viewport = (
+            ((r.width() * ppp as f32).round() as u32).max(1),
+            ((r.height() * ppp as f32).round() as u32).max(1),
+        );
+        let screen = self.egui.screen_rect();
+        let laid_out = (screen.width().round() as u32, screen.height().round() as u32);
+        window == size && laid_out == size && self.view.size == viewport && !self.view.needs_render
     }
 
     /// The centre of a widget the last frame laid out.

@@ -60,10 +60,15 @@ fn demo() -> Scene {
 /// Window coordinates of a world point in the viewport of a `W`×`H` window, through the
 /// camera the window starts with.
 fn project(scene: &Scene, p: Vec3) -> (f32, f32) {
+    project_in(scene, p, (W, H))
+}
+
+/// The same in a window of `size` (logical pixels).
+fn project_in(scene: &Scene, p: Vec3, (w, h): (u32, u32)) -> (f32, f32) {
     let (lo, hi) = scene.world_bounds().expect("bounds");
     let cam = OrbitCamera::framing(lo, hi).camera();
-    let vw = W as f32 - lucent_view::TREE_WIDTH - lucent_view::INSPECTOR_WIDTH;
-    let vh = H as f32 - lucent_view::STATUS_HEIGHT;
+    let vw = w as f32 - lucent_view::TREE_WIDTH - lucent_view::INSPECTOR_WIDTH;
+    let vh = h as f32 - lucent_view::STATUS_HEIGHT;
     let clip = cam.projection_matrix(vw / vh) * cam.view() * p.extend(1.0);
     let ndc = clip.truncate() / clip.w;
     (
@@ -74,11 +79,15 @@ fn project(scene: &Scene, p: Vec3) -> (f32, f32) {
 
 /// A point on the front wheel's tread, facing the camera.
 fn front_wheel_pixel(scene: &Scene) -> (f32, f32) {
+    front_wheel_pixel_in(scene, (W, H))
+}
+
+fn front_wheel_pixel_in(scene: &Scene, size: (u32, u32)) -> (f32, f32) {
     let node = scene
         .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
         .expect("WheelFront");
     let centre = Vec3::from(scene.node_world(node).expect("world").translation);
-    project(scene, centre + Vec3::new(0.3, -0.22, 0.28))
+    project_in(scene, centre + Vec3::new(0.3, -0.22, 0.28), size)
 }
 
 fn view(bin: &Path, dir: &Path, script: &serde_json::Value) -> std::process::Output {
@@ -513,4 +522,196 @@ fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
         {"step": "assert_trs", "node": "Engine", "translation": t0, "tolerance": 0.0}
     ]);
     check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn a_resized_window_renders_and_picks_at_its_new_size() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-resize");
+    let scene = demo();
+    let small = (820, 520);
+    let (x, y) = front_wheel_pixel_in(&scene, small);
+    let shot = dir.join("resized.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        // Waits (in frames) until the window has the new size and the viewport was
+        // rendered at it.
+        {"step": "resize", "width": small.0, "height": small.1},
+        {"step": "click", "x": x, "y": y},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 20},
+        {"step": "screenshot", "path": shot},
+        {"step": "wait_frames", "frames": 1}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let img = image::open(&shot).expect("screenshot").to_rgba8();
+    assert_eq!((img.width(), img.height()), small);
+    let px = img.get_pixel(x as u32, y as u32).0;
+    assert!(px[..3].iter().all(|&c| c < 60), "the tyre is dark, got {px:?}");
+    let top = viewport_pixel(&img, 4, 4);
+    assert!(top[2] > top[0], "the sky fills the resized viewport: {top:?}");
+}
+
+/// The saved glTF's JSON and its binary buffer.
+fn saved(path: &Path) -> (serde_json::Value, Vec<u8>) {
+    let text = std::fs::read_to_string(path).expect("saved .gltf");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let bin = json["buffers"][0]["uri"]
+        .as_str()
+        .map(|uri| std::fs::read(path.with_file_name(uri)).expect("saved .bin"))
+        .unwrap_or_default();
+    (json, bin)
+}
+
+#[test]
+fn the_recorded_edits_replayed_by_lucent_edit_give_the_same_file() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-record");
+    let scene = demo();
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let origin = Vec3::from(scene.node_world(node).expect("world").translation);
+    let (lo, hi) = scene.world_bounds().expect("bounds");
+    let eye = OrbitCamera::framing(lo, hi).eye();
+    let length = lucent_view::GIZMO_SIZE * (eye - origin).length();
+    let grab = length * (lucent_view::GIZMO_DEAD + 1.0) * 0.5;
+    let from = project(&scene, origin + Vec3::X * grab);
+    let to = project(&scene, origin + Vec3::X * (grab + 0.37));
+    let (wx, wy) = front_wheel_pixel(&scene);
+    std::fs::create_dir_all(dir.join("view")).expect("dir");
+    std::fs::create_dir_all(dir.join("edit")).expect("dir");
+    let from_view = dir.join("view").join("scene.gltf");
+    let from_edit = dir.join("edit").join("scene.gltf");
+    let record = dir.join("recorded.json");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click", "x": wx, "y": wy},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 20},
+        {"step": "mouse_move", "x": from.0, "y": from.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "mouse_move", "x": to.0, "y": to.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "edit", "edit": {"op": "set_visible", "node": "Engine", "visible": false}},
+        {"step": "wait_frames", "frames": 1},
+        // Deleted and undone: not part of the recording.
+        {"step": "click_widget", "widget": "tree/WheelRear", "button": "right"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "menu/Delete"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "click_widget", "widget": "tree/Body", "button": "right"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "menu/Duplicate"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 3},
+        {"step": "save_as", "path": from_view},
+        {"step": "assert_dirty", "dirty": false}
+    ]);
+    let path = dir.join("steps.json");
+    std::fs::write(&path, script.to_string()).expect("write script");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(&bin)
+        .args(["view", "--validate", "--size", &format!("{W}x{H}"), "--script"])
+        .arg(&path)
+        .arg("--record")
+        .arg(&record)
+        .output()
+        .expect("xvfb-run runs");
+    check(&out);
+
+    let recorded: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&record).expect("record written"))
+            .expect("a JSON array");
+    let ops: Vec<&str> = recorded.iter().filter_map(|e| e["op"].as_str()).collect();
+    assert_eq!(ops, ["set_trs", "set_visible", "duplicate"], "{recorded:?}");
+
+    let replay = Command::new(&bin)
+        .args(["edit", "--script"])
+        .arg(&record)
+        .arg("-o")
+        .arg(&from_edit)
+        .output()
+        .expect("lucent edit runs");
+    assert!(
+        replay.status.success(),
+        "lucent edit failed: {}",
+        String::from_utf8_lossy(&replay.stderr)
+    );
+    let (view_json, view_bin) = saved(&from_view);
+    let (edit_json, edit_bin) = saved(&from_edit);
+    assert_eq!(view_json, edit_json, "the saved documents differ");
+    assert_eq!(view_bin, edit_bin, "the saved buffers differ");
+    // The edits are in the file: the gizmo moved the wheel, the engine is hidden, Body has
+    // a copy.
+    let nodes = view_json["nodes"].as_array().expect("nodes");
+    assert_eq!(nodes.len(), scene.model().doc.nodes.len() + {
+        let body = scene
+            .resolve_node(&lucent_scene::editor::NodeRef::Name("Body".into()))
+            .expect("Body");
+        1 + count_below(&scene, body)
+    });
+    let t0 = scene.model().doc.nodes[node].translation.unwrap_or([0.0; 3]);
+    let t1: [f64; 3] = serde_json::from_value(nodes[node]["translation"].clone()).expect("TRS");
+    assert_ne!(t1, t0, "the wheel did not move");
+    assert_eq!(nodes[node]["name"], "WheelFront");
+}
+
+/// The number of nodes below `node`.
+fn count_below(scene: &Scene, node: usize) -> usize {
+    let doc = &scene.model().doc;
+    let mut stack = vec![node];
+    let mut n = 0;
+    while let Some(i) = stack.pop() {
+        for c in &doc.nodes[i].children {
+            n += 1;
+            stack.push(c.value());
+        }
+    }
+    n
+}
+
+#[test]
+fn an_edit_is_on_screen_in_the_frame_that_applies_it() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-latency");
+    let (x, y) = front_wheel_pixel(&demo());
+    let before = dir.join("before.png");
+    let after = dir.join("after.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "screenshot", "path": before},
+        {"step": "wait_frames", "frames": 1},
+        // The edit is queued and the screenshot taken in the same frame: the frame that
+        // applies the edit is the one captured.
+        {"step": "edit", "edit": {"op": "set_visible", "node": "WheelFront", "visible": false}},
+        {"step": "screenshot", "path": after},
+        {"step": "wait_frames", "frames": 1}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let before = image::open(&before).expect("screenshot").to_rgba8();
+    let after = image::open(&after).expect("screenshot").to_rgba8();
+    let (b, a) = (
+        before.get_pixel(x as u32, y as u32).0,
+        after.get_pixel(x as u32, y as u32).0,
+    );
+    assert!(b[..3].iter().all(|&c| c < 60), "the tyre is dark before: {b:?}");
+    let lum = |p: [u8; 4]| p[..3].iter().map(|&c| u32::from(c)).sum::<u32>();
+    assert!(
+        lum(a) > lum(b) + 60,
+        "the hidden wheel still shows in the frame that hid it: {b:?} -> {a:?}"
+    );
 }
