@@ -32,23 +32,54 @@ impl FrameClock {
     }
 }
 
-/// A `--bench-frames` run: the wall time of each frame (UI, sync, render, present).
+/// What each benchmark frame changes, so that it re-renders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BenchKind {
+    /// The camera orbits a little.
+    Orbit,
+    /// A gizmo-style drag of one leaf node with a mesh: every frame one live `SetTrs` edit
+    /// (replacing the last, as a drag does), the transform fast path and the surgical sync.
+    Drag,
+}
+
+/// A `--bench-frames` run: the wall time of each frame (UI, sync, render, present) and, for
+/// a drag, of the edit (apply + world update) and the sync.
 pub(crate) struct Bench {
+    pub kind: BenchKind,
     /// Frames still to time.
     left: u32,
     /// The first frames (window mapping, pipeline and environment set-up) are not timed.
     warmup: u32,
     times: Vec<Duration>,
+    edits: Vec<Duration>,
+    syncs: Vec<Duration>,
     started: Option<Instant>,
+    /// Drag: the node and its translation at the start.
+    pub drag: Option<(usize, [f32; 3])>,
+    /// Drag: frames dragged so far.
+    pub step: u32,
 }
 
 impl Bench {
-    pub fn new(frames: u32) -> Bench {
+    pub fn new(frames: u32, kind: BenchKind) -> Bench {
         Bench {
+            kind,
             left: frames.max(1),
             warmup: 3,
             times: Vec::new(),
+            edits: Vec::new(),
+            syncs: Vec::new(),
             started: None,
+            drag: None,
+            step: 0,
+        }
+    }
+
+    /// The edit and sync times of the last frame (recorded with the next `record`).
+    pub fn record_edit(&mut self, edit: Duration, sync: Duration) {
+        if self.warmup == 0 {
+            self.edits.push(edit);
+            self.syncs.push(sync);
         }
     }
 
@@ -82,12 +113,25 @@ impl Bench {
             RenderMode::Raster => format!("raster msaa {}", settings.msaa),
             RenderMode::PathTrace => format!("path tracing {} spp/frame", settings.samples_per_frame),
         };
-        format!(
+        let mut line = format!(
             "bench: {} frames, viewport {}x{}, {mode}: median {median:.1} ms, worst {worst:.1} ms, {fps:.2} fps",
             ms.len(),
             viewport.0,
             viewport.1
-        )
+        );
+        if self.kind == BenchKind::Drag {
+            let med = |v: &[Duration]| {
+                let mut us: Vec<f64> = v.iter().map(|t| t.as_secs_f64() * 1e6).collect();
+                us.sort_by(f64::total_cmp);
+                us.get(us.len() / 2).copied().unwrap_or(0.0)
+            };
+            line += &format!(
+                "; drag: edit + world update median {:.1} us, sync median {:.1} us",
+                med(&self.edits),
+                med(&self.syncs)
+            );
+        }
+        line
     }
 }
 
@@ -97,7 +141,7 @@ mod tests {
 
     #[test]
     fn bench_skips_warmup_frames_and_reports_the_rate_of_the_timed_ones() {
-        let mut b = Bench::new(2);
+        let mut b = Bench::new(2, BenchKind::Orbit);
         for ms in [900, 900, 900, 100, 300] {
             assert!(!b.done());
             b.record(Duration::from_millis(ms));

@@ -59,9 +59,11 @@ impl App {
             self.pick(px)?;
         }
         self.hover()?;
+        let edit_start = std::time::Instant::now();
         if self.doc.apply_pending() {
             self.view.needs_render = true;
         }
+        self.edit_time = edit_start.elapsed();
         self.render_viewport(ppp)?;
         Ok(Some((output, ppp)))
     }

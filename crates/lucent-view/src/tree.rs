@@ -15,54 +15,80 @@ fn roots(doc: &Document) -> Vec<usize> {
     }
 }
 
-/// The hierarchy of the flattened scene, one row per node.
-pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
-    // Iterative depth-first walk (deep hierarchies must not overflow the stack).
+/// Rows the tree lists at most (depth-first from the scene's roots).
+const MAX_ROWS: usize = 5000;
+
+/// The scene's nodes in depth-first order with their depth, at most [`MAX_ROWS`] (an
+/// iterative walk: deep hierarchies must not overflow the stack); and whether it stopped
+/// early.
+fn rows(doc: &Document) -> (Vec<(usize, usize)>, bool) {
+    let nodes = &doc.scene.model().doc.nodes;
     let mut stack: Vec<(usize, usize)> = roots(doc).into_iter().rev().map(|n| (n, 0)).collect();
-    let mut shown = 0usize;
+    let mut out = Vec::new();
     while let Some((node, depth)) = stack.pop() {
-        shown += 1;
-        if shown > 5000 {
-            ui.label("… (more nodes)");
-            break;
+        if out.len() == MAX_ROWS {
+            return (out, true);
         }
-        let Some(n) = doc.scene.model().doc.nodes.get(node) else {
-            continue;
-        };
+        let Some(n) = nodes.get(node) else { continue };
         for c in n.children.iter().rev() {
             stack.push((c.value(), depth + 1));
         }
-        let name = doc.node_name(node);
-        let visible = doc.scene.node_visible(node).unwrap_or(true);
-        ui.horizontal(|ui| {
-            ui.add_space(depth as f32 * 12.0);
-            let mut v = visible;
-            if ui.checkbox(&mut v, "").on_hover_text("visible").changed() {
-                doc.pending.push(Edit::SetVisible { node, visible: v });
-            }
-            if let Some((rn, text)) = state.renaming.as_mut().filter(|(r, _)| *r == node) {
-                let r = ui.text_edit_singleline(text);
-                if r.lost_focus() {
-                    let name = (!text.is_empty()).then(|| text.clone());
-                    doc.pending.push(Edit::Rename { node: *rn, name });
-                    state.renaming = None;
-                } else {
-                    r.request_focus();
-                }
-                return;
-            }
-            let selected = doc.selection == Some(node);
-            let label = ui
-                .selectable_label(selected, name.as_str())
-                .interact(egui::Sense::drag());
-            state.widgets.insert(format!("tree/{name}"), label.rect);
-            if label.clicked() {
-                doc.selection = Some(node);
-            }
-            drag_to_reparent(&label, node, doc);
-            label.context_menu(|ui| node_menu(ui, node, &name, doc, state));
-        });
+        out.push((node, depth));
     }
+    (out, false)
+}
+
+/// The hierarchy of the flattened scene, one row per node; only the rows in view are laid
+/// out, so a large scene costs the UI little.
+pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
+    let (rows, more) = rows(doc);
+    let height = ui.spacing().interact_size.y.max(ui.text_style_height(&egui::TextStyle::Body))
+        + ui.spacing().item_spacing.y;
+    egui::ScrollArea::vertical()
+        .auto_shrink([false, false])
+        .show_rows(ui, height, rows.len() + usize::from(more), |ui, range| {
+            for i in range {
+                match rows.get(i) {
+                    Some(&(node, depth)) => row(ui, doc, state, node, depth),
+                    None => {
+                        ui.label(format!("… (only the first {MAX_ROWS} nodes are listed)"));
+                    }
+                }
+            }
+        });
+}
+
+fn row(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, node: usize, depth: usize) {
+    let name = doc.node_name(node);
+    let visible = doc.scene.node_visible(node).unwrap_or(true);
+    ui.horizontal(|ui| {
+        ui.add_space(depth as f32 * 12.0);
+        let mut v = visible;
+        if ui.checkbox(&mut v, "").on_hover_text("visible").changed() {
+            doc.pending.push(Edit::SetVisible { node, visible: v });
+        }
+        if let Some((rn, text)) = state.renaming.as_mut().filter(|(r, _)| *r == node) {
+            let r = ui.text_edit_singleline(text);
+            if r.lost_focus() {
+                let name = (!text.is_empty()).then(|| text.clone());
+                doc.pending.push(Edit::Rename { node: *rn, name });
+                state.renaming = None;
+            } else {
+                r.request_focus();
+            }
+            return;
+        }
+        let selected = doc.selection == Some(node);
+        let label = ui
+            .selectable_label(selected, name.as_str())
+            .interact(egui::Sense::drag());
+        state.widgets.insert(format!("tree/{name}"), label.rect);
+        if label.clicked() {
+            doc.selection = Some(node);
+        }
+        drag_to_reparent(&label, node, doc);
+        label.context_menu(|ui| node_menu(ui, node, &name, doc, state));
+    });
 }
 
 /// Dragging a tree row onto another makes it that node's child, keeping its world

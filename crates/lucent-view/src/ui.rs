@@ -110,7 +110,7 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
         .exact_size(TREE_WIDTH)
         .show(root, |ui| {
             ui.heading("Scene");
-            egui::ScrollArea::vertical().show(ui, |ui| crate::tree::show(ui, doc, state));
+            crate::tree::show(ui, doc, state);
         });
     egui::Panel::right("inspector")
         .resizable(false)

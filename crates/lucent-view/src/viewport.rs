@@ -30,6 +30,8 @@ pub(crate) struct Viewport {
     pub renders: u64,
     /// The last sync that uploaded anything.
     pub last_upload: Option<SyncReport>,
+    /// How long this frame's sync took (`update_scene_changes`, its submission waited for).
+    pub sync_time: std::time::Duration,
     /// The node under the pointer (highlighted), and where to look for it next frame.
     pub hovered: Option<usize>,
     pub hover_at: Option<(u32, u32)>,
@@ -52,6 +54,7 @@ impl Viewport {
             shown: None,
             renders: 0,
             last_upload: None,
+            sync_time: std::time::Duration::ZERO,
             hovered: None,
             hover_at: None,
             rendered_with: None,
@@ -86,7 +89,9 @@ impl Viewport {
         size: (u32, u32),
         egui: &egui::Context,
     ) -> Result<Option<String>, ViewError> {
+        let sync_start = std::time::Instant::now();
         let report = g.gpu.update_scene_changes(ctx, &mut doc.scene)?;
+        self.sync_time = sync_start.elapsed();
         let uploaded = report.render_node_entries > 0
             || report.tlas_instances > 0
             || report.blas_built > 0

@@ -14,7 +14,7 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
-use crate::bench::{Bench, FrameClock};
+use crate::bench::{Bench, BenchKind, FrameClock};
 use crate::camera::OrbitCamera;
 use crate::editor::Document;
 use crate::error::ViewError;
@@ -54,6 +54,9 @@ pub struct ViewOptions {
     /// Render this many frames, each after a small orbit of the camera (so each one renders
     /// the viewport), print their times and quit.
     pub bench_frames: Option<u32>,
+    /// In a benchmark run, drag a leaf node (as the gizmo does) instead of orbiting, and time
+    /// the edit and the sync of each frame too.
+    pub bench_drag: bool,
     /// Environment files for the render-settings panel.
     pub env_loader: Option<EnvLoader>,
 }
@@ -112,6 +115,21 @@ pub(crate) struct App {
     pub ready: bool,
     /// When egui wants the next frame (animations, tooltips); None: only on input.
     pub repaint_at: Option<Instant>,
+    /// How long this frame's edits took to apply (editor, world update).
+    pub edit_time: Duration,
+}
+
+/// The live-edit key of a benchmark drag (gizmo drags count up from 1, field drags have the
+/// top bit set).
+const BENCH_DRAG_KEY: u64 = u64::MAX >> 1;
+
+/// The node a drag benchmark moves, and its translation: the last leaf with a mesh.
+fn drag_target(doc: &Document) -> Option<(usize, [f32; 3])> {
+    let nodes = &doc.scene.model().doc.nodes;
+    let node = (0..nodes.len())
+        .rev()
+        .find(|&i| nodes[i].mesh.is_some() && nodes[i].children.is_empty() && nodes[i].matrix.is_none())?;
+    Some((node, doc.trs(node)?.translation))
 }
 
 impl App {
@@ -128,8 +146,14 @@ impl App {
             size,
             vsync,
             bench_frames,
+            bench_drag,
             env_loader,
         } = options;
+        let bench_kind = if bench_drag {
+            BenchKind::Drag
+        } else {
+            BenchKind::Orbit
+        };
         let (lo, hi) = crate::actions::bounds_or_unit(&scene);
         let ui = UiState::new(
             ctx.ray_tracing_unavailable_reason()
@@ -160,7 +184,8 @@ impl App {
             ui,
             view: Viewport::new(OrbitCamera::framing(lo, hi)),
             script: script.map(ScriptRunner::new),
-            bench: bench_frames.map(Bench::new),
+            bench: bench_frames.map(|n| Bench::new(n, bench_kind)),
+            edit_time: Duration::ZERO,
             clock: FrameClock::new(),
             error: None,
             quit: false,
@@ -264,9 +289,31 @@ impl App {
                 event_loop.exit();
                 return;
             }
-            // Every benchmark frame renders: the camera moves a little.
-            self.view.camera.orbit(2.0, 0.0);
-            self.view.needs_render = true;
+            match b.kind {
+                // Every benchmark frame renders: the camera moves a little.
+                BenchKind::Orbit => {
+                    self.view.camera.orbit(2.0, 0.0);
+                    self.view.needs_render = true;
+                }
+                // Or a node is dragged, as the gizmo does it.
+                BenchKind::Drag => {
+                    if b.drag.is_none() {
+                        b.drag = drag_target(&self.doc);
+                        self.doc.selection = b.drag.map(|(n, _)| n);
+                    }
+                    if let Some((node, t)) = b.drag {
+                        b.step += 1;
+                        let dx = 0.001 * b.step as f32;
+                        let edit = lucent_scene::editor::Edit::SetTrs {
+                            node,
+                            translation: Some([t[0] + dx, t[1], t[2]]),
+                            rotation: None,
+                            scale: None,
+                        };
+                        self.doc.pending_live = Some((BENCH_DRAG_KEY, edit));
+                    }
+                }
+            }
         }
         if let (Some((w, h)), Some(g)) = (self.resize_to.take(), &self.gfx) {
             let _ = g
@@ -288,6 +335,7 @@ impl App {
             return self.fail(e, event_loop);
         }
         if let Some(b) = &mut self.bench {
+            b.record_edit(self.edit_time, self.view.sync_time);
             b.record(frame_start.elapsed());
         }
         if self.quit {

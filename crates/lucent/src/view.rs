@@ -32,12 +32,27 @@ pub struct ViewArgs {
     /// between them), print the frame rate and quit.
     #[arg(long, value_name = "FRAMES")]
     pub bench_frames: Option<u32>,
+    /// With --bench-frames: drag a leaf node each frame (as the gizmo does) instead of
+    /// orbiting, and also time the edit and the sync.
+    #[arg(long, requires = "bench_frames")]
+    pub bench_drag: bool,
+    /// Open a synthetic scene of this many nodes (as `lucent bench scene` builds) instead of
+    /// a file or the demo.
+    #[arg(long, value_name = "NODES", conflicts_with = "file")]
+    pub synthetic: Option<usize>,
     #[command(flatten)]
     pub gpu: GpuArgs,
 }
 
 pub fn run(args: &ViewArgs) -> Result<()> {
-    let scene = args.scene.load()?;
+    let scene = match args.synthetic {
+        Some(n) => {
+            let params = lucent_scene::synthetic::SyntheticParams::with_nodes(n);
+            lucent_scene::Scene::new(lucent_scene::synthetic::synthetic_scene(&params))
+                .context("synthetic scene")?
+        }
+        None => args.scene.load()?,
+    };
     let script = match &args.script {
         Some(p) => Some(lucent_view::script::load(p)?),
         None => None,
@@ -45,7 +60,10 @@ pub fn run(args: &ViewArgs) -> Result<()> {
     lucent_view::run(lucent_view::ViewOptions {
         scene,
         path: args.scene.file.clone(),
-        label: args.scene.label(),
+        label: match args.synthetic {
+            Some(n) => format!("(synthetic, {n} nodes)"),
+            None => args.scene.label(),
+        },
         device: args.gpu.selector(),
         validate: args.gpu.validate,
         script,
@@ -54,6 +72,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         size: args.size,
         vsync: !args.no_vsync,
         bench_frames: args.bench_frames,
+        bench_drag: args.bench_drag,
         env_loader: Some(Box::new(|path| {
             crate::render::load_equirect(path).map_err(|e| format!("{e:#}"))
         })),
