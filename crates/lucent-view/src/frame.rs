@@ -185,7 +185,7 @@ impl App {
         }
         let primitives = self.egui.tessellate(output.shapes, ppp);
         let display = &g.display;
-        let beauty = self.ui.render.aov == AovView::Beauty;
+        let beauty = self.ui.render.aov == AovView::Beauty && !self.ui.render.cpu_display;
         let shown = self.view.rect;
         let mapping = (self.ui.display.tone_mapper, self.ui.display.exposure);
         let highlight = self.highlight();

@@ -351,7 +351,7 @@ impl App {
             ((r.width() * ppp as f32).round() as u32).max(1),
             ((r.height() * ppp as f32).round() as u32).max(1),
         );
-        let screen = self.egui.screen_rect();
+        let screen = self.egui.viewport_rect();
         let laid_out = (screen.width().round() as u32, screen.height().round() as u32);
         window == size && laid_out == size && self.view.size == viewport && !self.view.needs_render
     }

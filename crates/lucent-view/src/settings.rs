@@ -87,6 +87,10 @@ pub(crate) struct RenderSettings {
     /// The loaded environment of `env` (kept here so a change of `env` re-renders).
     pub environment: EnvHandle,
     pub aov: AovView,
+    /// Show the beauty image the way the first version of the window did, for comparison
+    /// (`--cpu-display`): the frame read back, tone-mapped on the CPU (PBR Neutral, 0 EV)
+    /// and uploaded as an egui texture.
+    pub cpu_display: bool,
 }
 
 impl Default for RenderSettings {
@@ -101,6 +105,7 @@ impl Default for RenderSettings {
             env: EnvChoice::Sky,
             environment: EnvHandle::new(Environment::Sky),
             aov: AovView::Beauty,
+            cpu_display: false,
         }
     }
 }

@@ -42,8 +42,11 @@ fn rows(doc: &Document) -> (Vec<(usize, usize)>, bool) {
 /// out, so a large scene costs the UI little.
 pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
     let (rows, more) = rows(doc);
-    let height = ui.spacing().interact_size.y.max(ui.text_style_height(&egui::TextStyle::Body))
-        + ui.spacing().item_spacing.y;
+    let height = ui
+        .spacing()
+        .interact_size
+        .y
+        .max(ui.text_style_height(&egui::TextStyle::Body));
     egui::ScrollArea::vertical()
         .auto_shrink([false, false])
         .show_rows(ui, height, rows.len() + usize::from(more), |ui, range| {

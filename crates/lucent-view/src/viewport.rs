@@ -116,14 +116,15 @@ impl Viewport {
             self.needs_render = true;
         }
         let pathtrace = settings.mode == RenderMode::PathTrace && ctx.ray_tracing();
-        if settings.aov == AovView::Beauty {
+        let read_back = settings.aov != AovView::Beauty || settings.cpu_display;
+        if !read_back {
             self.aov = None;
         }
         if self.needs_render {
             self.spp = 0;
         }
         self.aov_fresh = false;
-        if settings.aov != AovView::Beauty {
+        if read_back {
             if self.needs_render {
                 self.render_aov(ctx, g, doc, settings, pathtrace, egui)?;
             }
@@ -199,7 +200,8 @@ impl Viewport {
         Ok(())
     }
 
-    /// Renders one frame with its AOVs read back and shows the chosen one as an egui image.
+    /// Renders one frame with its AOVs read back and shows the chosen one (or the tone-mapped
+    /// beauty, `cpu_display`) as an egui image.
     fn render_aov(
         &mut self,
         ctx: &Context,
@@ -209,9 +211,6 @@ impl Viewport {
         pathtrace: bool,
         egui: &egui::Context,
     ) -> Result<(), ViewError> {
-        let Some(aov) = settings.aov.aov() else {
-            return Ok(());
-        };
         let frame = if pathtrace {
             let (w, h) = settings.trace_size(self.size);
             let pt_settings = self.trace_settings(settings, (w, h));
@@ -223,7 +222,14 @@ impl Viewport {
             let raster_settings = self.raster_settings(settings);
             g.raster.render(ctx, &g.gpu, &doc.scene, &raster_settings)?
         };
-        let rgba = lucent_render::output::aov_rgba8(&frame, aov);
+        let rgba = match settings.aov.aov() {
+            Some(aov) => lucent_render::output::aov_rgba8(&frame, aov),
+            None => lucent_render::output::to_rgba8(
+                &frame,
+                lucent_render::output::ToneMapper::PbrNeutral,
+                0.0,
+            ),
+        };
         let dims = [frame.width as usize, frame.height as usize];
         let image = egui::ColorImage::from_rgba_unmultiplied(dims, &rgba);
         let options = egui::TextureOptions::NEAREST;

@@ -57,6 +57,9 @@ pub struct ViewOptions {
     /// In a benchmark run, drag a leaf node (as the gizmo does) instead of orbiting, and time
     /// the edit and the sync of each frame too.
     pub bench_drag: bool,
+    /// Show the viewport through a CPU readback and an egui texture, as the first version
+    /// of the window did (for comparison).
+    pub cpu_display: bool,
     /// Environment files for the render-settings panel.
     pub env_loader: Option<EnvLoader>,
 }
@@ -147,6 +150,7 @@ impl App {
             vsync,
             bench_frames,
             bench_drag,
+            cpu_display,
             env_loader,
         } = options;
         let bench_kind = if bench_drag {
@@ -165,6 +169,8 @@ impl App {
             },
             vsync,
         );
+        let mut ui = ui;
+        ui.render.cpu_display = cpu_display;
         App {
             doc: Document::new(scene, path),
             ctx: Some(ctx),

@@ -36,6 +36,10 @@ pub struct ViewArgs {
     /// orbiting, and also time the edit and the sync.
     #[arg(long, requires = "bench_frames")]
     pub bench_drag: bool,
+    /// Show the viewport through a CPU readback, CPU tone mapping and an egui texture (the
+    /// first version's path), to compare with the GPU display pass.
+    #[arg(long, hide = true)]
+    pub cpu_display: bool,
     /// Open a synthetic scene of this many nodes (as `lucent bench scene` builds) instead of
     /// a file or the demo.
     #[arg(long, value_name = "NODES", conflicts_with = "file")]
@@ -73,6 +77,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         vsync: !args.no_vsync,
         bench_frames: args.bench_frames,
         bench_drag: args.bench_drag,
+        cpu_display: args.cpu_display,
         env_loader: Some(Box::new(|path| {
             crate::render::load_equirect(path).map_err(|e| format!("{e:#}"))
         })),
