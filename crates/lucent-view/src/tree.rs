@@ -137,3 +137,26 @@ fn node_menu(ui: &mut egui::Ui, node: usize, name: &str, doc: &mut Document, sta
         ui.close();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_list_every_node_depth_first_with_its_depth() {
+        let scene = lucent_scene::Scene::new(lucent_scene::demo::demo_model()).expect("demo");
+        let doc = Document::new(scene, None);
+        let (rows, more) = rows(&doc);
+        assert!(!more);
+        assert_eq!(rows.len(), doc.scene.model().doc.nodes.len());
+        // Each row's parent is the nearest row above it one level up.
+        for (i, &(node, depth)) in rows.iter().enumerate() {
+            let parent = doc.scene.node_parent(node);
+            let above = rows[..i].iter().rev().find(|(_, d)| *d + 1 == depth);
+            match parent {
+                None => assert_eq!(depth, 0, "root {node}"),
+                Some(p) => assert_eq!(above.map(|r| r.0), Some(p), "node {node}"),
+            }
+        }
+    }
+}
