@@ -278,11 +278,13 @@ pub fn aov_rgba8(frame: &Frame, aov: Aov) -> Vec<u8> {
         Aov::Material => &frame.material,
         Aov::Primitive => &frame.primitive,
         Aov::Normal => return float_rgba8(&frame.normal, |n| n * 0.5 + 0.5),
-        Aov::Albedo => return frame
-            .albedo
-            .iter()
-            .flat_map(|a| [srgb8(a[0]), srgb8(a[1]), srgb8(a[2]), 255])
-            .collect(),
+        Aov::Albedo => {
+            return frame
+                .albedo
+                .iter()
+                .flat_map(|a| [srgb8(a[0]), srgb8(a[1]), srgb8(a[2]), 255])
+                .collect()
+        }
         Aov::Depth => return depth_rgba8(&frame.depth),
     };
     ids.iter().flat_map(|&i| id_colour(i)).collect()
@@ -342,8 +344,16 @@ pub fn write_aov(frame: &Frame, aov: Aov, path: &Path) -> Result<(), OutputError
                 }
             })
             .collect(),
-        (None, Aov::Normal) => frame.normal.iter().map(|n| [n[0], n[1], n[2], 1.0]).collect(),
-        (None, Aov::Albedo) => frame.albedo.iter().map(|a| [a[0], a[1], a[2], 1.0]).collect(),
+        (None, Aov::Normal) => frame
+            .normal
+            .iter()
+            .map(|n| [n[0], n[1], n[2], 1.0])
+            .collect(),
+        (None, Aov::Albedo) => frame
+            .albedo
+            .iter()
+            .map(|a| [a[0], a[1], a[2], 1.0])
+            .collect(),
         _ => frame.depth.iter().map(|&d| [d, d, d, 1.0]).collect(),
     };
     write_exr(path, frame.width, frame.height, &float)

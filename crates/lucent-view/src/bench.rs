@@ -111,7 +111,9 @@ impl Bench {
         };
         let mode = match settings.mode {
             RenderMode::Raster => format!("raster msaa {}", settings.msaa),
-            RenderMode::PathTrace => format!("path tracing {} spp/frame", settings.samples_per_frame),
+            RenderMode::PathTrace => {
+                format!("path tracing {} spp/frame", settings.samples_per_frame)
+            }
         };
         let mut line = format!(
             "bench: {} frames, viewport {}x{}, {mode}: median {median:.1} ms, worst {worst:.1} ms, {fps:.2} fps",

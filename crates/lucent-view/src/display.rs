@@ -145,9 +145,20 @@ impl Display {
                 height,
                 stride,
                 ..
-            } => (width * stride, height, vk::Format::R32G32B32A32_UINT, stride),
+            } => (
+                width * stride,
+                height,
+                vk::Format::R32G32B32A32_UINT,
+                stride,
+            ),
         };
-        let fresh_colour = ensure(ctx, &mut self.image, src.width(), src.height(), DISPLAY_FORMAT)?;
+        let fresh_colour = ensure(
+            ctx,
+            &mut self.image,
+            src.width(),
+            src.height(),
+            DISPLAY_FORMAT,
+        )?;
         let fresh_ids = ensure(ctx, &mut self.ids, id_w, id_h, id_format)?;
         self.id_stride = stride;
         if fresh_colour || fresh_ids {

@@ -84,7 +84,6 @@ pub(crate) fn record_blit(
     cmd_image_transitions(ctx, cmd, &after);
 }
 
-
 /// Copies the id AOV image `src` (R32_UINT, in `layout`) into `dst` (same size), `dst` left
 /// ready for sampling and `src` back in its layout.
 pub(crate) fn record_id_image_copy(

@@ -168,6 +168,7 @@ impl App {
     /// Draws the display pass and the UI into the next swapchain image and presents it (and
     /// writes the screenshot a script asked for).
     pub(crate) fn present(&mut self, output: egui::FullOutput, ppp: f32) -> Result<(), ViewError> {
+        let highlight = self.highlight();
         let (Some(ctx), Some(g)) = (self.ctx.as_ref(), self.gfx.as_mut()) else {
             return Ok(());
         };
@@ -188,7 +189,6 @@ impl App {
         let beauty = self.ui.render.aov == AovView::Beauty && !self.ui.render.cpu_display;
         let shown = self.view.rect;
         let mapping = (self.ui.display.tone_mapper, self.ui.display.exposure);
-        let highlight = self.highlight();
         let mut draw_error = None;
         let (outcome, capture) = g.swapchain.draw_frame(
             ctx,

@@ -14,7 +14,8 @@ use winit::window::Window;
 use crate::display::Display;
 use crate::error::ViewError;
 
-pub(crate) type UiRenderer = egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>;
+pub(crate) type UiRenderer =
+    egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>;
 
 pub(crate) struct Gfx {
     pub window: Arc<Window>,
@@ -88,7 +89,8 @@ impl Gfx {
         vsync: bool,
         parts: &mut Partial,
     ) -> Result<Display, ViewError> {
-        let window_err = |e: winit::raw_window_handle::HandleError| ViewError::Window(e.to_string());
+        let window_err =
+            |e: winit::raw_window_handle::HandleError| ViewError::Window(e.to_string());
         let display = window.display_handle().map_err(window_err)?.as_raw();
         let handle = window.window_handle().map_err(window_err)?.as_raw();
         let size = window.inner_size();

@@ -236,10 +236,8 @@ impl Gizmo {
         let painter = ui.painter_at(vp.rect);
         let active = self.drag.as_ref().map(|d| d.axis).or(self.hovered);
         for (axis, dir) in h.axes.iter().enumerate() {
-            let (Some(a), Some(b)) = (
-                vp.project(h.origin),
-                vp.project(h.origin + *dir * h.length),
-            ) else {
+            let (Some(a), Some(b)) = (vp.project(h.origin), vp.project(h.origin + *dir * h.length))
+            else {
                 continue;
             };
             let colour = if active == Some(axis) {
@@ -303,7 +301,11 @@ fn segment_distance(p: Pos2, a: Pos2, b: Pos2) -> f32 {
 /// The node's own axes in world space (world axes where its matrix has collapsed one).
 fn local_axes(world: &Affine3A) -> [Vec3; 3] {
     let m = world.matrix3;
-    let cols = [Vec3::from(m.x_axis), Vec3::from(m.y_axis), Vec3::from(m.z_axis)];
+    let cols = [
+        Vec3::from(m.x_axis),
+        Vec3::from(m.y_axis),
+        Vec3::from(m.z_axis),
+    ];
     let fallback = [Vec3::X, Vec3::Y, Vec3::Z];
     std::array::from_fn(|i| cols[i].try_normalize().unwrap_or(fallback[i]))
 }

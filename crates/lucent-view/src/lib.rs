@@ -15,6 +15,8 @@ mod actions;
 mod bench;
 pub mod camera;
 mod display;
+mod display_copy;
+mod display_pipeline;
 mod editor;
 mod error;
 mod events;

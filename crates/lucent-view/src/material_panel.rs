@@ -15,7 +15,10 @@ pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, i
     let Some(m) = doc.scene.model().doc.materials.get(index).cloned() else {
         return;
     };
-    let title = format!("Material {index}: {}", m.name.as_deref().unwrap_or("unnamed"));
+    let title = format!(
+        "Material {index}: {}",
+        m.name.as_deref().unwrap_or("unnamed")
+    );
     egui::CollapsingHeader::new(title)
         .id_salt(("material", index))
         .default_open(true)
@@ -93,7 +96,11 @@ fn floats(v: &[f32]) -> Vec<f64> {
 fn textures(ui: &mut egui::Ui, m: &Material) {
     for (slot, info) in m.core_textures() {
         if let Some(t) = info {
-            ui.small(format!("{slot}: texture {} (uv {})", t.index.value(), t.tex_coord()));
+            ui.small(format!(
+                "{slot}: texture {} (uv {})",
+                t.index.value(),
+                t.tex_coord()
+            ));
         }
     }
 }

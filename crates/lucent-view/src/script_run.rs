@@ -190,7 +190,8 @@ impl App {
             } => {
                 if let Some(m) = mode {
                     let m = parse_mode(&m)?;
-                    if let (RenderMode::PathTrace, Some(why)) = (m, &self.ui.pathtrace_unavailable) {
+                    if let (RenderMode::PathTrace, Some(why)) = (m, &self.ui.pathtrace_unavailable)
+                    {
                         return Err(format!("path tracing is unavailable: {why}"));
                     }
                     self.ui.render.mode = m;
@@ -276,13 +277,21 @@ impl App {
                 let i = self.resolve(&node)?;
                 let trs = self.doc.trs(i).ok_or(format!("node {i} has no TRS"))?;
                 let checks = [
-                    ("translation", translation.map(|v| v.to_vec()), &trs.translation[..]),
+                    (
+                        "translation",
+                        translation.map(|v| v.to_vec()),
+                        &trs.translation[..],
+                    ),
                     ("rotation", rotation.map(|v| v.to_vec()), &trs.rotation[..]),
                     ("scale", scale.map(|v| v.to_vec()), &trs.scale[..]),
                 ];
                 for (what, want, have) in checks {
                     let Some(want) = want else { continue };
-                    if !want.iter().zip(have).all(|(a, b)| (a - b).abs() <= tolerance) {
+                    if !want
+                        .iter()
+                        .zip(have)
+                        .all(|(a, b)| (a - b).abs() <= tolerance)
+                    {
                         return Err(format!("node {i} {what} is {have:?}, expected {want:?}"));
                     }
                 }
@@ -352,17 +361,27 @@ impl App {
             ((r.height() * ppp as f32).round() as u32).max(1),
         );
         let screen = self.egui.viewport_rect();
-        let laid_out = (screen.width().round() as u32, screen.height().round() as u32);
+        let laid_out = (
+            screen.width().round() as u32,
+            screen.height().round() as u32,
+        );
         window == size && laid_out == size && self.view.size == viewport && !self.view.needs_render
     }
 
     /// The centre of a widget the last frame laid out.
     fn widget(&self, name: &str) -> Result<egui::Pos2, String> {
-        self.ui.widgets.get(name).map(|r| r.center()).ok_or_else(|| {
-            let mut known: Vec<_> = self.ui.widgets.keys().cloned().collect();
-            known.sort();
-            format!("no widget {name:?} on screen (there are: {})", known.join(", "))
-        })
+        self.ui
+            .widgets
+            .get(name)
+            .map(|r| r.center())
+            .ok_or_else(|| {
+                let mut known: Vec<_> = self.ui.widgets.keys().cloned().collect();
+                known.sort();
+                format!(
+                    "no widget {name:?} on screen (there are: {})",
+                    known.join(", ")
+                )
+            })
     }
 
     fn resolve(&self, r: &NodeRef) -> Result<usize, String> {
@@ -394,7 +413,9 @@ fn parse_mode(name: &str) -> Result<RenderMode, String> {
     match name {
         "raster" => Ok(RenderMode::Raster),
         "path_trace" | "pathtrace" => Ok(RenderMode::PathTrace),
-        other => Err(format!("unknown render mode {other:?} (raster, path_trace)")),
+        other => Err(format!(
+            "unknown render mode {other:?} (raster, path_trace)"
+        )),
     }
 }
 
@@ -402,5 +423,7 @@ fn parse_aov(name: &str) -> Result<AovView, String> {
     AovView::ALL
         .into_iter()
         .find(|a| a.label().eq_ignore_ascii_case(name))
-        .ok_or_else(|| format!("unknown AOV view {name:?} (beauty, id, material, normal, albedo, depth)"))
+        .ok_or_else(|| {
+            format!("unknown AOV view {name:?} (beauty, id, material, normal, albedo, depth)")
+        })
 }

@@ -169,7 +169,10 @@ fn node_materials(doc: &Document, node: usize) -> Vec<usize> {
     let d = &doc.scene.model().doc;
     let mut out = Vec::new();
     let mesh = d.nodes.get(node).and_then(|n| n.mesh);
-    for p in mesh.and_then(|m| d.meshes.get(m.value())).map_or(&[][..], |m| &m.primitives) {
+    for p in mesh
+        .and_then(|m| d.meshes.get(m.value()))
+        .map_or(&[][..], |m| &m.primitives)
+    {
         if let Some(i) = p.material.map(|m| m.value()) {
             if !out.contains(&i) {
                 out.push(i);
@@ -186,7 +189,11 @@ fn trs_fields(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, node: 
     let (ex, ey, ez) = q.to_euler(EulerRot::XYZ);
     let mut rows = [
         ("translation", trs.translation, 0.01),
-        ("rotation", [ex.to_degrees(), ey.to_degrees(), ez.to_degrees()], 0.5),
+        (
+            "rotation",
+            [ex.to_degrees(), ey.to_degrees(), ez.to_degrees()],
+            0.5,
+        ),
         ("scale", trs.scale, 0.01),
     ];
     let mut changed = [false; 3];

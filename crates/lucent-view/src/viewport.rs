@@ -112,7 +112,11 @@ impl Viewport {
             self.size = size;
             self.needs_render = true;
         }
-        if !self.rendered_with.as_ref().is_some_and(|r| r.same_image(settings)) {
+        if !self
+            .rendered_with
+            .as_ref()
+            .is_some_and(|r| r.same_image(settings))
+        {
             self.needs_render = true;
         }
         let pathtrace = settings.mode == RenderMode::PathTrace && ctx.ray_tracing();
@@ -292,9 +296,7 @@ impl Viewport {
                 let sx = (x as u64 * tw as u64 / self.size.0.max(1) as u64) as u32;
                 let sy = (y as u64 * th as u64 / self.size.1.max(1) as u64) as u32;
                 match g.pathtracer.as_ref() {
-                    Some(p) => p
-                        .read_id(ctx, sx, sy)
-                        .map_err(pt_error)?,
+                    Some(p) => p.read_id(ctx, sx, sy).map_err(pt_error)?,
                     None => None,
                 }
             }

@@ -19,7 +19,6 @@ use crate::camera::OrbitCamera;
 use crate::editor::Document;
 use crate::error::ViewError;
 use crate::gfx::Gfx;
-use crate::input::Input;
 use crate::script::Step;
 use crate::script_run::ScriptRunner;
 use crate::ui::{Status, UiState};
@@ -129,9 +128,9 @@ const BENCH_DRAG_KEY: u64 = u64::MAX >> 1;
 /// The node a drag benchmark moves, and its translation: the last leaf with a mesh.
 fn drag_target(doc: &Document) -> Option<(usize, [f32; 3])> {
     let nodes = &doc.scene.model().doc.nodes;
-    let node = (0..nodes.len())
-        .rev()
-        .find(|&i| nodes[i].mesh.is_some() && nodes[i].children.is_empty() && nodes[i].matrix.is_none())?;
+    let node = (0..nodes.len()).rev().find(|&i| {
+        nodes[i].mesh.is_some() && nodes[i].children.is_empty() && nodes[i].matrix.is_none()
+    })?;
     Some((node, doc.trs(node)?.translation))
 }
 

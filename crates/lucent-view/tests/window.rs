@@ -341,7 +341,10 @@ fn aov_views_show_the_chosen_aov() {
         .map(|rn| lucent_render::output::id_colour(rn as u32))
         .collect();
     let px = id.get_pixel(x as u32, y as u32).0;
-    assert!(colours.contains(&px), "wheel pixel {px:?} is none of {colours:?}");
+    assert!(
+        colours.contains(&px),
+        "wheel pixel {px:?} is none of {colours:?}"
+    );
     // Normals: misses (zero) map to mid grey.
     assert_eq!(viewport_pixel(&normal, 4, 4)[..3], [128, 128, 128]);
     // Back to beauty: the background is the sky again.
@@ -359,7 +362,14 @@ fn a_benchmark_run_times_frames_and_the_status_bar_reports_fps() {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(&bin)
-        .args(["view", "--validate", "--size", "640x360", "--bench-frames", "4"])
+        .args([
+            "view",
+            "--validate",
+            "--size",
+            "640x360",
+            "--bench-frames",
+            "4",
+        ])
         .output()
         .expect("xvfb-run runs");
     check(&out);
@@ -404,7 +414,9 @@ fn dragging_the_gizmos_x_handle_moves_the_node_along_x_in_one_undo_step() {
     let mid = project(&scene, origin + Vec3::X * (grab + 0.25));
     let to = project(&scene, origin + Vec3::X * (grab + 0.5));
     let parent = scene.node_parent(node).and_then(|p| scene.node_world(p));
-    let local = parent.map_or(Vec3::X * 0.5, |p| p.inverse().transform_vector3(Vec3::X * 0.5));
+    let local = parent.map_or(Vec3::X * 0.5, |p| {
+        p.inverse().transform_vector3(Vec3::X * 0.5)
+    });
     let t0 = scene.model().doc.nodes[node]
         .translation
         .map_or([0.0; 3], |t| t.map(|v| v as f32));
@@ -549,9 +561,15 @@ fn a_resized_window_renders_and_picks_at_its_new_size() {
     let img = image::open(&shot).expect("screenshot").to_rgba8();
     assert_eq!((img.width(), img.height()), small);
     let px = img.get_pixel(x as u32, y as u32).0;
-    assert!(px[..3].iter().all(|&c| c < 60), "the tyre is dark, got {px:?}");
+    assert!(
+        px[..3].iter().all(|&c| c < 60),
+        "the tyre is dark, got {px:?}"
+    );
     let top = viewport_pixel(&img, 4, 4);
-    assert!(top[2] > top[0], "the sky fills the resized viewport: {top:?}");
+    assert!(
+        top[2] > top[0],
+        "the sky fills the resized viewport: {top:?}"
+    );
 }
 
 /// The saved glTF's JSON and its binary buffer.
@@ -622,7 +640,13 @@ fn the_recorded_edits_replayed_by_lucent_edit_give_the_same_file() {
     let out = Command::new("xvfb-run")
         .args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(&bin)
-        .args(["view", "--validate", "--size", &format!("{W}x{H}"), "--script"])
+        .args([
+            "view",
+            "--validate",
+            "--size",
+            &format!("{W}x{H}"),
+            "--script",
+        ])
         .arg(&path)
         .arg("--record")
         .arg(&record)
@@ -655,13 +679,18 @@ fn the_recorded_edits_replayed_by_lucent_edit_give_the_same_file() {
     // The edits are in the file: the gizmo moved the wheel, the engine is hidden, Body has
     // a copy.
     let nodes = view_json["nodes"].as_array().expect("nodes");
-    assert_eq!(nodes.len(), scene.model().doc.nodes.len() + {
-        let body = scene
-            .resolve_node(&lucent_scene::editor::NodeRef::Name("Body".into()))
-            .expect("Body");
-        1 + count_below(&scene, body)
-    });
-    let t0 = scene.model().doc.nodes[node].translation.unwrap_or([0.0; 3]);
+    assert_eq!(
+        nodes.len(),
+        scene.model().doc.nodes.len() + {
+            let body = scene
+                .resolve_node(&lucent_scene::editor::NodeRef::Name("Body".into()))
+                .expect("Body");
+            1 + count_below(&scene, body)
+        }
+    );
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .unwrap_or([0.0; 3]);
     let t1: [f64; 3] = serde_json::from_value(nodes[node]["translation"].clone()).expect("TRS");
     assert_ne!(t1, t0, "the wheel did not move");
     assert_eq!(nodes[node]["name"], "WheelFront");
@@ -708,7 +737,10 @@ fn an_edit_is_on_screen_in_the_frame_that_applies_it() {
         before.get_pixel(x as u32, y as u32).0,
         after.get_pixel(x as u32, y as u32).0,
     );
-    assert!(b[..3].iter().all(|&c| c < 60), "the tyre is dark before: {b:?}");
+    assert!(
+        b[..3].iter().all(|&c| c < 60),
+        "the tyre is dark before: {b:?}"
+    );
     let lum = |p: [u8; 4]| p[..3].iter().map(|&c| u32::from(c)).sum::<u32>();
     assert!(
         lum(a) > lum(b) + 60,

@@ -10,7 +10,7 @@ use lucent_vk::{
     DescriptorWrite, Image,
 };
 
-use super::{PathTracer, GpuAov};
+use super::{GpuAov, PathTracer};
 use crate::error::{PathTraceError, Result};
 use crate::pipeline;
 use crate::settings::PathTraceSettings;

@@ -5,8 +5,8 @@ use lucent_render::GpuScene;
 use lucent_scene::Scene;
 use lucent_vk::{vk, Buffer, BufferDesc, Context, Image, MemLocation};
 
-use crate::error::{RasterError, Result};
 use super::{RasterRenderer, RasterSettings};
+use crate::error::{RasterError, Result};
 
 /// Layout of the colour target and the id AOV after [`RasterRenderer::render_on_gpu`].
 const TARGET_LAYOUT: vk::ImageLayout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
@@ -70,14 +70,7 @@ impl RasterRenderer {
 
 /// Records the copy of texel (`x`, `y`) of `image` (in [`TARGET_LAYOUT`]) into `host`, and
 /// makes it visible to the host.
-fn copy_texel(
-    ctx: &Context,
-    cmd: vk::CommandBuffer,
-    image: &Image,
-    host: &Buffer,
-    x: u32,
-    y: u32,
-) {
+fn copy_texel(ctx: &Context, cmd: vk::CommandBuffer, image: &Image, host: &Buffer, x: u32, y: u32) {
     let region = vk::BufferImageCopy::default()
         .image_subresource(vk::ImageSubresourceLayers {
             aspect_mask: vk::ImageAspectFlags::COLOR,
@@ -104,8 +97,13 @@ fn copy_texel(
     // SAFETY: `cmd` is recording (inside submit_and_wait); the image is in TRANSFER_SRC_OPTIMAL
     // after the last frame and the texel is inside it; the buffer holds 4 bytes.
     unsafe {
-        ctx.device()
-            .cmd_copy_image_to_buffer(cmd, image.raw(), TARGET_LAYOUT, host.raw(), &[region])
+        ctx.device().cmd_copy_image_to_buffer(
+            cmd,
+            image.raw(),
+            TARGET_LAYOUT,
+            host.raw(),
+            &[region],
+        )
     };
     lucent_vk::cmd_buffer_barrier(
         ctx,
