@@ -167,7 +167,15 @@ impl App {
 
     /// Draws the display pass and the UI into the next swapchain image and presents it (and
     /// writes the screenshot a script asked for).
-    pub(crate) fn present(&mut self, output: egui::FullOutput, ppp: f32) -> Result<(), ViewError> {
+    pub(crate) fn present(
+        &mut self,
+        mut output: egui::FullOutput,
+        ppp: f32,
+    ) -> Result<(), ViewError> {
+        // Taken out of the delta at once: egui asserts that a delta is never dropped with
+        // entries, and an early return below must not turn into that panic.
+        let set: Vec<_> = output.textures_delta.set.drain().collect();
+        let free: Vec<_> = output.textures_delta.free.drain().collect();
         let highlight = self.highlight();
         let (Some(ctx), Some(g)) = (self.ctx.as_ref(), self.gfx.as_mut()) else {
             return Ok(());
@@ -175,11 +183,10 @@ impl App {
         let Some(renderer) = g.renderer.as_mut() else {
             return Ok(());
         };
-        let textures = output.textures_delta;
         g.swapchain.set_vsync(self.ui.vsync);
         g.swapchain.wait_frame(ctx)?;
         let pool = g.swapchain.upload_pool();
-        for (id, deltas) in &textures.set {
+        for (id, deltas) in &set {
             for delta in deltas {
                 ctx.with_queue(|q| renderer.set_texture(q, pool, *id, delta))?;
             }
@@ -207,9 +214,9 @@ impl App {
         if let Some(e) = draw_error {
             return Err(e.into());
         }
-        if !textures.free.is_empty() {
+        if !free.is_empty() {
             g.swapchain.wait_frame(ctx)?;
-            for id in &textures.free {
+            for id in &free {
                 renderer.free_texture(*id)?;
             }
         }
