@@ -74,7 +74,9 @@ fn fields(ui: &mut egui::Ui, state: &mut UiState, m: &Material) -> Option<(Value
         }
         ui.end_row();
         ui.label(format!("Alpha ({:?})", m.alpha_mode()));
-        let r = ui.add(egui::Slider::new(&mut cutoff, 0.0..=1.0).text("cutoff"));
+        let r = ui
+            .add(egui::Slider::new(&mut cutoff, 0.0..=1.0))
+            .on_hover_text("alpha cutoff (used in MASK mode)");
         drag.note(&r);
         if r.changed() {
             patch.insert("alphaCutoff".into(), json!(f64_of(cutoff)));

@@ -47,7 +47,7 @@ pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
         .interact_size
         .y
         .max(ui.text_style_height(&egui::TextStyle::Body));
-    egui::ScrollArea::vertical()
+    egui::ScrollArea::both()
         .auto_shrink([false, false])
         .show_rows(ui, height, rows.len() + usize::from(more), |ui, range| {
             for i in range {

@@ -116,15 +116,20 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
         .resizable(false)
         .exact_size(INSPECTOR_WIDTH)
         .show(root, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
-                crate::render_panel::show(ui, state);
-                ui.separator();
-                ui.heading("Inspector");
-                gizmo_settings(ui, &mut state.gizmo);
-                inspector(ui, doc, state);
-                ui.separator();
-                ui.label(format!("History: {} edits", doc.scene.history().len()));
-            });
+            // Scrolls both ways: content wider than the panel must never widen it (a panel
+            // that outgrows its size moves its edge into the viewport).
+            ui.spacing_mut().slider_width = 110.0;
+            egui::ScrollArea::both()
+                .auto_shrink([false, false])
+                .show(ui, |ui| {
+                    crate::render_panel::show(ui, state);
+                    ui.separator();
+                    ui.heading("Inspector");
+                    gizmo_settings(ui, &mut state.gizmo);
+                    inspector(ui, doc, state);
+                    ui.separator();
+                    ui.label(format!("History: {} edits", doc.scene.history().len()));
+                });
         });
     let mut quit = None;
     if state.confirm_quit {
