@@ -11,7 +11,7 @@ layout(set = 0, binding = 0) uniform sampler2D radiance;
 layout(set = 0, binding = 1) uniform usampler2D ids;
 
 layout(push_constant) uniform Push {
-    uint mapper;     // 0 PBR Neutral, 1 AgX, 2 ACES fit
+    uint mapper;     // 0 PBR Neutral, 1 AgX, 2 ACES fit, 3 none: the image holds screen values
     float exposure;  // EV
     uvec2 selected;  // render nodes selected.x .. selected.y (empty: none)
     uvec2 hovered;
@@ -90,18 +90,26 @@ float srgb(float l) {
 }
 
 void main() {
-    vec3 c = max(texture(radiance, uv).rgb * exp2(pc.exposure), vec3(0.0));
-    vec3 t = pc.mapper == 1u ? agx(c) : (pc.mapper == 2u ? acesFit(c) : pbrNeutral(c));
-    t = clamp(t, vec3(0.0), vec3(1.0));
+    bool screenValues = pc.mapper == 3u;
+    vec3 t;
+    if (screenValues) {
+        // An AOV view: texels fetched, never filtered, so ids keep their exact false colour.
+        ivec2 rs = textureSize(radiance, 0);
+        t = texelFetch(radiance, min(ivec2(uv * vec2(rs)), rs - 1), 0).rgb;
+    } else {
+        vec3 c = max(texture(radiance, uv).rgb * exp2(pc.exposure), vec3(0.0));
+        t = pc.mapper == 1u ? agx(c) : (pc.mapper == 2u ? acesFit(c) : pbrNeutral(c));
+        t = clamp(t, vec3(0.0), vec3(1.0));
+    }
     ivec2 size = textureSize(ids, 0);
     size.x /= int(max(pc.idStride, 1u));
     ivec2 p = ivec2(uv * vec2(size));
     uint id = idAt(p, size);
-    if (within(id, pc.hovered) && !within(id, pc.selected)) {
+    if (!screenValues && within(id, pc.hovered) && !within(id, pc.selected)) {
         t = mix(t, vec3(1.0), 0.15);
     }
     if (pc.selected.y > pc.selected.x && onOutline(p, size)) {
         t = OUTLINE;
     }
-    outColor = vec4(srgb(t.r), srgb(t.g), srgb(t.b), 1.0);
+    outColor = screenValues ? vec4(t, 1.0) : vec4(srgb(t.r), srgb(t.g), srgb(t.b), 1.0);
 }

@@ -7,6 +7,7 @@ use lucent_render::output::ToneMapper;
 use lucent_vk::{
     vk, write_descriptor_set, Access, Buffer, Context, DescriptorBinding, DescriptorPool,
     DescriptorSetLayout, DescriptorWrite, Image, ImageDesc, PipelineLayout, Sampler, SamplerDesc,
+    StagingUploader,
 };
 
 use crate::display_copy::{record_blit, record_id_buffer_copy, record_id_image_copy};
@@ -73,6 +74,11 @@ pub(crate) struct Display {
     image: Option<Image>,
     ids: Option<Image>,
     id_stride: u32,
+    /// An 8-bit image from the CPU (an AOV view), uploaded here before it is shown.
+    upload: Option<Image>,
+    /// The display image holds finished screen values (an AOV view): no exposure, tone
+    /// mapping or sRGB encoding.
+    display_referred: bool,
 }
 
 impl Display {
@@ -125,6 +131,8 @@ impl Display {
             image: None,
             ids: None,
             id_stride: 1,
+            upload: None,
+            display_referred: false,
         })
     }
 
@@ -132,6 +140,46 @@ impl Display {
     /// into the display image and the frame's ids into the id image, in one submission. The
     /// caller has waited for the last frame (its draw sampled the old images).
     pub fn show(
+        &mut self,
+        ctx: &Context,
+        src: &Image,
+        layout: vk::ImageLayout,
+        ids: Ids<'_>,
+    ) -> Result<(), ViewError> {
+        self.display_referred = false;
+        self.copy_in(ctx, src, layout, ids)
+    }
+
+    /// Shows `rgba` (`size`, 8-bit RGBA screen values, rows top to bottom) as it is, with the
+    /// frame's ids beside it for picking and the outline. The caller has waited for the last
+    /// frame.
+    pub fn show_rgba8(
+        &mut self,
+        ctx: &Context,
+        (width, height): (u32, u32),
+        rgba: &[u8],
+        ids: Ids<'_>,
+    ) -> Result<(), ViewError> {
+        let usage = vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST;
+        ensure(
+            ctx,
+            &mut self.upload,
+            width,
+            height,
+            vk::Format::R8G8B8A8_UNORM,
+            usage,
+        )?;
+        let upload = self.upload.take().expect("made above");
+        let staged = stage(ctx, &upload, rgba);
+        let shown = staged
+            .and_then(|()| self.copy_in(ctx, &upload, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, ids));
+        self.upload = Some(upload);
+        shown?;
+        self.display_referred = true;
+        Ok(())
+    }
+
+    fn copy_in(
         &mut self,
         ctx: &Context,
         src: &Image,
@@ -152,14 +200,10 @@ impl Display {
                 stride,
             ),
         };
-        let fresh_colour = ensure(
-            ctx,
-            &mut self.image,
-            src.width(),
-            src.height(),
-            DISPLAY_FORMAT,
-        )?;
-        let fresh_ids = ensure(ctx, &mut self.ids, id_w, id_h, id_format)?;
+        let sampled = vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST;
+        let (w, h) = (src.width(), src.height());
+        let fresh_colour = ensure(ctx, &mut self.image, w, h, DISPLAY_FORMAT, sampled)?;
+        let fresh_ids = ensure(ctx, &mut self.ids, id_w, id_h, id_format, sampled)?;
         self.id_stride = stride;
         if fresh_colour || fresh_ids {
             self.write_set(ctx);
@@ -218,6 +262,7 @@ impl Display {
         let range = |r: Option<(u32, u32)>| r.map_or([0, 0], |(a, b)| [a, b]);
         let push = Push {
             mapper: match mapper {
+                _ if self.display_referred => 3,
                 ToneMapper::PbrNeutral => 0,
                 ToneMapper::Agx => 1,
                 ToneMapper::AcesFit => 2,
@@ -265,7 +310,7 @@ impl Display {
 
     /// Destroys everything (the GPU must be idle).
     pub fn destroy(self, ctx: &Context) {
-        for i in [self.image, self.ids].into_iter().flatten() {
+        for i in [self.image, self.ids, self.upload].into_iter().flatten() {
             i.destroy(ctx);
         }
         // SAFETY: the device is idle (caller); the pipeline was created here.
@@ -278,14 +323,25 @@ impl Display {
     }
 }
 
-/// Makes `slot` a sampled, copy-target image of this size and format unless it is one;
-/// returns whether it was made anew.
+/// Uploads `rgba` into `image`, left in `TRANSFER_SRC_OPTIMAL`.
+fn stage(ctx: &Context, image: &Image, rgba: &[u8]) -> Result<(), ViewError> {
+    let mut up = StagingUploader::new(ctx, rgba.len() as u64)?;
+    let written = up
+        .write_image(ctx, image, 0, rgba, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+        .and_then(|()| up.flush(ctx));
+    up.destroy(ctx);
+    Ok(written?)
+}
+
+/// Makes `slot` an image of this size, format and usage unless it is one; returns whether
+/// it was made anew.
 fn ensure(
     ctx: &Context,
     slot: &mut Option<Image>,
     width: u32,
     height: u32,
     format: vk::Format,
+    usage: vk::ImageUsageFlags,
 ) -> Result<bool, ViewError> {
     let fits = slot
         .as_ref()
@@ -295,13 +351,7 @@ fn ensure(
     }
     let fresh = Image::create(
         ctx,
-        &ImageDesc::new(
-            "viewport display",
-            width,
-            height,
-            format,
-            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-        ),
+        &ImageDesc::new("viewport display", width, height, format, usage),
     )?;
     if let Some(old) = slot.replace(fresh) {
         old.destroy(ctx);

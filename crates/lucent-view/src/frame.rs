@@ -6,7 +6,6 @@ use lucent_vk::{vk, FrameOutcome};
 
 use crate::display::Highlight;
 use crate::error::ViewError;
-use crate::settings::AovView;
 use crate::ui;
 use crate::window::App;
 
@@ -75,10 +74,6 @@ impl App {
         let (rect, resp) =
             ui.allocate_exact_size(ui.available_size(), egui::Sense::click_and_drag());
         self.view.rect = rect;
-        if let Some(tex) = self.view.aov_texture() {
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            ui.painter().image(tex, rect, uv, egui::Color32::WHITE);
-        }
         let vp = crate::viewproj::ViewProj::new(&self.view.camera, rect);
         self.ui.gizmo.ui(ui, &resp, &vp, &mut self.doc);
         let d = resp.drag_delta();
@@ -157,7 +152,7 @@ impl App {
         );
         let synced = self
             .view
-            .update(ctx, g, &mut self.doc, &self.ui.render, size, &self.egui)?;
+            .update(ctx, g, &mut self.doc, &self.ui.render, size)?;
         if let Some(s) = synced {
             self.ui.status.sync = s;
         }
@@ -193,7 +188,6 @@ impl App {
         }
         let primitives = self.egui.tessellate(output.shapes, ppp);
         let display = &g.display;
-        let beauty = self.ui.render.aov == AovView::Beauty && !self.ui.render.cpu_display;
         let shown = self.view.rect;
         let mapping = (self.ui.display.tone_mapper, self.ui.display.exposure);
         let mut draw_error = None;
@@ -202,10 +196,8 @@ impl App {
             BACKGROUND,
             self.capture.is_some(),
             |cmd: vk::CommandBuffer, extent| {
-                if beauty {
-                    let rect = physical_rect(shown, ppp, extent);
-                    display.cmd_draw(ctx, cmd, rect, mapping, highlight);
-                }
+                let rect = physical_rect(shown, ppp, extent);
+                display.cmd_draw(ctx, cmd, rect, mapping, highlight);
                 if let Err(e) = renderer.cmd_draw(cmd, extent, ppp, &primitives) {
                     draw_error = Some(e);
                 }

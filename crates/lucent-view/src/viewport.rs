@@ -37,10 +37,6 @@ pub(crate) struct Viewport {
     pub hover_at: Option<(u32, u32)>,
     /// The settings the frame on screen was made with.
     rendered_with: Option<RenderSettings>,
-    /// An AOV view: the AOV as an egui image (read back; a debugging view, not the fast path).
-    aov: Option<egui::TextureHandle>,
-    /// The AOV image changed after this frame's UI pass: one more frame shows it.
-    aov_fresh: bool,
 }
 
 impl Viewport {
@@ -58,21 +54,13 @@ impl Viewport {
             hovered: None,
             hover_at: None,
             rendered_with: None,
-            aov: None,
-            aov_fresh: false,
         }
-    }
-
-    /// The AOV image to paint over the viewport (None: the display pass shows the beauty).
-    pub fn aov_texture(&self) -> Option<egui::TextureId> {
-        self.aov.as_ref().map(|t| t.id())
     }
 
     /// Whether the next frames will render without new input (path tracing still
     /// accumulating).
     pub fn busy(&self, settings: &RenderSettings) -> bool {
         self.needs_render
-            || self.aov_fresh
             || (settings.mode == RenderMode::PathTrace
                 && settings.aov == AovView::Beauty
                 && self.spp < settings.spp_target)
@@ -87,7 +75,6 @@ impl Viewport {
         doc: &mut Document,
         settings: &RenderSettings,
         size: (u32, u32),
-        egui: &egui::Context,
     ) -> Result<Option<String>, ViewError> {
         let sync_start = std::time::Instant::now();
         let report = g.gpu.update_scene_changes(ctx, &mut doc.scene)?;
@@ -121,16 +108,12 @@ impl Viewport {
         }
         let pathtrace = settings.mode == RenderMode::PathTrace && ctx.ray_tracing();
         let read_back = settings.aov != AovView::Beauty || settings.cpu_display;
-        if !read_back {
-            self.aov = None;
-        }
         if self.needs_render {
             self.spp = 0;
         }
-        self.aov_fresh = false;
         if read_back {
             if self.needs_render {
-                self.render_aov(ctx, g, doc, settings, pathtrace, egui)?;
+                self.render_aov(ctx, g, doc, settings, pathtrace)?;
             }
         } else if pathtrace {
             if self.spp < settings.spp_target {
@@ -204,8 +187,9 @@ impl Viewport {
         Ok(())
     }
 
-    /// Renders one frame with its AOVs read back and shows the chosen one (or the tone-mapped
-    /// beauty, `cpu_display`) as an egui image.
+    /// Renders one frame with its AOVs read back and shows the chosen one (or the beauty
+    /// tone-mapped on the CPU, `cpu_display`) through the display pass, as it is: the
+    /// colours on screen are exactly those of the headless PNG writer.
     fn render_aov(
         &mut self,
         ctx: &Context,
@@ -213,7 +197,6 @@ impl Viewport {
         doc: &Document,
         settings: &RenderSettings,
         pathtrace: bool,
-        egui: &egui::Context,
     ) -> Result<(), ViewError> {
         let frame = if pathtrace {
             let (w, h) = settings.trace_size(self.size);
@@ -234,14 +217,24 @@ impl Viewport {
                 0.0,
             ),
         };
-        let dims = [frame.width as usize, frame.height as usize];
-        let image = egui::ColorImage::from_rgba_unmultiplied(dims, &rgba);
-        let options = egui::TextureOptions::NEAREST;
-        match &mut self.aov {
-            Some(t) => t.set(image, options),
-            None => self.aov = Some(egui.load_texture("viewport aov", image, options)),
+        // The display images are about to change: the last frame must be done sampling them.
+        g.swapchain.wait_frame(ctx)?;
+        let size = (frame.width, frame.height);
+        let ids = if pathtrace {
+            g.pathtracer.as_ref().and_then(|p| p.aov_buffer()).map(
+                |(buffer, width, height, stride)| Ids::Buffer {
+                    buffer,
+                    width,
+                    height,
+                    stride,
+                },
+            )
+        } else {
+            g.raster.id_target().map(|(i, l)| Ids::Image(i, l))
+        };
+        if let Some(ids) = ids {
+            g.display.show_rgba8(ctx, size, &rgba, ids)?;
         }
-        self.aov_fresh = true;
         self.spp = u32::from(pathtrace);
         self.shown = Some(if pathtrace {
             RenderMode::PathTrace
