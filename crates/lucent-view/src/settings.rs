@@ -89,7 +89,7 @@ pub(crate) struct RenderSettings {
     pub aov: AovView,
     /// Show the beauty image the way the first version of the window did, for comparison
     /// (`--cpu-display`): the frame read back, tone-mapped on the CPU (PBR Neutral, 0 EV)
-    /// and uploaded as an egui texture.
+    /// and uploaded again as screen values.
     pub cpu_display: bool,
 }
 

@@ -56,8 +56,8 @@ pub struct ViewOptions {
     /// In a benchmark run, drag a leaf node (as the gizmo does) instead of orbiting, and time
     /// the edit and the sync of each frame too.
     pub bench_drag: bool,
-    /// Show the viewport through a CPU readback and an egui texture, as the first version
-    /// of the window did (for comparison).
+    /// Show the viewport through a CPU readback and an upload, as the first version of the
+    /// window did (for comparison).
     pub cpu_display: bool,
     /// Environment files for the render-settings panel.
     pub env_loader: Option<EnvLoader>,

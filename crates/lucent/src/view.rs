@@ -36,8 +36,8 @@ pub struct ViewArgs {
     /// orbiting, and also time the edit and the sync.
     #[arg(long, requires = "bench_frames")]
     pub bench_drag: bool,
-    /// Show the viewport through a CPU readback, CPU tone mapping and an egui texture (the
-    /// first version's path), to compare with the GPU display pass.
+    /// Show the viewport through a CPU readback, CPU tone mapping and an upload (the first
+    /// version's path), to compare with the GPU display pass.
     #[arg(long, hide = true)]
     pub cpu_display: bool,
     /// Open a synthetic scene of this many nodes (as `lucent bench scene` builds) instead of
