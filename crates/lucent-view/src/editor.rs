@@ -57,6 +57,11 @@ impl Document {
         self.versions.last().copied().unwrap_or(0)
     }
 
+    /// The edits undo took back, the next one to redo last.
+    pub fn undone(&self) -> &[Edit] {
+        &self.unrecorded
+    }
+
     /// Unsaved changes.
     pub fn dirty(&self) -> bool {
         self.version() != self.saved_version

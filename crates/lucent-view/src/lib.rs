@@ -23,6 +23,7 @@ mod events;
 mod frame;
 mod gfx;
 mod gizmo;
+mod history_panel;
 pub mod input;
 mod material_panel;
 mod render_panel;

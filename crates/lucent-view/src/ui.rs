@@ -128,7 +128,7 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
                     gizmo_settings(ui, &mut state.gizmo);
                     inspector(ui, doc, state);
                     ui.separator();
-                    ui.label(format!("History: {} edits", doc.scene.history().len()));
+                    crate::history_panel::show(ui, doc);
                 });
         });
     let mut quit = None;
