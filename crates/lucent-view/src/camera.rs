@@ -32,6 +32,26 @@ impl OrbitCamera {
         c
     }
 
+    /// Looks through a scene camera placed by `world` (glTF cameras look down their local
+    /// −Z) with its vertical field of view, orbiting about the point `distance` ahead. The
+    /// orbit camera keeps +Y up, so a rolled camera loses its roll.
+    pub fn through(world: &glam::Affine3A, yfov: f32, distance: f32) -> OrbitCamera {
+        let eye = Vec3::from(world.translation);
+        let forward = world
+            .transform_vector3(-Vec3::Z)
+            .try_normalize()
+            .unwrap_or(-Vec3::Z);
+        let back = -forward;
+        let distance = distance.max(1e-3);
+        OrbitCamera {
+            target: eye + forward * distance,
+            distance,
+            yaw: back.x.atan2(back.z),
+            pitch: back.y.clamp(-1.0, 1.0).asin(),
+            yfov,
+        }
+    }
+
     /// Keeps the direction, moves so the box fills the view.
     pub fn frame(&mut self, lo: Vec3, hi: Vec3) {
         let radius = ((hi - lo).length() * 0.5).max(1e-3);
@@ -88,6 +108,23 @@ impl OrbitCamera {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn looking_through_a_scene_camera_puts_the_eye_at_its_node_facing_its_minus_z() {
+        let world = glam::Affine3A::from_rotation_translation(
+            glam::Quat::from_rotation_y(0.7) * glam::Quat::from_rotation_x(-0.3),
+            Vec3::new(1.0, 2.0, 3.0),
+        );
+        let c = OrbitCamera::through(&world, 0.6, 5.0);
+        assert!(
+            c.eye().abs_diff_eq(Vec3::new(1.0, 2.0, 3.0), 1e-4),
+            "{}",
+            c.eye()
+        );
+        let forward = world.transform_vector3(-Vec3::Z);
+        assert!((c.target - c.eye()).normalize().abs_diff_eq(forward, 1e-4));
+        assert_eq!(c.yfov, 0.6);
+    }
 
     #[test]
     fn framing_centres_the_box_and_zoom_moves_closer() {

@@ -48,6 +48,10 @@ impl App {
                 .frame(egui::Frame::NONE)
                 .show(root, |ui| click = self.viewport_ui(ui, ppp));
         });
+        if let Some(camera) = self.ui.view_through.take() {
+            self.view.camera = camera;
+            self.view.needs_render = true;
+        }
         if let Some(path) = self.ui.env_request.take() {
             if let Err(e) = self.load_environment(&path) {
                 self.doc.last_error = Some(e);

@@ -26,6 +26,7 @@ mod gizmo;
 mod history_panel;
 pub mod input;
 mod material_panel;
+mod node_panel;
 mod render_panel;
 pub mod script;
 mod script_run;

@@ -47,6 +47,8 @@ pub(crate) struct UiState {
     pub widgets: std::collections::HashMap<String, egui::Rect>,
     /// Counts drags of inspector fields: the key of the live edit (one undo step per drag).
     pub field_drags: u64,
+    /// The inspector asked to look through a scene camera (the app moves the viewport's).
+    pub view_through: Option<crate::camera::OrbitCamera>,
 }
 
 impl UiState {
@@ -64,6 +66,7 @@ impl UiState {
             gizmo: crate::gizmo::Gizmo::new(),
             widgets: Default::default(),
             field_drags: 0,
+            view_through: None,
         }
     }
 }
@@ -162,6 +165,9 @@ fn inspector(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
     ui.label(format!("Node {node}: {}", doc.node_name(node)));
     if let Some(trs) = doc.trs(node) {
         trs_fields(ui, doc, state, node, &trs);
+    }
+    if let Some(camera) = crate::node_panel::show(ui, doc, node, &mut state.widgets) {
+        state.view_through = Some(camera);
     }
     mesh_summary(ui, doc, node);
     for material in node_materials(doc, node) {
