@@ -54,6 +54,27 @@ pub enum Step {
         #[serde(default = "left")]
         button: Button,
     },
+    /// Move the pointer to a named widget's centre (plus an offset): `tree/<node name>`,
+    /// `menu/<item>`, `inspector/translation/x` (`rotation`, `scale`; `x`, `y`, `z`), as the
+    /// UI laid them out in the last frame. Fails when no such widget is on screen.
+    MoveToWidget {
+        /// The widget's name.
+        widget: String,
+        /// Offset right, logical pixels.
+        #[serde(default)]
+        dx: f32,
+        /// Offset down.
+        #[serde(default)]
+        dy: f32,
+    },
+    /// Move to a named widget's centre, press and release (over two frames).
+    ClickWidget {
+        /// The widget's name.
+        widget: String,
+        /// Which (default left).
+        #[serde(default = "left")]
+        button: Button,
+    },
     /// Press and release a key (an egui key name: `A`…`Z`, `F`, `Enter`, `Escape`, ...).
     Key {
         /// The key.
@@ -105,6 +126,12 @@ pub enum Step {
         #[serde(default = "many_frames")]
         max_frames: u32,
     },
+    /// Save the document to this file (.gltf or .glb) through the lossless saver, as
+    /// File ▸ Save as does; later Ctrl+S saves there too.
+    SaveAs {
+        /// The file.
+        path: PathBuf,
+    },
     /// Write the window's image (scene and UI) to a PNG.
     Screenshot {
         /// The file.
@@ -132,6 +159,18 @@ pub enum Step {
         #[serde(default = "tolerance")]
         tolerance: f32,
     },
+    /// A node's parent (`null`: a root).
+    AssertParent {
+        /// The node.
+        node: NodeRef,
+        /// Its expected parent.
+        parent: Option<NodeRef>,
+    },
+    /// The document holds this many nodes.
+    AssertNodeCount {
+        /// The count.
+        count: usize,
+    },
     /// The editor history holds this many undoable edits.
     AssertHistory {
         /// The count.
@@ -148,6 +187,46 @@ pub enum Step {
         /// Render-node SSBO entries written.
         render_node_entries: usize,
     },
+    /// Change render settings as the panel would (only the parts given).
+    RenderSettings {
+        /// `raster` or `path_trace`.
+        #[serde(default)]
+        mode: Option<String>,
+        /// `sky`, `white`, `black`, or an .hdr / .exr file.
+        #[serde(default)]
+        environment: Option<String>,
+        /// `pbr-neutral`, `agx` or `aces` (as `lucent render --tone-mapper`).
+        #[serde(default)]
+        tone_mapper: Option<String>,
+        /// Exposure in EV.
+        #[serde(default)]
+        exposure: Option<f32>,
+        /// Path tracing's sample target.
+        #[serde(default)]
+        spp: Option<u32>,
+        /// Path tracing's bounce limit.
+        #[serde(default)]
+        bounces: Option<u32>,
+        /// `beauty`, `id`, `material`, `normal`, `albedo` or `depth`.
+        #[serde(default)]
+        aov: Option<String>,
+    },
+    /// Let frames pass until path tracing has accumulated `spp` samples per pixel (at most
+    /// `max_frames`, then fail).
+    WaitSpp {
+        /// The samples per pixel.
+        spp: u32,
+        /// The limit.
+        #[serde(default = "many_frames")]
+        max_frames: u32,
+    },
+    /// Path tracing has accumulated exactly this many samples per pixel for what is on screen.
+    AssertSpp {
+        /// The samples per pixel.
+        spp: u32,
+    },
+    /// The status bar shows a measured frame rate (frames were timed; no threshold).
+    AssertFpsReported,
     /// Quit (as Ctrl+Q).
     Quit,
 }

@@ -2,15 +2,10 @@
 
 use glam::{EulerRot, Quat};
 use lucent_scene::editor::Edit;
+use lucent_scene::flatten::Trs;
 
 use crate::editor::Document;
-
-/// Which renderer draws the viewport.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum RenderMode {
-    Raster,
-    PathTrace,
-}
+use crate::settings::{DisplaySettings, RenderSettings};
 
 /// Width of the scene-tree panel (logical pixels); the viewport starts right of it.
 pub const TREE_WIDTH: f32 = 220.0;
@@ -23,6 +18,8 @@ pub const STATUS_HEIGHT: f32 = 24.0;
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Status {
     pub fps: f32,
+    /// Path tracing: samples per pixel accumulated so far.
+    pub spp: u32,
     pub device: String,
     pub sync: String,
     pub message: String,
@@ -30,7 +27,8 @@ pub(crate) struct Status {
 
 /// UI state that is not part of the document.
 pub(crate) struct UiState {
-    pub mode: RenderMode,
+    pub render: RenderSettings,
+    pub display: DisplaySettings,
     /// Why path tracing is off (None: available).
     pub pathtrace_unavailable: Option<String>,
     pub renaming: Option<(usize, String)>,
@@ -38,12 +36,46 @@ pub(crate) struct UiState {
     pub vsync: bool,
     /// The quit prompt is open.
     pub confirm_quit: bool,
+    /// The environment-file field of the render panel.
+    pub env_path: String,
+    /// The panel asked for this environment file (the app loads it after the UI pass).
+    pub env_request: Option<std::path::PathBuf>,
+    /// The transform gizmo's mode, space, snapping and drag.
+    pub gizmo: crate::gizmo::Gizmo,
+    /// Where the last frame put the widgets scripts address by name (`tree/Body`,
+    /// `menu/Delete`, `inspector/translation/x`).
+    pub widgets: std::collections::HashMap<String, egui::Rect>,
+    /// Counts drags of inspector fields: the key of the live edit (one undo step per drag).
+    pub field_drags: u64,
+    /// The inspector asked to look through a scene camera (the app moves the viewport's).
+    pub view_through: Option<crate::camera::OrbitCamera>,
+}
+
+impl UiState {
+    pub fn new(pathtrace_unavailable: Option<String>, status: Status, vsync: bool) -> UiState {
+        UiState {
+            render: RenderSettings::default(),
+            display: DisplaySettings::default(),
+            pathtrace_unavailable,
+            renaming: None,
+            status,
+            vsync,
+            confirm_quit: false,
+            env_path: String::new(),
+            env_request: None,
+            gizmo: crate::gizmo::Gizmo::new(),
+            widgets: Default::default(),
+            field_drags: 0,
+            view_through: None,
+        }
+    }
 }
 
 /// Draws the side panels and the status bar; the central panel (viewport) is left to the
 /// caller. Returns whether the user chose to quit from the prompt (`Some(save_first)`).
 pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiState) -> Option<bool> {
     let ctx = root.ctx().clone();
+    state.widgets.clear();
     egui::Panel::bottom("status")
         .resizable(false)
         .exact_size(STATUS_HEIGHT)
@@ -51,6 +83,13 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
             ui.horizontal(|ui| {
                 ui.label(format!("{:.1} fps", state.status.fps));
                 ui.separator();
+                if state.render.mode == crate::settings::RenderMode::PathTrace {
+                    ui.label(format!(
+                        "{} / {} spp",
+                        state.status.spp, state.render.spp_target
+                    ));
+                    ui.separator();
+                }
                 ui.label(format!("{} render nodes", doc.scene.render_nodes().len()));
                 ui.separator();
                 ui.label(format!("sync: {}", state.status.sync));
@@ -74,34 +113,26 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
         .exact_size(TREE_WIDTH)
         .show(root, |ui| {
             ui.heading("Scene");
-            egui::ScrollArea::vertical().show(ui, |ui| tree(ui, doc, state));
+            crate::tree::show(ui, doc, state);
         });
     egui::Panel::right("inspector")
         .resizable(false)
         .exact_size(INSPECTOR_WIDTH)
         .show(root, |ui| {
-            ui.heading("Render");
-            ui.horizontal(|ui| {
-                ui.radio_value(&mut state.mode, RenderMode::Raster, "Raster");
-                let pt = ui.add_enabled(
-                    state.pathtrace_unavailable.is_none(),
-                    egui::RadioButton::new(state.mode == RenderMode::PathTrace, "Path tracing"),
-                );
-                if let Some(why) = &state.pathtrace_unavailable {
-                    pt.on_disabled_hover_text(why.as_str());
-                } else if pt.clicked() {
-                    state.mode = RenderMode::PathTrace;
-                }
-            });
-            if let Some(why) = &state.pathtrace_unavailable {
-                ui.small(format!("Path tracing unavailable: {why}"));
-            }
-            ui.checkbox(&mut state.vsync, "VSync");
-            ui.separator();
-            ui.heading("Inspector");
-            inspector(ui, doc);
-            ui.separator();
-            ui.label(format!("History: {} edits", doc.scene.history().len()));
+            // Scrolls both ways: content wider than the panel must never widen it (a panel
+            // that outgrows its size moves its edge into the viewport).
+            ui.spacing_mut().slider_width = 110.0;
+            egui::ScrollArea::both()
+                .auto_shrink([false, false])
+                .show(ui, |ui| {
+                    crate::render_panel::show(ui, state);
+                    ui.separator();
+                    ui.heading("Inspector");
+                    gizmo_settings(ui, &mut state.gizmo);
+                    inspector(ui, doc, state);
+                    ui.separator();
+                    crate::history_panel::show(ui, doc);
+                });
         });
     let mut quit = None;
     if state.confirm_quit {
@@ -126,130 +157,90 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
     quit
 }
 
-fn roots(doc: &Document) -> Vec<usize> {
-    let d = &doc.scene.model().doc;
-    match doc.scene.scene_index().and_then(|s| d.scenes.get(s)) {
-        Some(s) => s.nodes.iter().map(|n| n.value()).collect(),
-        None => Vec::new(),
-    }
-}
-
-fn tree(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
-    // Iterative depth-first walk (deep hierarchies must not overflow the stack).
-    let mut stack: Vec<(usize, usize)> = roots(doc).into_iter().rev().map(|n| (n, 0)).collect();
-    let mut shown = 0usize;
-    while let Some((node, depth)) = stack.pop() {
-        shown += 1;
-        if shown > 5000 {
-            ui.label("… (more nodes)");
-            break;
-        }
-        let Some(n) = doc.scene.model().doc.nodes.get(node) else {
-            continue;
-        };
-        for c in n.children.iter().rev() {
-            stack.push((c.value(), depth + 1));
-        }
-        let name = doc.node_name(node);
-        let visible = doc.scene.node_visible(node).unwrap_or(true);
-        ui.horizontal(|ui| {
-            ui.add_space(depth as f32 * 12.0);
-            let mut v = visible;
-            if ui.checkbox(&mut v, "").on_hover_text("visible").changed() {
-                doc.pending.push(Edit::SetVisible { node, visible: v });
-            }
-            if let Some((rn, text)) = state.renaming.as_mut().filter(|(r, _)| *r == node) {
-                let r = ui.text_edit_singleline(text);
-                if r.lost_focus() {
-                    let name = (!text.is_empty()).then(|| text.clone());
-                    doc.pending.push(Edit::Rename { node: *rn, name });
-                    state.renaming = None;
-                } else {
-                    r.request_focus();
-                }
-                return;
-            }
-            let selected = doc.selection == Some(node);
-            let label = ui.selectable_label(selected, name.as_str());
-            if label.clicked() {
-                doc.selection = Some(node);
-            }
-            label.context_menu(|ui| {
-                if ui.button("Duplicate").clicked() {
-                    doc.pending.push(Edit::Duplicate { node });
-                    ui.close();
-                }
-                if ui.button("Delete").clicked() {
-                    doc.pending.push(Edit::Delete { node });
-                    ui.close();
-                }
-                if ui.button("Add empty child").clicked() {
-                    doc.pending.push(Edit::AddNode {
-                        parent: Some(node),
-                        name: Some("Empty".into()),
-                    });
-                    ui.close();
-                }
-                if ui.button("Rename").clicked() {
-                    state.renaming = Some((node, name.clone()));
-                    ui.close();
-                }
-            });
-        });
-    }
-}
-
-fn inspector(ui: &mut egui::Ui, doc: &mut Document) {
+fn inspector(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
     let Some(node) = doc.selection else {
         ui.label("Nothing selected (click a node in the viewport or the tree).");
         return;
     };
     ui.label(format!("Node {node}: {}", doc.node_name(node)));
-    let Some(trs) = doc.trs(node) else {
-        return;
-    };
-    let mut t = trs.translation;
+    if let Some(trs) = doc.trs(node) {
+        trs_fields(ui, doc, state, node, &trs);
+    }
+    if let Some(camera) = crate::node_panel::show(ui, doc, node, &mut state.widgets) {
+        state.view_through = Some(camera);
+    }
+    mesh_summary(ui, doc, node);
+    for material in node_materials(doc, node) {
+        crate::material_panel::show(ui, doc, state, material);
+    }
+}
+
+/// The materials the node's primitives use, each once, in primitive order.
+fn node_materials(doc: &Document, node: usize) -> Vec<usize> {
+    let d = &doc.scene.model().doc;
+    let mut out = Vec::new();
+    let mesh = d.nodes.get(node).and_then(|n| n.mesh);
+    for p in mesh
+        .and_then(|m| d.meshes.get(m.value()))
+        .map_or(&[][..], |m| &m.primitives)
+    {
+        if let Some(i) = p.material.map(|m| m.value()) {
+            if !out.contains(&i) {
+                out.push(i);
+            }
+        }
+    }
+    out
+}
+
+/// Translation, rotation (XYZ Euler degrees) and scale fields. Dragging a field edits live,
+/// one undo step per drag; typing a value is one edit.
+fn trs_fields(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, node: usize, trs: &Trs) {
     let q = Quat::from_array(trs.rotation);
     let (ex, ey, ez) = q.to_euler(EulerRot::XYZ);
-    let mut e = [ex.to_degrees(), ey.to_degrees(), ez.to_degrees()];
-    let mut s = trs.scale;
-    let mut changed_t = false;
-    let mut changed_r = false;
-    let mut changed_s = false;
+    let mut rows = [
+        ("translation", trs.translation, 0.01),
+        (
+            "rotation",
+            [ex.to_degrees(), ey.to_degrees(), ez.to_degrees()],
+            0.5,
+        ),
+        ("scale", trs.scale, 0.01),
+    ];
+    let mut changed = [false; 3];
+    let mut drag = crate::material_panel::Drag::default();
     egui::Grid::new("trs").num_columns(4).show(ui, |ui| {
-        ui.label("Translation");
-        for v in &mut t {
-            changed_t |= ui.add(egui::DragValue::new(v).speed(0.01)).changed();
+        for (row, (what, values, speed)) in rows.iter_mut().enumerate() {
+            ui.label(*what);
+            for (v, axis) in values.iter_mut().zip(["x", "y", "z"]) {
+                let r = ui.add(egui::DragValue::new(v).speed(*speed));
+                state
+                    .widgets
+                    .insert(format!("inspector/{what}/{axis}"), r.rect);
+                changed[row] |= r.changed();
+                drag.note(&r);
+            }
+            ui.end_row();
         }
-        ui.end_row();
-        ui.label("Rotation °");
-        for v in &mut e {
-            changed_r |= ui.add(egui::DragValue::new(v).speed(0.5)).changed();
-        }
-        ui.end_row();
-        ui.label("Scale");
-        for v in &mut s {
-            changed_s |= ui.add(egui::DragValue::new(v).speed(0.01)).changed();
-        }
-        ui.end_row();
     });
-    if changed_t || changed_r || changed_s {
-        let rotation = changed_r.then(|| {
-            Quat::from_euler(
-                EulerRot::XYZ,
-                e[0].to_radians(),
-                e[1].to_radians(),
-                e[2].to_radians(),
-            )
-            .to_array()
-        });
-        doc.pending.push(Edit::SetTrs {
-            node,
-            translation: changed_t.then_some(t),
-            rotation,
-            scale: changed_s.then_some(s),
-        });
+    if !changed.iter().any(|c| *c) {
+        return;
     }
+    let [(_, t, _), (_, e, _), (_, s, _)] = rows;
+    let rotation = changed[1].then(|| {
+        let r = e.map(f32::to_radians);
+        Quat::from_euler(EulerRot::XYZ, r[0], r[1], r[2]).to_array()
+    });
+    let edit = Edit::SetTrs {
+        node,
+        translation: changed[0].then_some(t),
+        rotation,
+        scale: changed[2].then_some(s),
+    };
+    state.queue(doc, edit, drag);
+}
+
+fn mesh_summary(ui: &mut egui::Ui, doc: &Document, node: usize) {
     if let Some(mesh) = doc.scene.model().doc.nodes.get(node).and_then(|n| n.mesh) {
         let d = &doc.scene.model().doc;
         if let Some(m) = d.meshes.get(mesh.value()) {
@@ -270,4 +261,18 @@ fn inspector(ui: &mut egui::Ui, doc: &mut Document) {
             }
         }
     }
+}
+
+fn gizmo_settings(ui: &mut egui::Ui, g: &mut crate::gizmo::Gizmo) {
+    use crate::gizmo::{GizmoMode, GizmoSpace};
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut g.mode, GizmoMode::Translate, "Move (W)");
+        ui.selectable_value(&mut g.mode, GizmoMode::Rotate, "Rotate (E)");
+        ui.selectable_value(&mut g.mode, GizmoMode::Scale, "Scale (R)");
+    });
+    ui.horizontal(|ui| {
+        ui.selectable_value(&mut g.space, GizmoSpace::World, "World");
+        ui.selectable_value(&mut g.space, GizmoSpace::Local, "Local");
+        ui.checkbox(&mut g.snap, "Snap");
+    });
 }

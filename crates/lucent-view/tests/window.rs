@@ -60,10 +60,15 @@ fn demo() -> Scene {
 /// Window coordinates of a world point in the viewport of a `W`×`H` window, through the
 /// camera the window starts with.
 fn project(scene: &Scene, p: Vec3) -> (f32, f32) {
+    project_in(scene, p, (W, H))
+}
+
+/// The same in a window of `size` (logical pixels).
+fn project_in(scene: &Scene, p: Vec3, (w, h): (u32, u32)) -> (f32, f32) {
     let (lo, hi) = scene.world_bounds().expect("bounds");
     let cam = OrbitCamera::framing(lo, hi).camera();
-    let vw = W as f32 - lucent_view::TREE_WIDTH - lucent_view::INSPECTOR_WIDTH;
-    let vh = H as f32 - lucent_view::STATUS_HEIGHT;
+    let vw = w as f32 - lucent_view::TREE_WIDTH - lucent_view::INSPECTOR_WIDTH;
+    let vh = h as f32 - lucent_view::STATUS_HEIGHT;
     let clip = cam.projection_matrix(vw / vh) * cam.view() * p.extend(1.0);
     let ndc = clip.truncate() / clip.w;
     (
@@ -74,11 +79,15 @@ fn project(scene: &Scene, p: Vec3) -> (f32, f32) {
 
 /// A point on the front wheel's tread, facing the camera.
 fn front_wheel_pixel(scene: &Scene) -> (f32, f32) {
+    front_wheel_pixel_in(scene, (W, H))
+}
+
+fn front_wheel_pixel_in(scene: &Scene, size: (u32, u32)) -> (f32, f32) {
     let node = scene
         .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
         .expect("WheelFront");
     let centre = Vec3::from(scene.node_world(node).expect("world").translation);
-    project(scene, centre + Vec3::new(0.3, -0.22, 0.28))
+    project_in(scene, centre + Vec3::new(0.3, -0.22, 0.28), size)
 }
 
 fn view(bin: &Path, dir: &Path, script: &serde_json::Value) -> std::process::Output {
@@ -219,4 +228,522 @@ fn a_real_x11_click_through_xdotool_selects_the_wheel() {
         .output()
         .expect("xvfb-run runs");
     check(&out);
+}
+
+/// The viewport pixel at (`dx`, `dy`) from its top-left corner.
+fn viewport_pixel(img: &image::RgbaImage, dx: u32, dy: u32) -> [u8; 4] {
+    img.get_pixel(lucent_view::TREE_WIDTH as u32 + dx, dy).0
+}
+
+#[test]
+fn switching_the_environment_changes_the_background_and_keeps_the_scene() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-environment");
+    let (x, y) = front_wheel_pixel(&demo());
+    let shots = ["sky", "black", "white"].map(|e| dir.join(format!("{e}.png")));
+    let mut script = vec![serde_json::json!({"step": "wait_frames", "frames": 2})];
+    for (env, shot) in ["sky", "black", "white"].iter().zip(&shots) {
+        script.extend([
+            serde_json::json!({"step": "render_settings", "environment": env}),
+            serde_json::json!({"step": "wait_frames", "frames": 2}),
+            serde_json::json!({"step": "screenshot", "path": shot}),
+            serde_json::json!({"step": "wait_frames", "frames": 1}),
+        ]);
+    }
+    check(&view(&bin, &dir, &serde_json::Value::Array(script)));
+
+    let [sky, black, white] = shots.map(|p| image::open(&p).expect("screenshot").to_rgba8());
+    // The viewport's top-left corner sees only the background.
+    let (s, b, w) = (
+        viewport_pixel(&sky, 4, 4),
+        viewport_pixel(&black, 4, 4),
+        viewport_pixel(&white, 4, 4),
+    );
+    assert!(b[..3].iter().all(|&c| c < 8), "black background is {b:?}");
+    assert!(w[..3].iter().all(|&c| c > 180), "white background is {w:?}");
+    assert!(
+        s[2] > s[0] && s != b && s != w,
+        "the sky is blue and neither black nor white: {s:?}"
+    );
+    // The tyre stays dark whatever lights it.
+    for (name, img) in [("sky", &sky), ("black", &black), ("white", &white)] {
+        let px = img.get_pixel(x as u32, y as u32).0;
+        assert!(px[..3].iter().all(|&c| c < 90), "{name}: tyre is {px:?}");
+    }
+}
+
+#[test]
+fn path_tracing_accumulates_restarts_on_an_edit_and_still_picks() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-pathtrace");
+    let (x, y) = front_wheel_pixel(&demo());
+    let shot = dir.join("traced.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "render_settings", "mode": "path_trace", "spp": 16, "bounces": 4},
+        {"step": "wait_spp", "spp": 16, "max_frames": 200},
+        {"step": "assert_spp", "spp": 16},
+        {"step": "screenshot", "path": shot},
+        {"step": "edit", "edit": {"op": "set_trs", "node": "Engine", "translation": [0.0, 1.28, 1.1]}},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "assert_spp", "spp": 1},
+        // Accumulating never holds input up: a click is picked from the traced ids at once.
+        {"step": "click", "x": x, "y": y},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "WheelFront"},
+        {"step": "wait_spp", "spp": 16, "max_frames": 200},
+        {"step": "assert_spp", "spp": 16},
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_spp", "spp": 16}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let img = image::open(&shot).expect("screenshot").to_rgba8();
+    let px = img.get_pixel(x as u32, y as u32).0;
+    assert!(px[..3].iter().all(|&c| c < 90), "traced tyre is {px:?}");
+    let top = viewport_pixel(&img, 4, 4);
+    assert!(top[2] > top[0], "the traced sky is blue: {top:?}");
+}
+
+#[test]
+fn aov_views_show_the_chosen_aov() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-aov");
+    let (x, y) = front_wheel_pixel(&demo());
+    let shots = ["id", "normal", "beauty"].map(|a| dir.join(format!("{a}.png")));
+    let mut script = vec![serde_json::json!({"step": "wait_frames", "frames": 2})];
+    for (aov, shot) in ["id", "normal", "beauty"].iter().zip(&shots) {
+        script.extend([
+            serde_json::json!({"step": "render_settings", "aov": aov}),
+            serde_json::json!({"step": "wait_frames", "frames": 3}),
+            serde_json::json!({"step": "screenshot", "path": shot}),
+            serde_json::json!({"step": "wait_frames", "frames": 1}),
+        ]);
+    }
+    check(&view(&bin, &dir, &serde_json::Value::Array(script)));
+    let [id, normal, beauty] = shots.map(|p| image::open(&p).expect("screenshot").to_rgba8());
+    // Misses are black in the id view; the wheel has its id's false colour.
+    assert_eq!(viewport_pixel(&id, 4, 4), [0, 0, 0, 255]);
+    let scene = demo();
+    let wheel = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let own = scene.registry().render_nodes_for_node(wheel);
+    let colours: Vec<[u8; 4]> = own
+        .map(|rn| lucent_render::output::id_colour(rn as u32))
+        .collect();
+    let px = id.get_pixel(x as u32, y as u32).0;
+    assert!(
+        colours.contains(&px),
+        "wheel pixel {px:?} is none of {colours:?}"
+    );
+    // Normals: misses (zero) map to mid grey.
+    assert_eq!(viewport_pixel(&normal, 4, 4)[..3], [128, 128, 128]);
+    // Back to beauty: the background is the sky again.
+    let top = viewport_pixel(&beauty, 4, 4);
+    assert!(top[2] > top[0], "beauty shows the sky: {top:?}");
+}
+
+#[test]
+fn a_benchmark_run_times_frames_and_the_status_bar_reports_fps() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-bench");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(&bin)
+        .args([
+            "view",
+            "--validate",
+            "--size",
+            "640x360",
+            "--bench-frames",
+            "4",
+        ])
+        .output()
+        .expect("xvfb-run runs");
+    check(&out);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("bench: 4 frames"))
+        .unwrap_or_else(|| panic!("no bench line in {stdout:?}"));
+    let fps: f64 = line
+        .rsplit(", ")
+        .next()
+        .and_then(|f| f.strip_suffix(" fps"))
+        .and_then(|f| f.parse().ok())
+        .unwrap_or_else(|| panic!("no frame rate in {line:?}"));
+    assert!(fps > 0.0, "{line}");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 200},
+        {"step": "assert_fps_reported"}
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn dragging_the_gizmos_x_handle_moves_the_node_along_x_in_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-gizmo");
+    let scene = demo();
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let origin = Vec3::from(scene.node_world(node).expect("world").translation);
+    let (lo, hi) = scene.world_bounds().expect("bounds");
+    let eye = OrbitCamera::framing(lo, hi).eye();
+    // Grab the X handle between its dead zone and its tip, and drag until the grabbed point
+    // would lie 0.5 further along world X.
+    let length = lucent_view::GIZMO_SIZE * (eye - origin).length();
+    let grab = length * (lucent_view::GIZMO_DEAD + 1.0) * 0.5;
+    let from = project(&scene, origin + Vec3::X * grab);
+    let mid = project(&scene, origin + Vec3::X * (grab + 0.25));
+    let to = project(&scene, origin + Vec3::X * (grab + 0.5));
+    let parent = scene.node_parent(node).and_then(|p| scene.node_world(p));
+    let local = parent.map_or(Vec3::X * 0.5, |p| {
+        p.inverse().transform_vector3(Vec3::X * 0.5)
+    });
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .map_or([0.0; 3], |t| t.map(|v| v as f32));
+    let moved = (Vec3::from(t0) + local).to_array();
+    let own = scene.registry().render_nodes_for_node(node).len();
+    let (wx, wy) = front_wheel_pixel(&scene);
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click", "x": wx, "y": wy},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 20},
+        {"step": "mouse_move", "x": from.0, "y": from.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "mouse_move", "x": mid.0, "y": mid.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_move", "x": to.0, "y": to.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "WheelFront", "translation": moved, "tolerance": 1e-3},
+        {"step": "assert_selection", "node": "WheelFront"},
+        // Every frame of the drag was an edit; the drag is one undo step.
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_last_sync", "render_node_entries": own},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "WheelFront", "translation": t0, "tolerance": 0.0},
+        {"step": "assert_history", "len": 0}
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn the_tree_reparents_by_drag_and_deletes_from_its_menu_and_undo_restores_both() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-tree");
+    let scene = demo();
+    let nodes = scene.model().doc.nodes.len();
+    let world = |name: &str| {
+        let n = scene
+            .resolve_node(&lucent_scene::editor::NodeRef::Name(name.into()))
+            .expect("node");
+        Vec3::from(scene.node_world(n).expect("world").translation)
+    };
+    // Under Body the wheel keeps its place in the world.
+    let local = (world("WheelFront") - world("Body")).to_array();
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "move_to_widget", "widget": "tree/WheelFront"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "move_to_widget", "widget": "tree/WheelFront", "dy": 8},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "move_to_widget", "widget": "tree/Body"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_parent", "node": "WheelFront", "parent": "Body"},
+        {"step": "assert_trs", "node": "WheelFront", "translation": local, "tolerance": 1e-5},
+        {"step": "assert_history", "len": 1},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_parent", "node": "WheelFront", "parent": "Car"},
+        {"step": "click_widget", "widget": "tree/WheelRear", "button": "right"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "menu/Delete"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_node_count", "count": nodes - 1},
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_dirty", "dirty": true},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_node_count", "count": nodes},
+        {"step": "assert_parent", "node": "WheelRear", "parent": "Car"},
+        {"step": "assert_dirty", "dirty": false}
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-inspector");
+    let scene = demo();
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("Engine".into()))
+        .expect("Engine");
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .map_or([0.0; 3], |t| t.map(|v| v as f32));
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "tree/Engine"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "Engine"},
+        {"step": "move_to_widget", "widget": "inspector/translation/y"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "move_to_widget", "widget": "inspector/translation/y", "dx": 20},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "move_to_widget", "widget": "inspector/translation/y", "dx": 30},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_trs", "node": "Engine", "translation": [t0[0], t0[1] + 0.3, t0[2]], "tolerance": 0.02},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_trs", "node": "Engine", "translation": t0, "tolerance": 0.0}
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
+#[test]
+fn a_resized_window_renders_and_picks_at_its_new_size() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-resize");
+    let scene = demo();
+    let small = (820, 520);
+    let (x, y) = front_wheel_pixel_in(&scene, small);
+    let shot = dir.join("resized.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        // Waits (in frames) until the window has the new size and the viewport was
+        // rendered at it.
+        {"step": "resize", "width": small.0, "height": small.1},
+        {"step": "click", "x": x, "y": y},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 20},
+        {"step": "screenshot", "path": shot},
+        {"step": "wait_frames", "frames": 1}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let img = image::open(&shot).expect("screenshot").to_rgba8();
+    assert_eq!((img.width(), img.height()), small);
+    let px = img.get_pixel(x as u32, y as u32).0;
+    assert!(
+        px[..3].iter().all(|&c| c < 60),
+        "the tyre is dark, got {px:?}"
+    );
+    let top = viewport_pixel(&img, 4, 4);
+    assert!(
+        top[2] > top[0],
+        "the sky fills the resized viewport: {top:?}"
+    );
+}
+
+/// The saved glTF's JSON and its binary buffer.
+fn saved(path: &Path) -> (serde_json::Value, Vec<u8>) {
+    let text = std::fs::read_to_string(path).expect("saved .gltf");
+    let json: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+    let bin = json["buffers"][0]["uri"]
+        .as_str()
+        .map(|uri| std::fs::read(path.with_file_name(uri)).expect("saved .bin"))
+        .unwrap_or_default();
+    (json, bin)
+}
+
+#[test]
+fn the_recorded_edits_replayed_by_lucent_edit_give_the_same_file() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-record");
+    let scene = demo();
+    let node = scene
+        .resolve_node(&lucent_scene::editor::NodeRef::Name("WheelFront".into()))
+        .expect("WheelFront");
+    let origin = Vec3::from(scene.node_world(node).expect("world").translation);
+    let (lo, hi) = scene.world_bounds().expect("bounds");
+    let eye = OrbitCamera::framing(lo, hi).eye();
+    let length = lucent_view::GIZMO_SIZE * (eye - origin).length();
+    let grab = length * (lucent_view::GIZMO_DEAD + 1.0) * 0.5;
+    let from = project(&scene, origin + Vec3::X * grab);
+    let to = project(&scene, origin + Vec3::X * (grab + 0.37));
+    let (wx, wy) = front_wheel_pixel(&scene);
+    std::fs::create_dir_all(dir.join("view")).expect("dir");
+    std::fs::create_dir_all(dir.join("edit")).expect("dir");
+    let from_view = dir.join("view").join("scene.gltf");
+    let from_edit = dir.join("edit").join("scene.gltf");
+    let record = dir.join("recorded.json");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click", "x": wx, "y": wy},
+        {"step": "wait_until_selected", "node": "WheelFront", "max_frames": 20},
+        {"step": "mouse_move", "x": from.0, "y": from.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "mouse_move", "x": to.0, "y": to.1},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "edit", "edit": {"op": "set_visible", "node": "Engine", "visible": false}},
+        {"step": "wait_frames", "frames": 1},
+        // Deleted and undone: not part of the recording.
+        {"step": "click_widget", "widget": "tree/WheelRear", "button": "right"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "menu/Delete"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "click_widget", "widget": "tree/Body", "button": "right"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "menu/Duplicate"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 3},
+        {"step": "save_as", "path": from_view},
+        {"step": "assert_dirty", "dirty": false}
+    ]);
+    let path = dir.join("steps.json");
+    std::fs::write(&path, script.to_string()).expect("write script");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(&bin)
+        .args([
+            "view",
+            "--validate",
+            "--size",
+            &format!("{W}x{H}"),
+            "--script",
+        ])
+        .arg(&path)
+        .arg("--record")
+        .arg(&record)
+        .output()
+        .expect("xvfb-run runs");
+    check(&out);
+
+    let recorded: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&record).expect("record written"))
+            .expect("a JSON array");
+    let ops: Vec<&str> = recorded.iter().filter_map(|e| e["op"].as_str()).collect();
+    assert_eq!(ops, ["set_trs", "set_visible", "duplicate"], "{recorded:?}");
+
+    let replay = Command::new(&bin)
+        .args(["edit", "--script"])
+        .arg(&record)
+        .arg("-o")
+        .arg(&from_edit)
+        .output()
+        .expect("lucent edit runs");
+    assert!(
+        replay.status.success(),
+        "lucent edit failed: {}",
+        String::from_utf8_lossy(&replay.stderr)
+    );
+    let (view_json, view_bin) = saved(&from_view);
+    let (edit_json, edit_bin) = saved(&from_edit);
+    assert_eq!(view_json, edit_json, "the saved documents differ");
+    assert_eq!(view_bin, edit_bin, "the saved buffers differ");
+    // The edits are in the file: the gizmo moved the wheel, the engine is hidden, Body has
+    // a copy.
+    let nodes = view_json["nodes"].as_array().expect("nodes");
+    assert_eq!(
+        nodes.len(),
+        scene.model().doc.nodes.len() + {
+            let body = scene
+                .resolve_node(&lucent_scene::editor::NodeRef::Name("Body".into()))
+                .expect("Body");
+            1 + count_below(&scene, body)
+        }
+    );
+    let t0 = scene.model().doc.nodes[node]
+        .translation
+        .unwrap_or([0.0; 3]);
+    let t1: [f64; 3] = serde_json::from_value(nodes[node]["translation"].clone()).expect("TRS");
+    assert_ne!(t1, t0, "the wheel did not move");
+    assert_eq!(nodes[node]["name"], "WheelFront");
+}
+
+/// The number of nodes below `node`.
+fn count_below(scene: &Scene, node: usize) -> usize {
+    let doc = &scene.model().doc;
+    let mut stack = vec![node];
+    let mut n = 0;
+    while let Some(i) = stack.pop() {
+        for c in &doc.nodes[i].children {
+            n += 1;
+            stack.push(c.value());
+        }
+    }
+    n
+}
+
+#[test]
+fn an_edit_is_on_screen_in_the_frame_that_applies_it() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-latency");
+    let (x, y) = front_wheel_pixel(&demo());
+    let before = dir.join("before.png");
+    let after = dir.join("after.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "screenshot", "path": before},
+        {"step": "wait_frames", "frames": 1},
+        // The edit is queued and the screenshot taken in the same frame: the frame that
+        // applies the edit is the one captured.
+        {"step": "edit", "edit": {"op": "set_visible", "node": "WheelFront", "visible": false}},
+        {"step": "screenshot", "path": after},
+        {"step": "wait_frames", "frames": 1}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let before = image::open(&before).expect("screenshot").to_rgba8();
+    let after = image::open(&after).expect("screenshot").to_rgba8();
+    let (b, a) = (
+        before.get_pixel(x as u32, y as u32).0,
+        after.get_pixel(x as u32, y as u32).0,
+    );
+    assert!(
+        b[..3].iter().all(|&c| c < 60),
+        "the tyre is dark before: {b:?}"
+    );
+    let lum = |p: [u8; 4]| p[..3].iter().map(|&c| u32::from(c)).sum::<u32>();
+    assert!(
+        lum(a) > lum(b) + 60,
+        "the hidden wheel still shows in the frame that hid it: {b:?} -> {a:?}"
+    );
 }
