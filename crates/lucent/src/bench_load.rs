@@ -119,8 +119,16 @@ fn measure(path: &Path, iterations: usize) -> Result<(usize, usize, usize, LoadT
             drop(std::hint::black_box(v));
             Ok(())
         })?,
-        model: times(&mut || Ok(drop(lucent_scene::load(path, &LoadOptions::default())?)))?,
-        scene: times(&mut || Ok(drop(Scene::load(path, &LoadOptions::default())?)))?,
+        model: times(&mut || {
+            lucent_scene::load(path, &LoadOptions::default())
+                .map(drop)
+                .map_err(Into::into)
+        })?,
+        scene: times(&mut || {
+            Scene::load(path, &LoadOptions::default())
+                .map(drop)
+                .map_err(Into::into)
+        })?,
     };
     Ok((bytes.len(), json.len(), nodes, t))
 }
