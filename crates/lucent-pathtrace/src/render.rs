@@ -164,63 +164,9 @@ impl PathTracer {
         let start = Instant::now();
         settings.validate()?;
         gpu.check_usable()?;
-        let tlas = gpu.tlas().ok_or(PathTraceError::NoTlas)?;
-        self.prepare(ctx, gpu, scene, settings)?;
+        self.bind_scene(ctx, gpu, scene, settings)?;
         let targets = self.targets.as_ref().expect("prepared");
-        let env = self.env.as_ref().expect("prepared");
-        let extras = self.extras.as_ref().expect("prepared");
         let p = &self.pipeline;
-
-        // The set is not in use (every submission below is waited for), so it can be
-        // rewritten each render: the TLAS and textures may have been re-created by a sync.
-        let mut writes = vec![
-            DescriptorWrite::AccelerationStructure {
-                binding: pipeline::B_TLAS,
-                accel: tlas,
-            },
-            DescriptorWrite::StorageImage {
-                binding: pipeline::B_ACCUM,
-                view: targets.accum.view(),
-                layout: vk::ImageLayout::GENERAL,
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_AOV,
-                buffer: &targets.aov,
-            },
-            DescriptorWrite::UniformBuffer {
-                binding: pipeline::B_GLOBALS,
-                buffer: &self.globals,
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_SCENE,
-                buffer: gpu.scene_table(),
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_EXTRAS,
-                buffer: extras,
-            },
-            DescriptorWrite::SampledImage {
-                binding: pipeline::B_ENV_MAP,
-                element: 0,
-                view: env.image.view(),
-                sampler: env.sampler.raw(),
-                layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_ENV_CDF,
-                buffer: &env.cdf,
-            },
-        ];
-        for (i, t) in gpu.textures().iter().enumerate() {
-            writes.push(DescriptorWrite::SampledImage {
-                binding: pipeline::B_TEXTURES,
-                element: i as u32,
-                view: t.view,
-                sampler: t.sampler,
-                layout: TEXTURE_LAYOUT,
-            });
-        }
-        write_descriptor_set(ctx, p.set, &writes);
 
         let (w, h) = (settings.width, settings.height);
         let batch = settings.batch_size();
@@ -336,6 +282,74 @@ impl PathTracer {
         let env = self.env.as_ref().expect("created");
         let globals = GpuGlobals::new(settings, [env.kind, env.size[0], env.size[1]], env.color);
         self.globals.write_pod(0, &[globals])?;
+        Ok(())
+    }
+
+    /// Prepares the targets and scene resources for `settings` and writes the descriptor set.
+    /// The set is not in use (every submission of this tracer is waited for), so it is
+    /// rewritten each call: the TLAS and textures may have been re-created by a sync.
+    fn bind_scene(
+        &mut self,
+        ctx: &Context,
+        gpu: &GpuScene,
+        scene: &Scene,
+        settings: &PathTraceSettings,
+    ) -> Result<()> {
+        let tlas = gpu.tlas().ok_or(PathTraceError::NoTlas)?;
+        self.prepare(ctx, gpu, scene, settings)?;
+        let targets = self.targets.as_ref().expect("prepared");
+        let env = self.env.as_ref().expect("prepared");
+        let extras = self.extras.as_ref().expect("prepared");
+        let p = &self.pipeline;
+
+        let mut writes = vec![
+            DescriptorWrite::AccelerationStructure {
+                binding: pipeline::B_TLAS,
+                accel: tlas,
+            },
+            DescriptorWrite::StorageImage {
+                binding: pipeline::B_ACCUM,
+                view: targets.accum.view(),
+                layout: vk::ImageLayout::GENERAL,
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_AOV,
+                buffer: &targets.aov,
+            },
+            DescriptorWrite::UniformBuffer {
+                binding: pipeline::B_GLOBALS,
+                buffer: &self.globals,
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_SCENE,
+                buffer: gpu.scene_table(),
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_EXTRAS,
+                buffer: extras,
+            },
+            DescriptorWrite::SampledImage {
+                binding: pipeline::B_ENV_MAP,
+                element: 0,
+                view: env.image.view(),
+                sampler: env.sampler.raw(),
+                layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            },
+            DescriptorWrite::StorageBuffer {
+                binding: pipeline::B_ENV_CDF,
+                buffer: &env.cdf,
+            },
+        ];
+        for (i, t) in gpu.textures().iter().enumerate() {
+            writes.push(DescriptorWrite::SampledImage {
+                binding: pipeline::B_TEXTURES,
+                element: i as u32,
+                view: t.view,
+                sampler: t.sampler,
+                layout: TEXTURE_LAYOUT,
+            });
+        }
+        write_descriptor_set(ctx, p.set, &writes);
         Ok(())
     }
 

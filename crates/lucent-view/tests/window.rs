@@ -661,7 +661,7 @@ fn the_recorded_edits_replayed_by_lucent_edit_give_the_same_file() {
     assert_eq!(ops, ["set_trs", "set_visible", "duplicate"], "{recorded:?}");
 
     let replay = Command::new(&bin)
-        .args(["edit", "--script"])
+        .args(["edit", "--demo", "--script"])
         .arg(&record)
         .arg("-o")
         .arg(&from_edit)

@@ -3,16 +3,11 @@
 //! image itself and reads back only the id texel a click needs.
 
 use lucent_render::GpuScene;
-use lucent_render::TEXTURE_LAYOUT;
 use lucent_scene::Scene;
-use lucent_vk::{
-    cmd_memory_barrier, cmd_transition_image, vk, write_descriptor_set, Access, Context,
-    DescriptorWrite, Image,
-};
+use lucent_vk::{cmd_memory_barrier, cmd_transition_image, vk, Access, Context, Image};
 
 use super::{GpuAov, PathTracer};
-use crate::error::{PathTraceError, Result};
-use crate::pipeline;
+use crate::error::Result;
 use crate::settings::PathTraceSettings;
 
 impl PathTracer {
@@ -36,61 +31,9 @@ impl PathTracer {
         };
         settings.validate()?;
         gpu.check_usable()?;
-        let tlas = gpu.tlas().ok_or(PathTraceError::NoTlas)?;
-        self.prepare(ctx, gpu, scene, &settings)?;
+        self.bind_scene(ctx, gpu, scene, &settings)?;
         let targets = self.targets.as_ref().expect("prepared");
-        let env = self.env.as_ref().expect("prepared");
-        let extras = self.extras.as_ref().expect("prepared");
         let p = &self.pipeline;
-        // Every submission of this tracer is waited for, so the set is not in use.
-        let mut writes = vec![
-            DescriptorWrite::AccelerationStructure {
-                binding: pipeline::B_TLAS,
-                accel: tlas,
-            },
-            DescriptorWrite::StorageImage {
-                binding: pipeline::B_ACCUM,
-                view: targets.accum.view(),
-                layout: vk::ImageLayout::GENERAL,
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_AOV,
-                buffer: &targets.aov,
-            },
-            DescriptorWrite::UniformBuffer {
-                binding: pipeline::B_GLOBALS,
-                buffer: &self.globals,
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_SCENE,
-                buffer: gpu.scene_table(),
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_EXTRAS,
-                buffer: extras,
-            },
-            DescriptorWrite::SampledImage {
-                binding: pipeline::B_ENV_MAP,
-                element: 0,
-                view: env.image.view(),
-                sampler: env.sampler.raw(),
-                layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_ENV_CDF,
-                buffer: &env.cdf,
-            },
-        ];
-        for (i, t) in gpu.textures().iter().enumerate() {
-            writes.push(DescriptorWrite::SampledImage {
-                binding: pipeline::B_TEXTURES,
-                element: i as u32,
-                view: t.view,
-                sampler: t.sampler,
-                layout: TEXTURE_LAYOUT,
-            });
-        }
-        write_descriptor_set(ctx, p.set, &writes);
         let push: [u32; 2] = [first, count.max(1)];
         let (w, h) = (settings.width, settings.height);
         ctx.submit_and_wait(|cmd| {
