@@ -166,7 +166,6 @@ impl PathTracer {
         gpu.check_usable()?;
         self.bind_scene(ctx, gpu, scene, settings)?;
         let targets = self.targets.as_ref().expect("prepared");
-        let p = &self.pipeline;
 
         let (w, h) = (settings.width, settings.height);
         let batch = settings.batch_size();
@@ -175,32 +174,7 @@ impl PathTracer {
         let mut batches = 0u32;
         while done < settings.spp {
             let count = batch.min(settings.spp - done);
-            let push: [u32; 2] = [done, count];
-            let first = done == 0;
-            ctx.submit_and_wait(|cmd| {
-                if first {
-                    // Every pixel is written by sample 0: the old contents do not matter.
-                    cmd_transition_image(
-                        ctx,
-                        cmd,
-                        &targets.accum,
-                        vk::ImageLayout::UNDEFINED,
-                        vk::ImageLayout::GENERAL,
-                    );
-                } else {
-                    // The previous batch's image and AOV writes before this batch's reads.
-                    cmd_memory_barrier(ctx, cmd, Access::ALL, Access::ALL);
-                }
-                p.pipeline.pipeline().cmd_bind(
-                    ctx,
-                    cmd,
-                    &p.layout,
-                    &[p.set],
-                    bytemuck::bytes_of(&push),
-                    vk::ShaderStageFlags::RAYGEN_KHR,
-                );
-                p.sbt.cmd_trace_rays(ctx, cmd, w, h, 1)
-            })??;
+            self.trace_batch(ctx, done, count, w, h)?;
             done += count;
             batches += 1;
             progress(done, settings.spp);
@@ -350,6 +324,40 @@ impl PathTracer {
             });
         }
         write_descriptor_set(ctx, p.set, &writes);
+        Ok(())
+    }
+
+    /// Adds samples `first .. first + count` to the accumulation in one dispatch, waited for
+    /// (`first == 0` starts over). The descriptor set must be bound ([`Self::bind_scene`]).
+    fn trace_batch(&self, ctx: &Context, first: u32, count: u32, w: u32, h: u32) -> Result<()> {
+        let targets = self.targets.as_ref().expect("prepared");
+        let p = &self.pipeline;
+        let push: [u32; 2] = [first, count.max(1)];
+        ctx.submit_and_wait(|cmd| {
+            if first == 0 {
+                // Every pixel is written by sample 0: the old contents do not matter.
+                cmd_transition_image(
+                    ctx,
+                    cmd,
+                    &targets.accum,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::GENERAL,
+                );
+            } else {
+                // Earlier samples' image and AOV writes (and any reader since) before this
+                // dispatch's reads.
+                cmd_memory_barrier(ctx, cmd, Access::ALL, Access::ALL);
+            }
+            p.pipeline.pipeline().cmd_bind(
+                ctx,
+                cmd,
+                &p.layout,
+                &[p.set],
+                bytemuck::bytes_of(&push),
+                vk::ShaderStageFlags::RAYGEN_KHR,
+            );
+            p.sbt.cmd_trace_rays(ctx, cmd, w, h, 1)
+        })??;
         Ok(())
     }
 

@@ -4,7 +4,7 @@
 
 use lucent_render::GpuScene;
 use lucent_scene::Scene;
-use lucent_vk::{cmd_memory_barrier, cmd_transition_image, vk, Access, Context, Image};
+use lucent_vk::{vk, Context, Image};
 
 use super::{GpuAov, PathTracer};
 use crate::error::Result;
@@ -32,35 +32,7 @@ impl PathTracer {
         settings.validate()?;
         gpu.check_usable()?;
         self.bind_scene(ctx, gpu, scene, &settings)?;
-        let targets = self.targets.as_ref().expect("prepared");
-        let p = &self.pipeline;
-        let push: [u32; 2] = [first, count.max(1)];
-        let (w, h) = (settings.width, settings.height);
-        ctx.submit_and_wait(|cmd| {
-            if first == 0 {
-                // Sample 0 writes every pixel: old contents do not matter.
-                cmd_transition_image(
-                    ctx,
-                    cmd,
-                    &targets.accum,
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::GENERAL,
-                );
-            } else {
-                // Earlier samples (and whoever read the image since) before this dispatch.
-                cmd_memory_barrier(ctx, cmd, Access::ALL, Access::ALL);
-            }
-            p.pipeline.pipeline().cmd_bind(
-                ctx,
-                cmd,
-                &p.layout,
-                &[p.set],
-                bytemuck::bytes_of(&push),
-                vk::ShaderStageFlags::RAYGEN_KHR,
-            );
-            p.sbt.cmd_trace_rays(ctx, cmd, w, h, 1)
-        })??;
-        Ok(())
+        self.trace_batch(ctx, first, count, settings.width, settings.height)
     }
 
     /// The accumulation image (linear radiance, running mean; `TRANSFER_SRC` usage) and its
