@@ -1,50 +1,30 @@
-// The metallic-roughness BSDF, identical in its reflective part to the rasterizer's:
-//   F0 = mix(((ior - 1) / (ior + 1))^2, baseColor, metallic)   (0.04 for the default ior 1.5)
-//   specular = D_GGX(alpha = roughness^2) * V_SmithHeightCorrelated * F_Schlick(v.h)
-//   diffuse  = (1 - F) * (1 - metallic) * (1 - transmission) * baseColor / pi
-// plus a thin-walled KHR_materials_transmission lobe: (1 - F) * (1 - metallic) * transmission
-// * baseColor, leaving through the surface along the mirror image (in the surface plane) of a
-// GGX reflection, which is the straight-through direction for a smooth thin sheet.
+// Sampling the material model (material_model.glsl, shared with the rasterizer) in the path
+// tracer. Its reflective part is lucent_brdf_cos; this file adds the thin-walled
+// KHR_materials_transmission lobe, (1 - max F) (1 - metallic) transmission baseColor below the
+// sheen and the coat, leaving through the surface along the mirror image (in the surface
+// plane) of a GGX reflection — the straight-through direction for a smooth thin sheet.
 //
-// Sampling picks one lobe (specular by the Fresnel luminance at n.v, diffuse / transmission by
-// the luminance of their albedo); reflective samples are weighted by the full reflective pdf
-// (both lobes), which the environment's MIS also uses.
+// One lobe is picked per sample: the coat (by its Fresnel at n.v), the base's specular (by
+// its Fresnel luminance), the sheen (by its albedo), the diffuse and transmission lobes (by
+// the luminance of their albedo). Reflective samples are weighted by the pdf of all
+// reflective lobes together, which the environment's MIS also uses; the sheen is sampled
+// like the diffuse lobe (cosine-weighted).
 #ifndef LUCENT_PT_BRDF_GLSL
 #define LUCENT_PT_BRDF_GLSL
 
 #include "common.glsl"
 
-// Below this roughness GGX's peak overflows what a float pdf can carry usefully.
-const float MIN_ALPHA = 1.0e-3;
-
 struct Bsdf {
-    vec3 baseColor;
-    float metallic;
-    vec3 f0;
-    float alpha;
-    float transmission;
+    LucentLayers m;
+    LucentView w;
+    float alpha;        // base GGX
+    float coatAlpha;
+    float pCoat;
     float pSpecular;
-    float pDiffuse;
+    float pCosine;      // diffuse and sheen
     float pTransmission;
+    float transmissionWeight;   // what reaches the transmission lobe through coat and sheen
 };
-
-vec3 fresnelSchlick(vec3 f0, float cosTheta) {
-    float k = 1.0 - clamp(cosTheta, 0.0, 1.0);
-    float k2 = k * k;
-    return f0 + (1.0 - f0) * (k2 * k2 * k);
-}
-
-float ggxD(float nh, float a2) {
-    float d = nh * nh * (a2 - 1.0) + 1.0;
-    return a2 / (PI * d * d);
-}
-
-// Height-correlated Smith visibility, G2 / (4 n.l n.v).
-float smithVisibility(float nl, float nv, float a2) {
-    float gv = nl * sqrt(nv * nv * (1.0 - a2) + a2);
-    float gl = nv * sqrt(nl * nl * (1.0 - a2) + a2);
-    return 0.5 / max(gv + gl, 1e-12);
-}
 
 float smithG1(float nv, float a2) {
     return 2.0 * nv / (nv + sqrt(a2 + (1.0 - a2) * nv * nv));
@@ -67,47 +47,73 @@ vec3 sampleGgxVisibleNormal(vec3 v, float alpha, vec2 u) {
     return normalize(vec3(alpha * nh.x, alpha * nh.y, max(1e-6, nh.z)));
 }
 
-Bsdf makeBsdf(vec3 baseColor, float metallic, float roughness, float transmission, float ior,
-              float nv) {
+// A GGX reflection of v around normal n: the direction and its half vector.
+vec3 sampleGgxReflection(vec3 n, vec3 v, float alpha, vec2 u, out vec3 h) {
+    vec3 t, bt;
+    basis(n, t, bt);
+    vec3 local = vec3(dot(v, t), dot(v, bt), dot(v, n));
+    vec3 m = sampleGgxVisibleNormal(local, alpha, u);
+    h = m.x * t + m.y * bt + m.z * n;
+    return reflect(-v, h);
+}
+
+// The pdf of sampleGgxReflection producing l.
+float ggxReflectionPdf(vec3 n, vec3 v, vec3 l, float alpha) {
+    float nv = dot(n, v);
+    if (nv <= 0.0 || dot(n, l) <= 0.0) {
+        return 0.0;
+    }
+    float a2 = alpha * alpha;
+    float nh = max(dot(n, normalize(v + l)), 0.0);
+    return smithG1(nv, a2) * lucent_ggx_d(nh, a2) / (4.0 * nv);
+}
+
+// The sheen albedo table, from the scene table (a local copy: the table's block is readonly).
+LucentFloats sheenTable() {
+    LucentFloats t = scene.sheenAlbedo;
+    return t;
+}
+
+Bsdf makeBsdf(LucentLayers m, vec3 n, vec3 v) {
     Bsdf b;
-    b.baseColor = baseColor;
-    b.metallic = metallic;
-    b.transmission = transmission;
-    float r = (ior - 1.0) / (ior + 1.0);
-    b.f0 = mix(vec3(r * r), baseColor, metallic);
-    b.alpha = max(roughness * roughness, MIN_ALPHA);
-    float fv = luminance(fresnelSchlick(b.f0, nv));
-    float dielectric = (1.0 - metallic) * luminance(baseColor) * (1.0 - fv);
-    float ws = max(fv, 1e-3);
-    float wd = dielectric * (1.0 - transmission);
-    float wt = dielectric * transmission;
-    float sum = ws + wd + wt;
+    b.m = m;
+    b.w = lucent_view(m, sheenTable(), n, v);
+    b.alpha = lucent_ggx_alpha(m.roughness);
+    b.coatAlpha = lucent_ggx_alpha(m.clearcoatRoughness);
+    float nv = clamp(dot(n, v), 0.0, 1.0);
+    vec3 fDielectric, fMetal;
+    lucent_base_fresnel(m, b.w, nv, fDielectric, fMetal);
+    // Energy that reaches the base: through the coat, then past the sheen.
+    float below = (1.0 - b.w.coatFresnelV) * b.w.sheenScaleV;
+    float dielectric = below * (1.0 - m.metallic) * (1.0 - lucent_max3(fDielectric));
+    float ws = max(below * luminance(mix(fDielectric, fMetal, m.metallic)), 1e-3);
+    float wd = dielectric * luminance(m.baseColor) * (1.0 - m.transmission);
+    float wsh = (1.0 - b.w.coatFresnelV) * (1.0 - b.w.sheenScaleV);
+    float wt = dielectric * luminance(m.baseColor) * m.transmission;
+    float wc = dot(m.clearcoatNormal, v) > 0.0 ? b.w.coatFresnelV : 0.0;
+    float sum = ws + wd + wsh + wt + wc;
+    b.pCoat = wc / sum;
     b.pSpecular = ws / sum;
-    b.pDiffuse = wd / sum;
+    b.pCosine = (wd + wsh) / sum;
     b.pTransmission = wt / sum;
+    b.transmissionWeight = below * (1.0 - m.metallic) * m.transmission;
     return b;
 }
 
 // Reflective BSDF x cosine for light direction l, and the pdf with which bsdfSample() would
 // produce l from a reflective lobe (for MIS).
 vec3 bsdfEval(Bsdf b, vec3 n, vec3 v, vec3 l, out float pdf) {
-    float nl = dot(n, l);
-    float nv = dot(n, v);
     pdf = 0.0;
-    if (nl <= 0.0 || nv <= 0.0) {
+    if (dot(n, v) <= 0.0) {
         return vec3(0.0);
     }
-    vec3 h = normalize(v + l);
-    float nh = max(dot(n, h), 0.0);
-    float vh = max(dot(v, h), 0.0);
-    float a2 = b.alpha * b.alpha;
-    vec3 f = fresnelSchlick(b.f0, vh);
-    float d = ggxD(nh, a2);
-    vec3 specular = f * (d * smithVisibility(nl, nv, a2));
-    vec3 diffuse = (1.0 - f) * ((1.0 - b.metallic) * (1.0 - b.transmission) * INV_PI) * b.baseColor;
-    float pdfSpecular = smithG1(nv, a2) * d / (4.0 * nv);
-    pdf = b.pSpecular * pdfSpecular + b.pDiffuse * nl * INV_PI;
-    return (specular + diffuse) * nl;
+    vec3 f = lucent_brdf_cos(b.m, b.w, sheenTable(), n, v, l);
+    pdf = b.pSpecular * ggxReflectionPdf(n, v, l, b.alpha) +
+          b.pCosine * max(dot(n, l), 0.0) * INV_PI;
+    if (b.pCoat > 0.0) {
+        pdf += b.pCoat * ggxReflectionPdf(b.m.clearcoatNormal, v, l, b.coatAlpha);
+    }
+    return f;
 }
 
 // Samples a direction. Returns false when the path ends. `weight` = f cos / pdf; `delta` is
@@ -116,23 +122,23 @@ vec3 bsdfEval(Bsdf b, vec3 n, vec3 v, vec3 l, out float pdf) {
 bool bsdfSample(Bsdf b, vec3 n, vec3 v, vec3 u, out vec3 l, out vec3 weight, out float pdf,
                 out bool delta) {
     delta = false;
-    vec3 t, bt;
-    basis(n, t, bt);
-    vec3 vLocal = vec3(dot(v, t), dot(v, bt), dot(v, n));
-    if (u.x < b.pSpecular + b.pTransmission) {
-        vec3 h = sampleGgxVisibleNormal(vLocal, b.alpha, u.yz);
-        vec3 hw = h.x * t + h.y * bt + h.z * n;
-        l = reflect(-v, hw);
-        if (u.x >= b.pSpecular) {
+    vec3 h;
+    float pick = u.x;
+    if (pick < b.pCoat) {
+        l = sampleGgxReflection(b.m.clearcoatNormal, v, b.coatAlpha, u.yz, h);
+    } else if (pick < b.pCoat + b.pSpecular + b.pTransmission) {
+        l = sampleGgxReflection(n, v, b.alpha, u.yz, h);
+        if (pick >= b.pCoat + b.pSpecular) {
             // Thin-walled transmission: mirror the reflection through the surface plane.
             l = l - 2.0 * dot(l, n) * n;
-            float nv = max(vLocal.z, 1e-6);
+            float nv = max(dot(n, v), 1e-6);
             float nl = abs(dot(n, l));
             float a2 = b.alpha * b.alpha;
-            vec3 f = fresnelSchlick(b.f0, dot(v, hw));
-            float g2OverG1 = smithVisibility(nl, nv, a2) * 4.0 * nl * nv / smithG1(nv, a2);
-            weight = (1.0 - f) * b.baseColor *
-                     ((1.0 - b.metallic) * b.transmission * g2OverG1 / b.pTransmission);
+            vec3 fDielectric, fMetal;
+            lucent_base_fresnel(b.m, b.w, dot(v, h), fDielectric, fMetal);
+            float g2OverG1 = lucent_smith_v(nl, nv, a2) * 4.0 * nl * nv / smithG1(nv, a2);
+            weight = (1.0 - lucent_max3(fDielectric)) * b.m.baseColor *
+                     (b.transmissionWeight * g2OverG1 / b.pTransmission);
             pdf = 0.0;
             delta = true;
             return dot(n, l) < 0.0;

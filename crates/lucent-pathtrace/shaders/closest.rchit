@@ -7,6 +7,16 @@
 #include "surface.glsl"
 #include "shading_normal.glsl"
 
+// The hit's UVs, for the material library's texture reads.
+vec2 hitUv0;
+vec2 hitUv1;
+
+vec4 lucent_material_texture(GltfTextureInfo t) {
+    return t.index < 0 ? vec4(1.0) : sampleTexture(t, hitUv0, hitUv1);
+}
+
+#include "material_layers.glsl"
+
 layout(location = 0) rayPayloadInEXT PathPayload payload;
 hitAttributeEXT vec2 bary;
 
@@ -45,8 +55,11 @@ void main() {
         roughness *= mr.g;
         metallic *= mr.b;
     }
-    if (m.normalTexture.index >= 0) {
-        vec4 t;
+    vec3 interpolated = n;
+    bool wantsTangent = m.normalTexture.index >= 0 ||
+                        (m.clearcoatFactor > 0.0 && m.clearcoatNormalTexture.index >= 0);
+    vec4 t = vec4(0.0);
+    if (wantsTangent) {
         if (present(prim.tangents)) {
             t = interp4(prim.tangents, idx, w);
             // A mirroring world matrix flips the handedness of the tangent frame (as in
@@ -54,16 +67,23 @@ void main() {
             float mirror = determinant(objToWorld) < 0.0 ? -1.0 : 1.0;
             t = vec4(objToWorld * t.xyz, (t.w < 0.0 ? -1.0 : 1.0) * mirror);
         } else {
-            bool second = m.normalTexture.texCoord == 1 && present(prim.uv1);
+            // The normal texture's UV set parametrises the tangent (the coat's shares it).
+            GltfTextureInfo mapped = m.normalTexture.index >= 0 ? m.normalTexture : m.clearcoatNormalTexture;
+            bool second = mapped.texCoord == 1 && present(prim.uv1);
             LucentFloats uvs = second ? prim.uv1 : prim.uv0;
             vec2 a = present(uvs) ? load2(uvs, idx.x) : vec2(0.0);
             vec2 b = present(uvs) ? load2(uvs, idx.y) : vec2(1.0, 0.0);
             vec2 c = present(uvs) ? load2(uvs, idx.z) : vec2(0.0, 1.0);
             t = lucent_uv_tangent(objToWorld * (p1 - p0), objToWorld * (p2 - p0), b - a, c - a, n);
         }
+    }
+    if (m.normalTexture.index >= 0) {
         vec3 texel = sampleTexture(m.normalTexture, uv0, uv1).xyz;
         n = lucent_normal_mapped(n, t, texel, m.normalScale);
     }
+    hitUv0 = uv0;
+    hitUv1 = uv1;
+    vec3 coat = lucent_coat_normal(m, interpolated, t, wantsTangent);
     vec3 emission = m.emissiveFactor * m.emissiveStrength;
     if (m.emissiveTexture.index >= 0 && any(greaterThan(emission, vec3(0.0)))) {
         emission *= sampleTexture(m.emissiveTexture, uv0, uv1).rgb;
@@ -77,11 +97,11 @@ void main() {
     if (dot(ng, dir) > 0.0) {
         ng = -ng;
         n = -n;
+        coat = -coat;
         if (m.doubleSided == 0 && (m.flags & 6) == 0) {
             flags |= HIT_CULLED;
         }
     }
-    vec4 extra = materialExtras[materialIndex(node.materialID)];
 
     payload.t = gl_HitTEXT;
     payload.instance = uint(gl_InstanceID);
@@ -91,10 +111,6 @@ void main() {
     payload.position = (node.objectToWorld * vec4(pObj, 1.0)).xyz;
     payload.normal = n;
     payload.geometric = ng;
-    payload.baseColor = base.rgb;
     payload.emission = emission;
-    payload.metallic = clamp(metallic, 0.0, 1.0);
-    payload.roughness = clamp(roughness, 0.0, 1.0);
-    payload.transmission = clamp(extra.x, 0.0, 1.0);
-    payload.ior = extra.y;
+    payload.layers = lucent_material_layers(m, base.rgb, metallic, roughness, coat);
 }

@@ -9,6 +9,7 @@
 #extension GL_EXT_nonuniform_qualifier : require
 
 #include "scene_types.glsl"
+#include "material_model.glsl"
 
 const float PI = 3.14159265358979;
 const float INV_PI = 0.31830988618379;
@@ -53,15 +54,11 @@ layout(set = 0, binding = 3, std140) uniform Globals {
 
 layout(set = 0, binding = 4, std430) readonly buffer SceneTable { GltfSceneTable scene; };
 
-// Per material (index = materialID, the default material at materialCount): what the scene
-// mirror's GltfMaterial lacks. x = transmission factor, y = ior, z, w unused.
-layout(set = 0, binding = 5, std430) readonly buffer MaterialExtras { vec4 materialExtras[]; };
-
-layout(set = 0, binding = 6) uniform sampler2D textures[];
-layout(set = 0, binding = 7) uniform sampler2D envMap;
+layout(set = 0, binding = 5) uniform sampler2D textures[];
+layout(set = 0, binding = 6) uniform sampler2D envMap;
 // Equirect importance sampling: [0, H] marginal CDF over rows (H + 1 entries), then H rows of
 // conditional CDFs (W + 1 entries each). Unnormalised running sums; see src/environment.rs.
-layout(set = 0, binding = 8, std430) readonly buffer EnvCdf { float envCdf[]; };
+layout(set = 0, binding = 7, std430) readonly buffer EnvCdf { float envCdf[]; };
 
 layout(push_constant) uniform Push {
     uint sampleBase;   // index of the first sample of this dispatch
@@ -83,12 +80,8 @@ struct PathPayload {
     vec3 position;
     vec3 normal;       // shading normal, facing the incoming ray
     vec3 geometric;    // geometric normal, facing the incoming ray
-    vec3 baseColor;    // factor x texture x vertex colour
     vec3 emission;
-    float metallic;
-    float roughness;
-    float transmission;
-    float ior;
+    LucentLayers layers;   // the material at the hit (baseColor: factor x texture x vertex colour)
 };
 
 const uint HIT_UNLIT = 1u;   // KHR_materials_unlit: base colour is the radiance

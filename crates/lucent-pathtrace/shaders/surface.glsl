@@ -5,6 +5,7 @@
 #define LUCENT_PT_SURFACE_GLSL
 
 #include "common.glsl"
+#include "texture_transform.glsl"
 
 bool present(LucentFloats stream) {
     return uvec2(stream) != uvec2(0u);
@@ -49,18 +50,9 @@ GltfMaterial loadMaterial(int materialID) {
     return scene.materials.materials[materialIndex(materialID)];
 }
 
-// KHR_texture_transform: uv' = T * R * S * uv, with R = [[c, s], [-s, c]] (rows): the
-// rotation sense that the Khronos TextureTransformTest model marks as correct.
-vec2 transformUv(GltfTextureInfo info, vec2 uv) {
-    vec2 s = uv * info.scale;
-    float c = cos(info.rotation);
-    float n = sin(info.rotation);
-    return vec2(c * s.x + n * s.y, c * s.y - n * s.x) + info.offset;
-}
-
 // Rays have no screen-space derivatives: textures are read at their finest level.
 vec4 sampleTexture(GltfTextureInfo info, vec2 uv0, vec2 uv1) {
-    vec2 uv = transformUv(info, info.texCoord == 1 ? uv1 : uv0);
+    vec2 uv = lucent_transform_uv(info, info.texCoord == 1 ? uv1 : uv0);
     return textureLod(textures[nonuniformEXT(info.index)], uv, 0.0);
 }
 

@@ -27,7 +27,6 @@
 
 pub mod environment;
 pub mod error;
-pub mod materials;
 mod pipeline;
 mod render;
 pub mod settings;

@@ -3,8 +3,7 @@
 //!
 //! Bindings (set 0, every ray-tracing stage; `shaders/common.glsl`):
 //! 0 TLAS, 1 accumulation image (rgba32f storage), 2 AOV buffer, 3 globals (uniform),
-//! 4 scene table, 5 material extras, 6 material textures (array), 7 environment map,
-//! 8 environment CDF.
+//! 4 scene table, 5 material textures (array), 6 environment map, 7 environment CDF.
 //!
 //! Hit group 0 (path rays): closest hit + alpha any-hit; hit group 1 (shadow rays): the alpha
 //! any-hit only. Miss 0 flags a path-ray miss, miss 1 marks a shadow ray unoccluded.
@@ -27,10 +26,9 @@ pub(crate) const B_ACCUM: u32 = 1;
 pub(crate) const B_AOV: u32 = 2;
 pub(crate) const B_GLOBALS: u32 = 3;
 pub(crate) const B_SCENE: u32 = 4;
-pub(crate) const B_EXTRAS: u32 = 5;
-pub(crate) const B_TEXTURES: u32 = 6;
-pub(crate) const B_ENV_MAP: u32 = 7;
-pub(crate) const B_ENV_CDF: u32 = 8;
+pub(crate) const B_TEXTURES: u32 = 5;
+pub(crate) const B_ENV_MAP: u32 = 6;
+pub(crate) const B_ENV_CDF: u32 = 7;
 
 /// Push constants: first sample index and sample count of a dispatch.
 pub(crate) const PUSH_SIZE: u32 = 8;
@@ -71,7 +69,6 @@ impl TracePipeline {
             DescriptorBinding::new(B_AOV, T::STORAGE_BUFFER, s),
             DescriptorBinding::new(B_GLOBALS, T::UNIFORM_BUFFER, s),
             DescriptorBinding::new(B_SCENE, T::STORAGE_BUFFER, s),
-            DescriptorBinding::new(B_EXTRAS, T::STORAGE_BUFFER, s),
             DescriptorBinding::array(B_TEXTURES, T::COMBINED_IMAGE_SAMPLER, texture_capacity, s),
             DescriptorBinding::new(B_ENV_MAP, T::COMBINED_IMAGE_SAMPLER, s),
             DescriptorBinding::new(B_ENV_CDF, T::STORAGE_BUFFER, s),

@@ -16,7 +16,6 @@ use lucent_vk::{
 
 use crate::environment::EnvResources;
 use crate::error::{PathTraceError, Result};
-use crate::materials::material_extras;
 use crate::pipeline::{self, texture_capacity, TracePipeline};
 use crate::settings::{GpuGlobals, PathTraceSettings};
 
@@ -105,7 +104,6 @@ pub struct PathTracer {
     globals: Buffer,
     targets: Option<Targets>,
     env: Option<EnvResources>,
-    extras: Option<Buffer>,
     stats: RenderStats,
 }
 
@@ -136,7 +134,6 @@ impl PathTracer {
                 globals,
                 targets: None,
                 env: None,
-                extras: None,
                 stats: RenderStats::default(),
             }),
             Err(e) => {
@@ -163,8 +160,8 @@ impl PathTracer {
     ) -> Result<Frame> {
         let start = Instant::now();
         settings.validate()?;
-        gpu.check_usable()?;
-        self.bind_scene(ctx, gpu, scene, settings)?;
+        gpu.check_mirrors(scene)?;
+        self.bind_scene(ctx, gpu, settings)?;
         let targets = self.targets.as_ref().expect("prepared");
 
         let (w, h) = (settings.width, settings.height);
@@ -201,12 +198,11 @@ impl PathTracer {
         Ok(frame)
     }
 
-    /// Brings pipeline, targets, environment, material extras and globals up to date.
+    /// Brings pipeline, targets, environment and globals up to date.
     fn prepare(
         &mut self,
         ctx: &Context,
         gpu: &GpuScene,
-        scene: &Scene,
         settings: &PathTraceSettings,
     ) -> Result<()> {
         if gpu.textures().len() > self.pipeline.texture_capacity as usize {
@@ -233,26 +229,6 @@ impl PathTracer {
             }
             self.env = Some(EnvResources::new(ctx, &settings.environment)?);
         }
-        let extras = material_extras(scene.render_doc());
-        let bytes = (extras.len() * 16) as u64;
-        if self.extras.as_ref().is_none_or(|b| b.size() != bytes) {
-            if let Some(b) = self.extras.take() {
-                b.destroy(ctx);
-            }
-            self.extras = Some(Buffer::create(
-                ctx,
-                &BufferDesc::new(
-                    "path tracer material extras",
-                    bytes,
-                    vk::BufferUsageFlags::STORAGE_BUFFER,
-                    MemLocation::CpuToGpu,
-                ),
-            )?);
-        }
-        self.extras
-            .as_mut()
-            .expect("created")
-            .write_pod(0, &extras)?;
         let env = self.env.as_ref().expect("created");
         let globals = GpuGlobals::new(settings, [env.kind, env.size[0], env.size[1]], env.color);
         self.globals.write_pod(0, &[globals])?;
@@ -266,14 +242,12 @@ impl PathTracer {
         &mut self,
         ctx: &Context,
         gpu: &GpuScene,
-        scene: &Scene,
         settings: &PathTraceSettings,
     ) -> Result<()> {
         let tlas = gpu.tlas().ok_or(PathTraceError::NoTlas)?;
-        self.prepare(ctx, gpu, scene, settings)?;
+        self.prepare(ctx, gpu, settings)?;
         let targets = self.targets.as_ref().expect("prepared");
         let env = self.env.as_ref().expect("prepared");
-        let extras = self.extras.as_ref().expect("prepared");
         let p = &self.pipeline;
 
         let mut writes = vec![
@@ -297,10 +271,6 @@ impl PathTracer {
             DescriptorWrite::StorageBuffer {
                 binding: pipeline::B_SCENE,
                 buffer: gpu.scene_table(),
-            },
-            DescriptorWrite::StorageBuffer {
-                binding: pipeline::B_EXTRAS,
-                buffer: extras,
             },
             DescriptorWrite::SampledImage {
                 binding: pipeline::B_ENV_MAP,
@@ -370,9 +340,6 @@ impl PathTracer {
         }
         if let Some(e) = self.env {
             e.destroy(ctx);
-        }
-        if let Some(b) = self.extras {
-            b.destroy(ctx);
         }
     }
 }

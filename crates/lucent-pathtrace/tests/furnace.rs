@@ -155,3 +155,119 @@ fn grey_sphere_reflects_its_albedo() {
     // albedo) adds a few percent.
     assert!((o.mean - 0.5).abs() < 0.05, "grey furnace mean {}", o.mean);
 }
+
+// --- The extensions' layers ---------------------------------------------------------------
+//
+// A layer over the base may only redistribute or lose energy: in the white furnace the pixels
+// of a layered white sphere stay at or below 1 (within the noise of 64 spp), and the
+// configurations that lose nothing by construction stay near 1. The bounds, per case:
+// - specular factor 0 turns the specular lobe off and leaves pure Lambert with (1 - max F)
+//   = 1: exactly 1 (the classic furnace, the sphere vanishes) — within 1 %;
+// - a clear coat over white Lambert reflects Fc and passes 1 - Fc(n.v) to a base that returns
+//   96-100 % (the test above): between 0.9 and 1;
+// - a white sheen over white Lambert scales the base by 1 - E(n.v) and adds the sheen's E:
+//   between 0.85 and 1 (its visibility term is an approximation that loses some);
+// - a thin film on white metal replaces F by the film's reflectance, at most 1: below 1.
+
+fn layered_sphere_scene(material: serde_json::Value) -> Scene {
+    let mut b = ModelBuilder::new();
+    let mat = common::add_material_json(&mut b, material);
+    let geo = b.add_mesh_geometry(&common::uv_sphere(1.0, 48, 96));
+    let mesh = b.add_mesh("Sphere", &[(geo, Some(mat))]);
+    let node = b.add_node("Sphere", Some(mesh), Trs::default());
+    b.add_scene("Furnace", &[node]);
+    Scene::new(b.build()).unwrap()
+}
+
+/// Mean and 98th-percentile luminance of a layered sphere's interior pixels in the white
+/// furnace (a percentile rather than the brightest pixel, which is one noise sample).
+fn layered_furnace(name: &str, material: serde_json::Value) -> (f32, f32) {
+    let ctx = common::context();
+    let mut rig = common::Rig::new(&ctx, layered_sphere_scene(material));
+    let settings = PathTraceSettings {
+        width: SIZE,
+        height: SIZE,
+        camera: ortho_camera(),
+        environment: Environment::Uniform([1.0, 1.0, 1.0]),
+        spp: SPP,
+        max_bounces: 32,
+        firefly_clamp: None,
+        seed: 11,
+        samples_per_batch: None,
+        time_limit: None,
+    };
+    let frame = rig.render(&ctx, &settings);
+    common::dump(&frame, &format!("furnace-{name}"));
+    let mut lums = Vec::new();
+    for (i, c) in frame.color.iter().enumerate() {
+        if frame.id[i] == NO_HIT || c[3] < 1.0 || frame.normal[i][2] < 0.35 {
+            continue;
+        }
+        lums.push(common::luminance(*c));
+    }
+    assert!(lums.len() > 300, "{name}: {} interior pixels", lums.len());
+    lums.sort_by(f32::total_cmp);
+    let bright = lums[lums.len() * 98 / 100];
+    common::assert_clean_so_far(&ctx);
+    rig.destroy(&ctx);
+    common::finish(ctx);
+    let mean = lums.iter().sum::<f32>() / lums.len() as f32;
+    eprintln!("{name}: mean {mean:.4}, 98th percentile {bright:.4}");
+    (mean, bright)
+}
+
+fn white_dielectric(extensions: serde_json::Value) -> serde_json::Value {
+    serde_json::json!({
+        "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0, "roughnessFactor": 1},
+        "extensions": extensions,
+    })
+}
+
+/// Noise allowance of the 98th percentile at 64 spp (single pixels of the base furnace test
+/// above stay within 8 %).
+const NOISE: f32 = 0.05;
+
+#[test]
+fn specular_factor_zero_leaves_an_ideal_lambert_sphere() {
+    let (mean, bright) = layered_furnace(
+        "specular0",
+        white_dielectric(serde_json::json!({"KHR_materials_specular": {"specularFactor": 0}})),
+    );
+    assert!((mean - 1.0).abs() < 0.01, "mean {mean}");
+    assert!(bright < 1.0 + NOISE, "98th percentile {bright}");
+}
+
+#[test]
+fn a_clear_coat_adds_no_energy() {
+    let (mean, bright) = layered_furnace(
+        "clearcoat",
+        white_dielectric(serde_json::json!({"KHR_materials_clearcoat": {
+            "clearcoatFactor": 1, "clearcoatRoughnessFactor": 0.3}})),
+    );
+    assert!((0.9..=1.0).contains(&mean), "mean {mean}");
+    assert!(bright < 1.0 + NOISE, "98th percentile {bright}");
+}
+
+#[test]
+fn a_sheen_adds_no_energy() {
+    let (mean, bright) = layered_furnace(
+        "sheen",
+        white_dielectric(serde_json::json!({"KHR_materials_sheen": {
+            "sheenColorFactor": [1, 1, 1], "sheenRoughnessFactor": 0.5}})),
+    );
+    assert!((0.85..=1.0).contains(&mean), "mean {mean}");
+    assert!(bright < 1.0 + NOISE, "98th percentile {bright}");
+}
+
+#[test]
+fn a_thin_film_on_metal_adds_no_energy() {
+    let (mean, bright) = layered_furnace(
+        "iridescence",
+        serde_json::json!({
+            "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 1, "roughnessFactor": 0.4},
+            "extensions": {"KHR_materials_iridescence": {"iridescenceFactor": 1, "iridescenceThicknessMaximum": 400}},
+        }),
+    );
+    assert!(mean <= 1.0, "mean {mean}");
+    assert!(bright < 1.0 + NOISE, "98th percentile {bright}");
+}

@@ -1,14 +1,16 @@
-// Punctual lights (KHR_lights_punctual) and pre-filtered environment light. No shadows.
+// Punctual lights (KHR_lights_punctual) and pre-filtered environment light, through the
+// shared material model (material_model.glsl). No shadows; no transmission.
 #ifndef LUCENT_RASTER_LIGHTING_GLSL
 #define LUCENT_RASTER_LIGHTING_GLSL
 
-#include "brdf.glsl"
+#include "common.glsl"
+#include "material_model.glsl"
 
 layout(set = 0, binding = 2) uniform sampler2D envMap;       // unfiltered equirect (background)
 layout(set = 0, binding = 3) uniform sampler2D specularMap;  // GGX pre-filtered, roughness per mip
 layout(set = 0, binding = 4) uniform sampler2D brdfLut;      // split-sum (A, B) by (NoV, roughness)
 
-vec3 punctualLights(vec3 P, vec3 N, vec3 V, vec3 baseColor, float metallic, float roughness) {
+vec3 punctualLights(vec3 P, vec3 N, vec3 V, LucentLayers m, LucentView w) {
     vec3 sum = vec3(0.0);
     uint count = frame.scene.lightCount;
     for (uint i = 0u; i < count; ++i) {
@@ -44,7 +46,7 @@ vec3 punctualLights(vec3 P, vec3 N, vec3 V, vec3 baseColor, float metallic, floa
         if (attenuation <= 0.0) {
             continue;
         }
-        sum += brdfCos(baseColor, metallic, roughness, N, V, L) * l.color * (l.intensity * attenuation);
+        sum += lucent_brdf_cos(m, w, frame.scene.sheenAlbedo, N, V, L) * l.color * (l.intensity * attenuation);
     }
     return sum;
 }
@@ -62,17 +64,42 @@ vec3 shIrradiance(vec3 n) {
     return max(e, vec3(0.0));
 }
 
+vec3 prefilteredRadiance(vec3 dir, float roughness) {
+    return textureLod(specularMap, equirectUv(dir), roughness * frame.specularMaxLod).rgb;
+}
+
 // Split-sum image-based light: SH irradiance for the diffuse lobe, the pre-filtered map and the
-// BRDF LUT for the specular one.
-vec3 environmentLight(vec3 N, vec3 V, vec3 baseColor, float metallic, float roughness) {
+// BRDF LUT (A, B: reflectance = F0 A + F90 B) for the specular ones. Iridescence mixes the
+// film's Fresnel at n.v into F0 and F90 alike; sheen reflects its albedo times the cosine-
+// weighted irradiance (an approximation: no sheen pre-filtered map); the coat adds its own
+// pre-filtered reflection around its normal and dims what lies below by its Fresnel at n.v.
+vec3 environmentLight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
     float NoV = clamp(dot(N, V), 1e-4, 1.0);
-    vec3 f0 = mix(vec3(0.04), baseColor, metallic);
-    vec2 ab = texture(brdfLut, vec2(NoV, roughness)).rg;
-    vec3 specWeight = f0 * ab.x + ab.y;
-    vec3 R = reflect(-V, N);
-    vec3 prefiltered = textureLod(specularMap, equirectUv(R), roughness * frame.specularMaxLod).rgb;
-    vec3 diffuse = (1.0 - specWeight) * (1.0 - metallic) * baseColor / PI * shIrradiance(N);
-    return diffuse + prefiltered * specWeight;
+    vec2 ab = texture(brdfLut, vec2(NoV, m.roughness)).rg;
+    vec3 dielectric = m.dielectricF0 * ab.x + w.dielectricF90 * ab.y;
+    vec3 metal = m.baseColor * ab.x + ab.y;
+    if (m.iridescence > 0.0) {
+        dielectric = mix(dielectric, w.filmDielectric * m.specularWeight * (ab.x + ab.y), m.iridescence);
+        metal = mix(metal, w.filmMetal * (ab.x + ab.y), m.iridescence);
+    }
+    vec3 irradiance = shIrradiance(N);
+    vec3 base = mix(dielectric, metal, m.metallic) * prefilteredRadiance(reflect(-V, N), m.roughness);
+    base += ((1.0 - m.metallic) * (1.0 - lucent_max3(dielectric)) * (1.0 - m.transmission) / PI) *
+            m.baseColor * irradiance;
+    float sheenMax = lucent_max3(m.sheenColor);
+    if (sheenMax > 0.0) {
+        float e = lucent_sheen_albedo(frame.scene.sheenAlbedo, NoV, m.sheenRoughness);
+        base = base * w.sheenScaleV + m.sheenColor * (min(e, 1.0) / PI) * irradiance;
+    }
+    vec3 color = base * (1.0 - w.coatFresnelV);
+    if (m.clearcoat > 0.0) {
+        vec3 nc = m.clearcoatNormal;
+        float cv = clamp(dot(nc, V), 1e-4, 1.0);
+        vec2 c = texture(brdfLut, vec2(cv, m.clearcoatRoughness)).rg;
+        color += m.clearcoat * (LUCENT_CLEARCOAT_F0 * c.x + c.y) *
+                 prefilteredRadiance(reflect(-V, nc), m.clearcoatRoughness);
+    }
+    return color;
 }
 
 // The unfiltered environment in direction `dir` (background).

@@ -5,6 +5,8 @@
 
 #include "common.glsl"
 #include "shading_normal.glsl"
+#include "texture_transform.glsl"
+#include "material_model.glsl"
 
 layout(set = 0, binding = 1) uniform sampler2D textures[];
 
@@ -23,23 +25,15 @@ struct Surface {
     float occlusion;  // 1 - strength + strength * texture (ambient light only)
     vec3 emissive;
     vec3 N;           // shading normal (world), facing the viewer's side for back faces
+    LucentLayers layers; // the extensions' layers (clearcoat normal facing like N)
     bool unlit;
     int materialIndex; // into materials[] (default material resolved)
     int alphaMode;
     float alphaCutoff;
 };
 
-// KHR_texture_transform: uv' = T * R * S * uv.
 vec2 transformedUv(GltfTextureInfo t) {
-    vec2 uv = t.texCoord == 1 ? vUv.zw : vUv.xy;
-    float c = cos(t.rotation);
-    float s = sin(t.rotation);
-    mat3 translation = mat3(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, t.offset.x, t.offset.y, 1.0);
-    // uv' = (c·u + s·v, −s·u + c·v): the sense the Khronos TextureTransformTest model marks
-    // as correct (the extension README's GLSL snippet has it transposed); the path tracer agrees.
-    mat3 rotation = mat3(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
-    mat3 scale = mat3(t.scale.x, 0.0, 0.0, 0.0, t.scale.y, 0.0, 0.0, 0.0, 1.0);
-    return (translation * rotation * scale * vec3(uv, 1.0)).xy;
+    return lucent_transform_uv(t, t.texCoord == 1 ? vUv.zw : vUv.xy);
 }
 
 vec4 sampleSlot(GltfTextureInfo t) {
@@ -54,6 +48,12 @@ vec4 sampleSlot(GltfTextureInfo t) {
     return texture(textures[nonuniformEXT(t.index)], transformedUv(t));
 #endif
 }
+
+vec4 lucent_material_texture(GltfTextureInfo t) {
+    return sampleSlot(t);
+}
+
+#include "material_layers.glsl"
 
 Surface evalSurface(bool frontFacing) {
     Surface s;
@@ -73,16 +73,21 @@ Surface evalSurface(bool frontFacing) {
     s.alphaCutoff = m.alphaCutoff;
     s.unlit = (vFlags & 4u) != 0u || (m.flags & 1) != 0;
 
-    vec3 n = normalize(vNormal);
-    if (m.normalTexture.index >= 0 && (vFlags & 3u) == 3u) {
+    vec3 interpolated = normalize(vNormal);
+    bool hasTangent = (vFlags & 3u) == 3u;
+    vec3 n = interpolated;
+    if (m.normalTexture.index >= 0 && hasTangent) {
         n = lucent_normal_mapped(n, vTangent, sampleSlot(m.normalTexture).xyz, m.normalScale);
     }
+    vec3 coat = lucent_coat_normal(m, interpolated, vTangent, hasTangent);
     // Double-sided back faces shade with the whole frame flipped (single-sided ones are
     // culled before they get here).
     if (!frontFacing) {
         n = -n;
+        coat = -coat;
     }
     s.N = n;
+    s.layers = lucent_material_layers(m, s.baseColor.rgb, s.metallic, s.roughness, coat);
     return s;
 }
 

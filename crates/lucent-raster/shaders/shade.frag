@@ -1,5 +1,6 @@
 #version 460
-// Colour pass: metallic-roughness PBR under punctual lights and the environment.
+// Colour pass: the glTF material model (material_model.glsl) under punctual lights and the
+// environment.
 #include "material.glsl"
 #include "lighting.glsl"
 
@@ -45,11 +46,14 @@ void main() {
         }
         // As in the path tracer: a mapped normal whose mirror direction enters the surface
         // is bent toward the face's own normal before it lights anything.
-        vec3 N = lucent_reflectable_normal(s.N, facing(face, V, s.N), V);
-        vec3 base = s.baseColor.rgb;
+        vec3 ng = facing(face, V, s.N);
+        vec3 N = lucent_reflectable_normal(s.N, ng, V);
+        LucentLayers m = s.layers;
+        m.clearcoatNormal = lucent_reflectable_normal(m.clearcoatNormal, ng, V);
+        LucentView w = lucent_view(m, frame.scene.sheenAlbedo, N, V);
         color = s.emissive;
-        color += punctualLights(vWorldPos, N, V, base, s.metallic, s.roughness);
-        color += s.occlusion * environmentLight(N, V, base, s.metallic, s.roughness);
+        color += punctualLights(vWorldPos, N, V, m, w);
+        color += s.occlusion * environmentLight(N, V, m, w);
     }
     // Blending uses (src alpha, 1 - src alpha) for colour and (1, 1 - src alpha) for coverage.
     outColor = vec4(color, alpha);

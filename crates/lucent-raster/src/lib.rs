@@ -27,6 +27,10 @@ mod targets;
 mod uniforms;
 
 pub use error::{RasterError, Result};
+
+/// Extensions Lucent loads (the path tracer renders them) that the rasterizer does not: a file
+/// that *requires* one is refused for raster rendering.
+pub const UNRENDERED_EXTENSIONS: &[&str] = &[lucent_scene::extensions::KHR_MATERIALS_TRANSMISSION];
 pub use pipeline::MAX_TEXTURES;
 pub use prefilter::{equirect_dir, equirect_uv, sky_radiance};
 pub use render::{RasterRenderer, RasterSettings};

@@ -188,7 +188,7 @@ impl RasterRenderer {
         scene: &Scene,
         settings: &RasterSettings,
     ) -> Result<Prepared> {
-        gpu.check_usable()?;
+        gpu.check_mirrors(scene)?;
         let (w, h, samples) = (settings.width, settings.height, settings.msaa_samples);
         if w == 0 || h == 0 {
             return Err(RasterError::Settings(format!("image size {w}x{h}")));

@@ -31,11 +31,11 @@ pub(crate) struct FrameUniforms {
     pub _pad: [u32; 2],
 }
 
-const _: () = assert!(size_of::<FrameUniforms>() == 384);
-const _: () = assert!(offset_of!(FrameUniforms, view_proj) == 48);
-const _: () = assert!(offset_of!(FrameUniforms, camera_pos) == 176);
-const _: () = assert!(offset_of!(FrameUniforms, sh) == 224);
-const _: () = assert!(offset_of!(FrameUniforms, env_kind) == 368);
+const _: () = assert!(size_of::<FrameUniforms>() == 400);
+const _: () = assert!(offset_of!(FrameUniforms, view_proj) == 64);
+const _: () = assert!(offset_of!(FrameUniforms, camera_pos) == 192);
+const _: () = assert!(offset_of!(FrameUniforms, sh) == 240);
+const _: () = assert!(offset_of!(FrameUniforms, env_kind) == 384);
 
 /// Camera matrices for an image of `width` x `height`.
 #[derive(Debug, Clone, Copy)]

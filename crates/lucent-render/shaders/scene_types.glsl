@@ -40,6 +40,33 @@ struct GltfMaterial {
     GltfTextureInfo normalTexture;
     GltfTextureInfo occlusionTexture;
     GltfTextureInfo emissiveTexture;
+    // The ratified extensions the material model layers over the core (defaults when absent).
+    float ior;                       // KHR_materials_ior (>= 1)
+    float specularFactor;            // KHR_materials_specular
+    float transmissionFactor;        // KHR_materials_transmission
+    float clearcoatFactor;           // KHR_materials_clearcoat (0: no coat)
+    vec3 specularColorFactor;
+    float clearcoatRoughnessFactor;
+    vec3 sheenColorFactor;           // KHR_materials_sheen (black: no sheen)
+    float sheenRoughnessFactor;
+    float clearcoatNormalScale;
+    float iridescenceFactor;         // KHR_materials_iridescence (0: no film)
+    float iridescenceIor;
+    float iridescenceThicknessMin;   // nm
+    float iridescenceThicknessMax;   // nm
+    float _pad0;
+    float _pad1;
+    float _pad2;
+    GltfTextureInfo specularTexture;            // A
+    GltfTextureInfo specularColorTexture;       // sRGB RGB
+    GltfTextureInfo transmissionTexture;        // R
+    GltfTextureInfo clearcoatTexture;           // R
+    GltfTextureInfo clearcoatRoughnessTexture;  // G
+    GltfTextureInfo clearcoatNormalTexture;
+    GltfTextureInfo sheenColorTexture;          // sRGB RGB
+    GltfTextureInfo sheenRoughnessTexture;      // A
+    GltfTextureInfo iridescenceTexture;         // R
+    GltfTextureInfo iridescenceThicknessTexture; // G
 };
 
 // KHR_lights_punctual light placed in the world.
@@ -90,6 +117,9 @@ struct GltfSceneTable {
     uint materialCount;
     uint lightCount;
     uint primitiveCount;
+    LucentFloats sheenAlbedo;   // KHR_materials_sheen's albedo table (material_model.glsl)
+    uint _pad0;
+    uint _pad1;
 };
 
 #endif

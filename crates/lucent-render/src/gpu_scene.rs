@@ -11,7 +11,7 @@ use crate::accel::{BlasRefs, BlasSet, TlasState};
 use crate::buffers::{self, GpuArray};
 use crate::deform::{BlasRule, DeformPipeline, Deformer, PhaseTimes};
 use crate::error::{RenderError, Result};
-use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable};
+use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable, SCENE_TABLE_CONSTANTS_OFFSET};
 use crate::lights;
 use crate::materials::Materials;
 use crate::probe::TlasProbe;
@@ -248,12 +248,14 @@ impl GpuScene {
             light_data.len(),
         )?);
         la.write(ctx, up, 0, &light_data)?;
-        parts.scene_table = Some(buffers::create(
+        let sheen = crate::sheen::sheen_albedo_table();
+        let table = parts.scene_table.insert(buffers::create(
             ctx,
             "scene table",
-            std::mem::size_of::<GltfSceneTable>() as u64,
+            SCENE_TABLE_CONSTANTS_OFFSET + std::mem::size_of_val(sheen) as u64,
             buffers::array_usage(ctx) | vk::BufferUsageFlags::UNIFORM_BUFFER,
         )?);
+        up.write_pod(ctx, table, SCENE_TABLE_CONSTANTS_OFFSET, sheen)?;
         parts.deform = Deformer::build(ctx, up, scene, geometry)?;
         if let Some(d) = &parts.deform {
             geometry.set_deformed_records(ctx, up, d.records())?;
@@ -307,6 +309,9 @@ impl GpuScene {
             light_count: scene.lights().len() as u32,
             // Render primitives, then one entry per deformation.
             primitive_count: (scene.render_primitives().len() + scene.deformations().len()) as u32,
+            sheen_albedo: self.scene_table.device_address().unwrap_or(0)
+                + SCENE_TABLE_CONSTANTS_OFFSET,
+            _pad: [0; 2],
         }
     }
 
@@ -350,6 +355,24 @@ impl GpuScene {
             None => Ok(()),
             Some(why) => Err(RenderError::OutOfSync(why.clone())),
         }
+    }
+
+    /// [`Self::check_usable`], and that this mirror is of `scene` as it is now: the counts of
+    /// render nodes and materials agree (a renderer handed another scene, or one edited and
+    /// not synced, would read past the mirror's arrays or draw the wrong materials).
+    pub fn check_mirrors(&self, scene: &Scene) -> Result<()> {
+        self.check_usable()?;
+        let t = &self.table;
+        let nodes = scene.render_nodes().len();
+        let materials = scene.model().doc.materials.len();
+        if t.render_node_count as usize != nodes || t.material_count as usize != materials {
+            return Err(RenderError::OutOfSync(format!(
+                "the GPU scene mirrors {} render nodes and {} materials, the scene has {nodes} and \
+                 {materials}: sync it first",
+                t.render_node_count, t.material_count
+            )));
+        }
+        Ok(())
     }
 
     /// The options in use.

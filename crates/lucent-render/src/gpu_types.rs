@@ -181,9 +181,60 @@ pub struct GltfMaterial {
     pub occlusion_texture: GltfTextureInfo,
     /// Emissive texture (sRGB).
     pub emissive_texture: GltfTextureInfo,
+    /// `KHR_materials_ior` (1.5 when absent; values below 1 read as 1).
+    pub ior: f32,
+    /// `KHR_materials_specular` strength (1 when absent).
+    pub specular_factor: f32,
+    /// `KHR_materials_transmission` factor (0 when absent).
+    pub transmission_factor: f32,
+    /// `KHR_materials_clearcoat` intensity (0: no coat).
+    pub clearcoat_factor: f32,
+    /// `KHR_materials_specular` colour (linear, 1 when absent).
+    pub specular_color_factor: [f32; 3],
+    /// `KHR_materials_clearcoat` roughness.
+    pub clearcoat_roughness_factor: f32,
+    /// `KHR_materials_sheen` colour (linear; black: no sheen).
+    pub sheen_color_factor: [f32; 3],
+    /// `KHR_materials_sheen` roughness.
+    pub sheen_roughness_factor: f32,
+    /// Scale of the clearcoat normal texture.
+    pub clearcoat_normal_scale: f32,
+    /// `KHR_materials_iridescence` intensity (0: no film).
+    pub iridescence_factor: f32,
+    /// Index of refraction of the film.
+    pub iridescence_ior: f32,
+    /// Film thickness (nm) where the thickness texture reads 0.
+    pub iridescence_thickness_min: f32,
+    /// Film thickness (nm) where the thickness texture reads 1 (or without a texture).
+    pub iridescence_thickness_max: f32,
+    /// Keeps the texture slots below on 16-byte boundaries.
+    pub _pad: [f32; 3],
+    /// Specular strength (A).
+    pub specular_texture: GltfTextureInfo,
+    /// Specular colour (sRGB RGB).
+    pub specular_color_texture: GltfTextureInfo,
+    /// Transmission (R).
+    pub transmission_texture: GltfTextureInfo,
+    /// Clearcoat intensity (R).
+    pub clearcoat_texture: GltfTextureInfo,
+    /// Clearcoat roughness (G).
+    pub clearcoat_roughness_texture: GltfTextureInfo,
+    /// Clearcoat tangent-space normal.
+    pub clearcoat_normal_texture: GltfTextureInfo,
+    /// Sheen colour (sRGB RGB).
+    pub sheen_color_texture: GltfTextureInfo,
+    /// Sheen roughness (A).
+    pub sheen_roughness_texture: GltfTextureInfo,
+    /// Iridescence intensity (R).
+    pub iridescence_texture: GltfTextureInfo,
+    /// Iridescence thickness (G).
+    pub iridescence_thickness_texture: GltfTextureInfo,
 }
 
-const _: () = assert!(size_of::<GltfMaterial>() == 224);
+const _: () = assert!(size_of::<GltfMaterial>() == 624);
+const _: () = assert!(offset_of!(GltfMaterial, specular_color_factor) == 240);
+const _: () = assert!(offset_of!(GltfMaterial, clearcoat_normal_scale) == 272);
+const _: () = assert!(offset_of!(GltfMaterial, specular_texture) == 304);
 const _: () = assert!(offset_of!(GltfMaterial, emissive_strength) == 28);
 const _: () = assert!(offset_of!(GltfMaterial, alpha_mode) == 52);
 const _: () = assert!(offset_of!(GltfMaterial, base_color_texture) == 64);
@@ -209,6 +260,30 @@ impl Default for GltfMaterial {
             normal_texture: GltfTextureInfo::NONE,
             occlusion_texture: GltfTextureInfo::NONE,
             emissive_texture: GltfTextureInfo::NONE,
+            ior: 1.5,
+            specular_factor: 1.0,
+            transmission_factor: 0.0,
+            clearcoat_factor: 0.0,
+            specular_color_factor: [1.0; 3],
+            clearcoat_roughness_factor: 0.0,
+            sheen_color_factor: [0.0; 3],
+            sheen_roughness_factor: 0.0,
+            clearcoat_normal_scale: 1.0,
+            iridescence_factor: 0.0,
+            iridescence_ior: 1.3,
+            iridescence_thickness_min: 100.0,
+            iridescence_thickness_max: 400.0,
+            _pad: [0.0; 3],
+            specular_texture: GltfTextureInfo::NONE,
+            specular_color_texture: GltfTextureInfo::NONE,
+            transmission_texture: GltfTextureInfo::NONE,
+            clearcoat_texture: GltfTextureInfo::NONE,
+            clearcoat_roughness_texture: GltfTextureInfo::NONE,
+            clearcoat_normal_texture: GltfTextureInfo::NONE,
+            sheen_color_texture: GltfTextureInfo::NONE,
+            sheen_roughness_texture: GltfTextureInfo::NONE,
+            iridescence_texture: GltfTextureInfo::NONE,
+            iridescence_thickness_texture: GltfTextureInfo::NONE,
         }
     }
 }
@@ -320,9 +395,16 @@ pub struct GltfSceneTable {
     pub light_count: u32,
     /// Render primitives.
     pub primitive_count: u32,
+    /// The sheen lobe's albedo table (`float[SHEEN_ALBEDO_SIZE²]`, [`crate::sheen`]), stored
+    /// after the table in the same buffer.
+    pub sheen_albedo: u64,
+    /// Keeps the table a multiple of 16 bytes (std140 and std430 agree).
+    pub _pad: [u32; 2],
 }
 
-const _: () = assert!(size_of::<GltfSceneTable>() == 48);
+const _: () = assert!(size_of::<GltfSceneTable>() == 64);
+/// Where the constant tables start in the scene-table buffer.
+pub const SCENE_TABLE_CONSTANTS_OFFSET: u64 = size_of::<GltfSceneTable>() as u64;
 const _: () = assert!(offset_of!(GltfSceneTable, render_node_count) == 32);
 
 #[cfg(test)]

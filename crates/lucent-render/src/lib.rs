@@ -23,6 +23,7 @@ pub mod lights;
 pub mod materials;
 pub mod output;
 mod probe;
+pub mod sheen;
 mod sync;
 pub mod textures;
 mod validate;

@@ -2,7 +2,7 @@
 //! the end, and the textures they sample.
 
 use lucent_scene::doc;
-use lucent_scene::extensions::{self, TextureTransform};
+use lucent_scene::extensions::{self, MaterialExtensions, TextureTransform};
 use lucent_scene::Scene;
 use lucent_vk::{Context, StagingUploader};
 
@@ -29,21 +29,99 @@ fn texture_info(
     }
 }
 
-/// Every (texture, sRGB) pair the materials sample, sorted: base colour and emissive read
-/// sRGB, the others linear data.
+/// Colour textures (sRGB); every other slot holds linear data.
+fn is_srgb_slot(slot: &str) -> bool {
+    matches!(
+        slot,
+        "baseColorTexture" | "emissiveTexture" | "specularColorTexture" | "sheenColorTexture"
+    )
+}
+
+/// Every (texture, sRGB) pair the materials sample, sorted: the core slots and those of the
+/// extensions the renderers read.
 pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
     let mut uses = Vec::new();
     for m in &doc.materials {
         for (slot, t) in m.core_textures() {
             if let Some(t) = t {
-                let srgb = matches!(slot, "baseColorTexture" | "emissiveTexture");
-                uses.push((t.index.get(), srgb));
+                uses.push((t.index.get(), is_srgb_slot(slot)));
+            }
+        }
+        for (slot, t) in extension_textures(&extensions::material_extensions(m)) {
+            if let Some(t) = t {
+                uses.push((t.index.get(), is_srgb_slot(slot)));
             }
         }
     }
     uses.sort_unstable();
     uses.dedup();
     uses
+}
+
+/// The texture slots of the material extensions the renderers read, by their glTF names.
+fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 10] {
+    let spec = ext.specular.as_ref();
+    let coat = ext.clearcoat.as_ref();
+    let sheen = ext.sheen.as_ref();
+    let film = ext.iridescence.as_ref();
+    [
+        (
+            "specularTexture",
+            spec.and_then(|e| e.specular_texture.as_ref()),
+        ),
+        (
+            "specularColorTexture",
+            spec.and_then(|e| e.specular_color_texture.as_ref()),
+        ),
+        (
+            "transmissionTexture",
+            ext.transmission
+                .as_ref()
+                .and_then(|e| e.transmission_texture.as_ref()),
+        ),
+        (
+            "clearcoatTexture",
+            coat.and_then(|e| e.clearcoat_texture.as_ref()),
+        ),
+        (
+            "clearcoatRoughnessTexture",
+            coat.and_then(|e| e.clearcoat_roughness_texture.as_ref()),
+        ),
+        (
+            "clearcoatNormalTexture",
+            coat.and_then(|e| e.clearcoat_normal_texture.as_ref()),
+        ),
+        (
+            "sheenColorTexture",
+            sheen.and_then(|e| e.sheen_color_texture.as_ref()),
+        ),
+        (
+            "sheenRoughnessTexture",
+            sheen.and_then(|e| e.sheen_roughness_texture.as_ref()),
+        ),
+        (
+            "iridescenceTexture",
+            film.and_then(|e| e.iridescence_texture.as_ref()),
+        ),
+        (
+            "iridescenceThicknessTexture",
+            film.and_then(|e| e.iridescence_thickness_texture.as_ref()),
+        ),
+    ]
+}
+
+/// glTF's default index of refraction (F0 = 0.04).
+pub const DEFAULT_IOR: f32 = 1.5;
+
+/// `KHR_materials_ior`: 0 is allowed by the spec (meaning "no refraction") and anything below
+/// 1 is treated as 1, which makes F0 zero rather than negative nonsense.
+fn effective_ior(ior: Option<f64>) -> f32 {
+    let ior = ior.map_or(DEFAULT_IOR, |i| i as f32);
+    if ior.is_finite() {
+        ior.max(1.0)
+    } else {
+        DEFAULT_IOR
+    }
 }
 
 /// The GPU form of a glTF material; `slot(texture, srgb)` is the descriptor-array index of a
@@ -72,7 +150,7 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
             )
         })
     };
-    GltfMaterial {
+    let mut g = GltfMaterial {
         base_color_factor: doc::number::f32s(pbr.base_color_factor()),
         emissive_factor: doc::number::f32s(m.emissive_factor()),
         emissive_strength: ext.emissive_strength.unwrap_or(1.0) as f32,
@@ -96,6 +174,53 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
         normal_texture: info(m.normal_texture.as_ref(), false),
         occlusion_texture: info(m.occlusion_texture.as_ref(), false),
         emissive_texture: info(m.emissive_texture.as_ref(), true),
+        ior: effective_ior(ext.ior),
+        ..GltfMaterial::default()
+    };
+    layer_extensions(&mut g, &ext);
+    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness] =
+        extension_textures(&ext).map(|(name, t)| info(t, is_srgb_slot(name)));
+    g.specular_texture = spec;
+    g.specular_color_texture = spec_color;
+    g.transmission_texture = transmission;
+    g.clearcoat_texture = coat;
+    g.clearcoat_roughness_texture = coat_roughness;
+    g.clearcoat_normal_texture = coat_normal;
+    g.sheen_color_texture = sheen_color;
+    g.sheen_roughness_texture = sheen_roughness;
+    g.iridescence_texture = film;
+    g.iridescence_thickness_texture = film_thickness;
+    g
+}
+
+/// The factors of the layered extensions (specular, transmission, clearcoat, sheen,
+/// iridescence), with the specification's defaults for absent properties.
+fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
+    let f = |v: Option<f64>, default: f32| v.map_or(default, |v| v as f32);
+    if let Some(s) = &ext.specular {
+        g.specular_factor = f(s.specular_factor, 1.0);
+        g.specular_color_factor = doc::number::f32s(s.specular_color_factor.unwrap_or([1.0; 3]));
+    }
+    if let Some(t) = &ext.transmission {
+        g.transmission_factor = f(t.transmission_factor, 0.0).clamp(0.0, 1.0);
+    }
+    if let Some(c) = &ext.clearcoat {
+        g.clearcoat_factor = f(c.clearcoat_factor, 0.0).clamp(0.0, 1.0);
+        g.clearcoat_roughness_factor = f(c.clearcoat_roughness_factor, 0.0).clamp(0.0, 1.0);
+        g.clearcoat_normal_scale = c
+            .clearcoat_normal_texture
+            .as_ref()
+            .map_or(1.0, |n| n.scale() as f32);
+    }
+    if let Some(s) = &ext.sheen {
+        g.sheen_color_factor = doc::number::f32s(s.sheen_color_factor.unwrap_or([0.0; 3]));
+        g.sheen_roughness_factor = f(s.sheen_roughness_factor, 0.0).clamp(0.0, 1.0);
+    }
+    if let Some(i) = &ext.iridescence {
+        g.iridescence_factor = f(i.iridescence_factor, 0.0).clamp(0.0, 1.0);
+        g.iridescence_ior = f(i.iridescence_ior, 1.3);
+        g.iridescence_thickness_min = f(i.iridescence_thickness_minimum, 100.0);
+        g.iridescence_thickness_max = f(i.iridescence_thickness_maximum, 400.0);
     }
 }
 

@@ -140,6 +140,89 @@ fn material_layout_matches_spirv() {
             "emissiveTexture",
             offset_of!(GltfMaterial, emissive_texture),
         ),
+        ("ior", offset_of!(GltfMaterial, ior)),
+        ("specularFactor", offset_of!(GltfMaterial, specular_factor)),
+        (
+            "transmissionFactor",
+            offset_of!(GltfMaterial, transmission_factor),
+        ),
+        (
+            "clearcoatFactor",
+            offset_of!(GltfMaterial, clearcoat_factor),
+        ),
+        (
+            "specularColorFactor",
+            offset_of!(GltfMaterial, specular_color_factor),
+        ),
+        (
+            "clearcoatRoughnessFactor",
+            offset_of!(GltfMaterial, clearcoat_roughness_factor),
+        ),
+        (
+            "sheenColorFactor",
+            offset_of!(GltfMaterial, sheen_color_factor),
+        ),
+        (
+            "sheenRoughnessFactor",
+            offset_of!(GltfMaterial, sheen_roughness_factor),
+        ),
+        (
+            "clearcoatNormalScale",
+            offset_of!(GltfMaterial, clearcoat_normal_scale),
+        ),
+        (
+            "iridescenceFactor",
+            offset_of!(GltfMaterial, iridescence_factor),
+        ),
+        ("iridescenceIor", offset_of!(GltfMaterial, iridescence_ior)),
+        (
+            "iridescenceThicknessMin",
+            offset_of!(GltfMaterial, iridescence_thickness_min),
+        ),
+        (
+            "iridescenceThicknessMax",
+            offset_of!(GltfMaterial, iridescence_thickness_max),
+        ),
+        (
+            "specularTexture",
+            offset_of!(GltfMaterial, specular_texture),
+        ),
+        (
+            "specularColorTexture",
+            offset_of!(GltfMaterial, specular_color_texture),
+        ),
+        (
+            "transmissionTexture",
+            offset_of!(GltfMaterial, transmission_texture),
+        ),
+        (
+            "clearcoatTexture",
+            offset_of!(GltfMaterial, clearcoat_texture),
+        ),
+        (
+            "clearcoatRoughnessTexture",
+            offset_of!(GltfMaterial, clearcoat_roughness_texture),
+        ),
+        (
+            "clearcoatNormalTexture",
+            offset_of!(GltfMaterial, clearcoat_normal_texture),
+        ),
+        (
+            "sheenColorTexture",
+            offset_of!(GltfMaterial, sheen_color_texture),
+        ),
+        (
+            "sheenRoughnessTexture",
+            offset_of!(GltfMaterial, sheen_roughness_texture),
+        ),
+        (
+            "iridescenceTexture",
+            offset_of!(GltfMaterial, iridescence_texture),
+        ),
+        (
+            "iridescenceThicknessTexture",
+            offset_of!(GltfMaterial, iridescence_thickness_texture),
+        ),
     ];
     for (name, want) in fields {
         assert_eq!(offset(s, name), want, "GltfMaterial.{name}");

@@ -21,7 +21,7 @@ pub enum SceneError {
     Asset(String),
     #[error("{name}: {problem}")]
     Extension { name: &'static str, problem: String },
-    #[error("required extension {0} is not supported")]
+    #[error("the file requires extension {0}, which Lucent does not render")]
     UnsupportedExtension(String),
     #[error("buffer {index}: {problem}")]
     Buffer { index: usize, problem: String },

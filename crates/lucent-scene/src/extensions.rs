@@ -8,9 +8,11 @@ use serde::Deserialize;
 
 use crate::doc::{self, Extensions, Material, Node, Primitive, Root, TextureInfo, Value};
 
-/// Extensions a file may list in `extensionsRequired` and still be loaded. Material
-/// extensions beyond the metallic-roughness core degrade gracefully in the renderers and
-/// are always preserved on save.
+/// Extensions a file may list in `extensionsRequired` and still be loaded: those Lucent
+/// decodes and renders (material extensions in at least one renderer; a renderer that lacks
+/// one refuses such a file, see [`required_among`]). Any other extension is kept verbatim on
+/// save and, when only used, ignored; when required, the file is refused, because accepting
+/// it would present a wrong picture as a right one.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     KHR_TEXTURE_TRANSFORM,
@@ -18,18 +20,24 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     KHR_NODE_VISIBILITY,
     KHR_MATERIALS_EMISSIVE_STRENGTH,
     KHR_MATERIALS_IOR,
-    "KHR_materials_specular",
+    KHR_MATERIALS_SPECULAR,
     KHR_MATERIALS_TRANSMISSION,
     KHR_MATERIALS_UNLIT,
     KHR_MATERIALS_VARIANTS,
-    KHR_MATERIALS_VOLUME,
-    "KHR_materials_clearcoat",
-    "KHR_materials_sheen",
-    "KHR_materials_iridescence",
-    "KHR_materials_anisotropy",
-    "KHR_materials_dispersion",
+    KHR_MATERIALS_CLEARCOAT,
+    KHR_MATERIALS_SHEEN,
+    KHR_MATERIALS_IRIDESCENCE,
     EXT_MESH_GPU_INSTANCING,
 ];
+
+/// The first of `extensions` that the document requires, if any: a renderer passes the
+/// supported extensions it does not render, and refuses a file that requires one.
+pub fn required_among<'a>(doc: &Root, extensions: &[&'a str]) -> Option<&'a str> {
+    extensions
+        .iter()
+        .copied()
+        .find(|e| doc.extensions_required.iter().any(|r| r == e))
+}
 
 pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
 pub const KHR_NODE_VISIBILITY: &str = "KHR_node_visibility";
@@ -42,6 +50,10 @@ pub const KHR_MATERIALS_IOR: &str = "KHR_materials_ior";
 pub const KHR_MATERIALS_TRANSMISSION: &str = "KHR_materials_transmission";
 pub const KHR_MATERIALS_UNLIT: &str = "KHR_materials_unlit";
 pub const KHR_MATERIALS_VOLUME: &str = "KHR_materials_volume";
+pub const KHR_MATERIALS_SPECULAR: &str = "KHR_materials_specular";
+pub const KHR_MATERIALS_CLEARCOAT: &str = "KHR_materials_clearcoat";
+pub const KHR_MATERIALS_SHEEN: &str = "KHR_materials_sheen";
+pub const KHR_MATERIALS_IRIDESCENCE: &str = "KHR_materials_iridescence";
 
 /// Decodes extension `name` of an `extensions` object: `None` when absent, `Some(Err)`
 /// when present but malformed.
@@ -352,10 +364,18 @@ pub fn effective_tex_coord(info: &TextureInfo) -> u32 {
         .unwrap_or_else(|| info.tex_coord())
 }
 
-/// The UV set a material's normal texture samples (`None` without one): generated tangents
-/// are derived from it.
+/// The UV set a material's normal texture samples, or without one its clearcoat normal
+/// texture (`None` with neither): generated tangents are derived from it.
 pub fn normal_uv_set(m: &Material) -> Option<u32> {
-    m.normal_texture.as_ref().map(effective_tex_coord)
+    m.normal_texture
+        .as_ref()
+        .map(effective_tex_coord)
+        .or_else(|| {
+            decoded::<Clearcoat>(&m.extensions, KHR_MATERIALS_CLEARCOAT)
+                .and_then(|c| c.clearcoat_normal_texture)
+                .as_ref()
+                .map(effective_tex_coord)
+        })
 }
 
 // --- Material extensions the renderers read ----------------------------------------------
@@ -374,6 +394,53 @@ pub struct Volume {
     pub thickness_texture: Option<TextureInfo>,
     pub attenuation_distance: Option<f64>,
     pub attenuation_color: Option<[f64; 3]>,
+}
+
+/// `KHR_materials_specular`: scales the dielectric Fresnel (strength from the texture's A
+/// channel, colour from its sRGB RGB).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Specular {
+    pub specular_factor: Option<f64>,
+    pub specular_texture: Option<TextureInfo>,
+    pub specular_color_factor: Option<[f64; 3]>,
+    pub specular_color_texture: Option<TextureInfo>,
+}
+
+/// `KHR_materials_clearcoat`: a dielectric coat (ior 1.5) over the base, with its own
+/// roughness and normal map. Intensity from the texture's R, roughness from its G.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Clearcoat {
+    pub clearcoat_factor: Option<f64>,
+    pub clearcoat_texture: Option<TextureInfo>,
+    pub clearcoat_roughness_factor: Option<f64>,
+    pub clearcoat_roughness_texture: Option<TextureInfo>,
+    pub clearcoat_normal_texture: Option<TextureInfo>,
+}
+
+/// `KHR_materials_sheen`: a Charlie-distribution sheen over the base (colour sRGB RGB,
+/// roughness from the texture's A).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Sheen {
+    pub sheen_color_factor: Option<[f64; 3]>,
+    pub sheen_color_texture: Option<TextureInfo>,
+    pub sheen_roughness_factor: Option<f64>,
+    pub sheen_roughness_texture: Option<TextureInfo>,
+}
+
+/// `KHR_materials_iridescence`: a thin film (thickness in nanometres) on the base's
+/// specular reflection. Intensity from the texture's R, thickness from its G.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Iridescence {
+    pub iridescence_factor: Option<f64>,
+    pub iridescence_texture: Option<TextureInfo>,
+    pub iridescence_ior: Option<f64>,
+    pub iridescence_thickness_minimum: Option<f64>,
+    pub iridescence_thickness_maximum: Option<f64>,
+    pub iridescence_thickness_texture: Option<TextureInfo>,
 }
 
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
@@ -395,6 +462,10 @@ pub struct MaterialExtensions {
     pub volume: Option<Volume>,
     pub ior: Option<f64>,
     pub emissive_strength: Option<f64>,
+    pub specular: Option<Specular>,
+    pub clearcoat: Option<Clearcoat>,
+    pub sheen: Option<Sheen>,
+    pub iridescence: Option<Iridescence>,
 }
 
 /// Decodes the material extensions the renderers read; an error names the malformed one.
@@ -417,6 +488,10 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
         volume: get(m, KHR_MATERIALS_VOLUME)?,
         ior: get::<Ior>(m, KHR_MATERIALS_IOR)?.and_then(|i| i.ior),
         emissive_strength,
+        specular: get(m, KHR_MATERIALS_SPECULAR)?,
+        clearcoat: get(m, KHR_MATERIALS_CLEARCOAT)?,
+        sheen: get(m, KHR_MATERIALS_SHEEN)?,
+        iridescence: get(m, KHR_MATERIALS_IRIDESCENCE)?,
     })
 }
 

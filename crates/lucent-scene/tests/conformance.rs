@@ -213,7 +213,7 @@ const RULES: &[Rule] = &[
     rule("MESH_PRIMITIVE_TOO_FEW_TEXCOORDS", Load, "a texture naming a UV set the primitive lacks: the renderer treats it as absent (a warning), never reads past the vertex data"),
     rule("MESH_PRIMITIVE_POSITION_ACCESSOR_WITHOUT_BOUNDS", Load, "bounds are computed from the data"),
     rule("MESH_PRIMITIVE_JOINTS_WEIGHTS_MISMATCH", Load, "Lucent does not skin"),
-    rule("MESH_PRIMITIVE_NO_TANGENT_SPACE", Load, "anisotropy and clearcoat are kept, not rendered, so no tangent space is needed"),
+    rule("MESH_PRIMITIVE_NO_TANGENT_SPACE", Load, "a normal-mapped primitive without tangents gets generated ones (clearcoat normals too); anisotropy is kept, not rendered"),
     rule("MESH_PRIMITIVE_MORPH_TARGET_NO_BASE_ACCESSOR", Load, "Lucent does not morph: targets are kept"),
     rule("MESH_PRIMITIVE_MORPH_TARGET_INVALID_ATTRIBUTE_COUNT", Refuse, "morph targets are geometry: deformation reads them per base vertex"),
     rule("MESH_PRIMITIVES_UNEQUAL_TARGETS_COUNT", Load, "Lucent does not morph: targets are kept"),

@@ -30,8 +30,8 @@ impl PathTracer {
             ..settings.clone()
         };
         settings.validate()?;
-        gpu.check_usable()?;
-        self.bind_scene(ctx, gpu, scene, &settings)?;
+        gpu.check_mirrors(scene)?;
+        self.bind_scene(ctx, gpu, &settings)?;
         self.trace_batch(ctx, first, count, settings.width, settings.height)
     }
 
