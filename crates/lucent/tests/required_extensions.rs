@@ -1,0 +1,121 @@
+//! An extension a file *requires* is rendered or refused, never accepted and ignored: the
+//! demo scene saved as glTF, then made to require an extension.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn lucent(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_lucent"))
+        .args(args)
+        .env_remove("LUCENT_LOG")
+        .output()
+        .expect("run lucent")
+}
+
+fn text(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The demo with `extension` (payload `payload`) given to its first material by `lucent edit`,
+/// saved in `dir`, then listed in `extensionsRequired` too.
+fn demo_requiring(dir: &Path, extension: &str, payload: serde_json::Value) -> PathBuf {
+    let path = dir.join(format!("{extension}.gltf"));
+    let patch = serde_json::json!({"extensions": { extension: payload }});
+    let op = format!("set_material 0 {patch}");
+    let out = lucent(&["edit", "--demo", "-o", text(&path), "--op", &op]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert!(
+        doc["extensionsUsed"]
+            .as_array()
+            .is_some_and(|u| u.iter().any(|e| e == extension)),
+        "the editor lists {extension} as used"
+    );
+    doc["extensionsRequired"] = serde_json::json!([extension]);
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    path
+}
+
+fn error_line(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    err
+}
+
+#[test]
+fn required_extensions_are_rendered_or_refused() {
+    let dir = std::env::temp_dir().join(format!("lucent-required-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("out.png");
+    let render = |file: &Path, renderer: &str| {
+        lucent(&[
+            "render",
+            text(file),
+            "--renderer",
+            renderer,
+            "--size",
+            "24x16",
+            "--spp",
+            "1",
+            "-o",
+            text(&png),
+        ])
+    };
+
+    // Nothing renders volume: refused at load, by name, whichever renderer.
+    let volume = demo_requiring(
+        &dir,
+        "KHR_materials_volume",
+        serde_json::json!({"thicknessFactor": 1}),
+    );
+    for renderer in ["raster", "pathtrace"] {
+        let err = error_line(&render(&volume, renderer));
+        assert!(
+            err.contains("requires extension KHR_materials_volume"),
+            "{err}"
+        );
+    }
+
+    // Transmission: the path tracer renders it, the rasterizer refuses and says what to use.
+    let glass = demo_requiring(
+        &dir,
+        "KHR_materials_transmission",
+        serde_json::json!({"transmissionFactor": 1}),
+    );
+    let err = error_line(&render(&glass, "raster"));
+    assert!(
+        err.contains("KHR_materials_transmission") && err.contains("--renderer pathtrace"),
+        "{err}"
+    );
+    assert!(!png.exists(), "a refused render writes nothing");
+    let out = render(&glass, "pathtrace");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(png.exists());
+
+    // Clearcoat is rendered by both.
+    let coat = demo_requiring(
+        &dir,
+        "KHR_materials_clearcoat",
+        serde_json::json!({"clearcoatFactor": 1}),
+    );
+    for renderer in ["raster", "pathtrace"] {
+        let out = render(&coat, renderer);
+        assert!(
+            out.status.success(),
+            "{renderer}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
