@@ -14,26 +14,15 @@
 
 #include "common.glsl"
 
-struct Bsdf {
-    LucentLayers m;
-    LucentView w;
-    float alpha;        // base GGX
-    float coatAlpha;
-    float pCoat;
-    float pSpecular;
-    float pCosine;      // diffuse and sheen
-    float pTransmission;
-    float transmissionWeight;   // what reaches the transmission lobe through coat and sheen
-};
 
 float smithG1(float nv, float a2) {
     return 2.0 * nv / (nv + sqrt(a2 + (1.0 - a2) * nv * nv));
 }
 
 // Heitz 2018, "Sampling the GGX Distribution of Visible Normals": a microfacet normal seen
-// from `v` (local frame, n = +z), isotropic alpha.
-vec3 sampleGgxVisibleNormal(vec3 v, float alpha, vec2 u) {
-    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+// from `v` (local frame, n = +z), alphas along x and y.
+vec3 sampleGgxVisibleNormal(vec3 v, vec2 alpha, vec2 u) {
+    vec3 vh = normalize(vec3(alpha.x * v.x, alpha.y * v.y, v.z));
     float len2 = vh.x * vh.x + vh.y * vh.y;
     vec3 t1 = len2 > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(len2) : vec3(1.0, 0.0, 0.0);
     vec3 t2 = cross(vh, t1);
@@ -44,29 +33,58 @@ vec3 sampleGgxVisibleNormal(vec3 v, float alpha, vec2 u) {
     float s = 0.5 * (1.0 + vh.z);
     p2 = (1.0 - s) * sqrt(max(0.0, 1.0 - p1 * p1)) + s * p2;
     vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(1e-6, nh.z)));
+    return normalize(vec3(alpha.x * nh.x, alpha.y * nh.y, max(1e-6, nh.z)));
 }
 
-// A GGX reflection of v around normal n: the direction and its half vector.
-vec3 sampleGgxReflection(vec3 n, vec3 v, float alpha, vec2 u, out vec3 h) {
-    vec3 t, bt;
-    basis(n, t, bt);
-    vec3 local = vec3(dot(v, t), dot(v, bt), dot(v, n));
-    vec3 m = sampleGgxVisibleNormal(local, alpha, u);
-    h = m.x * t + m.y * bt + m.z * n;
+// A GGX lobe in a frame: normal n, tangent t (the x alpha's axis) and bitangent b.
+struct GgxLobe {
+    vec3 n;
+    vec3 t;
+    vec3 b;
+    vec2 alpha;
+};
+
+GgxLobe isotropicLobe(vec3 n, float alpha) {
+    GgxLobe g;
+    g.n = n;
+    basis(n, g.t, g.b);
+    g.alpha = vec2(alpha);
+    return g;
+}
+
+// A GGX reflection of v: the direction and its half vector.
+vec3 sampleGgxReflection(GgxLobe g, vec3 v, vec2 u, out vec3 h) {
+    vec3 local = vec3(dot(v, g.t), dot(v, g.b), dot(v, g.n));
+    vec3 m = sampleGgxVisibleNormal(local, g.alpha, u);
+    h = m.x * g.t + m.y * g.b + m.z * g.n;
     return reflect(-v, h);
 }
 
-// The pdf of sampleGgxReflection producing l.
-float ggxReflectionPdf(vec3 n, vec3 v, vec3 l, float alpha) {
-    float nv = dot(n, v);
-    if (nv <= 0.0 || dot(n, l) <= 0.0) {
+// The pdf of sampleGgxReflection producing l: G1(v) D(h) / (4 n.v).
+float ggxReflectionPdf(GgxLobe g, vec3 v, vec3 l) {
+    float nv = dot(g.n, v);
+    if (nv <= 0.0 || dot(g.n, l) <= 0.0) {
         return 0.0;
     }
-    float a2 = alpha * alpha;
-    float nh = max(dot(n, normalize(v + l)), 0.0);
-    return smithG1(nv, a2) * lucent_ggx_d(nh, a2) / (4.0 * nv);
+    vec3 h = normalize(v + l);
+    float nh = max(dot(g.n, h), 0.0);
+    float lambdaV = length(vec3(g.alpha.x * dot(g.t, v), g.alpha.y * dot(g.b, v), nv));
+    float g1 = 2.0 * nv / (nv + lambdaV);
+    float d = lucent_ggx_d_aniso(dot(g.t, h), dot(g.b, h), nh, g.alpha.x, g.alpha.y);
+    return g1 * d / (4.0 * nv);
 }
+
+struct Bsdf {
+    LucentLayers m;
+    LucentView w;
+    GgxLobe base;       // the base's specular lobe (anisotropic with KHR_materials_anisotropy)
+    GgxLobe coat;
+    float pCoat;
+    float pSpecular;
+    float pCosine;      // diffuse and sheen
+    float pTransmission;
+    float transmissionWeight;   // what reaches the transmission lobe through coat and sheen
+};
 
 // The sheen albedo table, from the scene table (a local copy: the table's block is readonly).
 LucentFloats sheenTable() {
@@ -78,8 +96,12 @@ Bsdf makeBsdf(LucentLayers m, vec3 n, vec3 v) {
     Bsdf b;
     b.m = m;
     b.w = lucent_view(m, sheenTable(), n, v);
-    b.alpha = lucent_ggx_alpha(m.roughness);
-    b.coatAlpha = lucent_ggx_alpha(m.clearcoatRoughness);
+    b.base = isotropicLobe(n, lucent_ggx_alpha(m.roughness));
+    if (m.anisotropyStrength > 0.0) {
+        lucent_aniso_frame(m, n, b.base.t, b.base.b);
+        b.base.alpha = lucent_aniso_alphas(m.roughness, m.anisotropyStrength);
+    }
+    b.coat = isotropicLobe(m.clearcoatNormal, lucent_ggx_alpha(m.clearcoatRoughness));
     float nv = clamp(dot(n, v), 0.0, 1.0);
     vec3 fDielectric, fMetal;
     lucent_base_fresnel(m, b.w, nv, fDielectric, fMetal);
@@ -108,10 +130,9 @@ vec3 bsdfEval(Bsdf b, vec3 n, vec3 v, vec3 l, out float pdf) {
         return vec3(0.0);
     }
     vec3 f = lucent_brdf_cos(b.m, b.w, sheenTable(), n, v, l);
-    pdf = b.pSpecular * ggxReflectionPdf(n, v, l, b.alpha) +
-          b.pCosine * max(dot(n, l), 0.0) * INV_PI;
+    pdf = b.pSpecular * ggxReflectionPdf(b.base, v, l) + b.pCosine * max(dot(n, l), 0.0) * INV_PI;
     if (b.pCoat > 0.0) {
-        pdf += b.pCoat * ggxReflectionPdf(b.m.clearcoatNormal, v, l, b.coatAlpha);
+        pdf += b.pCoat * ggxReflectionPdf(b.coat, v, l);
     }
     return f;
 }
@@ -125,17 +146,18 @@ bool bsdfSample(Bsdf b, vec3 n, vec3 v, vec3 u, out vec3 l, out vec3 weight, out
     vec3 h;
     float pick = u.x;
     if (pick < b.pCoat) {
-        l = sampleGgxReflection(b.m.clearcoatNormal, v, b.coatAlpha, u.yz, h);
+        l = sampleGgxReflection(b.coat, v, u.yz, h);
     } else if (pick < b.pCoat + b.pSpecular + b.pTransmission) {
-        l = sampleGgxReflection(n, v, b.alpha, u.yz, h);
+        l = sampleGgxReflection(b.base, v, u.yz, h);
         if (pick >= b.pCoat + b.pSpecular) {
             // Thin-walled transmission: mirror the reflection through the surface plane.
             l = l - 2.0 * dot(l, n) * n;
             float nv = max(dot(n, v), 1e-6);
             float nl = abs(dot(n, l));
-            float a2 = b.alpha * b.alpha;
             vec3 fDielectric, fMetal;
             lucent_base_fresnel(b.m, b.w, dot(v, h), fDielectric, fMetal);
+            // G2 / G1 of the (isotropic-equivalent) lobe, from the mean alpha.
+            float a2 = b.base.alpha.x * b.base.alpha.y;
             float g2OverG1 = lucent_smith_v(nl, nv, a2) * 4.0 * nl * nv / smithG1(nv, a2);
             weight = (1.0 - lucent_max3(fDielectric)) * b.m.baseColor *
                      (b.transmissionWeight * g2OverG1 / b.pTransmission);

@@ -56,7 +56,7 @@ void main() {
         metallic *= mr.b;
     }
     vec3 interpolated = n;
-    bool wantsTangent = m.normalTexture.index >= 0 ||
+    bool wantsTangent = m.normalTexture.index >= 0 || m.anisotropyStrength > 0.0 ||
                         (m.clearcoatFactor > 0.0 && m.clearcoatNormalTexture.index >= 0);
     vec4 t = vec4(0.0);
     if (wantsTangent) {
@@ -67,8 +67,11 @@ void main() {
             float mirror = determinant(objToWorld) < 0.0 ? -1.0 : 1.0;
             t = vec4(objToWorld * t.xyz, (t.w < 0.0 ? -1.0 : 1.0) * mirror);
         } else {
-            // The normal texture's UV set parametrises the tangent (the coat's shares it).
-            GltfTextureInfo mapped = m.normalTexture.index >= 0 ? m.normalTexture : m.clearcoatNormalTexture;
+            // The UV set of the normal texture (else the coat's, else anisotropy's)
+            // parametrises the tangent, as for generated TANGENT streams.
+            GltfTextureInfo mapped = m.normalTexture.index >= 0 ? m.normalTexture
+                : m.clearcoatNormalTexture.index >= 0 ? m.clearcoatNormalTexture
+                : m.anisotropyTexture;
             bool second = mapped.texCoord == 1 && present(prim.uv1);
             LucentFloats uvs = second ? prim.uv1 : prim.uv0;
             vec2 a = present(uvs) ? load2(uvs, idx.x) : vec2(0.0);
@@ -83,7 +86,8 @@ void main() {
     }
     hitUv0 = uv0;
     hitUv1 = uv1;
-    vec3 coat = lucent_coat_normal(m, interpolated, t, wantsTangent);
+    LucentLayers layers = lucent_material_layers(m, base.rgb, metallic, roughness, interpolated,
+                                                 n, t, wantsTangent);
     vec3 emission = m.emissiveFactor * m.emissiveStrength;
     if (m.emissiveTexture.index >= 0 && any(greaterThan(emission, vec3(0.0)))) {
         emission *= sampleTexture(m.emissiveTexture, uv0, uv1).rgb;
@@ -97,7 +101,7 @@ void main() {
     if (dot(ng, dir) > 0.0) {
         ng = -ng;
         n = -n;
-        coat = -coat;
+        layers.clearcoatNormal = -layers.clearcoatNormal;
         if (m.doubleSided == 0 && (m.flags & 6) == 0) {
             flags |= HIT_CULLED;
         }
@@ -112,5 +116,5 @@ void main() {
     payload.normal = n;
     payload.geometric = ng;
     payload.emission = emission;
-    payload.layers = lucent_material_layers(m, base.rgb, metallic, roughness, coat);
+    payload.layers = layers;
 }

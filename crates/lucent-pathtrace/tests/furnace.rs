@@ -167,7 +167,9 @@ fn grey_sphere_reflects_its_albedo() {
 //   96-100 % (the test above): between 0.9 and 1;
 // - a white sheen over white Lambert scales the base by 1 - E(n.v) and adds the sheen's E:
 //   between 0.85 and 1 (its visibility term is an approximation that loses some);
-// - a thin film on white metal replaces F by the film's reflectance, at most 1: below 1.
+// - a thin film on white metal replaces F by the film's reflectance, at most 1: below 1;
+// - anisotropic white metal is single-scattering GGX with a wider lobe: below 1, and at the
+//   sphere's centre equal to the lobe's albedo integrated on the CPU.
 
 fn layered_sphere_scene(material: serde_json::Value) -> Scene {
     let mut b = ModelBuilder::new();
@@ -270,4 +272,91 @@ fn a_thin_film_on_metal_adds_no_energy() {
     );
     assert!(mean <= 1.0, "mean {mean}");
     assert!(bright < 1.0 + NOISE, "98th percentile {bright}");
+}
+
+/// E(n.v = 1) of white anisotropic GGX metal (F = 1): ∫ D(h) V(v, l) (n.l) dω_l over the
+/// hemisphere, with the spec's D and height-correlated V for alpha_t along x and alpha_b along
+/// y, integrated on a (θ, φ) grid. At normal incidence the result does not depend on where
+/// the tangent points, so it holds for the sphere's centre whatever its tangent frame.
+fn anisotropic_albedo_at_normal_incidence(at: f64, ab: f64) -> f64 {
+    let (steps_t, steps_p) = (600, 600);
+    let (dt, dp) = (
+        std::f64::consts::FRAC_PI_2 / steps_t as f64,
+        2.0 * std::f64::consts::PI / steps_p as f64,
+    );
+    let mut sum = 0.0;
+    for i in 0..steps_t {
+        let theta = (i as f64 + 0.5) * dt;
+        let (st, ct) = theta.sin_cos();
+        for j in 0..steps_p {
+            let phi = (j as f64 + 0.5) * dp;
+            let l = [st * phi.cos(), st * phi.sin(), ct];
+            let h = {
+                let v = [l[0], l[1], l[2] + 1.0];
+                let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+                [v[0] / n, v[1] / n, v[2] / n]
+            };
+            let x = (h[0] / at).powi(2) + (h[1] / ab).powi(2) + h[2] * h[2];
+            let d = 1.0 / (std::f64::consts::PI * at * ab * x * x);
+            let gv = l[2]; // n.l * |(0, 0, n.v)| with n.v = 1
+            let gl = ((at * l[0]).powi(2) + (ab * l[1]).powi(2) + l[2] * l[2]).sqrt();
+            let vis = 0.5 / (gv + gl);
+            sum += d * vis * l[2] * st * dt * dp;
+        }
+    }
+    sum
+}
+
+#[test]
+fn anisotropic_metal_matches_its_albedo_and_adds_no_energy() {
+    // Strength 0.8 at roughness 0.3: alpha_b = 0.09, alpha_t = mix(0.09, 1, 0.64).
+    let (alpha, strength) = (0.09f64, 0.8f64);
+    let at = alpha + (1.0 - alpha) * strength * strength;
+    let expected = anisotropic_albedo_at_normal_incidence(at, alpha) as f32;
+    let ctx = common::context();
+    let material = serde_json::json!({
+        "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 1, "roughnessFactor": 0.3},
+        "extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": strength}},
+    });
+    let mut rig = common::Rig::new(&ctx, layered_sphere_scene(material));
+    let settings = PathTraceSettings {
+        width: SIZE,
+        height: SIZE,
+        camera: ortho_camera(),
+        environment: Environment::Uniform([1.0, 1.0, 1.0]),
+        spp: 256,
+        max_bounces: 32,
+        firefly_clamp: None,
+        seed: 5,
+        samples_per_batch: None,
+        time_limit: None,
+    };
+    let frame = rig.render(&ctx, &settings);
+    common::dump(&frame, "furnace-anisotropy");
+    let (mut centre, mut n, mut all, mut m) = (0.0, 0, 0.0, 0);
+    for (i, c) in frame.color.iter().enumerate() {
+        if frame.id[i] == NO_HIT || c[3] < 1.0 {
+            continue;
+        }
+        let l = common::luminance(*c);
+        if frame.normal[i][2] > 0.97 {
+            centre += l;
+            n += 1;
+        }
+        if frame.normal[i][2] > 0.35 {
+            all += l;
+            m += 1;
+        }
+    }
+    assert!(n >= 8, "{n} centre pixels");
+    let (centre, mean) = (centre / n as f32, all / m as f32);
+    eprintln!("anisotropy: centre {centre:.4} (E(1) = {expected:.4}, {n} px), mean {mean:.4}");
+    assert!(
+        (centre - expected).abs() < 0.03 * expected,
+        "centre {centre} vs {expected}"
+    );
+    assert!(mean <= 1.0, "mean {mean}");
+    common::assert_clean_so_far(&ctx);
+    rig.destroy(&ctx);
+    common::finish(ctx);
 }

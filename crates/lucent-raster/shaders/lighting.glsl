@@ -68,6 +68,22 @@ vec3 prefilteredRadiance(vec3 dir, float roughness) {
     return textureLod(specularMap, equirectUv(dir), roughness * frame.specularMaxLod).rgb;
 }
 
+// Anisotropic reflections stretch along the anisotropy direction: the pre-filtered lookup
+// uses a normal bent toward the one that reflects V within the plane across that direction,
+// the more the stronger and smoother (the approximation the Khronos sample viewer uses).
+vec3 anisotropicBentNormal(vec3 N, vec3 V, LucentLayers m) {
+    if (m.anisotropyStrength <= 0.0) {
+        return N;
+    }
+    vec3 t, b;
+    lucent_aniso_frame(m, N, t, b);
+    vec3 across = cross(b, V);
+    vec3 normal = cross(across, b);
+    float bend = pow(1.0 - m.anisotropyStrength * (1.0 - m.roughness), 4.0);
+    vec3 bent = mix(normal, N, bend);
+    return dot(bent, bent) > 1e-12 ? normalize(bent) : N;
+}
+
 // Split-sum image-based light: SH irradiance for the diffuse lobe, the pre-filtered map and the
 // BRDF LUT (A, B: reflectance = F0 A + F90 B) for the specular ones. Iridescence mixes the
 // film's Fresnel at n.v into F0 and F90 alike; sheen reflects its albedo times the cosine-
@@ -83,7 +99,8 @@ vec3 environmentLight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
         metal = mix(metal, w.filmMetal * (ab.x + ab.y), m.iridescence);
     }
     vec3 irradiance = shIrradiance(N);
-    vec3 base = mix(dielectric, metal, m.metallic) * prefilteredRadiance(reflect(-V, N), m.roughness);
+    vec3 base = mix(dielectric, metal, m.metallic) *
+                prefilteredRadiance(reflect(-V, anisotropicBentNormal(N, V, m)), m.roughness);
     base += ((1.0 - m.metallic) * (1.0 - lucent_max3(dielectric)) * (1.0 - m.transmission) / PI) *
             m.baseColor * irradiance;
     float sheenMax = lucent_max3(m.sheenColor);

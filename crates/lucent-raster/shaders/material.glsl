@@ -79,15 +79,15 @@ Surface evalSurface(bool frontFacing) {
     if (m.normalTexture.index >= 0 && hasTangent) {
         n = lucent_normal_mapped(n, vTangent, sampleSlot(m.normalTexture).xyz, m.normalScale);
     }
-    vec3 coat = lucent_coat_normal(m, interpolated, vTangent, hasTangent);
+    s.layers = lucent_material_layers(m, s.baseColor.rgb, s.metallic, s.roughness, interpolated,
+                                      n, vTangent, hasTangent);
     // Double-sided back faces shade with the whole frame flipped (single-sided ones are
     // culled before they get here).
     if (!frontFacing) {
         n = -n;
-        coat = -coat;
+        s.layers.clearcoatNormal = -s.layers.clearcoatNormal;
     }
     s.N = n;
-    s.layers = lucent_material_layers(m, s.baseColor.rgb, s.metallic, s.roughness, coat);
     return s;
 }
 

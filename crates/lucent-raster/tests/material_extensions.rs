@@ -14,6 +14,11 @@ use lucent_scene::{doc, extensions as ext, Scene};
 /// (model, extension, the least relative change).
 const CASES: &[(&str, &str, f32)] = &[
     (
+        "AnisotropyStrengthTest/glTF-Binary/AnisotropyStrengthTest.glb",
+        ext::KHR_MATERIALS_ANISOTROPY,
+        0.01,
+    ),
+    (
         "ClearCoatTest/glTF-Binary/ClearCoatTest.glb",
         ext::KHR_MATERIALS_CLEARCOAT,
         0.01,

@@ -7,12 +7,59 @@
 #ifndef LUCENT_MATERIAL_LAYERS_GLSL
 #define LUCENT_MATERIAL_LAYERS_GLSL
 
+// The clearcoat's shading normal: its own normal map over the interpolated normal `n`, or `n`
+// itself (the base's normal map does not bend the coat).
+vec3 lucent_coat_normal(GltfMaterial m, vec3 n, vec4 tangent, bool hasTangent) {
+    if (m.clearcoatFactor > 0.0 && m.clearcoatNormalTexture.index >= 0 && hasTangent) {
+        return lucent_normal_mapped(n, tangent, lucent_material_texture(m.clearcoatNormalTexture).xyz,
+                                    m.clearcoatNormalScale);
+    }
+    return n;
+}
+
+// The anisotropy direction in world space (unit, in the tangent plane of the shading normal
+// `n`) and its strength (0 without the extension or a tangent frame).
+vec3 lucent_anisotropy_direction(GltfMaterial m, vec3 n, vec4 tangent, bool hasTangent,
+                                 out float strength) {
+    strength = 0.0;
+    if (m.anisotropyStrength <= 0.0 || !hasTangent) {
+        return vec3(0.0);
+    }
+    vec3 t = tangent.xyz - n * dot(n, tangent.xyz);
+    if (!(dot(t, t) > 1e-24)) {
+        return vec3(0.0);
+    }
+    t = normalize(t);
+    vec3 b = cross(n, t) * (tangent.w < 0.0 ? -1.0 : 1.0);
+    vec2 dir = vec2(1.0, 0.0);
+    float s = m.anisotropyStrength;
+    if (m.anisotropyTexture.index >= 0) {
+        vec3 texel = lucent_material_texture(m.anisotropyTexture).rgb;
+        dir = texel.rg * 2.0 - 1.0;
+        s *= texel.b;
+    }
+    float c = cos(m.anisotropyRotation);
+    float r = sin(m.anisotropyRotation);
+    dir = vec2(c * dir.x - r * dir.y, r * dir.x + c * dir.y);
+    vec3 d = dir.x * t + dir.y * b;
+    if (!(dot(d, d) > 1e-12)) {
+        return vec3(0.0);
+    }
+    strength = clamp(s, 0.0, 1.0);
+    return normalize(d);
+}
+
 // The layers of material `m` at a point whose core values (base colour with vertex colour,
-// metallic, roughness) the renderer has read already. `coatNormal` is the coat's shading
-// normal (see lucent_coat_normal).
+// metallic, roughness) the renderer has read already: `interpolated` is the interpolated
+// normal, `shading` the base's (normal-mapped) one, `tangent` the tangent frame (valid when
+// `hasTangent`). All on the surface's front side.
 LucentLayers lucent_material_layers(GltfMaterial m, vec3 baseColor, float metallic,
-                                    float roughness, vec3 coatNormal) {
+                                    float roughness, vec3 interpolated, vec3 shading,
+                                    vec4 tangent, bool hasTangent) {
     LucentLayers l;
+    vec3 coatNormal = lucent_coat_normal(m, interpolated, tangent, hasTangent);
+    l.anisotropyDirection = lucent_anisotropy_direction(m, shading, tangent, hasTangent,
+                                                        l.anisotropyStrength);
     l.baseColor = baseColor;
     l.metallic = clamp(metallic, 0.0, 1.0);
     l.roughness = clamp(roughness, 0.0, 1.0);
@@ -44,16 +91,6 @@ LucentLayers lucent_material_layers(GltfMaterial m, vec3 baseColor, float metall
         }
     }
     return l;
-}
-
-// The clearcoat's shading normal: its own normal map over the interpolated normal `n`, or `n`
-// itself (the base's normal map does not bend the coat).
-vec3 lucent_coat_normal(GltfMaterial m, vec3 n, vec4 tangent, bool hasTangent) {
-    if (m.clearcoatFactor > 0.0 && m.clearcoatNormalTexture.index >= 0 && hasTangent) {
-        return lucent_normal_mapped(n, tangent, lucent_material_texture(m.clearcoatNormalTexture).xyz,
-                                    m.clearcoatNormalScale);
-    }
-    return n;
 }
 
 #endif

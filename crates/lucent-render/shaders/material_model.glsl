@@ -6,7 +6,8 @@
 //   dielectric F0  = min(((ior - 1) / (ior + 1))² · specularColor, 1) · specular,  F90 = specular
 //   metal F0       = baseColor,                                                   F90 = 1
 //   (iridescence replaces both Fresnels by the thin-film one, mixed by its intensity)
-//   base           = D·V·mix(F_dielectric, F_metal, metallic)
+//   base           = D·V·mix(F_dielectric, F_metal, metallic)   (D·V anisotropic GGX with
+//                    alpha_t = mix(alpha, 1, strength²) along the anisotropy direction)
 //                    + (1 - metallic)(1 - max(F_dielectric))(1 - transmission) · baseColor / π
 //   sheen layer    = sheenColor · D_charlie · V_neubelt / max(E, 1) + base · (1 - max(sheenColor) · E)
 //   clearcoat      = sheen layer · (1 - clearcoat · Fc(n_c.v)) + clearcoat · Fc(v.h_c) · D_c·V_c
@@ -44,6 +45,8 @@ struct LucentLayers {
     float iridescence;
     float iridescenceIor;
     float iridescenceThickness;   // nm
+    vec3 anisotropyDirection;     // world space, in the tangent plane (unit; zero when isotropic)
+    float anisotropyStrength;
 };
 
 float lucent_max3(vec3 v) {
@@ -70,6 +73,55 @@ float lucent_smith_v(float nl, float nv, float a2) {
 
 float lucent_ggx_alpha(float roughness) {
     return max(roughness * roughness, LUCENT_MIN_ALPHA);
+}
+
+// --- KHR_materials_anisotropy: GGX with alpha_t along the direction t, alpha_b across it -----
+
+float lucent_ggx_d_aniso(float th, float bh, float nh, float at, float ab) {
+    vec3 f = vec3(ab * th, at * bh, at * ab * nh);
+    float w2 = at * ab / max(dot(f, f), 1e-30);
+    return at * ab * w2 * w2 / LUCENT_PI;
+}
+
+float lucent_smith_v_aniso(vec3 tbnV, vec3 tbnL, float at, float ab) {
+    float gv = tbnL.z * length(vec3(at * tbnV.x, ab * tbnV.y, tbnV.z));
+    float gl = tbnV.z * length(vec3(at * tbnL.x, ab * tbnL.y, tbnL.z));
+    return 0.5 / max(gv + gl, 1e-12);
+}
+
+// Alphas along and across the anisotropy direction: the spec stretches alpha toward 1 along it.
+vec2 lucent_aniso_alphas(float roughness, float strength) {
+    float a = lucent_ggx_alpha(roughness);
+    return vec2(mix(a, 1.0, strength * strength), a);
+}
+
+// The anisotropy frame around `n`: t along the direction (re-projected onto n's plane), b.
+void lucent_aniso_frame(LucentLayers l, vec3 n, out vec3 t, out vec3 b) {
+    vec3 d = l.anisotropyDirection - n * dot(n, l.anisotropyDirection);
+    float d2 = dot(d, d);
+    if (d2 < 1e-12) {
+        vec3 a = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+        d = cross(a, n);
+        d2 = dot(d, d);
+    }
+    t = d * inversesqrt(d2);
+    b = cross(n, t);
+}
+
+// D·V of the base's specular lobe (isotropic or anisotropic) for half vector h.
+float lucent_base_dv(LucentLayers l, vec3 n, vec3 v, vec3 L, vec3 h) {
+    float nl = dot(n, L);
+    float nv = dot(n, v);
+    float nh = clamp(dot(n, h), 0.0, 1.0);
+    if (l.anisotropyStrength > 0.0) {
+        vec3 t, b;
+        lucent_aniso_frame(l, n, t, b);
+        vec2 a = lucent_aniso_alphas(l.roughness, l.anisotropyStrength);
+        return lucent_ggx_d_aniso(dot(t, h), dot(b, h), nh, a.x, a.y) *
+               lucent_smith_v_aniso(vec3(dot(t, v), dot(b, v), nv), vec3(dot(t, L), dot(b, L), nl), a.x, a.y);
+    }
+    float a2 = pow(lucent_ggx_alpha(l.roughness), 2.0);
+    return lucent_ggx_d(nh, a2) * lucent_smith_v(nl, nv, a2);
 }
 
 // --- KHR_materials_sheen -------------------------------------------------------------------
@@ -228,10 +280,9 @@ vec3 lucent_brdf_cos(LucentLayers l, LucentView w, LucentFloats sheenTable, vec3
         vec3 h = normalize(v + L);
         float nh = clamp(dot(n, h), 0.0, 1.0);
         float vh = clamp(dot(v, h), 0.0, 1.0);
-        float a2 = pow(lucent_ggx_alpha(l.roughness), 2.0);
         vec3 fDielectric, fMetal;
         lucent_base_fresnel(l, w, vh, fDielectric, fMetal);
-        float dv = lucent_ggx_d(nh, a2) * lucent_smith_v(nl, nv, a2);
+        float dv = lucent_base_dv(l, n, v, L, h);
         vec3 base = dv * mix(fDielectric, fMetal, l.metallic);
         base += ((1.0 - l.metallic) * (1.0 - lucent_max3(fDielectric)) * (1.0 - l.transmission) / LUCENT_PI) * l.baseColor;
         float sheenMax = lucent_max3(l.sheenColor);

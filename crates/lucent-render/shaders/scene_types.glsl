@@ -54,9 +54,9 @@ struct GltfMaterial {
     float iridescenceIor;
     float iridescenceThicknessMin;   // nm
     float iridescenceThicknessMax;   // nm
+    float anisotropyStrength;        // KHR_materials_anisotropy (0: isotropic)
+    float anisotropyRotation;        // radians from the tangent, counter-clockwise
     float _pad0;
-    float _pad1;
-    float _pad2;
     GltfTextureInfo specularTexture;            // A
     GltfTextureInfo specularColorTexture;       // sRGB RGB
     GltfTextureInfo transmissionTexture;        // R
@@ -67,6 +67,7 @@ struct GltfMaterial {
     GltfTextureInfo sheenRoughnessTexture;      // A
     GltfTextureInfo iridescenceTexture;         // R
     GltfTextureInfo iridescenceThicknessTexture; // G
+    GltfTextureInfo anisotropyTexture;          // RG direction, B strength
 };
 
 // KHR_lights_punctual light placed in the world.

@@ -207,8 +207,12 @@ pub struct GltfMaterial {
     pub iridescence_thickness_min: f32,
     /// Film thickness (nm) where the thickness texture reads 1 (or without a texture).
     pub iridescence_thickness_max: f32,
+    /// `KHR_materials_anisotropy` strength (0: isotropic).
+    pub anisotropy_strength: f32,
+    /// Rotation of the anisotropy direction from the tangent, radians (counter-clockwise).
+    pub anisotropy_rotation: f32,
     /// Keeps the texture slots below on 16-byte boundaries.
-    pub _pad: [f32; 3],
+    pub _pad: f32,
     /// Specular strength (A).
     pub specular_texture: GltfTextureInfo,
     /// Specular colour (sRGB RGB).
@@ -229,9 +233,11 @@ pub struct GltfMaterial {
     pub iridescence_texture: GltfTextureInfo,
     /// Iridescence thickness (G).
     pub iridescence_thickness_texture: GltfTextureInfo,
+    /// Anisotropy direction (RG, tangent space) and strength (B).
+    pub anisotropy_texture: GltfTextureInfo,
 }
 
-const _: () = assert!(size_of::<GltfMaterial>() == 624);
+const _: () = assert!(size_of::<GltfMaterial>() == 656);
 const _: () = assert!(offset_of!(GltfMaterial, specular_color_factor) == 240);
 const _: () = assert!(offset_of!(GltfMaterial, clearcoat_normal_scale) == 272);
 const _: () = assert!(offset_of!(GltfMaterial, specular_texture) == 304);
@@ -273,7 +279,9 @@ impl Default for GltfMaterial {
             iridescence_ior: 1.3,
             iridescence_thickness_min: 100.0,
             iridescence_thickness_max: 400.0,
-            _pad: [0.0; 3],
+            anisotropy_strength: 0.0,
+            anisotropy_rotation: 0.0,
+            _pad: 0.0,
             specular_texture: GltfTextureInfo::NONE,
             specular_color_texture: GltfTextureInfo::NONE,
             transmission_texture: GltfTextureInfo::NONE,
@@ -284,6 +292,7 @@ impl Default for GltfMaterial {
             sheen_roughness_texture: GltfTextureInfo::NONE,
             iridescence_texture: GltfTextureInfo::NONE,
             iridescence_thickness_texture: GltfTextureInfo::NONE,
+            anisotropy_texture: GltfTextureInfo::NONE,
         }
     }
 }

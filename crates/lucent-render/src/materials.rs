@@ -59,7 +59,7 @@ pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
 }
 
 /// The texture slots of the material extensions the renderers read, by their glTF names.
-fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 10] {
+fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 11] {
     let spec = ext.specular.as_ref();
     let coat = ext.clearcoat.as_ref();
     let sheen = ext.sheen.as_ref();
@@ -106,6 +106,12 @@ fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::
         (
             "iridescenceThicknessTexture",
             film.and_then(|e| e.iridescence_thickness_texture.as_ref()),
+        ),
+        (
+            "anisotropyTexture",
+            ext.anisotropy
+                .as_ref()
+                .and_then(|e| e.anisotropy_texture.as_ref()),
         ),
     ]
 }
@@ -178,7 +184,7 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
         ..GltfMaterial::default()
     };
     layer_extensions(&mut g, &ext);
-    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness] =
+    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness, anisotropy] =
         extension_textures(&ext).map(|(name, t)| info(t, is_srgb_slot(name)));
     g.specular_texture = spec;
     g.specular_color_texture = spec_color;
@@ -190,11 +196,12 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
     g.sheen_roughness_texture = sheen_roughness;
     g.iridescence_texture = film;
     g.iridescence_thickness_texture = film_thickness;
+    g.anisotropy_texture = anisotropy;
     g
 }
 
 /// The factors of the layered extensions (specular, transmission, clearcoat, sheen,
-/// iridescence), with the specification's defaults for absent properties.
+/// iridescence, anisotropy), with the specification's defaults for absent properties.
 fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
     let f = |v: Option<f64>, default: f32| v.map_or(default, |v| v as f32);
     if let Some(s) = &ext.specular {
@@ -221,6 +228,10 @@ fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
         g.iridescence_ior = f(i.iridescence_ior, 1.3);
         g.iridescence_thickness_min = f(i.iridescence_thickness_minimum, 100.0);
         g.iridescence_thickness_max = f(i.iridescence_thickness_maximum, 400.0);
+    }
+    if let Some(a) = &ext.anisotropy {
+        g.anisotropy_strength = f(a.anisotropy_strength, 0.0).clamp(0.0, 1.0);
+        g.anisotropy_rotation = f(a.anisotropy_rotation, 0.0);
     }
 }
 

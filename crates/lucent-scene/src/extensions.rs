@@ -27,6 +27,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     KHR_MATERIALS_CLEARCOAT,
     KHR_MATERIALS_SHEEN,
     KHR_MATERIALS_IRIDESCENCE,
+    KHR_MATERIALS_ANISOTROPY,
     EXT_MESH_GPU_INSTANCING,
 ];
 
@@ -54,6 +55,7 @@ pub const KHR_MATERIALS_SPECULAR: &str = "KHR_materials_specular";
 pub const KHR_MATERIALS_CLEARCOAT: &str = "KHR_materials_clearcoat";
 pub const KHR_MATERIALS_SHEEN: &str = "KHR_materials_sheen";
 pub const KHR_MATERIALS_IRIDESCENCE: &str = "KHR_materials_iridescence";
+pub const KHR_MATERIALS_ANISOTROPY: &str = "KHR_materials_anisotropy";
 
 /// Decodes extension `name` of an `extensions` object: `None` when absent, `Some(Err)`
 /// when present but malformed.
@@ -364,18 +366,20 @@ pub fn effective_tex_coord(info: &TextureInfo) -> u32 {
         .unwrap_or_else(|| info.tex_coord())
 }
 
-/// The UV set a material's normal texture samples, or without one its clearcoat normal
-/// texture (`None` with neither): generated tangents are derived from it.
+/// The UV set that parametrises a material's tangent frame (`None` when nothing needs one):
+/// its normal texture's, else its clearcoat normal texture's, else — for anisotropy — its
+/// anisotropy texture's or set 0. Generated tangents are derived from it.
 pub fn normal_uv_set(m: &Material) -> Option<u32> {
-    m.normal_texture
-        .as_ref()
-        .map(effective_tex_coord)
-        .or_else(|| {
-            decoded::<Clearcoat>(&m.extensions, KHR_MATERIALS_CLEARCOAT)
-                .and_then(|c| c.clearcoat_normal_texture)
-                .as_ref()
-                .map(effective_tex_coord)
-        })
+    if let Some(t) = &m.normal_texture {
+        return Some(effective_tex_coord(t));
+    }
+    let coat = decoded::<Clearcoat>(&m.extensions, KHR_MATERIALS_CLEARCOAT)
+        .and_then(|c| c.clearcoat_normal_texture);
+    if let Some(t) = &coat {
+        return Some(effective_tex_coord(t));
+    }
+    decoded::<Anisotropy>(&m.extensions, KHR_MATERIALS_ANISOTROPY)
+        .map(|a| a.anisotropy_texture.as_ref().map_or(0, effective_tex_coord))
 }
 
 // --- Material extensions the renderers read ----------------------------------------------
@@ -443,6 +447,15 @@ pub struct Iridescence {
     pub iridescence_thickness_texture: Option<TextureInfo>,
 }
 
+/// `KHR_materials_anisotropy`: GGX stretched along a direction in the tangent plane.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Anisotropy {
+    pub anisotropy_strength: Option<f64>,
+    pub anisotropy_rotation: Option<f64>,
+    pub anisotropy_texture: Option<TextureInfo>,
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct Ior {
     pub ior: Option<f64>,
@@ -466,6 +479,7 @@ pub struct MaterialExtensions {
     pub clearcoat: Option<Clearcoat>,
     pub sheen: Option<Sheen>,
     pub iridescence: Option<Iridescence>,
+    pub anisotropy: Option<Anisotropy>,
 }
 
 /// Decodes the material extensions the renderers read; an error names the malformed one.
@@ -492,6 +506,7 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
         clearcoat: get(m, KHR_MATERIALS_CLEARCOAT)?,
         sheen: get(m, KHR_MATERIALS_SHEEN)?,
         iridescence: get(m, KHR_MATERIALS_IRIDESCENCE)?,
+        anisotropy: get(m, KHR_MATERIALS_ANISOTROPY)?,
     })
 }
 
