@@ -84,6 +84,8 @@ struct Bsdf {
     float pCosine;      // diffuse and sheen
     float pTransmission;
     float transmissionWeight;   // what reaches the transmission lobe through coat and sheen
+    bool refracts;      // a volume's boundary: transmission refracts (else thin-walled)
+    float eta;          // refracts: index outside / index inside the side entered
 };
 
 // The sheen albedo table, from the scene table (a local copy: the table's block is readonly).
@@ -119,6 +121,8 @@ Bsdf makeBsdf(LucentLayers m, vec3 n, vec3 v) {
     b.pCosine = (wd + wsh) / sum;
     b.pTransmission = wt / sum;
     b.transmissionWeight = below * (1.0 - m.metallic) * m.transmission;
+    b.refracts = false;
+    b.eta = 1.0;
     return b;
 }
 
@@ -139,7 +143,8 @@ vec3 bsdfEval(Bsdf b, vec3 n, vec3 v, vec3 l, out float pdf) {
 
 // Samples a direction. Returns false when the path ends. `weight` = f cos / pdf; `delta` is
 // true for the transmission lobe, which light sampling does not cover (so a transmitted ray
-// that reaches the environment takes it unweighted).
+// that reaches the environment takes it unweighted); its direction goes through the surface,
+// except for total internal reflection at a volume's boundary.
 bool bsdfSample(Bsdf b, vec3 n, vec3 v, vec3 u, out vec3 l, out vec3 weight, out float pdf,
                 out bool delta) {
     delta = false;
@@ -150,17 +155,32 @@ bool bsdfSample(Bsdf b, vec3 n, vec3 v, vec3 u, out vec3 l, out vec3 weight, out
     } else if (pick < b.pCoat + b.pSpecular + b.pTransmission) {
         l = sampleGgxReflection(b.base, v, u.yz, h);
         if (pick >= b.pCoat + b.pSpecular) {
-            // Thin-walled transmission: mirror the reflection through the surface plane.
-            l = l - 2.0 * dot(l, n) * n;
             float nv = max(dot(n, v), 1e-6);
-            float nl = abs(dot(n, l));
             vec3 fDielectric, fMetal;
             lucent_base_fresnel(b.m, b.w, dot(v, h), fDielectric, fMetal);
+            // What this lobe carries: the share 1 - F that the specular lobe leaves.
+            float share = (1.0 - lucent_max3(fDielectric)) * b.transmissionWeight / b.pTransmission;
+            if (b.refracts) {
+                // Through a volume's boundary: refraction at the microfacet, or total internal
+                // reflection where there is none (the same share, reflected and untinted, so
+                // reflection and TIR together keep all the energy).
+                vec3 r = refract(-v, h, b.eta);
+                if (dot(r, r) == 0.0) {
+                    weight = vec3(share);
+                    pdf = 0.0;
+                    delta = true;
+                    return dot(n, l) > 0.0;
+                }
+                l = r;
+            } else {
+                // Thin-walled: mirror the reflection through the surface plane.
+                l = l - 2.0 * dot(l, n) * n;
+            }
+            float nl = abs(dot(n, l));
             // G2 / G1 of the (isotropic-equivalent) lobe, from the mean alpha.
             float a2 = b.base.alpha.x * b.base.alpha.y;
             float g2OverG1 = lucent_smith_v(nl, nv, a2) * 4.0 * nl * nv / smithG1(nv, a2);
-            weight = (1.0 - lucent_max3(fDielectric)) * b.m.baseColor *
-                     (b.transmissionWeight * g2OverG1 / b.pTransmission);
+            weight = b.m.baseColor * (share * g2OverG1);
             pdf = 0.0;
             delta = true;
             return dot(n, l) < 0.0;

@@ -99,6 +99,7 @@ void main() {
     // from both sides, like the mirror's CULL_DISABLE instances.
     uint flags = (m.flags & 1) != 0 ? HIT_UNLIT : 0u;
     if (dot(ng, dir) > 0.0) {
+        flags |= HIT_BACK;
         ng = -ng;
         n = -n;
         layers.clearcoatNormal = -layers.clearcoatNormal;
@@ -117,4 +118,13 @@ void main() {
     payload.geometric = ng;
     payload.emission = emission;
     payload.layers = layers;
+    // A volume with a thickness bounds a medium (thickness itself is for rasterizers: the
+    // path tracer measures the geometry). Beer-Lambert: sigma = -ln(colour) / distance.
+    payload.medium = vec4(0.0, 0.0, 0.0, m.ior);
+    if ((m.flags & 4) != 0 && m.thicknessFactor > 0.0) {
+        payload.flags |= HIT_VOLUME;
+        if (m.attenuationDistance > 0.0) {
+            payload.medium.rgb = -log(max(m.attenuationColor, vec3(1e-6))) / m.attenuationDistance;
+        }
+    }
 }

@@ -82,10 +82,13 @@ struct PathPayload {
     vec3 geometric;    // geometric normal, facing the incoming ray
     vec3 emission;
     LucentLayers layers;   // the material at the hit (baseColor: factor x texture x vertex colour)
+    vec4 medium;           // HIT_VOLUME: absorption coefficient per unit length (rgb), ior (a)
 };
 
 const uint HIT_UNLIT = 1u;   // KHR_materials_unlit: base colour is the radiance
 const uint HIT_CULLED = 2u;  // back face of a single-sided material: not seen
+const uint HIT_BACK = 4u;    // the ray hit the surface's back (normals flipped to face it)
+const uint HIT_VOLUME = 8u;  // KHR_materials_volume with a thickness: the surface bounds a medium
 
 // What a shadow ray brings back (location 1).
 struct ShadowPayload {

@@ -30,7 +30,10 @@ pub use error::{RasterError, Result};
 
 /// Extensions Lucent loads (the path tracer renders them) that the rasterizer does not: a file
 /// that *requires* one is refused for raster rendering.
-pub const UNRENDERED_EXTENSIONS: &[&str] = &[lucent_scene::extensions::KHR_MATERIALS_TRANSMISSION];
+pub const UNRENDERED_EXTENSIONS: &[&str] = &[
+    lucent_scene::extensions::KHR_MATERIALS_TRANSMISSION,
+    lucent_scene::extensions::KHR_MATERIALS_VOLUME,
+];
 pub use pipeline::MAX_TEXTURES;
 pub use prefilter::{equirect_dir, equirect_uv, sky_radiance};
 pub use render::{RasterRenderer, RasterSettings};

@@ -68,6 +68,13 @@ struct GltfMaterial {
     GltfTextureInfo iridescenceTexture;         // R
     GltfTextureInfo iridescenceThicknessTexture; // G
     GltfTextureInfo anisotropyTexture;          // RG direction, B strength
+    vec3 attenuationColor;           // KHR_materials_volume
+    float attenuationDistance;       // 0: infinite (no absorption)
+    float thicknessFactor;           // 0: thin-walled
+    float _pad3;
+    float _pad4;
+    float _pad5;
+    GltfTextureInfo thicknessTexture;           // G
 };
 
 // KHR_lights_punctual light placed in the world.

@@ -235,9 +235,20 @@ pub struct GltfMaterial {
     pub iridescence_thickness_texture: GltfTextureInfo,
     /// Anisotropy direction (RG, tangent space) and strength (B).
     pub anisotropy_texture: GltfTextureInfo,
+    /// `KHR_materials_volume`: the colour white light turns into after `attenuation_distance`.
+    pub attenuation_color: [f32; 3],
+    /// Distance (world units) for `attenuation_color`; 0 stands for infinity (no absorption).
+    pub attenuation_distance: f32,
+    /// Thickness of the volume (its mesh's units); 0: thin-walled.
+    pub thickness_factor: f32,
+    /// Keeps the texture slot below on a 16-byte boundary.
+    pub _pad2: [f32; 3],
+    /// Thickness (G).
+    pub thickness_texture: GltfTextureInfo,
 }
 
-const _: () = assert!(size_of::<GltfMaterial>() == 656);
+const _: () = assert!(size_of::<GltfMaterial>() == 720);
+const _: () = assert!(offset_of!(GltfMaterial, attenuation_color) == 656);
 const _: () = assert!(offset_of!(GltfMaterial, specular_color_factor) == 240);
 const _: () = assert!(offset_of!(GltfMaterial, clearcoat_normal_scale) == 272);
 const _: () = assert!(offset_of!(GltfMaterial, specular_texture) == 304);
@@ -293,6 +304,11 @@ impl Default for GltfMaterial {
             iridescence_texture: GltfTextureInfo::NONE,
             iridescence_thickness_texture: GltfTextureInfo::NONE,
             anisotropy_texture: GltfTextureInfo::NONE,
+            attenuation_color: [1.0; 3],
+            attenuation_distance: 0.0,
+            thickness_factor: 0.0,
+            _pad2: [0.0; 3],
+            thickness_texture: GltfTextureInfo::NONE,
         }
     }
 }

@@ -59,7 +59,7 @@ pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
 }
 
 /// The texture slots of the material extensions the renderers read, by their glTF names.
-fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 11] {
+fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 12] {
     let spec = ext.specular.as_ref();
     let coat = ext.clearcoat.as_ref();
     let sheen = ext.sheen.as_ref();
@@ -112,6 +112,12 @@ fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::
             ext.anisotropy
                 .as_ref()
                 .and_then(|e| e.anisotropy_texture.as_ref()),
+        ),
+        (
+            "thicknessTexture",
+            ext.volume
+                .as_ref()
+                .and_then(|e| e.thickness_texture.as_ref()),
         ),
     ]
 }
@@ -184,7 +190,7 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
         ..GltfMaterial::default()
     };
     layer_extensions(&mut g, &ext);
-    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness, anisotropy] =
+    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness, anisotropy, thickness] =
         extension_textures(&ext).map(|(name, t)| info(t, is_srgb_slot(name)));
     g.specular_texture = spec;
     g.specular_color_texture = spec_color;
@@ -197,11 +203,12 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
     g.iridescence_texture = film;
     g.iridescence_thickness_texture = film_thickness;
     g.anisotropy_texture = anisotropy;
+    g.thickness_texture = thickness;
     g
 }
 
 /// The factors of the layered extensions (specular, transmission, clearcoat, sheen,
-/// iridescence, anisotropy), with the specification's defaults for absent properties.
+/// iridescence, anisotropy, volume), with the specification's defaults for absent properties.
 fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
     let f = |v: Option<f64>, default: f32| v.map_or(default, |v| v as f32);
     if let Some(s) = &ext.specular {
@@ -228,6 +235,15 @@ fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
         g.iridescence_ior = f(i.iridescence_ior, 1.3);
         g.iridescence_thickness_min = f(i.iridescence_thickness_minimum, 100.0);
         g.iridescence_thickness_max = f(i.iridescence_thickness_maximum, 400.0);
+    }
+    if let Some(v) = &ext.volume {
+        g.thickness_factor = f(v.thickness_factor, 0.0).max(0.0);
+        g.attenuation_color = doc::number::f32s(v.attenuation_color.unwrap_or([1.0; 3]));
+        // Absent (or not positive and finite) means infinitely far: no absorption.
+        g.attenuation_distance = v
+            .attenuation_distance
+            .filter(|d| d.is_finite() && *d > 0.0)
+            .map_or(0.0, |d| d as f32);
     }
     if let Some(a) = &ext.anisotropy {
         g.anisotropy_strength = f(a.anisotropy_strength, 0.0).clamp(0.0, 1.0);

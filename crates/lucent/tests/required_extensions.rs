@@ -69,39 +69,48 @@ fn required_extensions_are_rendered_or_refused() {
         ])
     };
 
-    // Nothing renders volume: refused at load, by name, whichever renderer.
-    let volume = demo_requiring(
+    // Nothing renders dispersion: refused at load, by name, whichever renderer.
+    let dispersion = demo_requiring(
         &dir,
-        "KHR_materials_volume",
-        serde_json::json!({"thicknessFactor": 1}),
+        "KHR_materials_dispersion",
+        serde_json::json!({"dispersion": 1}),
     );
     for renderer in ["raster", "pathtrace"] {
-        let err = error_line(&render(&volume, renderer));
+        let err = error_line(&render(&dispersion, renderer));
         assert!(
-            err.contains("requires extension KHR_materials_volume"),
+            err.contains("requires extension KHR_materials_dispersion"),
             "{err}"
         );
     }
 
-    // Transmission: the path tracer renders it, the rasterizer refuses and says what to use.
-    let glass = demo_requiring(
-        &dir,
-        "KHR_materials_transmission",
-        serde_json::json!({"transmissionFactor": 1}),
-    );
-    let err = error_line(&render(&glass, "raster"));
-    assert!(
-        err.contains("KHR_materials_transmission") && err.contains("--renderer pathtrace"),
-        "{err}"
-    );
-    assert!(!png.exists(), "a refused render writes nothing");
-    let out = render(&glass, "pathtrace");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(png.exists());
+    // Transmission and volume: the path tracer renders them, the rasterizer refuses and says
+    // what to use.
+    for (extension, payload) in [
+        (
+            "KHR_materials_transmission",
+            serde_json::json!({"transmissionFactor": 1}),
+        ),
+        (
+            "KHR_materials_volume",
+            serde_json::json!({"thicknessFactor": 1}),
+        ),
+    ] {
+        let file = demo_requiring(&dir, extension, payload);
+        let _ = std::fs::remove_file(&png);
+        let err = error_line(&render(&file, "raster"));
+        assert!(
+            err.contains(extension) && err.contains("--renderer pathtrace"),
+            "{err}"
+        );
+        assert!(!png.exists(), "a refused render writes nothing");
+        let out = render(&file, "pathtrace");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(png.exists());
+    }
 
     // Clearcoat is rendered by both.
     let coat = demo_requiring(
