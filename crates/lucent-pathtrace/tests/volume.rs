@@ -88,8 +88,8 @@ fn a_volume_absorbs_along_the_chord_as_beer_lambert_says() {
             }
             assert_ne!(frame.id[i], NO_HIT, "pixel {x},{y} misses the sphere");
             let chord = 2.0 * (1.0 - rho * rho).sqrt();
-            for k in 0..3 {
-                let sigma = -colour[k].ln() / distance;
+            for (k, c) in colour.iter().enumerate() {
+                let sigma = -c.ln() / distance;
                 let want = (-sigma * chord).exp();
                 let got = frame.color[i][k];
                 assert!(
