@@ -48,13 +48,10 @@ void main() {
 
     vec2 uv0, uv1;
     vec4 base = surfaceBaseColor(m, prim, idx, w, uv0, uv1);
-    float metallic = m.metallicFactor;
-    float roughness = m.roughnessFactor;
-    if (m.metallicRoughnessTexture.index >= 0) {
-        vec4 mr = sampleTexture(m.metallicRoughnessTexture, uv0, uv1);
-        roughness *= mr.g;
-        metallic *= mr.b;
-    }
+    hitUv0 = uv0;
+    hitUv1 = uv1;
+    float metallic, roughness;
+    lucent_metallic_roughness(m, metallic, roughness);
     vec3 interpolated = n;
     bool wantsTangent = m.normalTexture.index >= 0 || m.anisotropyStrength > 0.0 ||
                         (m.clearcoatFactor > 0.0 && m.clearcoatNormalTexture.index >= 0);
@@ -84,8 +81,6 @@ void main() {
         vec3 texel = sampleTexture(m.normalTexture, uv0, uv1).xyz;
         n = lucent_normal_mapped(n, t, texel, m.normalScale);
     }
-    hitUv0 = uv0;
-    hitUv1 = uv1;
     LucentLayers layers = lucent_material_layers(m, base.rgb, metallic, roughness, interpolated,
                                                  n, t, wantsTangent);
     vec3 emission = m.emissiveFactor * m.emissiveStrength;

@@ -63,9 +63,7 @@ Surface evalSurface(bool frontFacing) {
     GltfMaterial m = frame.scene.materials.materials[s.materialIndex];
 
     s.baseColor = m.baseColorFactor * sampleSlot(m.baseColorTexture) * vColor;
-    vec4 mr = sampleSlot(m.metallicRoughnessTexture);
-    s.metallic = clamp(m.metallicFactor * mr.b, 0.0, 1.0);
-    s.roughness = clamp(m.roughnessFactor * mr.g, 0.0, 1.0);
+    lucent_metallic_roughness(m, s.metallic, s.roughness);
     float ao = sampleSlot(m.occlusionTexture).r;
     s.occlusion = m.occlusionTexture.index < 0 ? 1.0 : 1.0 + m.occlusionStrength * (ao - 1.0);
     s.emissive = m.emissiveFactor * m.emissiveStrength * sampleSlot(m.emissiveTexture).rgb;

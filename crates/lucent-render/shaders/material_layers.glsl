@@ -7,6 +7,20 @@
 #ifndef LUCENT_MATERIAL_LAYERS_GLSL
 #define LUCENT_MATERIAL_LAYERS_GLSL
 
+// Metallic and roughness: the factors times the metallic-roughness texture's B and G, or for
+// KHR_materials_pbrSpecularGlossiness (converted by lucent-render's materials.rs; flag 8) a
+// dielectric with roughness = 1 - glossiness x the specular-glossiness texture's A.
+void lucent_metallic_roughness(GltfMaterial m, out float metallic, out float roughness) {
+    vec4 t = lucent_material_texture(m.metallicRoughnessTexture);
+    if ((m.flags & 8) != 0) {
+        metallic = 0.0;
+        roughness = clamp(1.0 - m.roughnessFactor * t.a, 0.0, 1.0);
+        return;
+    }
+    metallic = clamp(m.metallicFactor * t.b, 0.0, 1.0);
+    roughness = clamp(m.roughnessFactor * t.g, 0.0, 1.0);
+}
+
 // The clearcoat's shading normal: its own normal map over the interpolated normal `n`, or `n`
 // itself (the base's normal map does not bend the coat).
 vec3 lucent_coat_normal(GltfMaterial m, vec3 n, vec4 tangent, bool hasTangent) {

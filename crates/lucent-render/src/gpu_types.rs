@@ -143,6 +143,9 @@ pub mod material_flags {
     pub const TRANSMISSION: i32 = 2;
     /// `KHR_materials_volume`.
     pub const VOLUME: i32 = 4;
+    /// `KHR_materials_pbrSpecularGlossiness`: `roughness_factor` holds the glossiness and the
+    /// metallic-roughness slot the specular-glossiness texture, whose alpha is glossiness.
+    pub const SPECULAR_GLOSSINESS: i32 = 8;
 }
 
 /// Metallic-roughness material.

@@ -47,9 +47,18 @@ pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
                 uses.push((t.index.get(), is_srgb_slot(slot)));
             }
         }
-        for (slot, t) in extension_textures(&extensions::material_extensions(m)) {
+        let ext = extensions::material_extensions(m);
+        for (slot, t) in extension_textures(&ext) {
             if let Some(t) = t {
                 uses.push((t.index.get(), is_srgb_slot(slot)));
+            }
+        }
+        if let Some(sg) = &ext.specular_glossiness {
+            if let Some(t) = &sg.diffuse_texture {
+                uses.push((t.index.get(), true));
+            }
+            if let Some(t) = &sg.specular_glossiness_texture {
+                uses.extend([(t.index.get(), true), (t.index.get(), false)]);
             }
         }
     }
@@ -204,7 +213,35 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
     g.iridescence_thickness_texture = film_thickness;
     g.anisotropy_texture = anisotropy;
     g.thickness_texture = thickness;
+    if let Some(sg) = &ext.specular_glossiness {
+        specular_glossiness(&mut g, sg, &info);
+    }
     g
+}
+
+/// `KHR_materials_pbrSpecularGlossiness` in the metallic-roughness model: a dielectric whose
+/// `KHR_materials_specular` colour makes F0 the specular colour (the model's F0 is 0.04 times
+/// that colour), F90 1, and whose diffuse lobe is scaled by 1 - max(F) — the same BRDF. The
+/// specular-glossiness texture is read twice: RGB as the sRGB specular colour, A (linear) as
+/// glossiness through the metallic-roughness slot.
+fn specular_glossiness(
+    g: &mut GltfMaterial,
+    sg: &extensions::SpecularGlossiness,
+    info: &dyn Fn(Option<&doc::TextureInfo>, bool) -> GltfTextureInfo,
+) {
+    const CORE_F0: f32 = 0.04;
+    g.flags |= material_flags::SPECULAR_GLOSSINESS;
+    g.base_color_factor = doc::number::f32s(sg.diffuse_factor.unwrap_or([1.0; 4]));
+    g.base_color_texture = info(sg.diffuse_texture.as_ref(), true);
+    g.metallic_factor = 0.0;
+    g.roughness_factor = sg.glossiness_factor.unwrap_or(1.0) as f32;
+    g.metallic_roughness_texture = info(sg.specular_glossiness_texture.as_ref(), false);
+    g.ior = DEFAULT_IOR;
+    g.specular_factor = 1.0;
+    g.specular_color_factor =
+        doc::number::f32s(sg.specular_factor.unwrap_or([1.0; 3])).map(|f| f / CORE_F0);
+    g.specular_texture = GltfTextureInfo::NONE;
+    g.specular_color_texture = info(sg.specular_glossiness_texture.as_ref(), true);
 }
 
 /// The factors of the layered extensions (specular, transmission, clearcoat, sheen,

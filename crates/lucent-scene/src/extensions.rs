@@ -29,6 +29,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     KHR_MATERIALS_IRIDESCENCE,
     KHR_MATERIALS_ANISOTROPY,
     KHR_MATERIALS_VOLUME,
+    KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS,
     EXT_MESH_GPU_INSTANCING,
 ];
 
@@ -57,6 +58,7 @@ pub const KHR_MATERIALS_CLEARCOAT: &str = "KHR_materials_clearcoat";
 pub const KHR_MATERIALS_SHEEN: &str = "KHR_materials_sheen";
 pub const KHR_MATERIALS_IRIDESCENCE: &str = "KHR_materials_iridescence";
 pub const KHR_MATERIALS_ANISOTROPY: &str = "KHR_materials_anisotropy";
+pub const KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS: &str = "KHR_materials_pbrSpecularGlossiness";
 
 /// Decodes extension `name` of an `extensions` object: `None` when absent, `Some(Err)`
 /// when present but malformed.
@@ -448,6 +450,20 @@ pub struct Iridescence {
     pub iridescence_thickness_texture: Option<TextureInfo>,
 }
 
+/// `KHR_materials_pbrSpecularGlossiness` (archived): diffuse colour, specular F0 colour and
+/// glossiness. The renderers convert it exactly into the metallic-roughness model with
+/// `KHR_materials_specular` (metallic 0, roughness = 1 - glossiness, F0 = specular); the
+/// document keeps it as written.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct SpecularGlossiness {
+    pub diffuse_factor: Option<[f64; 4]>,
+    pub diffuse_texture: Option<TextureInfo>,
+    pub specular_factor: Option<[f64; 3]>,
+    pub glossiness_factor: Option<f64>,
+    pub specular_glossiness_texture: Option<TextureInfo>,
+}
+
 /// `KHR_materials_anisotropy`: GGX stretched along a direction in the tangent plane.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -481,6 +497,7 @@ pub struct MaterialExtensions {
     pub sheen: Option<Sheen>,
     pub iridescence: Option<Iridescence>,
     pub anisotropy: Option<Anisotropy>,
+    pub specular_glossiness: Option<SpecularGlossiness>,
 }
 
 /// Decodes the material extensions the renderers read; an error names the malformed one.
@@ -508,6 +525,7 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
         sheen: get(m, KHR_MATERIALS_SHEEN)?,
         iridescence: get(m, KHR_MATERIALS_IRIDESCENCE)?,
         anisotropy: get(m, KHR_MATERIALS_ANISOTROPY)?,
+        specular_glossiness: get(m, KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS)?,
     })
 }
 
