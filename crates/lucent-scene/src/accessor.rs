@@ -1,7 +1,11 @@
 //! Accessor decoding: float, normalized and integer components (KHR_mesh_quantization),
 //! interleaved strides, matrix column padding, sparse substitution — with bounds checks
-//! that turn a malformed file into an error instead of a panic.
+//! that turn a malformed file into an error instead of a panic. A view compressed with
+//! `EXT_meshopt_compression` is read from its decoded bytes.
 
+use std::borrow::Cow;
+
+use crate::codecs::meshopt;
 use crate::doc::{self, ComponentType};
 
 use crate::error::{Result, SceneError};
@@ -20,11 +24,27 @@ pub struct Layout {
     /// Rows of a matrix column (equals `components` for non-matrix types).
     pub rows: usize,
     pub count: usize,
-    /// Buffer index and absolute byte offset of element 0, when there is a buffer view.
-    pub source: Option<(usize, usize)>,
+    /// Where element 0 lies, when there is a buffer view.
+    pub source: Option<Source>,
     pub stride: usize,
     /// Bytes between matrix columns (padding for 1- and 2-byte matrices).
     pub column_stride: usize,
+}
+
+/// The bytes an accessor's elements are read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bytes {
+    /// Buffer `n` as loaded.
+    Buffer(usize),
+    /// The decoded bytes of compressed buffer view `n` (`EXT_meshopt_compression`).
+    DecodedView(usize),
+}
+
+/// Where element 0 of an accessor lies: its bytes, and the offset of the element in them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Source {
+    pub bytes: Bytes,
+    pub start: usize,
 }
 
 fn err(index: usize, problem: impl Into<String>) -> SceneError {
@@ -86,7 +106,7 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
             }
         }
         Some(view_index) => {
-            let (buffer, view_start, view_len, stride) = view_bounds(model, view_index.value())?;
+            let (bytes, view_start, view_len, stride) = view_bounds(model, view_index.value())?;
             let stride = stride.unwrap_or(element_size);
             if stride < element_size {
                 return Err(err(
@@ -110,7 +130,10 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
                 }
             }
             layout.stride = stride;
-            layout.source = Some((buffer, (view_start + offset) as usize));
+            layout.source = Some(Source {
+                bytes,
+                start: (view_start + offset) as usize,
+            });
         }
     }
     if let Some(sparse) = &acc.sparse {
@@ -119,8 +142,10 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
     Ok(layout)
 }
 
-/// Buffer index, start, length and stride of a buffer view, checked against its buffer.
-fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Option<usize>)> {
+/// The bytes a buffer view reads, where it starts in them, its length and stride, checked
+/// against its buffer. A compressed view starts at 0 of its decoded bytes; its own range
+/// still has to fit its (often placeholder) buffer, as the extension asks.
+fn view_bounds(model: &Model, view_index: usize) -> Result<(Bytes, u64, u64, Option<usize>)> {
     let view_err = |problem: String| SceneError::BufferView {
         index: view_index,
         problem,
@@ -157,7 +182,10 @@ fn view_bounds(model: &Model, view_index: usize) -> Result<(usize, u64, u64, Opt
             )));
         }
     }
-    Ok((buffer, start, len, stride))
+    if meshopt::is_compressed(view) {
+        return Ok((Bytes::DecodedView(view_index), 0, len, stride));
+    }
+    Ok((Bytes::Buffer(buffer), start, len, stride))
 }
 
 fn check_sparse(
@@ -290,17 +318,28 @@ pub fn unavailable(model: &Model, index: usize) -> Option<&str> {
         .into_iter()
         .chain(sparse)
         .filter_map(|v| model.doc.buffer_views.get(v.value()))
-        .find_map(|v| model.buffer_missing(v.buffer.value()))
+        .find_map(|v| match meshopt::compressed(v) {
+            // A compressed view reads the buffer its payload names, not its own.
+            Some(Ok(c)) => model.buffer_missing(c.buffer as usize),
+            _ => model.buffer_missing(v.buffer.value()),
+        })
 }
 
-/// The bytes of buffer `buffer`, or why they cannot be read.
-fn require_bytes(model: &Model, index: usize, buffer: usize) -> Result<&[u8]> {
-    match model.buffer_missing(buffer) {
-        Some(why) => Err(err(
-            index,
-            format!("reads buffer {buffer}, which is unavailable: {why}"),
-        )),
-        None => Ok(&model.buffers[buffer]),
+/// The bytes accessor `index` reads, or why they cannot be read.
+fn require_bytes(model: &Model, index: usize, bytes: Bytes) -> Result<Cow<'_, [u8]>> {
+    match bytes {
+        Bytes::Buffer(buffer) => match model.buffer_missing(buffer) {
+            Some(why) => Err(err(
+                index,
+                format!("reads buffer {buffer}, which is unavailable: {why}"),
+            )),
+            None => Ok(Cow::Borrowed(&model.buffers[buffer])),
+        },
+        Bytes::DecodedView(view) => match meshopt::view_bytes(model, view) {
+            Some(Ok(bytes)) => Ok(bytes),
+            Some(Err(why)) => Err(err(index, format!("reads buffer view {view}: {why}"))),
+            None => Err(err(index, format!("buffer view {view} is not compressed"))),
+        },
     }
 }
 
@@ -312,10 +351,10 @@ fn read_with<T: Copy + Default>(
     let l = layout(model, index)?;
     let mut out = Vec::with_capacity(l.count * l.components);
     match l.source {
-        Some((buffer, start)) => {
-            let data = require_bytes(model, index, buffer)?;
+        Some(Source { bytes, start }) => {
+            let data = require_bytes(model, index, bytes)?;
             for i in 0..l.count {
-                read_element(data, start + i * l.stride, &l, &mut out, |b| {
+                read_element(&data, start + i * l.stride, &l, &mut out, |b| {
                     decode(b, l.component)
                 });
             }
@@ -340,8 +379,10 @@ fn apply_sparse<T: Copy>(
     let index_type = sparse.indices.component_type;
     let (ib, istart, _, _) = view_bounds(model, sparse.indices.buffer_view.value())?;
     let (vb, vstart, _, _) = view_bounds(model, sparse.values.buffer_view.value())?;
-    require_bytes(model, index, ib)?;
-    require_bytes(model, index, vb)?;
+    let (ib, vb) = (
+        require_bytes(model, index, ib)?,
+        require_bytes(model, index, vb)?,
+    );
     let istart = (istart + sparse.indices.byte_offset.unwrap_or(0)) as usize;
     let vstart = (vstart + sparse.values.byte_offset.unwrap_or(0)) as usize;
     let ics = component_size(index_type);
@@ -352,7 +393,7 @@ fn apply_sparse<T: Copy>(
     let mut element = Vec::with_capacity(l.components);
     for k in 0..n {
         let at = istart + k * ics;
-        let target = decode_integer(&model.buffers[ib][at..at + ics], index_type) as usize;
+        let target = decode_integer(&ib[at..at + ics], index_type) as usize;
         if target >= l.count {
             return Err(err(
                 index,
@@ -361,7 +402,7 @@ fn apply_sparse<T: Copy>(
         }
         element.clear();
         read_element(
-            &model.buffers[vb],
+            &vb,
             vstart + k * packed.stride,
             &packed,
             &mut element,

@@ -7,6 +7,7 @@
 pub mod accessor;
 pub mod anim;
 pub mod builder;
+pub mod codecs;
 pub mod deform;
 pub mod demo;
 pub mod doc;

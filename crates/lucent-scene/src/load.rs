@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::codecs::meshopt;
 use crate::doc;
 
 use crate::error::{Result, SceneError};
@@ -54,6 +55,7 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
     check_required_extensions(&doc)?;
     let mut warnings = Vec::new();
     let (buffers, missing_buffers) = load_buffers(&doc, bin, base_dir, options, &mut warnings)?;
+    let decoded_views = meshopt::decode_all(&doc, &buffers, &missing_buffers)?;
     let images = load_images(&doc, base_dir, options, &mut warnings)?;
     let loaded_extensions = if doc.extensions_used.is_empty() {
         Default::default()
@@ -70,6 +72,7 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
         warnings,
         missing_buffers,
         loaded_extensions,
+        decoded_views,
     };
     validate::validate_model(&model)?;
     Ok(model)
@@ -208,7 +211,10 @@ fn load_buffers(
                 missing.push(None);
             }
             Err(why) => {
-                warnings.push(format!("buffer {index}: {why}"));
+                // A meshopt fallback buffer is never read: its absence is no problem.
+                if !meshopt::is_fallback(buffer) {
+                    warnings.push(format!("buffer {index}: {why}"));
+                }
                 out.push(Vec::new());
                 missing.push(Some(why));
             }

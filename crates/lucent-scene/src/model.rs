@@ -49,6 +49,9 @@ pub struct Model {
     /// The extensions whose objects appeared in the document when it was loaded: saving
     /// drops a listed extension only when edits removed its last use.
     pub loaded_extensions: BTreeSet<String>,
+    /// Decoded bytes of the buffer views compressed with `EXT_meshopt_compression`, decoded
+    /// at load; read through [`crate::codecs::meshopt::view_bytes`]. Saving never writes them.
+    pub decoded_views: crate::codecs::meshopt::Decoded,
 }
 
 impl Model {
@@ -65,6 +68,7 @@ impl Model {
             warnings: Vec::new(),
             missing_buffers: Vec::new(),
             loaded_extensions: BTreeSet::new(),
+            decoded_views: Default::default(),
         }
     }
 

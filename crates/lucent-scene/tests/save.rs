@@ -70,7 +70,11 @@ fn first_difference(a: &Value, b: &Value, path: &str) -> Option<String> {
 /// The bytes of one element of an accessor's buffer view, column by column (matrix column
 /// padding is not data); `None` for accessors without a view.
 fn element_bytes(model: &Model, layout: &accessor::Layout, k: usize) -> Option<Vec<u8>> {
-    let (buffer, start) = layout.source?;
+    let source = layout.source?;
+    let accessor::Bytes::Buffer(buffer) = source.bytes else {
+        return None;
+    };
+    let start = source.start;
     let data = model.buffers.get(buffer)?;
     let column = layout.rows * accessor::component_size(layout.component);
     let mut out = Vec::new();

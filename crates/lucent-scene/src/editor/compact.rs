@@ -83,6 +83,12 @@ fn moved(spans: &[Span], offset: u64) -> u64 {
 
 impl Scene {
     pub(super) fn edit_compact(&mut self) -> Result<(EditReport, Undo)> {
+        if crate::codecs::meshopt::in_use(&self.model.doc) {
+            // Repacking moves bytes that compressed views' payloads address by offset.
+            return Err(SceneError::Edit(
+                "compact: the model has buffer views compressed with EXT_meshopt_compression, which compact does not repack".into(),
+            ));
+        }
         let snapshot = Box::new(self.model.clone());
         let doc = &self.model.doc;
         let mut keep_mesh = vec![false; doc.meshes.len()];

@@ -262,6 +262,7 @@ impl Scene {
         }
         d.extensions = u.root_extensions;
         model.buffers.truncate(u.model_buffers);
+        model.missing_buffers.truncate(u.model_buffers);
         model.images.truncate(u.model_images);
         if let Some((p, len)) = u.parent_children {
             d.nodes[p].children.truncate(len);

@@ -148,6 +148,9 @@ pub(crate) fn remap_document(doc: &mut Value, m: &IndexMaps<'_>) {
     }
     for view in each(doc, "bufferViews") {
         map_field(view, "buffer", m.buffer);
+        if let Some(c) = view.pointer_mut("/extensions/EXT_meshopt_compression") {
+            map_field(c, "buffer", m.buffer);
+        }
     }
     for image in each(doc, "images") {
         map_field(image, "bufferView", m.view);

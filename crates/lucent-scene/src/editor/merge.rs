@@ -127,6 +127,13 @@ impl Scene {
                 doc.extensions_required.push(e.clone());
             }
         }
+        // Per-buffer reasons line up with the buffers (an absent meshopt fallback, say).
+        let own = self.model.buffers.len();
+        self.model.missing_buffers.resize(own, None);
+        self.model.missing_buffers.extend(other.missing_buffers);
+        self.model
+            .missing_buffers
+            .resize(own + other.buffers.len(), None);
         self.model.buffers.extend(other.buffers);
         self.model.images.extend(other.images);
 

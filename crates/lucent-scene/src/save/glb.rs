@@ -5,6 +5,7 @@ use crate::doc::{self, Index};
 use serde_json::Value;
 
 use super::{document, images, Prepared, SaveError};
+use crate::codecs::meshopt;
 use crate::model::ImageBytes;
 
 const MAGIC: &[u8; 4] = b"glTF";
@@ -32,9 +33,13 @@ pub(super) fn encode(
     images: &[ImageBytes],
 ) -> Result<Encoded, SaveError> {
     // An unavailable buffer is written as it was read; without a URI it would claim to be
-    // the BIN chunk, which holds other data (or none).
+    // the BIN chunk, which holds other data (or none) — except a meshopt fallback
+    // placeholder, which has no data by design and is written after the BIN chunk.
     if let Some(b) = (0..prepared.doc.buffers.len()).find(|&b| {
-        prepared.unavailable.get(b) == Some(&true) && prepared.doc.buffers[b].uri.is_none()
+        let buffer = &prepared.doc.buffers[b];
+        prepared.unavailable.get(b) == Some(&true)
+            && buffer.uri.is_none()
+            && !meshopt::is_fallback(buffer)
     }) {
         return Err(SaveError::NotInGlb(b));
     }
@@ -173,7 +178,14 @@ fn set_buffers(prepared: &mut Prepared<'_>, len: usize, kept_views: &[KeptView])
         .zip(prepared.unavailable.iter().chain(std::iter::repeat(&false)))
         .partition(|(_, u)| **u);
     if len > 0 {
-        let first = available.into_iter().next().map(|(b, _)| b);
+        let mut first = available.into_iter().next().map(|(b, _)| b);
+        // The BIN chunk holds the compressed data too: it cannot keep a fallback mark.
+        if let Some(b) = first.as_mut() {
+            if let Some(extensions) = b.extensions.as_mut() {
+                extensions.remove(MESHOPT);
+            }
+            b.extensions.take_if(|e| e.is_empty());
+        }
         doc.buffers.push(doc::Buffer {
             byte_length: len as u64,
             uri: None,
