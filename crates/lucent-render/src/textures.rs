@@ -1,6 +1,7 @@
-//! Textures of the materials: decoded from PNG/JPEG, uploaded as RGBA8 (sRGB for base colour
-//! and emissive, UNORM otherwise) with a full mip chain blitted on the GPU, and the samplers
-//! of the file.
+//! Textures of the materials: decoded by the scene crate (`lucent_scene::codecs::texture`:
+//! PNG, JPEG, `EXT_texture_webp`, fallbacks), uploaded as RGBA8 (sRGB for base colour and
+//! emissive, UNORM otherwise) with a full mip chain blitted on the GPU, and the samplers of
+//! the file.
 //!
 //! The descriptor array the shaders index is [`Textures::bindings`]: one entry per distinct
 //! (glTF texture, colour space) a material uses. A missing or undecodable image becomes a 1×1
@@ -8,6 +9,7 @@
 
 use std::collections::HashMap;
 
+use lucent_scene::codecs::{self, texture::Rgba8};
 use lucent_scene::doc::{self, material as gl};
 use lucent_scene::Model;
 use lucent_vk::{
@@ -26,6 +28,31 @@ pub struct TextureBinding {
     pub sampler: vk::Sampler,
 }
 
+/// The pixels texture `texture` shows, or `None` (white) with a warning; a warning too for
+/// each image it names that was passed over (a WebP that does not decode, a KTX2).
+fn decode(model: &Model, texture: u32, warnings: &mut Vec<String>) -> Option<Rgba8> {
+    let mut warn = |msg: String| {
+        tracing::warn!("{msg}");
+        warnings.push(msg);
+    };
+    let Some(tex) = model.doc.textures.get(texture as usize) else {
+        warn(format!("texture {texture} does not exist: using white"));
+        return None;
+    };
+    match codecs::texture::decode_texture(model, tex) {
+        Ok((rgba, passed)) => {
+            for p in passed {
+                warn(format!("texture {texture} shows image {} instead of {p}", rgba.image));
+            }
+            Some(rgba)
+        }
+        Err(e) => {
+            warn(format!("texture {texture} could not be decoded ({e}): using white"));
+            None
+        }
+    }
+}
+
 /// Layout of every texture image once uploaded.
 pub const TEXTURE_LAYOUT: vk::ImageLayout = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
 
@@ -38,44 +65,6 @@ pub struct Textures {
     uses: Vec<(u32, bool)>,
     warnings: Vec<String>,
     bytes: u64,
-}
-
-/// Bytes of a glTF image: from its buffer view, or as read from its URI at load time.
-fn image_bytes(model: &Model, source: usize) -> std::result::Result<&[u8], String> {
-    let image = model
-        .doc
-        .images
-        .get(source)
-        .ok_or_else(|| format!("image {source} does not exist"))?;
-    if let Some(view) = image.buffer_view {
-        let v = model
-            .doc
-            .buffer_views
-            .get(view.value())
-            .ok_or_else(|| format!("image {source}: buffer view {} missing", view.value()))?;
-        let start = v.offset() as usize;
-        let end = start + v.byte_length as usize;
-        return model
-            .buffers
-            .get(v.buffer.value())
-            .and_then(|b| b.get(start..end))
-            .ok_or_else(|| format!("image {source}: buffer view out of range"));
-    }
-    model
-        .images
-        .get(source)
-        .and_then(|i| i.bytes.as_deref())
-        .ok_or_else(|| format!("image {source}: no bytes (file missing or unsupported URI)"))
-}
-
-fn decode_rgba(bytes: &[u8]) -> std::result::Result<(u32, u32, Vec<u8>), String> {
-    let img = image::load_from_memory(bytes).map_err(|e| e.to_string())?;
-    let rgba = img.to_rgba8();
-    let (w, h) = rgba.dimensions();
-    if w == 0 || h == 0 {
-        return Err("empty image".into());
-    }
-    Ok((w, h, rgba.into_raw()))
 }
 
 fn address(mode: Option<u32>) -> AddressMode {
@@ -175,78 +164,25 @@ impl Textures {
         self.images.push(white);
         self.bytes += 4;
 
-        let mut decoded: HashMap<usize, Option<(u32, u32, Vec<u8>)>> = HashMap::new();
+        let mut decoded: HashMap<u32, Option<Rgba8>> = HashMap::new();
         let mut image_of: HashMap<(usize, bool), usize> = HashMap::new();
         let mut to_mip: Vec<usize> = Vec::new();
         for &(texture, srgb) in uses {
             let tex = doc.textures.get(texture as usize);
-            let source = tex.and_then(|t| t.source).map(doc::Index::value);
             let sampler = tex
                 .and_then(|t| t.sampler)
                 .map_or(default_sampler, |s| s.value().min(default_sampler));
-            let image_index = match source {
-                None => {
-                    self.warn(format!(
-                        "texture {texture} has no image source Lucent reads: using white"
-                    ));
-                    0
-                }
-                Some(src) => match image_of.get(&(src, srgb)) {
+            let pixels = decoded
+                .entry(texture)
+                .or_insert_with(|| decode(model, texture, &mut self.warnings));
+            let image_index = match pixels {
+                None => 0,
+                Some(rgba) => match image_of.get(&(rgba.image, srgb)) {
                     Some(&i) => i,
                     None => {
-                        let pixels = decoded.entry(src).or_insert_with(|| {
-                            match image_bytes(model, src).and_then(decode_rgba) {
-                                Ok(p) => Some(p),
-                                Err(e) => {
-                                    let msg = format!(
-                                        "image {src} could not be decoded ({e}): using white"
-                                    );
-                                    tracing::warn!("{msg}");
-                                    self.warnings.push(msg);
-                                    None
-                                }
-                            }
-                        });
-                        let i = match pixels {
-                            None => 0,
-                            Some((w, h, rgba)) => {
-                                let format = if srgb {
-                                    vk::Format::R8G8B8A8_SRGB
-                                } else {
-                                    vk::Format::R8G8B8A8_UNORM
-                                };
-                                let image = Image::create(
-                                    ctx,
-                                    &ImageDesc::new(
-                                        &format!(
-                                            "texture image {src}{}",
-                                            if srgb { " srgb" } else { "" }
-                                        ),
-                                        *w,
-                                        *h,
-                                        format,
-                                        vk::ImageUsageFlags::SAMPLED
-                                            | vk::ImageUsageFlags::TRANSFER_DST
-                                            | vk::ImageUsageFlags::TRANSFER_SRC,
-                                    )
-                                    .with_mips(full_mip_count(*w, *h)),
-                                )?;
-                                self.images.push(image);
-                                let at = self.images.len() - 1;
-                                // Mip 0 waits as a blit source; the chain is made below.
-                                up.write_image(
-                                    ctx,
-                                    &self.images[at],
-                                    0,
-                                    rgba,
-                                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                                )?;
-                                self.bytes += rgba.len() as u64;
-                                to_mip.push(at);
-                                at
-                            }
-                        };
-                        image_of.insert((src, srgb), i);
+                        let i = self.upload(ctx, up, rgba, srgb)?;
+                        to_mip.push(i);
+                        image_of.insert((rgba.image, srgb), i);
                         i
                     }
                 },
@@ -263,9 +199,46 @@ impl Textures {
         Ok(())
     }
 
-    fn warn(&mut self, msg: String) {
-        tracing::warn!("{msg}");
-        self.warnings.push(msg);
+    /// Creates the image for decoded pixels and queues mip 0, which waits as a blit source
+    /// (the chain is made after the flush); returns its index.
+    fn upload(
+        &mut self,
+        ctx: &Context,
+        up: &mut StagingUploader,
+        rgba: &Rgba8,
+        srgb: bool,
+    ) -> Result<usize> {
+        let format = if srgb {
+            vk::Format::R8G8B8A8_SRGB
+        } else {
+            vk::Format::R8G8B8A8_UNORM
+        };
+        let (w, h) = (rgba.width, rgba.height);
+        let name = format!("texture image {}{}", rgba.image, if srgb { " srgb" } else { "" });
+        let image = Image::create(
+            ctx,
+            &ImageDesc::new(
+                &name,
+                w,
+                h,
+                format,
+                vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_DST
+                    | vk::ImageUsageFlags::TRANSFER_SRC,
+            )
+            .with_mips(full_mip_count(w, h)),
+        )?;
+        self.images.push(image);
+        let at = self.images.len() - 1;
+        up.write_image(
+            ctx,
+            &self.images[at],
+            0,
+            &rgba.pixels,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        )?;
+        self.bytes += rgba.pixels.len() as u64;
+        Ok(at)
     }
 
     /// Descriptor-array index of (texture, colour space), -1 when not uploaded.

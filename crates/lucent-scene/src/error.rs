@@ -21,8 +21,13 @@ pub enum SceneError {
     Asset(String),
     #[error("{name}: {problem}")]
     Extension { name: &'static str, problem: String },
-    #[error("required extension {0} is not supported")]
-    UnsupportedExtension(String),
+    /// A required extension Lucent does not implement; `why` says more where Lucent knows
+    /// the extension ([`crate::extensions::unsupported_reason`]).
+    #[error("required extension {name} is not supported{}", why.map(|w| format!(": {w}")).unwrap_or_default())]
+    UnsupportedExtension {
+        name: String,
+        why: Option<&'static str>,
+    },
     #[error("buffer {index}: {problem}")]
     Buffer { index: usize, problem: String },
     #[error("image {index}: {problem}")]

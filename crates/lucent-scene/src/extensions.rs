@@ -29,6 +29,8 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_anisotropy",
     "KHR_materials_dispersion",
     EXT_MESH_GPU_INSTANCING,
+    crate::codecs::webp::EXT_TEXTURE_WEBP,
+    crate::codecs::meshopt::EXT_MESHOPT_COMPRESSION,
 ];
 
 pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
@@ -446,4 +448,16 @@ pub fn material_textures(m: &Material) -> Vec<(String, TextureInfo)> {
         }
     }
     out
+}
+
+// --- Extensions Lucent knows but cannot decode ---------------------------------------------
+
+/// Why a file that requires a known extension Lucent does not implement is refused, where
+/// there is more to say than "not supported".
+pub fn unsupported_reason(name: &str) -> Option<&'static str> {
+    match name {
+        crate::codecs::basisu::KHR_TEXTURE_BASISU => Some(crate::codecs::basisu::WHY_NOT),
+        crate::codecs::draco::KHR_DRACO_MESH_COMPRESSION => Some(crate::codecs::draco::WHY_NOT),
+        _ => None,
+    }
 }

@@ -4,6 +4,7 @@
 //! well-formed extension payloads, and a node graph that is a forest.
 
 use crate::accessor;
+use crate::codecs;
 use crate::doc::{self, AccessorType, ComponentType, Root};
 use crate::error::{Result, SceneError};
 use crate::extensions;
@@ -152,6 +153,7 @@ fn check_references(doc: &Root) -> Result<()> {
         if let Some(s) = texture.source {
             in_range(doc.images.len(), s.value(), "image", "texture", i)?;
         }
+        check_texture_extensions(doc, texture, i)?;
     }
     for (i, image) in doc.images.iter().enumerate() {
         if let Some(v) = image.buffer_view {
@@ -247,6 +249,39 @@ fn check_sampler(s: &doc::Sampler) -> std::result::Result<(), String> {
     )?;
     check("wrapS", s.wrap_s, &[REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT])?;
     check("wrapT", s.wrap_t, &[REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT])
+}
+
+/// The image-format extensions of a texture: well formed, their `source` in range.
+fn check_texture_extensions(doc: &Root, texture: &doc::Texture, i: usize) -> Result<()> {
+    let sources = [
+        (
+            codecs::webp::EXT_TEXTURE_WEBP,
+            codecs::webp::payload(texture).map(|p| p.map(|p| p.source)),
+        ),
+        (
+            codecs::basisu::KHR_TEXTURE_BASISU,
+            codecs::basisu::payload(texture).map(|p| p.map(|p| p.source)),
+        ),
+    ];
+    for (name, source) in sources {
+        let ext_err = |problem: String| SceneError::Reference {
+            what: "texture",
+            index: i,
+            problem: format!("{name}: {problem}"),
+        };
+        match source {
+            None | Some(Ok(None)) => {}
+            Some(Err(e)) => return Err(ext_err(format!("malformed ({e})"))),
+            Some(Ok(Some(s))) if s as usize >= doc.images.len() => {
+                return Err(ext_err(format!(
+                    "source {s} does not exist ({} images)",
+                    doc.images.len()
+                )))
+            }
+            Some(Ok(Some(_))) => {}
+        }
+    }
+    Ok(())
 }
 
 /// Texture references (core slots and those of the extensions Lucent reads), well-formed
@@ -419,6 +454,7 @@ fn check_primitives(model: &Model) -> Result<()> {
             }
             check_variant_mappings(doc, prim, variant_count).map_err(perr)?;
             check_primitive_views(doc, prim).map_err(perr)?;
+            codecs::draco::check_fallback(doc, prim).map_err(perr)?;
             let mut vertex_count: Option<usize> = None;
             for (semantic, acc) in &prim.attributes {
                 let a = acc.value();

@@ -247,11 +247,6 @@ const EXCEPTIONS: &[(&str, Outcome, &str)] = &[
         "TYPE_MISMATCH only on the payloads of six unknown extensions (KHR_invalid1..6): Lucent keeps unknown extensions verbatim and derives nothing from them",
     ),
     (
-        "ext/EXT_texture_webp/data/texture/unresolved_source.gltf",
-        Outcome::Load,
-        "UNRESOLVED_REFERENCE only inside EXT_texture_webp, which Lucent does not implement (and the file does not require): nothing is read through that index",
-    ),
-    (
         "base/data/asset/min_version_valid.gltf",
         Outcome::Refuse,
         "valid, but its minVersion is 2.1: a file that says it needs glTF 2.1 is refused by name rather than read as 2.0 (issue 10)",

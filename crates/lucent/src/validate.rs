@@ -99,7 +99,7 @@ fn pointer(e: &SceneError) -> Option<String> {
         Schema { path, .. } => schema_pointer(path),
         Asset(_) => "/asset".into(),
         Extension { name, .. } => format!("/extensions/{name}"),
-        UnsupportedExtension(_) => "/extensionsRequired".into(),
+        UnsupportedExtension { .. } => "/extensionsRequired".into(),
         Buffer { index, .. } => format!("/buffers/{index}"),
         Image { index, .. } => format!("/images/{index}"),
         Accessor { index, .. } => format!("/accessors/{index}"),

@@ -83,20 +83,25 @@ pub fn in_use(doc: &Root) -> bool {
 
 /// The extension's rules on the payload and its parent view.
 pub fn check(c: &Compressed, view: &BufferView) -> Result<(), String> {
+    check_mode(c)?;
     let stride = c.byte_stride;
-    if view.byte_stride.is_some_and(|s| s != stride) {
-        return Err(format!(
-            "byteStride {stride} differs from the view's byteStride {}",
-            view.byte_stride.unwrap_or(0)
-        ));
-    }
-    let decoded = u64::from(stride).checked_mul(c.count);
-    if decoded != Some(view.byte_length) {
+    if u64::from(stride).checked_mul(c.count) != Some(view.byte_length) {
         return Err(format!(
             "{} elements of {stride} bytes do not fill the view's {} bytes",
             c.count, view.byte_length
         ));
     }
+    match view.byte_stride {
+        Some(s) if s != stride => Err(format!(
+            "byteStride {stride} differs from the view's byteStride {s}"
+        )),
+        _ => Ok(()),
+    }
+}
+
+/// What each mode and filter allows of the stride and count.
+fn check_mode(c: &Compressed) -> Result<(), String> {
+    let stride = c.byte_stride;
     match c.mode {
         Mode::Attributes if stride == 0 || stride % 4 != 0 || stride > MAX_ATTRIBUTE_STRIDE => {
             return Err(format!(

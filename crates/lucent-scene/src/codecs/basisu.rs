@@ -1,0 +1,30 @@
+//! `KHR_texture_basisu`: a texture whose image is a KTX2 file with Basis Universal
+//! supercompression. Lucent does not transcode it (see [`WHY_NOT`]): a file that requires
+//! the extension is refused with that reason, and a texture that also has a core `source`
+//! (PNG or JPEG) shows that fallback instead.
+
+use serde::Deserialize;
+
+use crate::doc::{self, Texture};
+
+pub const KHR_TEXTURE_BASISU: &str = "KHR_texture_basisu";
+
+/// Why a file that requires the extension is refused.
+pub const WHY_NOT: &str = "Lucent cannot transcode KTX2 / Basis Universal textures (no Rust transcoder builds here); a file that lists it only in extensionsUsed loads and shows each texture's PNG or JPEG fallback";
+
+/// The extension object of a texture.
+#[derive(Debug, Clone, Default, Deserialize, PartialEq, Eq)]
+pub struct TextureBasisu {
+    #[serde(default, deserialize_with = "doc::number::opt_u32")]
+    pub source: Option<u32>,
+}
+
+/// The texture's `KHR_texture_basisu` object, if it has one (and whether well formed).
+pub fn payload(texture: &Texture) -> Option<Result<TextureBasisu, serde_json::Error>> {
+    crate::extensions::decode(&texture.extensions, KHR_TEXTURE_BASISU)
+}
+
+/// The KTX2 image the texture names, if any.
+pub fn source(texture: &Texture) -> Option<usize> {
+    payload(texture)?.ok()?.source.map(|s| s as usize)
+}

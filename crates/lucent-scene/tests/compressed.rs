@@ -1,0 +1,683 @@
+//! Compressed and alternative-format data: `EXT_meshopt_compression` (decoded at load, kept
+//! compressed on save), `EXT_texture_webp` (decoded, preferred over a fallback only when it
+//! decodes), and the two extensions Lucent cannot decode, `KHR_texture_basisu` and
+//! `KHR_draco_mesh_compression` (refused when required, their fallbacks used otherwise).
+//!
+//! The fixtures in `tests/data/compressed` were made by independent encoders (gltfpack,
+//! gltf-pipeline, Pillow/libwebp; see its README), so every comparison here is between
+//! Lucent's decoding and another program's uncompressed output.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use lucent_scene::codecs::{meshopt, texture};
+use lucent_scene::editor::Edit;
+use lucent_scene::save::{self, SaveOptions};
+use lucent_scene::{
+    accessor, geometry, load, load_from_slice, LoadOptions, Model, Scene, SceneError,
+};
+use serde_json::Value;
+
+fn fixture(name: &str) -> PathBuf {
+    common::data_dir().join("compressed").join(name)
+}
+
+fn load_fixture(name: &str) -> Model {
+    load(fixture(name), &LoadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn load_error(path: &Path) -> String {
+    match load(path, &LoadOptions::default()) {
+        Ok(_) => panic!("{} loaded, but should be refused", path.display()),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("lucent-compressed-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A copy of the model whose views forget their compression: readers then take the views'
+/// own buffer ranges — the uncompressed data the encoder wrote into the fallback buffer.
+fn as_uncompressed(model: &Model) -> Model {
+    let mut plain = model.clone();
+    for view in &mut plain.doc.buffer_views {
+        if let Some(ext) = view.extensions.as_mut() {
+            ext.remove(meshopt::EXT_MESHOPT_COMPRESSION);
+        }
+    }
+    plain.decoded_views = Default::default();
+    plain
+}
+
+fn modes(model: &Model) -> Vec<meshopt::Mode> {
+    model
+        .doc
+        .buffer_views
+        .iter()
+        .filter_map(|v| meshopt::compressed(v)?.ok().map(|c| c.mode))
+        .collect()
+}
+
+/// Triangles with each one's corners rotated to start at its smallest index (winding kept):
+/// meshoptimizer's index codec may rotate a triangle's corners, so only this is preserved.
+fn canonical_triangles(indices: &[f32]) -> Vec<[u32; 3]> {
+    indices
+        .chunks(3)
+        .map(|t| {
+            let t = [t[0] as u32, t[1] as u32, t[2] as u32];
+            let first = (0..3).min_by_key(|&k| t[k]).unwrap();
+            [t[first], t[(first + 1) % 3], t[(first + 2) % 3]]
+        })
+        .collect()
+}
+
+/// Little-endian indices of `stride` bytes, as floats (the accessor reader's form).
+fn indices_of(bytes: &[u8], stride: usize) -> Vec<f32> {
+    bytes
+        .chunks(stride)
+        .map(|b| match stride {
+            2 => u16::from_le_bytes([b[0], b[1]]) as f32,
+            _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+        })
+        .collect()
+}
+
+/// The meshopt mode of the view accessor `a` reads, if compressed.
+fn mode_of(model: &Model, a: usize) -> Option<meshopt::Mode> {
+    let view = model.doc.accessors[a].buffer_view?.value();
+    Some(
+        meshopt::compressed(&model.doc.buffer_views[view])?
+            .ok()?
+            .mode,
+    )
+}
+
+/// A triangle list as the values of its corners (position, normal, UV, colour, to 1e-5), each
+/// triangle rotated to start at its smallest corner, the list sorted: what is drawn,
+/// whatever the vertex order, triangle order or corner rotation.
+fn corner_triangles(g: &geometry::PrimitiveGeometry) -> Vec<Vec<Vec<u32>>> {
+    let corner = |i: u32| -> Vec<u32> {
+        let i = i as usize;
+        let mut c: Vec<f32> = g.positions[i].to_vec();
+        c.extend(g.normals.get(i).into_iter().flatten());
+        c.extend(g.uv0.get(i).into_iter().flatten());
+        c.extend(g.colors.get(i).into_iter().flatten());
+        // Rounded, so that flat normals computed from rotated corners (±0, last bits)
+        // compare equal.
+        c.iter().map(|v| (v * 1e5).round() as i64 as u32).collect()
+    };
+    let mut triangles: Vec<Vec<Vec<u32>>> = g
+        .indices
+        .chunks(3)
+        .map(|t| {
+            let c: Vec<Vec<u32>> = t.iter().map(|&i| corner(i)).collect();
+            let first = (0..3).min_by_key(|&k| c[k].clone()).unwrap();
+            (0..3).map(|k| c[(first + k) % 3].clone()).collect()
+        })
+        .collect();
+    triangles.sort();
+    triangles
+}
+
+/// Accessor `a` of two models: equal, triangles up to the rotation of their corners.
+fn assert_same_accessor(got: &Model, want: &Model, a: usize, what: &str) {
+    let (g, _) = accessor::read_f32(got, a).unwrap();
+    let (w, _) = accessor::read_f32(want, a).unwrap();
+    match mode_of(got, a) {
+        Some(meshopt::Mode::Triangles) => {
+            assert_eq!(
+                canonical_triangles(&g),
+                canonical_triangles(&w),
+                "{what}: accessor {a}"
+            )
+        }
+        _ => assert_eq!(g, w, "{what}: accessor {a}"),
+    }
+}
+
+// --- EXT_meshopt_compression ------------------------------------------------------------
+
+#[test]
+fn meshopt_views_decode_to_the_bytes_the_encoder_wrote_uncompressed() {
+    let mut seen = Vec::new();
+    for name in [
+        "BoxAnimated_meshopt_fallback.glb",
+        "MeshPrimitiveModes_meshopt_fallback.glb",
+    ] {
+        let model = load_fixture(name);
+        assert!(model.warnings.is_empty(), "{name}: {:?}", model.warnings);
+        seen.extend(modes(&model));
+        let mut compressed = 0;
+        for (v, view) in model.doc.buffer_views.iter().enumerate() {
+            let Some(decoded) = meshopt::view_bytes(&model, v) else {
+                continue;
+            };
+            compressed += 1;
+            let decoded = decoded.unwrap_or_else(|e| panic!("{name} view {v}: {e}"));
+            let start = view.offset() as usize;
+            let fallback =
+                &model.buffers[view.buffer.value()][start..start + view.byte_length as usize];
+            let c = meshopt::compressed(view).unwrap().unwrap();
+            match c.mode {
+                meshopt::Mode::Triangles => {
+                    let stride = c.byte_stride as usize;
+                    assert_eq!(
+                        canonical_triangles(&indices_of(&decoded, stride)),
+                        canonical_triangles(&indices_of(fallback, stride)),
+                        "{name} view {v}"
+                    );
+                }
+                _ => assert_eq!(&decoded[..], fallback, "{name} view {v}"),
+            }
+            assert!(
+                c.byte_length < view.byte_length,
+                "{name} view {v} is really compressed"
+            );
+        }
+        assert!(compressed >= 3, "{name}: {compressed} compressed views");
+    }
+    for mode in [
+        meshopt::Mode::Attributes,
+        meshopt::Mode::Triangles,
+        meshopt::Mode::Indices,
+    ] {
+        assert!(seen.contains(&mode), "no fixture has a {mode:?} view");
+    }
+}
+
+#[test]
+fn meshopt_geometry_and_animation_read_the_decoded_bytes() {
+    for name in [
+        "BoxAnimated_meshopt_fallback.glb",
+        "MeshPrimitiveModes_meshopt_fallback.glb",
+    ] {
+        let model = load_fixture(name);
+        let plain = as_uncompressed(&model);
+        for a in 0..model.doc.accessors.len() {
+            assert_same_accessor(&model, &plain, a, name);
+        }
+        let scene = Scene::new(model).unwrap();
+        let reference = Scene::new(plain).unwrap();
+        assert_eq!(scene.render_nodes().len(), reference.render_nodes().len());
+        for rp in scene.render_primitives() {
+            let (m, p) = (rp.mesh as usize, rp.primitive as usize);
+            let got = geometry::decode(scene.model(), m, p, None).unwrap();
+            let want = geometry::decode(reference.model(), m, p, None).unwrap();
+            assert!(!got.positions.is_empty());
+            if got.topology() == geometry::Topology::Triangles {
+                // Rotated corners move unwelded (flat-shaded) vertices: compare values.
+                assert_eq!(
+                    corner_triangles(&got),
+                    corner_triangles(&want),
+                    "{name} mesh {m} primitive {p}"
+                );
+                continue;
+            }
+            assert_eq!(got, want, "{name} mesh {m} primitive {p}");
+        }
+    }
+}
+
+/// Largest difference between two accessors' components, and the largest component.
+fn max_difference(a: &[f32], b: &[f32]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn meshopt_filters_decode_to_the_values_of_the_unfiltered_encoding() {
+    // The same model through gltfpack twice: -cc (octahedral normals, quaternion rotations,
+    // exponential translations; the extension required, the fallback buffer without data)
+    // and -cf (no filters). Filters are lossy: the values agree within their precision.
+    let filtered = load_fixture("BoxAnimated_meshopt_filters.glb");
+    let required = &filtered.doc.extensions_required;
+    assert!(required
+        .iter()
+        .any(|e| e == meshopt::EXT_MESHOPT_COMPRESSION));
+    let plain = load_fixture("BoxAnimated_meshopt_fallback.glb");
+    let filter_of = |a: usize| {
+        let view = filtered.doc.accessors[a].buffer_view?.value();
+        Some(
+            meshopt::compressed(&filtered.doc.buffer_views[view])?
+                .ok()?
+                .filter,
+        )
+    };
+    let mut seen = Vec::new();
+    // Animation data: both runs resample the same keyframes, in the same order.
+    for anim in &plain.doc.animations {
+        for sampler in &anim.samplers {
+            let a = sampler.output.value();
+            let filter = filter_of(a).unwrap();
+            seen.push(filter);
+            let (got, _) = accessor::read_f32(&filtered, a).unwrap();
+            let (want, _) = accessor::read_f32(&plain, a).unwrap();
+            let tolerance = match filter {
+                // 16-bit quaternion components (12 bits and more of precision).
+                meshopt::Filter::Quaternion => 2e-3,
+                // 16-bit and more of mantissa on translations of a few units.
+                meshopt::Filter::Exponential => 1e-3,
+                _ => 0.0,
+            };
+            let diff = match filter {
+                // q and -q are one rotation; the filter may reconstruct either.
+                meshopt::Filter::Quaternion => got
+                    .chunks(4)
+                    .zip(want.chunks(4))
+                    .map(|(g, w)| {
+                        let negated: Vec<f32> = w.iter().map(|v| -v).collect();
+                        max_difference(g, w).min(max_difference(g, &negated))
+                    })
+                    .fold(0.0, f32::max),
+                _ => max_difference(&got, &want),
+            };
+            assert!(
+                diff <= tolerance,
+                "accessor {a} ({filter:?}): off by {diff}"
+            );
+        }
+    }
+    // Normals: the runs may order vertices differently; match triangles by their corners'
+    // (exactly quantized) positions and compare the normals there.
+    for (m, mesh) in plain.doc.meshes.iter().enumerate() {
+        for p in 0..mesh.primitives.len() {
+            let normal = mesh.primitives[p].attributes.get("NORMAL").unwrap().value();
+            seen.push(filter_of(normal).unwrap());
+            let got = normals_by_position(&filtered, m, p);
+            let want = normals_by_position(&plain, m, p);
+            assert_eq!(got.len(), want.len());
+            for ((pg, ng), (pw, nw)) in got.iter().zip(&want) {
+                assert_eq!(pg, pw, "mesh {m}: the same triangles");
+                // 8-bit octahedral against 8-bit normalized components: a few 1/127 steps.
+                let diff = max_difference(ng, nw);
+                assert!(diff <= 0.05, "mesh {m}: a normal off by {diff}");
+                let len = (ng[0] * ng[0] + ng[1] * ng[1] + ng[2] * ng[2]).sqrt();
+                assert!(
+                    (len - 1.0).abs() < 0.02,
+                    "mesh {m}: a normal of length {len}"
+                );
+            }
+        }
+    }
+    for f in [
+        meshopt::Filter::Octahedral,
+        meshopt::Filter::Quaternion,
+        meshopt::Filter::Exponential,
+    ] {
+        assert!(seen.contains(&f), "the fixture has no {f:?} view");
+    }
+    Scene::new(filtered).expect("the filtered model flattens");
+}
+
+/// Each triangle of a primitive as its corners' position bits (rotated to start at the
+/// smallest) and their normals in the same order, sorted by position.
+fn normals_by_position(model: &Model, m: usize, p: usize) -> Vec<(Vec<u32>, Vec<f32>)> {
+    let g = geometry::decode(model, m, p, None).unwrap();
+    let mut triangles: Vec<(Vec<u32>, Vec<f32>)> = g
+        .indices
+        .chunks(3)
+        .map(|t| {
+            let pos = |k: usize| g.positions[t[k] as usize].map(f32::to_bits);
+            let first = (0..3).min_by_key(|&k| pos(k)).unwrap();
+            let order = [first, (first + 1) % 3, (first + 2) % 3];
+            let positions = order.iter().flat_map(|&k| pos(k)).collect();
+            let normals = order
+                .iter()
+                .flat_map(|&k| g.normals[t[k] as usize])
+                .collect();
+            (positions, normals)
+        })
+        .collect();
+    triangles.sort_by(|a, b| a.0.cmp(&b.0));
+    triangles
+}
+
+#[test]
+fn meshopt_fallback_buffers_without_data_are_no_problem() {
+    let model = load_fixture("BoxAnimated_meshopt_filters.glb");
+    let fallback = (0..model.doc.buffers.len())
+        .find(|&b| meshopt::is_fallback(&model.doc.buffers[b]))
+        .expect("a fallback buffer");
+    assert!(model.doc.buffers[fallback].uri.is_none());
+    assert!(model.buffer_missing(fallback).is_some(), "it has no bytes");
+    assert!(
+        model.warnings.is_empty(),
+        "no warning for it: {:?}",
+        model.warnings
+    );
+}
+
+/// Rebuilds a `.glb` from its JSON (changed by `edit`) and its BIN chunk.
+fn edited_glb(path: &Path, edit: impl FnOnce(&mut Value)) -> Vec<u8> {
+    let bytes = std::fs::read(path).unwrap();
+    let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let mut json: Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let bin = &bytes[20 + json_len..];
+    edit(&mut json);
+    let mut text = serde_json::to_vec(&json).unwrap();
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let total = 12 + 8 + text.len() + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(bin);
+    out
+}
+
+/// The first compressed view's index and its extension object, as JSON.
+fn first_payload(json: &mut Value) -> (usize, &mut Value) {
+    let views = json["bufferViews"].as_array_mut().unwrap();
+    let v = views
+        .iter()
+        .position(|v| v.pointer("/extensions/EXT_meshopt_compression").is_some())
+        .unwrap();
+    (
+        v,
+        views[v]
+            .pointer_mut("/extensions/EXT_meshopt_compression")
+            .unwrap(),
+    )
+}
+
+#[test]
+fn malformed_meshopt_payloads_are_refused_naming_the_view() {
+    let path = fixture("BoxAnimated_meshopt_filters.glb");
+    let mut view = 0;
+    let cases: [(&str, Box<dyn Fn(&mut Value)>); 4] = [
+        (
+            "not a multiple of 4",
+            Box::new(|p| p["byteStride"] = 6.into()),
+        ),
+        (
+            "do not fill",
+            Box::new(|p| p["count"] = (p["count"].as_u64().unwrap() + 1).into()),
+        ),
+        (
+            "exceed buffer",
+            Box::new(|p| p["byteLength"] = 1_000_000.into()),
+        ),
+        // Cut short, the stream ends before its tail: meshoptimizer refuses it.
+        (
+            "do not decode",
+            Box::new(|p| p["byteLength"] = (p["byteLength"].as_u64().unwrap() / 2).into()),
+        ),
+    ];
+    for (expected, change) in cases {
+        let bytes = edited_glb(&path, |json| {
+            let (v, payload) = first_payload(json);
+            view = v;
+            change(payload);
+        });
+        let err = load_from_slice(&bytes, path.parent().unwrap(), &LoadOptions::default())
+            .err()
+            .unwrap_or_else(|| panic!("a payload whose data {expected} loaded"))
+            .to_string();
+        assert!(err.contains(&format!("buffer view {view}")), "{err}");
+        assert!(
+            err.contains("EXT_meshopt_compression") && err.contains(expected),
+            "{err}"
+        );
+    }
+}
+
+/// Each compressed view's payload and the compressed bytes it names.
+fn compressed_bytes(model: &Model) -> Vec<(usize, Vec<u8>)> {
+    model
+        .doc
+        .buffer_views
+        .iter()
+        .enumerate()
+        .filter_map(|(v, view)| {
+            let c = meshopt::compressed(view)?.unwrap();
+            let start = c.byte_offset as usize;
+            let data = &model.buffers[c.buffer as usize][start..start + c.byte_length as usize];
+            Some((v, data.to_vec()))
+        })
+        .collect()
+}
+
+#[test]
+fn saving_keeps_meshopt_data_compressed_and_lossless() {
+    for name in [
+        "BoxAnimated_meshopt_filters.glb",
+        "BoxAnimated_meshopt_fallback.glb",
+    ] {
+        let model = load_fixture(name);
+        let original = compressed_bytes(&model);
+        let dir = scratch(name.trim_end_matches(".glb"));
+        for out in ["saved.glb", "saved.gltf"] {
+            let path = dir.join(out);
+            save::save(&model, &path, &SaveOptions::default())
+                .unwrap_or_else(|e| panic!("{name} → {out}: {e}"));
+            let saved = load(&path, &LoadOptions::default()).unwrap();
+            assert_eq!(
+                compressed_bytes(&saved),
+                original,
+                "{name} → {out}: the compressed bytes"
+            );
+            for (v, view) in saved.doc.buffer_views.iter().enumerate() {
+                let Some(c) = meshopt::compressed(view) else {
+                    continue;
+                };
+                let (c, was) = (
+                    c.unwrap(),
+                    meshopt::compressed(&model.doc.buffer_views[v])
+                        .unwrap()
+                        .unwrap(),
+                );
+                assert_eq!(
+                    (c.mode, c.filter, c.count, c.byte_stride),
+                    (was.mode, was.filter, was.count, was.byte_stride)
+                );
+            }
+            for a in 0..model.doc.accessors.len() {
+                // The same compressed bytes: equal, triangle corners and all.
+                assert_eq!(
+                    accessor::read_f32(&saved, a).unwrap(),
+                    accessor::read_f32(&model, a).unwrap(),
+                    "{name} → {out}: accessor {a}"
+                );
+            }
+            // No decoded copy: the written data is no larger than what was read.
+            let written: usize = saved.buffers.iter().map(Vec::len).sum();
+            let read: usize = model.buffers.iter().map(Vec::len).sum();
+            assert!(
+                written <= read + 64,
+                "{name} → {out}: {written} bytes written, {read} read"
+            );
+            let fallbacks = saved
+                .doc
+                .buffers
+                .iter()
+                .filter(|b| meshopt::is_fallback(b))
+                .count();
+            // A fallback buffer stays one, unless a .glb merged its data into the BIN chunk.
+            let merged = out.ends_with(".glb") && model.buffer_missing(1).is_none();
+            assert_eq!(
+                fallbacks,
+                usize::from(!merged),
+                "{name} → {out}: the fallback buffer"
+            );
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn a_merged_meshopt_model_reads_its_own_compressed_buffer() {
+    let path = fixture("BoxAnimated_meshopt_filters.glb");
+    let alone = Scene::new(load(&path, &LoadOptions::default()).unwrap()).unwrap();
+    let mut scene = Scene::new(lucent_scene::demo::car_model()).unwrap();
+    let accessors = scene.model().doc.accessors.len();
+    scene.apply(Edit::MergeScene { path }).unwrap();
+    for a in 0..alone.model().doc.accessors.len() {
+        assert_eq!(
+            accessor::read_f32(scene.model(), accessors + a).unwrap(),
+            accessor::read_f32(alone.model(), a).unwrap(),
+            "merged accessor {a}"
+        );
+    }
+    let err = scene.apply(Edit::Compact).unwrap_err().to_string();
+    assert!(err.contains("EXT_meshopt_compression"), "{err}");
+}
+
+// --- EXT_texture_webp -------------------------------------------------------------------
+
+/// The pattern `make_texture_fixtures.py` draws, texel by texel.
+fn pattern() -> Vec<u8> {
+    (0..8u8)
+        .flat_map(|y| {
+            (0..8u8).flat_map(move |x| [x * 32 + 16, y * 32 + 16, ((x + y) % 2) * 255, 255])
+        })
+        .collect()
+}
+
+#[test]
+fn a_required_webp_texture_decodes_to_its_pixels() {
+    let model = load_fixture("quad_webp.gltf");
+    let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
+    assert!(passed.is_empty(), "{passed:?}");
+    assert_eq!((rgba.width, rgba.height), (8, 8));
+    assert_eq!(rgba.pixels, pattern(), "lossless WebP is exact");
+    let png = load_fixture("quad_png.gltf");
+    let (from_png, _) = texture::decode_texture(&png, &png.doc.textures[0]).unwrap();
+    assert_eq!(from_png.pixels, rgba.pixels, "the same pixels as the PNG");
+    Scene::new(model).expect("a required EXT_texture_webp flattens");
+}
+
+#[test]
+fn a_used_webp_is_preferred_over_its_fallback_only_when_it_decodes() {
+    let mut model = load_fixture("quad_webp_fallback.gltf");
+    let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
+    assert_eq!(rgba.image, 1, "the WebP image");
+    assert!(passed.is_empty(), "{passed:?}");
+    // A WebP whose data is damaged: the PNG fallback shows, and the reason is reported.
+    let webp = model.images[1].bytes.as_mut().unwrap();
+    webp.truncate(20);
+    let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
+    assert_eq!(
+        (rgba.image, &rgba.pixels),
+        (0, &pattern()),
+        "the PNG fallback"
+    );
+    assert_eq!(passed.len(), 1, "{passed:?}");
+    assert!(
+        passed[0].contains("image 1 (EXT_texture_webp)"),
+        "{passed:?}"
+    );
+}
+
+#[test]
+fn the_validator_webp_images_decode_to_red() {
+    let Some(tests) = lucent_testdata::validator_tests() else {
+        return;
+    };
+    let dir = tests.dir().join("ext/EXT_texture_webp/data");
+    let images = load(dir.join("image/valid.gltf"), &LoadOptions::default()).unwrap();
+    assert_eq!(images.doc.images.len(), 6);
+    for i in 0..images.doc.images.len() {
+        let bytes = texture::image_bytes(&images, i).unwrap();
+        let (w, h, pixels) =
+            texture::decode_rgba(bytes).unwrap_or_else(|e| panic!("image {i}: {e}"));
+        assert!(w > 0 && h > 0);
+        // Lossy VP8 may stray a few steps; every visible texel is red.
+        for px in pixels.chunks(4).filter(|p| p[3] > 0) {
+            assert!(
+                px[0] >= 240 && px[1] <= 16 && px[2] <= 16,
+                "image {i}: texel {px:?}"
+            );
+        }
+    }
+    let textures = load(dir.join("texture/valid.gltf"), &LoadOptions::default()).unwrap();
+    let (rgba, passed) = texture::decode_texture(&textures, &textures.doc.textures[0]).unwrap();
+    assert_eq!(rgba.image, 1, "the WebP over the PNG fallback ({passed:?})");
+}
+
+// --- KHR_texture_basisu -----------------------------------------------------------------
+
+#[test]
+fn a_required_basisu_texture_is_refused_saying_why() {
+    let err = load_error(&fixture("quad_basisu.gltf"));
+    assert!(
+        err.contains("required extension KHR_texture_basisu is not supported"),
+        "{err}"
+    );
+    assert!(err.contains("cannot transcode KTX2"), "{err}");
+}
+
+#[test]
+fn a_used_basisu_texture_shows_its_png_fallback() {
+    let model = load_fixture("quad_basisu_fallback.gltf");
+    let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
+    assert_eq!((rgba.image, &rgba.pixels), (0, &pattern()));
+    assert!(
+        passed.len() == 1 && passed[0].contains("KHR_texture_basisu"),
+        "{passed:?}"
+    );
+}
+
+// --- KHR_draco_mesh_compression ---------------------------------------------------------
+
+#[test]
+fn a_required_draco_model_is_refused_saying_why() {
+    let err = load_error(&fixture("Box_draco.glb"));
+    assert!(
+        err.contains("required extension KHR_draco_mesh_compression is not supported"),
+        "{err}"
+    );
+    assert!(err.contains("no Draco decoder"), "{err}");
+}
+
+#[test]
+fn a_used_draco_model_loads_its_uncompressed_fallback() {
+    let draco = Scene::new(load_fixture("Box_draco_fallback.glb")).unwrap();
+    let original = Scene::load(
+        common::data_dir().join("Box/Box.gltf"),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    // gltf-pipeline writes the fallback in Draco's vertex order: compare the triangles by
+    // their corners' values.
+    let got = geometry::decode(draco.model(), 0, 0, None).unwrap();
+    let want = geometry::decode(original.model(), 0, 0, None).unwrap();
+    assert_eq!(got.positions.len(), want.positions.len());
+    assert_eq!(
+        corner_triangles(&got),
+        corner_triangles(&want),
+        "the fallback is the original Box"
+    );
+}
+
+#[test]
+fn a_draco_primitive_without_fallback_is_refused_when_only_used() {
+    let path = fixture("Box_draco.glb");
+    let bytes = edited_glb(&path, |json| {
+        json.as_object_mut().unwrap().remove("extensionsRequired");
+    });
+    let err = load_from_slice(&bytes, path.parent().unwrap(), &LoadOptions::default())
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("mesh 0 primitive 0") && err.contains("no uncompressed data"),
+        "{err}"
+    );
+    assert!(!matches!(
+        load_from_slice(&bytes, Path::new("."), &LoadOptions::default()),
+        Err(SceneError::UnsupportedExtension { .. })
+    ));
+}
