@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use anyhow::Result;
-use lucent_scene::{doc, extensions, Model};
+use lucent_scene::{codecs, doc, extensions, Model};
 use serde_json::{json, Value};
 
 /// The texture slots of a core material, by their glTF names.
@@ -42,16 +42,16 @@ fn extension_names(e: &Option<doc::Extensions>) -> Vec<&str> {
         .collect()
 }
 
-/// The image a texture shows: its core `source`, else the `source` of an extension
-/// (`EXT_texture_webp`, `KHR_texture_basisu`).
-fn texture_image(t: &doc::Texture) -> Option<usize> {
-    t.source.map(|s| s.value()).or_else(|| {
-        t.extensions
-            .iter()
-            .flat_map(|m| m.values())
-            .find_map(|v| v.get("source")?.as_u64())
-            .map(|s| s as usize)
-    })
+/// The image a texture shows: the first it names whose size can be read, in Lucent's order
+/// (`EXT_texture_webp`, then the core `source`: `lucent_scene::codecs::texture`), else the
+/// first it names (a KTX2, a missing file).
+fn texture_image(model: &Model, t: &doc::Texture) -> Option<usize> {
+    let candidates = codecs::texture::candidates(t);
+    candidates
+        .iter()
+        .find(|c| c.via != codecs::basisu::KHR_TEXTURE_BASISU && image_size(model, c.image).is_some())
+        .or(candidates.first())
+        .map(|c| c.image)
 }
 
 /// The encoded bytes of an image: from its buffer view, or as read from its URI.
@@ -69,7 +69,7 @@ fn image_bytes(model: &Model, index: usize) -> Option<&[u8]> {
 }
 
 /// Width and height from the image's header, where the bytes are there and the format
-/// is one Lucent decodes (`None` otherwise: a missing file, KTX2, WebP).
+/// is one Lucent decodes (`None` otherwise: a missing file, KTX2).
 fn image_size(model: &Model, index: usize) -> Option<(u32, u32)> {
     let bytes = image_bytes(model, index)?;
     image::ImageReader::new(std::io::Cursor::new(bytes))
@@ -113,7 +113,7 @@ pub fn materials_json(model: &Model) -> Value {
 
 pub fn textures_json(model: &Model) -> Value {
     let list = model.doc.textures.iter().enumerate().map(|(i, t)| {
-        let image = texture_image(t);
+        let image = texture_image(model, t);
         let size = image.and_then(|s| image_size(model, s));
         json!({"index": i, "name": t.name, "image": image,
                "mime_type": image.and_then(|s| mime(model, s)),
@@ -174,7 +174,7 @@ pub fn write_text(out: &mut impl Write, model: &Model) -> Result<()> {
             .as_deref()
             .map(|n| format!(" {n:?}"))
             .unwrap_or_default();
-        let Some(image) = texture_image(t) else {
+        let Some(image) = texture_image(model, t) else {
             writeln!(out, "  {i}{name}: no image")?;
             continue;
         };

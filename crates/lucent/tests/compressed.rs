@@ -1,0 +1,114 @@
+//! Compressed and alternative-format data reaches the GPU decoded: a quad textured through
+//! `EXT_texture_webp` renders exactly as the same quad with the PNG does (and one whose
+//! WebP is used beside a PNG fallback, too), and a model compressed with
+//! `EXT_meshopt_compression` renders exactly as its encoder's uncompressed copy. Fixtures:
+//! `tests/data/compressed` (see its README).
+
+use std::path::PathBuf;
+
+use lucent_render::view::{Camera, Environment, Frame};
+use lucent_render::GpuScene;
+use lucent_scene::codecs::meshopt;
+use lucent_scene::{LoadOptions, Scene};
+use lucent_vk::Context;
+
+fn fixture(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/data/compressed")
+        .join(name)
+}
+
+fn context() -> Context {
+    lucent_vk::testing::validated_context(lucent_vk::testing::validated_config("lucent-tests"))
+}
+
+/// The raster frame of a scene from a fixed camera, and the GPU mirror's warnings.
+fn render(
+    ctx: &Context,
+    raster: &mut lucent_raster::RasterRenderer,
+    mut scene: Scene,
+    camera: Camera,
+) -> (Frame, Vec<String>) {
+    let gpu = GpuScene::new(ctx, &mut scene).unwrap();
+    let settings = lucent_raster::RasterSettings {
+        width: 48,
+        height: 48,
+        camera,
+        environment: Environment::Sky,
+        msaa_samples: 1,
+    };
+    let frame = raster.render(ctx, &gpu, &scene, &settings).unwrap();
+    let warnings = gpu.warnings().to_vec();
+    gpu.destroy(ctx);
+    (frame, warnings)
+}
+
+fn load(name: &str) -> Scene {
+    Scene::load(fixture(name), &LoadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// Pixels of the frame the quad covers (id AOV), with their colours.
+fn covered(frame: &Frame) -> Vec<(usize, [f32; 4])> {
+    (0..frame.id.len())
+        .filter(|&i| frame.id[i] != lucent_render::view::NO_HIT)
+        .map(|i| (i, frame.color[i]))
+        .collect()
+}
+
+#[test]
+fn webp_textures_render_like_the_png() {
+    let ctx = context();
+    let mut raster = lucent_raster::RasterRenderer::new(&ctx).unwrap();
+    // Straight at the quad (z = 0, two units wide), filling most of the frame.
+    let camera = Camera::look_at([0.0, 0.0, 2.2].into(), [0.0; 3].into(), 1.0, 0.1, None);
+    let (png, warnings) = render(&ctx, &mut raster, load("quad_png.gltf"), camera);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let reference = covered(&png);
+    assert!(reference.len() > 48 * 48 / 2, "the quad fills the frame");
+    let distinct: std::collections::BTreeSet<[u32; 4]> = reference
+        .iter()
+        .map(|(_, c)| c.map(f32::to_bits))
+        .collect();
+    assert!(distinct.len() >= 32, "the pattern's texels show ({})", distinct.len());
+    for name in ["quad_webp.gltf", "quad_webp_fallback.gltf"] {
+        let (frame, warnings) = render(&ctx, &mut raster, load(name), camera);
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
+        assert!(covered(&frame) == reference, "{name}: the image differs from the PNG's");
+    }
+    raster.destroy(&ctx);
+    lucent_vk::testing::finish_clean(ctx);
+}
+
+#[test]
+fn meshopt_models_render_like_their_uncompressed_copy() {
+    let ctx = context();
+    let mut raster = lucent_raster::RasterRenderer::new(&ctx).unwrap();
+    let compressed = load("BoxAnimated_meshopt_fallback.glb");
+    // The same file with its views' compression forgotten reads the fallback buffer: the
+    // uncompressed data gltfpack wrote.
+    let mut model = compressed.model().clone();
+    for view in &mut model.doc.buffer_views {
+        if let Some(ext) = view.extensions.as_mut() {
+            assert!(ext.remove(meshopt::EXT_MESHOPT_COMPRESSION).is_some());
+        }
+    }
+    model.decoded_views = Default::default();
+    let plain = Scene::new(model).unwrap();
+    let camera = Camera::framing(&plain, 1.0);
+    let (want, _) = render(&ctx, &mut raster, plain, camera);
+    let (got, warnings) = render(&ctx, &mut raster, compressed, camera);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert!(covered(&want).len() > 100, "the model is in view");
+    assert!(got.id == want.id, "the same coverage");
+    // meshoptimizer's index codec may rotate a triangle's corners: interpolation may then
+    // differ in the last bits, nothing more.
+    let diff = got
+        .color
+        .iter()
+        .zip(&want.color)
+        .flat_map(|(g, w)| g.iter().zip(w).map(|(a, b)| (a - b).abs()))
+        .fold(0.0, f32::max);
+    assert!(diff <= 1e-4, "the same image (off by {diff})");
+    raster.destroy(&ctx);
+    lucent_vk::testing::finish_clean(ctx);
+}
