@@ -1,7 +1,8 @@
 //! `KHR_texture_basisu`: a texture whose image is a KTX2 file with Basis Universal
-//! supercompression. Lucent does not transcode it (see [`WHY_NOT`]): a file that requires
-//! the extension is refused with that reason, and a texture that also has a core `source`
-//! (PNG or JPEG) shows that fallback instead.
+//! supercompression. Lucent does not transcode it (see [`WHY_NOT`]; the transcoder crate,
+//! `basis-universal`, binds the C++ library and has not been taken on): a file that
+//! requires the extension is refused with that reason, and a texture that also has a core
+//! `source` (PNG or JPEG) shows that fallback instead.
 
 use serde::Deserialize;
 
@@ -10,7 +11,7 @@ use crate::doc::{self, Texture};
 pub const KHR_TEXTURE_BASISU: &str = "KHR_texture_basisu";
 
 /// Why a file that requires the extension is refused.
-pub const WHY_NOT: &str = "Lucent cannot transcode KTX2 / Basis Universal textures (no Rust transcoder builds here); a file that lists it only in extensionsUsed loads and shows each texture's PNG or JPEG fallback";
+pub const WHY_NOT: &str = "Lucent cannot transcode KTX2 / Basis Universal textures; a file that lists it only in extensionsUsed loads and shows each texture's PNG or JPEG fallback";
 
 /// The extension object of a texture.
 #[derive(Debug, Clone, Default, Deserialize, PartialEq, Eq)]

@@ -1,10 +1,10 @@
 //! `KHR_draco_mesh_compression`: primitives whose attributes and indices are stored as one
-//! Draco bitstream. Lucent does not decode Draco (see [`WHY_NOT`]): a file that requires the
-//! extension is refused with that reason; a file that only uses it must give each
-//! compressed primitive uncompressed accessors (the extension's fallback), which Lucent
-//! reads and keeps, keeping the Draco data unchanged for saving. A primitive without that
-//! fallback is refused at load ([`check_fallback`]), rather than drawn from accessors that
-//! have no data.
+//! Draco bitstream. Lucent does not decode Draco yet (see [`WHY_NOT`]; the pure-Rust
+//! `draco-core` crate is the candidate decoder): a file that requires the extension is
+//! refused with that reason; a file that only uses it must give each compressed primitive
+//! uncompressed accessors (the extension's fallback), which Lucent reads, keeping the Draco
+//! data unchanged for saving. A primitive without that fallback is refused at load
+//! ([`check_fallback`]) rather than drawn from accessors that have no data.
 
 use crate::doc::{self, Primitive, Root};
 
