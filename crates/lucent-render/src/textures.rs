@@ -42,12 +42,17 @@ fn decode(model: &Model, texture: u32, warnings: &mut Vec<String>) -> Option<Rgb
     match codecs::texture::decode_texture(model, tex) {
         Ok((rgba, passed)) => {
             for p in passed {
-                warn(format!("texture {texture} shows image {} instead of {p}", rgba.image));
+                warn(format!(
+                    "texture {texture} shows image {} instead of {p}",
+                    rgba.image
+                ));
             }
             Some(rgba)
         }
         Err(e) => {
-            warn(format!("texture {texture} could not be decoded ({e}): using white"));
+            warn(format!(
+                "texture {texture} could not be decoded ({e}): using white"
+            ));
             None
         }
     }
@@ -214,7 +219,11 @@ impl Textures {
             vk::Format::R8G8B8A8_UNORM
         };
         let (w, h) = (rgba.width, rgba.height);
-        let name = format!("texture image {}{}", rgba.image, if srgb { " srgb" } else { "" });
+        let name = format!(
+            "texture image {}{}",
+            rgba.image,
+            if srgb { " srgb" } else { "" }
+        );
         let image = Image::create(
             ctx,
             &ImageDesc::new(

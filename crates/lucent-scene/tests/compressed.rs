@@ -393,11 +393,14 @@ fn first_payload(json: &mut Value) -> (usize, &mut Value) {
     )
 }
 
+/// A change to a meshopt payload's JSON.
+type PayloadEdit = Box<dyn Fn(&mut Value)>;
+
 #[test]
 fn malformed_meshopt_payloads_are_refused_naming_the_view() {
     let path = fixture("BoxAnimated_meshopt_filters.glb");
     let mut view = 0;
-    let cases: [(&str, Box<dyn Fn(&mut Value)>); 4] = [
+    let cases: [(&str, PayloadEdit); 4] = [
         (
             "not a multiple of 4",
             Box::new(|p| p["byteStride"] = 6.into()),
@@ -669,8 +672,7 @@ fn a_draco_primitive_without_fallback_is_refused_when_only_used() {
         json.as_object_mut().unwrap().remove("extensionsRequired");
     });
     let err = load_from_slice(&bytes, path.parent().unwrap(), &LoadOptions::default())
-        .err()
-        .expect("refused")
+        .expect_err("refused")
         .to_string();
     assert!(
         err.contains("mesh 0 primitive 0") && err.contains("no uncompressed data"),

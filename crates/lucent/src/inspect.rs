@@ -49,7 +49,9 @@ fn texture_image(model: &Model, t: &doc::Texture) -> Option<usize> {
     let candidates = codecs::texture::candidates(t);
     candidates
         .iter()
-        .find(|c| c.via != codecs::basisu::KHR_TEXTURE_BASISU && image_size(model, c.image).is_some())
+        .find(|c| {
+            c.via != codecs::basisu::KHR_TEXTURE_BASISU && image_size(model, c.image).is_some()
+        })
         .or(candidates.first())
         .map(|c| c.image)
 }

@@ -65,15 +65,20 @@ fn webp_textures_render_like_the_png() {
     assert!(warnings.is_empty(), "{warnings:?}");
     let reference = covered(&png);
     assert!(reference.len() > 48 * 48 / 2, "the quad fills the frame");
-    let distinct: std::collections::BTreeSet<[u32; 4]> = reference
-        .iter()
-        .map(|(_, c)| c.map(f32::to_bits))
-        .collect();
-    assert!(distinct.len() >= 32, "the pattern's texels show ({})", distinct.len());
+    let distinct: std::collections::BTreeSet<[u32; 4]> =
+        reference.iter().map(|(_, c)| c.map(f32::to_bits)).collect();
+    assert!(
+        distinct.len() >= 32,
+        "the pattern's texels show ({})",
+        distinct.len()
+    );
     for name in ["quad_webp.gltf", "quad_webp_fallback.gltf"] {
         let (frame, warnings) = render(&ctx, &mut raster, load(name), camera);
         assert!(warnings.is_empty(), "{name}: {warnings:?}");
-        assert!(covered(&frame) == reference, "{name}: the image differs from the PNG's");
+        assert!(
+            covered(&frame) == reference,
+            "{name}: the image differs from the PNG's"
+        );
     }
     raster.destroy(&ctx);
     lucent_vk::testing::finish_clean(ctx);
