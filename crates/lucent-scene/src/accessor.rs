@@ -5,7 +5,7 @@
 
 use std::borrow::Cow;
 
-use crate::codecs::meshopt;
+use crate::codecs::{draco, meshopt};
 use crate::doc::{self, ComponentType};
 
 use crate::error::{Result, SceneError};
@@ -38,6 +38,9 @@ pub enum Bytes {
     Buffer(usize),
     /// The decoded bytes of compressed buffer view `n` (`EXT_meshopt_compression`).
     DecodedView(usize),
+    /// Accessor `n`'s elements decoded from a Draco primitive (`KHR_draco_mesh_compression`),
+    /// tightly packed.
+    DecodedAccessor(usize),
 }
 
 /// Where element 0 of an accessor lies: its bytes, and the offset of the element in them.
@@ -99,7 +102,15 @@ pub fn layout(model: &Model, index: usize) -> Result<Layout> {
         stride: element_size,
         column_stride,
     };
+    // A Draco primitive's accessor reads the decoded bitstream, not its (fallback) view.
+    let from_draco = draco::target(&model.doc, index).is_some();
     match acc.buffer_view {
+        _ if from_draco => {
+            layout.source = Some(Source {
+                bytes: Bytes::DecodedAccessor(index),
+                start: 0,
+            });
+        }
         None => {
             if acc.count > MAX_SYNTHETIC_ELEMENTS {
                 return Err(err(index, format!("count {} is too large", acc.count)));
@@ -310,6 +321,9 @@ fn read_element<T>(
 /// unavailable), if that is so.
 pub fn unavailable(model: &Model, index: usize) -> Option<&str> {
     let acc = model.doc.accessors.get(index)?;
+    if draco::target(&model.doc, index).is_some() {
+        return draco::unavailable(model, index);
+    }
     let sparse = acc
         .sparse
         .iter()
@@ -339,6 +353,11 @@ fn require_bytes(model: &Model, index: usize, bytes: Bytes) -> Result<Cow<'_, [u
             Some(Ok(bytes)) => Ok(bytes),
             Some(Err(why)) => Err(err(index, format!("reads buffer view {view}: {why}"))),
             None => Err(err(index, format!("buffer view {view} is not compressed"))),
+        },
+        Bytes::DecodedAccessor(a) => match draco::bytes(model, a) {
+            Some(Ok(bytes)) => Ok(bytes),
+            Some(Err(why)) => Err(err(index, why)),
+            None => Err(err(index, "is not in a Draco primitive")),
         },
     }
 }

@@ -31,6 +31,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     EXT_MESH_GPU_INSTANCING,
     crate::codecs::webp::EXT_TEXTURE_WEBP,
     crate::codecs::meshopt::EXT_MESHOPT_COMPRESSION,
+    crate::codecs::draco::KHR_DRACO_MESH_COMPRESSION,
 ];
 
 pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
@@ -457,7 +458,6 @@ pub fn material_textures(m: &Material) -> Vec<(String, TextureInfo)> {
 pub fn unsupported_reason(name: &str) -> Option<&'static str> {
     match name {
         crate::codecs::basisu::KHR_TEXTURE_BASISU => Some(crate::codecs::basisu::WHY_NOT),
-        crate::codecs::draco::KHR_DRACO_MESH_COMPRESSION => Some(crate::codecs::draco::WHY_NOT),
         _ => None,
     }
 }

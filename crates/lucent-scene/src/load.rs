@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::codecs::meshopt;
+use crate::codecs::{draco, meshopt};
 use crate::doc;
 
 use crate::error::{Result, SceneError};
@@ -62,7 +62,7 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
     } else {
         crate::save::extension_names(&doc)?
     };
-    let model = Model {
+    let mut model = Model {
         doc,
         buffers,
         images,
@@ -73,7 +73,9 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
         missing_buffers,
         loaded_extensions,
         decoded_views,
+        decoded_draco: Default::default(),
     };
+    model.decoded_draco = draco::decode_all(&model)?;
     validate::validate_model(&model)?;
     Ok(model)
 }

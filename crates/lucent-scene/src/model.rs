@@ -52,6 +52,9 @@ pub struct Model {
     /// Decoded bytes of the buffer views compressed with `EXT_meshopt_compression`, decoded
     /// at load; read through [`crate::codecs::meshopt::view_bytes`]. Saving never writes them.
     pub decoded_views: crate::codecs::meshopt::Decoded,
+    /// Decoded bytes of the accessors `KHR_draco_mesh_compression` primitives name, decoded
+    /// at load; read through [`crate::codecs::draco::bytes`]. Saving never writes them.
+    pub decoded_draco: crate::codecs::draco::Decoded,
 }
 
 impl Model {
@@ -69,6 +72,7 @@ impl Model {
             missing_buffers: Vec::new(),
             loaded_extensions: BTreeSet::new(),
             decoded_views: Default::default(),
+            decoded_draco: Default::default(),
         }
     }
 

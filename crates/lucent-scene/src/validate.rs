@@ -454,7 +454,6 @@ fn check_primitives(model: &Model) -> Result<()> {
             }
             check_variant_mappings(doc, prim, variant_count).map_err(perr)?;
             check_primitive_views(doc, prim).map_err(perr)?;
-            codecs::draco::check_fallback(doc, prim).map_err(perr)?;
             let mut vertex_count: Option<usize> = None;
             for (semantic, acc) in &prim.attributes {
                 let a = acc.value();

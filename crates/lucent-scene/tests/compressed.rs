@@ -14,9 +14,7 @@ use std::path::{Path, PathBuf};
 use lucent_scene::codecs::{meshopt, texture};
 use lucent_scene::editor::Edit;
 use lucent_scene::save::{self, SaveOptions};
-use lucent_scene::{
-    accessor, geometry, load, load_from_slice, LoadOptions, Model, Scene, SceneError,
-};
+use lucent_scene::{accessor, geometry, load, load_from_slice, LoadOptions, Model, Scene};
 use serde_json::Value;
 
 fn fixture(name: &str) -> PathBuf {
@@ -635,51 +633,139 @@ fn a_used_basisu_texture_shows_its_png_fallback() {
 
 // --- KHR_draco_mesh_compression ---------------------------------------------------------
 
-#[test]
-fn a_required_draco_model_is_refused_saying_why() {
-    let err = load_error(&fixture("Box_draco.glb"));
-    assert!(
-        err.contains("required extension KHR_draco_mesh_compression is not supported"),
-        "{err}"
-    );
-    assert!(err.contains("no Draco decoder"), "{err}");
+/// A primitive's triangles as (corner positions, corner normals), positions on a 1/100 grid
+/// and rotated to start at the smallest, sorted: comparable across vertex orders and within
+/// Draco's quantization.
+fn triangles_on_grid(model: &Model) -> Vec<(Vec<i64>, Vec<f32>)> {
+    let g = geometry::decode(model, 0, 0, None).unwrap();
+    let mut out: Vec<(Vec<i64>, Vec<f32>)> = g
+        .indices
+        .chunks(3)
+        .map(|t| {
+            let pos = |k: usize| g.positions[t[k] as usize].map(|v| (v * 100.0).round() as i64);
+            let first = (0..3).min_by_key(|&k| pos(k)).unwrap();
+            let order = [first, (first + 1) % 3, (first + 2) % 3];
+            let normals = order.iter().flat_map(|&k| g.normals[t[k] as usize]);
+            (
+                order.iter().flat_map(|&k| pos(k)).collect(),
+                normals.collect(),
+            )
+        })
+        .collect();
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
 }
 
-#[test]
-fn a_used_draco_model_loads_its_uncompressed_fallback() {
-    let draco = Scene::new(load_fixture("Box_draco_fallback.glb")).unwrap();
-    let original = Scene::load(
+/// The decoded Box against the original: the same triangles, positions within Draco's
+/// 11-bit and normals within its 8-bit quantization (gltf-pipeline's defaults).
+fn assert_is_the_box(model: &Model, what: &str) {
+    let original = load(
         common::data_dir().join("Box/Box.gltf"),
         &LoadOptions::default(),
     )
     .unwrap();
-    // gltf-pipeline writes the fallback in Draco's vertex order: compare the triangles by
-    // their corners' values.
-    let got = geometry::decode(draco.model(), 0, 0, None).unwrap();
-    let want = geometry::decode(original.model(), 0, 0, None).unwrap();
-    assert_eq!(got.positions.len(), want.positions.len());
-    assert_eq!(
-        corner_triangles(&got),
-        corner_triangles(&want),
-        "the fallback is the original Box"
+    let (got, want) = (triangles_on_grid(model), triangles_on_grid(&original));
+    assert_eq!(got.len(), 12, "{what}");
+    for ((pg, ng), (pw, nw)) in got.iter().zip(&want) {
+        assert_eq!(pg, pw, "{what}: the same triangles");
+        let diff = max_difference(ng, nw);
+        assert!(diff <= 0.02, "{what}: a normal off by {diff}");
+    }
+    let (positions, _) = accessor::read_f32(
+        model,
+        geometry::attribute(&model.doc.meshes[0].primitives[0], "POSITION").unwrap(),
+    )
+    .unwrap();
+    let largest = positions.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+    assert!(
+        (largest - 0.5).abs() <= 1e-3,
+        "{what}: positions reach {largest}"
     );
 }
 
 #[test]
-fn a_draco_primitive_without_fallback_is_refused_when_only_used() {
+fn a_required_draco_model_decodes_to_the_box() {
+    let model = load_fixture("Box_draco.glb");
+    assert!(model
+        .doc
+        .extensions_required
+        .iter()
+        .any(|e| e == "KHR_draco_mesh_compression"));
+    let prim = &model.doc.meshes[0].primitives[0];
+    let position = geometry::attribute(prim, "POSITION").unwrap();
+    assert!(
+        model.doc.accessors[position].buffer_view.is_none(),
+        "no fallback data"
+    );
+    assert_is_the_box(&model, "Box_draco.glb");
+    Scene::new(model).expect("it flattens");
+}
+
+#[test]
+fn a_used_draco_model_reads_the_draco_data_not_the_fallback() {
+    let mut model = load_fixture("Box_draco_fallback.glb");
+    assert_is_the_box(&model, "Box_draco_fallback.glb");
+    // Zero every fallback accessor's bytes: what is read stays the Box.
+    let prim = model.doc.meshes[0].primitives[0].clone();
+    let fallbacks = prim
+        .attributes
+        .values()
+        .map(|a| a.value())
+        .chain(prim.indices.map(|i| i.value()));
+    for a in fallbacks {
+        let view = &model.doc.buffer_views[model.doc.accessors[a].buffer_view.unwrap().value()];
+        let (start, len) = (view.offset() as usize, view.byte_length as usize);
+        model.buffers[view.buffer.value()][start..start + len].fill(0);
+    }
+    assert_is_the_box(&model, "Box_draco_fallback.glb without its fallback");
+}
+
+#[test]
+fn damaged_draco_data_is_refused_naming_the_primitive() {
     let path = fixture("Box_draco.glb");
     let bytes = edited_glb(&path, |json| {
-        json.as_object_mut().unwrap().remove("extensionsRequired");
+        let view = &mut json["bufferViews"][0];
+        view["byteLength"] = (view["byteLength"].as_u64().unwrap() / 2).into();
     });
     let err = load_from_slice(&bytes, path.parent().unwrap(), &LoadOptions::default())
         .expect_err("refused")
         .to_string();
     assert!(
-        err.contains("mesh 0 primitive 0") && err.contains("no uncompressed data"),
+        err.contains("mesh 0 primitive 0") && err.contains("KHR_draco_mesh_compression"),
         "{err}"
     );
-    assert!(!matches!(
-        load_from_slice(&bytes, Path::new("."), &LoadOptions::default()),
-        Err(SceneError::UnsupportedExtension { .. })
-    ));
+}
+
+#[test]
+fn saving_keeps_draco_data_compressed() {
+    let model = load_fixture("Box_draco.glb");
+    let bitstream = |m: &Model| {
+        let payload = lucent_scene::codecs::draco::payload(&m.doc.meshes[0].primitives[0])
+            .unwrap()
+            .unwrap();
+        let view = &m.doc.buffer_views[payload.buffer_view as usize];
+        let start = view.offset() as usize;
+        (
+            payload.attributes.clone(),
+            m.buffers[view.buffer.value()][start..start + view.byte_length as usize].to_vec(),
+        )
+    };
+    let dir = scratch("draco");
+    for out in ["saved.glb", "saved.gltf"] {
+        let path = dir.join(out);
+        save::save(&model, &path, &SaveOptions::default()).unwrap();
+        let saved = load(&path, &LoadOptions::default()).unwrap();
+        assert_eq!(
+            bitstream(&saved),
+            bitstream(&model),
+            "{out}: the same bitstream"
+        );
+        let position = geometry::attribute(&saved.doc.meshes[0].primitives[0], "POSITION").unwrap();
+        assert!(
+            saved.doc.accessors[position].buffer_view.is_none(),
+            "{out}: no decoded copy"
+        );
+        assert_is_the_box(&saved, out);
+    }
+    let _ = std::fs::remove_dir_all(dir);
 }

@@ -81,13 +81,27 @@ fn moved(spans: &[Span], offset: u64) -> u64 {
         .map_or(offset, |s| s.new_start + (offset - s.start))
 }
 
+/// The compression extension the model's data uses, if any.
+fn compressed_data(doc: &crate::doc::Root) -> Option<&'static str> {
+    use crate::codecs::{draco, meshopt};
+    if meshopt::in_use(doc) {
+        return Some(meshopt::EXT_MESHOPT_COMPRESSION);
+    }
+    let prims = doc.meshes.iter().flat_map(|m| &m.primitives);
+    prims
+        .into_iter()
+        .any(|p| draco::payload(p).is_some())
+        .then_some(draco::KHR_DRACO_MESH_COMPRESSION)
+}
+
 impl Scene {
     pub(super) fn edit_compact(&mut self) -> Result<(EditReport, Undo)> {
-        if crate::codecs::meshopt::in_use(&self.model.doc) {
-            // Repacking moves bytes that compressed views' payloads address by offset.
-            return Err(SceneError::Edit(
-                "compact: the model has buffer views compressed with EXT_meshopt_compression, which compact does not repack".into(),
-            ));
+        if let Some(name) = compressed_data(&self.model.doc) {
+            // Repacking moves bytes that compressed payloads address by offset, and drops
+            // views only a payload names.
+            return Err(SceneError::Edit(format!(
+                "compact: the model has data compressed with {name}, which compact does not repack"
+            )));
         }
         let snapshot = Box::new(self.model.clone());
         let doc = &self.model.doc;

@@ -115,6 +115,9 @@ pub(crate) fn remap_document(doc: &mut Value, m: &IndexMaps<'_>) {
             }
             map_field(prim, "indices", m.accessor);
             map_field(prim, "material", m.material);
+            if let Some(draco) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression") {
+                map_field(draco, "bufferView", m.view);
+            }
             for target in each(prim, "targets") {
                 let keys: Vec<String> = target
                     .as_object()
