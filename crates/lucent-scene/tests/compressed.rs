@@ -1,11 +1,11 @@
-//! Compressed and alternative-format data: `EXT_meshopt_compression` (decoded at load, kept
-//! compressed on save), `EXT_texture_webp` (decoded, preferred over a fallback only when it
-//! decodes), and the two extensions Lucent cannot decode, `KHR_texture_basisu` and
-//! `KHR_draco_mesh_compression` (refused when required, their fallbacks used otherwise).
+//! Compressed and alternative-format data: `EXT_meshopt_compression` and
+//! `KHR_draco_mesh_compression` (decoded at load, kept compressed on save), `EXT_texture_webp`
+//! (decoded, preferred over a fallback only when it decodes), and `KHR_texture_basisu`, which
+//! Lucent cannot transcode (refused when required, its PNG fallback used otherwise).
 //!
 //! The fixtures in `tests/data/compressed` were made by independent encoders (gltfpack,
 //! gltf-pipeline, Pillow/libwebp; see its README), so every comparison here is between
-//! Lucent's decoding and another program's uncompressed output.
+//! Lucent's decoding and another program's uncompressed output or the original model.
 
 mod common;
 
