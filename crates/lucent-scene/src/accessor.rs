@@ -1,7 +1,8 @@
 //! Accessor decoding: float, normalized and integer components (KHR_mesh_quantization),
 //! interleaved strides, matrix column padding, sparse substitution — with bounds checks
 //! that turn a malformed file into an error instead of a panic. A view compressed with
-//! `EXT_meshopt_compression` is read from its decoded bytes.
+//! `EXT_meshopt_compression`, and an accessor of a `KHR_draco_mesh_compression` primitive,
+//! are read from their decoded bytes (`crate::codecs`).
 
 use std::borrow::Cow;
 

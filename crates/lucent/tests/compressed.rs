@@ -1,8 +1,9 @@
 //! Compressed and alternative-format data reaches the GPU decoded: a quad textured through
 //! `EXT_texture_webp` renders exactly as the same quad with the PNG does (and one whose
 //! WebP is used beside a PNG fallback, too), and a model compressed with
-//! `EXT_meshopt_compression` renders exactly as its encoder's uncompressed copy. Fixtures:
-//! `tests/data/compressed` (see its README).
+//! `EXT_meshopt_compression` renders exactly as its encoder's uncompressed copy, and the Box
+//! compressed with `KHR_draco_mesh_compression` (required, no fallback) as the Box does,
+//! within Draco's quantization. Fixtures: `tests/data/compressed` (see its README).
 
 use std::path::PathBuf;
 
@@ -114,6 +115,40 @@ fn meshopt_models_render_like_their_uncompressed_copy() {
         .flat_map(|(g, w)| g.iter().zip(w).map(|(a, b)| (a - b).abs()))
         .fold(0.0, f32::max);
     assert!(diff <= 1e-4, "the same image (off by {diff})");
+    raster.destroy(&ctx);
+    lucent_vk::testing::finish_clean(ctx);
+}
+
+#[test]
+fn a_draco_box_renders_like_the_box() {
+    let ctx = context();
+    let mut raster = lucent_raster::RasterRenderer::new(&ctx).unwrap();
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data");
+    let original = Scene::load(data.join("Box/Box.gltf"), &LoadOptions::default()).unwrap();
+    let camera = Camera::framing(&original, 1.0);
+    let (want, _) = render(&ctx, &mut raster, original, camera);
+    let (got, warnings) = render(&ctx, &mut raster, load("Box_draco.glb"), camera);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let (want_px, got_px) = (covered(&want), covered(&got));
+    assert!(want_px.len() > 100, "the box is in view");
+    // Positions quantized to 11 bits move the silhouette by at most a pixel: a few edge
+    // pixels may differ, the faces' shading (8-bit normals) hardly.
+    let differ = got.id.iter().zip(&want.id).filter(|(a, b)| a != b).count();
+    assert!(differ <= 48, "{differ} pixels covered differently");
+    let shared: Vec<usize> = (0..got.id.len())
+        .filter(|&i| got.id[i] == want.id[i] && got.id[i] != lucent_render::view::NO_HIT)
+        .collect();
+    let mean: f32 = shared
+        .iter()
+        .map(|&i| {
+            (0..3)
+                .map(|c| (got.color[i][c] - want.color[i][c]).abs())
+                .sum::<f32>()
+        })
+        .sum::<f32>()
+        / (3 * shared.len()) as f32;
+    assert!(mean < 0.01, "mean colour difference {mean}");
+    assert!(got_px.len().abs_diff(want_px.len()) <= 48);
     raster.destroy(&ctx);
     lucent_vk::testing::finish_clean(ctx);
 }

@@ -118,7 +118,14 @@ fn decode_mesh(bytes: &[u8]) -> Result<draco_core::Mesh, String> {
 
 /// One accessor's elements from a decoded mesh, in the accessor's component type.
 fn accessor_bytes(mesh: &draco_core::Mesh, part: Part, acc: &Accessor) -> Result<Vec<u8>, String> {
-    let components = acc.type_.dims().map_or(1, |(c, _)| c);
+    let (components, rows) = acc.type_.dims().unwrap_or((1, 1));
+    if rows != components {
+        // Matrix columns may be padded; Draco data never is a matrix.
+        return Err(format!(
+            "a matrix accessor ({}) cannot hold Draco data",
+            acc.type_.name()
+        ));
+    }
     let values: Vec<f64> = match part {
         Part::Indices => mesh
             .faces()
