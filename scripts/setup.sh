@@ -77,7 +77,8 @@ mesa_version_ok() {
 }
 
 # xvfb + xdotool: the `lucent view` window tests run under a virtual X server with real X input.
-base_pkgs=(libvulkan1 vulkan-validationlayers glslc vulkan-tools xvfb xdotool)
+# g++: the meshopt crate builds meshoptimizer's C++ decoders (EXT_meshopt_compression).
+base_pkgs=(libvulkan1 vulkan-validationlayers glslc vulkan-tools xvfb xdotool g++)
 updated=0
 apt_update() { if [ "$updated" -eq 0 ]; then $SUDO apt-get update -qq; updated=1; fi; }
 
