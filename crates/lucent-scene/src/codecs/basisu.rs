@@ -1,8 +1,9 @@
 //! `KHR_texture_basisu`: a texture whose image is a KTX2 file with Basis Universal
-//! supercompression. Lucent does not transcode it (see [`WHY_NOT`]; the transcoder crate,
-//! `basis-universal`, binds the C++ library and has not been taken on): a file that
-//! requires the extension is refused with that reason, and a texture that also has a core
-//! `source` (PNG or JPEG) shows that fallback instead.
+//! supercompression. Lucent does not transcode it (see [`WHY_NOT`]): the `ktx2` crate only
+//! parses the container, and the `basis-universal` crate (which builds here) binds only the
+//! C++ transcoder of `.basis` files, not its KTX2 transcoder, with Zstd (UASTC in KTX2) off;
+//! binding that would mean new `unsafe` FFI. A file that requires the extension is refused
+//! with that reason, and a texture that also has a core `source` (PNG or JPEG) shows it.
 
 use serde::Deserialize;
 
