@@ -769,3 +769,29 @@ fn saving_keeps_draco_data_compressed() {
     }
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[test]
+fn damaged_compressed_bytes_are_an_error_or_a_model_never_a_panic() {
+    // Every byte of the Draco bitstream and of the first meshopt streams flipped in turn.
+    for (name, range) in [
+        ("Box_draco.glb", 0..118usize),
+        ("BoxAnimated_meshopt_filters.glb", 0..400),
+    ] {
+        let path = fixture(name);
+        let bytes = std::fs::read(&path).unwrap();
+        let json_len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+        let bin = 20 + json_len + 8;
+        for at in range {
+            let mut damaged = bytes.clone();
+            damaged[bin + at] ^= 0x5a;
+            let outcome = std::panic::catch_unwind(|| {
+                if let Ok(model) =
+                    load_from_slice(&damaged, path.parent().unwrap(), &LoadOptions::default())
+                {
+                    let _ = Scene::new(model);
+                }
+            });
+            assert!(outcome.is_ok(), "{name}: byte {at} flipped: a panic");
+        }
+    }
+}
