@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::codecs::{draco, meshopt};
 use crate::doc;
 
 use crate::error::{Result, SceneError};
@@ -54,13 +55,14 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
     check_required_extensions(&doc)?;
     let mut warnings = Vec::new();
     let (buffers, missing_buffers) = load_buffers(&doc, bin, base_dir, options, &mut warnings)?;
+    let decoded_views = meshopt::decode_all(&doc, &buffers, &missing_buffers)?;
     let images = load_images(&doc, base_dir, options, &mut warnings)?;
     let loaded_extensions = if doc.extensions_used.is_empty() {
         Default::default()
     } else {
         crate::save::extension_names(&doc)?
     };
-    let model = Model {
+    let mut model = Model {
         doc,
         buffers,
         images,
@@ -70,7 +72,10 @@ pub fn load_from_slice(bytes: &[u8], base_dir: &Path, options: &LoadOptions) -> 
         warnings,
         missing_buffers,
         loaded_extensions,
+        decoded_views,
+        decoded_draco: Default::default(),
     };
+    model.decoded_draco = draco::decode_all(&model)?;
     validate::validate_model(&model)?;
     Ok(model)
 }
@@ -99,7 +104,10 @@ fn parse_document(json: &[u8]) -> Result<doc::Root> {
 fn check_required_extensions(doc: &doc::Root) -> Result<()> {
     for ext in &doc.extensions_required {
         if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
-            return Err(SceneError::UnsupportedExtension(ext.clone()));
+            return Err(SceneError::UnsupportedExtension {
+                name: ext.clone(),
+                why: crate::extensions::unsupported_reason(ext),
+            });
         }
     }
     Ok(())
@@ -208,7 +216,10 @@ fn load_buffers(
                 missing.push(None);
             }
             Err(why) => {
-                warnings.push(format!("buffer {index}: {why}"));
+                // A meshopt fallback buffer is never read: its absence is no problem.
+                if !meshopt::is_fallback(buffer) {
+                    warnings.push(format!("buffer {index}: {why}"));
+                }
                 out.push(Vec::new());
                 missing.push(Some(why));
             }

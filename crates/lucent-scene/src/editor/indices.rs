@@ -115,6 +115,9 @@ pub(crate) fn remap_document(doc: &mut Value, m: &IndexMaps<'_>) {
             }
             map_field(prim, "indices", m.accessor);
             map_field(prim, "material", m.material);
+            if let Some(draco) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression") {
+                map_field(draco, "bufferView", m.view);
+            }
             for target in each(prim, "targets") {
                 let keys: Vec<String> = target
                     .as_object()
@@ -148,6 +151,9 @@ pub(crate) fn remap_document(doc: &mut Value, m: &IndexMaps<'_>) {
     }
     for view in each(doc, "bufferViews") {
         map_field(view, "buffer", m.buffer);
+        if let Some(c) = view.pointer_mut("/extensions/EXT_meshopt_compression") {
+            map_field(c, "buffer", m.buffer);
+        }
     }
     for image in each(doc, "images") {
         map_field(image, "bufferView", m.view);
