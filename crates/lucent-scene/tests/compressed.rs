@@ -614,7 +614,7 @@ fn the_validator_webp_images_decode_to_red() {
 fn a_required_basisu_texture_is_refused_saying_why() {
     let err = load_error(&fixture("quad_basisu.gltf"));
     assert!(
-        err.contains("required extension KHR_texture_basisu is not supported"),
+        err.contains("requires extension KHR_texture_basisu, which Lucent does not render"),
         "{err}"
     );
     assert!(err.contains("cannot transcode KTX2"), "{err}");
