@@ -52,6 +52,22 @@ fn ortho_camera() -> Camera {
     }
 }
 
+/// The white furnace (uniform environment 1) through the orthographic camera, 32 bounces.
+fn furnace_settings(spp: u32, seed: u32) -> PathTraceSettings {
+    PathTraceSettings {
+        width: SIZE,
+        height: SIZE,
+        camera: ortho_camera(),
+        environment: Environment::Uniform([1.0, 1.0, 1.0]),
+        spp,
+        max_bounces: 32,
+        firefly_clamp: None,
+        seed,
+        samples_per_batch: None,
+        time_limit: None,
+    }
+}
+
 struct Outcome {
     mean: f32,
     mean_expected: f32,
@@ -61,18 +77,7 @@ struct Outcome {
 fn furnace(albedo: f32) -> Outcome {
     let ctx = common::context();
     let mut rig = common::Rig::new(&ctx, sphere_scene(albedo));
-    let settings = PathTraceSettings {
-        width: SIZE,
-        height: SIZE,
-        camera: ortho_camera(),
-        environment: Environment::Uniform([1.0, 1.0, 1.0]),
-        spp: SPP,
-        max_bounces: 32,
-        firefly_clamp: None,
-        seed: 7,
-        samples_per_batch: None,
-        time_limit: None,
-    };
+    let settings = furnace_settings(SPP, 7);
     let frame = rig.render(&ctx, &settings);
     common::dump(&frame, &format!("furnace-{albedo}"));
 
@@ -186,18 +191,7 @@ fn layered_sphere_scene(material: serde_json::Value) -> Scene {
 fn layered_furnace(name: &str, material: serde_json::Value) -> (f32, f32) {
     let ctx = common::context();
     let mut rig = common::Rig::new(&ctx, layered_sphere_scene(material));
-    let settings = PathTraceSettings {
-        width: SIZE,
-        height: SIZE,
-        camera: ortho_camera(),
-        environment: Environment::Uniform([1.0, 1.0, 1.0]),
-        spp: SPP,
-        max_bounces: 32,
-        firefly_clamp: None,
-        seed: 11,
-        samples_per_batch: None,
-        time_limit: None,
-    };
+    let settings = furnace_settings(SPP, 11);
     let frame = rig.render(&ctx, &settings);
     common::dump(&frame, &format!("furnace-{name}"));
     let mut lums = Vec::new();
@@ -319,18 +313,7 @@ fn anisotropic_metal_matches_its_albedo_and_adds_no_energy() {
         "extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": strength}},
     });
     let mut rig = common::Rig::new(&ctx, layered_sphere_scene(material));
-    let settings = PathTraceSettings {
-        width: SIZE,
-        height: SIZE,
-        camera: ortho_camera(),
-        environment: Environment::Uniform([1.0, 1.0, 1.0]),
-        spp: 256,
-        max_bounces: 32,
-        firefly_clamp: None,
-        seed: 5,
-        samples_per_batch: None,
-        time_limit: None,
-    };
+    let settings = furnace_settings(256, 5);
     let frame = rig.render(&ctx, &settings);
     common::dump(&frame, "furnace-anisotropy");
     let (mut centre, mut n, mut all, mut m) = (0.0, 0, 0.0, 0);

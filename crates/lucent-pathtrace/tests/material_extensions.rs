@@ -2,58 +2,14 @@
 //! made for it: the model is rendered as it is and with the extension removed from every
 //! material, and the two images must differ: the mean absolute difference of their pixels'
 //! colours, over the pixels the model covers, relative to their mean luminance, must exceed a
-//! stated amount. An extension that is parsed but ignored gives two identical images (the
+//! stated amount (`lucent_testdata::LEAST_CHANGE`). An extension that is parsed but ignored gives two identical images (the
 //! renders are deterministic), so each case fails if its extension stops being used.
 
 mod common;
 
 use lucent_pathtrace::PathTraceSettings;
 use lucent_render::view::{Camera, Environment, Frame, NO_HIT};
-use lucent_scene::{doc, extensions as ext, Scene};
-
-/// (model, extension, the least relative change).
-const CASES: &[(&str, &str, f32)] = &[
-    (
-        "AnisotropyStrengthTest/glTF-Binary/AnisotropyStrengthTest.glb",
-        ext::KHR_MATERIALS_ANISOTROPY,
-        0.01,
-    ),
-    (
-        "ClearCoatTest/glTF-Binary/ClearCoatTest.glb",
-        ext::KHR_MATERIALS_CLEARCOAT,
-        0.01,
-    ),
-    (
-        "SheenChair/glTF/SheenChair.gltf",
-        ext::KHR_MATERIALS_SHEEN,
-        0.01,
-    ),
-    (
-        "SpecularTest/glTF-Binary/SpecularTest.glb",
-        ext::KHR_MATERIALS_SPECULAR,
-        0.01,
-    ),
-    (
-        "IridescenceSuzanne/glTF-Binary/IridescenceSuzanne.glb",
-        ext::KHR_MATERIALS_IRIDESCENCE,
-        0.01,
-    ),
-];
-
-/// Mean |a - b| over the covered pixels' RGB, relative to a's mean luminance there.
-fn relative_change(a: &Frame, b: &Frame) -> f32 {
-    let (mut diff, mut lum, mut n) = (0.0, 0.0, 0);
-    for (i, (ca, cb)) in a.color.iter().zip(&b.color).enumerate() {
-        if a.id[i] == NO_HIT && b.id[i] == NO_HIT {
-            continue;
-        }
-        diff += (0..3).map(|k| (ca[k] - cb[k]).abs()).sum::<f32>() / 3.0;
-        lum += 0.2126 * ca[0] + 0.7152 * ca[1] + 0.0722 * ca[2];
-        n += 1;
-    }
-    assert!(n > 0, "nothing covered");
-    diff / lum.max(1e-6)
-}
+use lucent_scene::{doc, Scene};
 
 fn render(ctx: &lucent_vk::Context, scene: Scene, camera: Camera, name: &str) -> Frame {
     let mut rig = common::Rig::new(ctx, scene);
@@ -80,7 +36,7 @@ fn each_rendered_material_extension_changes_its_test_model() {
     };
     let ctx = common::context();
     let mut failures = Vec::new();
-    for &(rel, extension, least) in CASES {
+    for &(rel, extension) in lucent_testdata::MATERIAL_EXTENSION_MODELS {
         let path = corpus.file(rel);
         let with = Scene::load(&path, &Default::default()).expect("corpus model loads");
         let camera = Camera::framing(&with, 1.0);
@@ -95,11 +51,13 @@ fn each_rendered_material_extension_changes_its_test_model() {
         let short = rel.split('/').next().unwrap_or("model");
         let a = render(&ctx, with, camera, &format!("ext_{short}_with"));
         let b = render(&ctx, without, camera, &format!("ext_{short}_without"));
-        let change = relative_change(&a, &b);
+        let change = lucent_testdata::relative_change(&a.color, &b.color, |i| {
+            a.id[i] != NO_HIT || b.id[i] != NO_HIT
+        });
         eprintln!("{rel}: {extension} changes the image by {change:.4}");
-        if change < least {
+        if change < lucent_testdata::LEAST_CHANGE {
             failures.push(format!(
-                "{rel}: {extension} changes the image by {change:.4}, less than {least}"
+                "{rel}: {extension} changes the image by {change:.4}"
             ));
         }
         common::assert_clean_so_far(&ctx);

@@ -19,6 +19,9 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
+mod material_models;
+pub use material_models::{relative_change, LEAST_CHANGE, MATERIAL_EXTENSION_MODELS};
+
 /// Names the corpus folder.
 pub const CORPUS_ENV: &str = "LUCENT_CORPUS";
 /// Names the glTF-Validator assets folder.

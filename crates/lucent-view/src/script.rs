@@ -227,6 +227,11 @@ pub enum Step {
     },
     /// The status bar shows a measured frame rate (frames were timed; no threshold).
     AssertFpsReported,
+    /// The viewport's renderer (`raster` or `path_trace`).
+    AssertRenderMode {
+        /// The mode's name.
+        mode: String,
+    },
     /// Quit (as Ctrl+Q).
     Quit,
 }

@@ -343,6 +343,15 @@ impl App {
                     return Err(format!("the status bar shows {fps} fps"));
                 }
             }
+            Step::AssertRenderMode { mode } => {
+                let want = parse_mode(&mode)?;
+                if self.ui.render.mode != want {
+                    return Err(format!(
+                        "the viewport renders with {:?}, expected {want:?}",
+                        self.ui.render.mode
+                    ));
+                }
+            }
             other => return Err(format!("{other:?} is not an assertion")),
         }
         Ok(())

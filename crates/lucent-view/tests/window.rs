@@ -91,18 +91,26 @@ fn front_wheel_pixel_in(scene: &Scene, size: (u32, u32)) -> (f32, f32) {
 }
 
 fn view(bin: &Path, dir: &Path, script: &serde_json::Value) -> std::process::Output {
+    view_file(bin, dir, None, script)
+}
+
+/// `lucent view [FILE]` under Xvfb with validation, running `script`.
+fn view_file(
+    bin: &Path,
+    dir: &Path,
+    file: Option<&Path>,
+    script: &serde_json::Value,
+) -> std::process::Output {
     let path = dir.join("steps.json");
     std::fs::write(&path, script.to_string()).expect("write script");
-    Command::new("xvfb-run")
-        .args(["-a", "-s", "-screen 0 1280x800x24"])
+    let mut cmd = Command::new("xvfb-run");
+    cmd.args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(bin)
-        .args([
-            "view",
-            "--validate",
-            "--size",
-            &format!("{W}x{H}"),
-            "--script",
-        ])
+        .arg("view");
+    if let Some(f) = file {
+        cmd.arg(f);
+    }
+    cmd.args(["--validate", "--size", &format!("{W}x{H}"), "--script"])
         .arg(&path)
         .output()
         .expect("xvfb-run runs")
@@ -746,4 +754,37 @@ fn an_edit_is_on_screen_in_the_frame_that_applies_it() {
         lum(a) > lum(b) + 60,
         "the hidden wheel still shows in the frame that hid it: {b:?} -> {a:?}"
     );
+}
+
+/// A file that requires an extension only the path tracer renders (here transmission) opens
+/// in path tracing, so the first picture is the file's; switching to raster stays possible.
+#[test]
+fn a_file_requiring_transmission_opens_path_traced() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-required");
+    let file = dir.join("glass.gltf");
+    let patch = serde_json::json!({"extensions": {"KHR_materials_transmission": {"transmissionFactor": 1}}});
+    let out = Command::new(&bin)
+        .args(["edit", "--demo", "-o"])
+        .arg(&file)
+        .args(["--op", &format!("set_material 0 {patch}")])
+        .output()
+        .expect("lucent edit runs");
+    check(&out);
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
+    doc["extensionsRequired"] = serde_json::json!(["KHR_materials_transmission"]);
+    std::fs::write(&file, doc.to_string()).unwrap();
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_render_mode", "mode": "path_trace"},
+        {"step": "render_settings", "mode": "raster"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_render_mode", "mode": "raster"},
+        {"step": "quit"}
+    ]);
+    check(&view_file(&bin, &dir, Some(&file), &script));
 }
