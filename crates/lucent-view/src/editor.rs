@@ -71,6 +71,18 @@ impl Document {
         self.saved_version = self.version();
     }
 
+    /// Shows `variant` of `KHR_materials_variants` (`None`: each primitive's own material).
+    /// A view, not an edit: the history and the dirty marker are untouched.
+    pub fn set_variant(&mut self, variant: Option<usize>) {
+        let options = lucent_scene::FlattenOptions {
+            active_variant: variant,
+            ..self.scene.options()
+        };
+        if let Err(e) = self.scene.set_options(options) {
+            self.last_error = Some(e.to_string());
+        }
+    }
+
     /// Applies the queued edits and undo/redo requests through the editor; returns whether
     /// anything changed.
     pub fn apply_pending(&mut self) -> bool {

@@ -33,6 +33,7 @@ mod script_run;
 mod settings;
 mod tree;
 mod ui;
+mod variant_panel;
 mod viewport;
 mod viewproj;
 pub use gizmo::{GIZMO_DEAD, GIZMO_SIZE};

@@ -113,6 +113,12 @@ pub enum Step {
         /// The edit.
         edit: ScriptEdit,
     },
+    /// Show a `KHR_materials_variants` variant by index (`null`: as authored), as the
+    /// inspector's selector does.
+    SetVariant {
+        /// The variant.
+        variant: Option<usize>,
+    },
     /// Let frames pass.
     WaitFrames {
         /// How many.

@@ -151,6 +151,12 @@ impl App {
                 return Ok(Flow::Next);
             }
             Step::WaitFrames { frames } => s.wait = frames.saturating_sub(1),
+            Step::SetVariant { variant } => {
+                self.doc.set_variant(variant);
+                if let Some(e) = &self.doc.last_error {
+                    return Err(e.clone());
+                }
+            }
             Step::WaitUntilSelected { node, max_frames } => {
                 let want = self.resolve(&node)?;
                 let done = self.doc.selection == Some(want);

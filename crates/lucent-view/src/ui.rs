@@ -130,6 +130,7 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
                 .auto_shrink([false, false])
                 .show(ui, |ui| {
                     crate::render_panel::show(ui, state);
+                    crate::variant_panel::show(ui, doc);
                     ui.separator();
                     ui.heading("Inspector");
                     gizmo_settings(ui, &mut state.gizmo);

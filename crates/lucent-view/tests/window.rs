@@ -788,3 +788,45 @@ fn a_file_requiring_transmission_opens_path_traced() {
     ]);
     check(&view_file(&bin, &dir, Some(&file), &script));
 }
+
+/// Choosing a `KHR_materials_variants` variant re-materials exactly the render nodes whose
+/// material the variant changes (counted here from two flattenings), and is a view, not an
+/// edit: no history, the document stays unmodified.
+#[test]
+fn a_variant_changes_the_materials_it_maps_and_is_not_an_edit() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let Some(corpus) = lucent_testdata::corpus() else {
+        return;
+    };
+    let file = corpus.file("MaterialsVariantsShoe/glTF/MaterialsVariantsShoe.gltf");
+    let materials = |variant: Option<usize>| -> Vec<u32> {
+        let mut scene = Scene::load(&file, &Default::default()).expect("the shoe loads");
+        scene
+            .set_options(lucent_scene::FlattenOptions {
+                active_variant: variant,
+                ..scene.options()
+            })
+            .expect("flattens");
+        scene.render_nodes().iter().map(|r| r.material).collect()
+    };
+    let (authored, second) = (materials(None), materials(Some(1)));
+    let changed = authored.iter().zip(&second).filter(|(a, b)| a != b).count();
+    assert!(changed > 0, "variant 1 changes no material");
+    let bin = lucent_bin();
+    let dir = scratch("view-variant");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "set_variant", "variant": 1},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_last_sync", "render_node_entries": changed},
+        {"step": "assert_history", "len": 0},
+        {"step": "assert_dirty", "dirty": false},
+        {"step": "set_variant", "variant": null},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_last_sync", "render_node_entries": changed},
+        {"step": "quit"}
+    ]);
+    check(&view_file(&bin, &dir, Some(&file), &script));
+}
