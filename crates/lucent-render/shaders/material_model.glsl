@@ -240,8 +240,11 @@ LucentView lucent_view(LucentLayers l, LucentFloats sheenTable, vec3 n, vec3 v) 
     w.filmMetal = vec3(0.0);
     if (l.iridescence > 0.0) {
         // Evaluated once at n.v, as the Khronos sample viewer does, rather than per microfacet.
+        // The film sits on the dielectric's own F0; the specular weight scales the result
+        // (lucent_base_fresnel), so it is taken out of the base here.
+        vec3 baseF0 = l.specularWeight > 0.0 ? l.dielectricF0 / l.specularWeight : vec3(0.0);
         w.filmDielectric = lucent_iridescence_fresnel(l.iridescenceIor, l.iridescenceThickness,
-                                                      l.dielectricF0, nv);
+                                                      baseF0, nv);
         w.filmMetal = lucent_iridescence_fresnel(l.iridescenceIor, l.iridescenceThickness,
                                                  l.baseColor, nv);
     }
