@@ -37,31 +37,18 @@ fn is_srgb_slot(slot: &str) -> bool {
     )
 }
 
-/// Every (texture, sRGB) pair the materials sample, sorted: the core slots and those of the
-/// extensions the renderers read.
+/// Every (texture, sRGB) pair the materials sample, sorted. Read off [`gpu_material`] itself
+/// (each slot it asks for), so the textures loaded and the slots the GPU material points at
+/// cannot disagree.
 pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
-    let mut uses = Vec::new();
+    let uses = std::cell::RefCell::new(Vec::new());
     for m in &doc.materials {
-        for (slot, t) in m.core_textures() {
-            if let Some(t) = t {
-                uses.push((t.index.get(), is_srgb_slot(slot)));
-            }
-        }
-        let ext = extensions::material_extensions(m);
-        for (slot, t) in extension_textures(&ext) {
-            if let Some(t) = t {
-                uses.push((t.index.get(), is_srgb_slot(slot)));
-            }
-        }
-        if let Some(sg) = &ext.specular_glossiness {
-            if let Some(t) = &sg.diffuse_texture {
-                uses.push((t.index.get(), true));
-            }
-            if let Some(t) = &sg.specular_glossiness_texture {
-                uses.extend([(t.index.get(), true), (t.index.get(), false)]);
-            }
-        }
+        gpu_material(m, &|texture, srgb| {
+            uses.borrow_mut().push((texture, srgb));
+            -1
+        });
     }
+    let mut uses = uses.into_inner();
     uses.sort_unstable();
     uses.dedup();
     uses
