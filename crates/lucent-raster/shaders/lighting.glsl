@@ -103,10 +103,8 @@ vec3 environmentLight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
                 prefilteredRadiance(reflect(-V, anisotropicBentNormal(N, V, m)), m.roughness);
     base += ((1.0 - m.metallic) * (1.0 - lucent_max3(dielectric)) * (1.0 - m.transmission) / PI) *
             m.baseColor * irradiance;
-    float sheenMax = lucent_max3(m.sheenColor);
-    if (sheenMax > 0.0) {
-        float e = lucent_sheen_albedo(frame.scene.sheenAlbedo, NoV, m.sheenRoughness);
-        base = base * w.sheenScaleV + m.sheenColor * (min(e, 1.0) / PI) * irradiance;
+    if (lucent_max3(m.sheenColor) > 0.0) {
+        base = base * w.sheenScaleV + m.sheenColor * (w.sheenAlbedoV / PI) * irradiance;
     }
     vec3 color = base * (1.0 - w.coatFresnelV);
     if (m.clearcoat > 0.0) {

@@ -227,6 +227,7 @@ struct LucentView {
     vec3 dielectricF90;
     vec3 filmDielectric;   // thin-film Fresnel at n.v (iridescence only)
     vec3 filmMetal;
+    float sheenAlbedoV;    // E(n.v), capped at 1
     float sheenScaleV;     // 1 - max(sheenColor) E(n.v)
     float sheenNorm;       // 1 / max(E(n.v), 1)
     float coatFresnelV;    // clearcoat · Fc(n_c.v)
@@ -248,12 +249,14 @@ LucentView lucent_view(LucentLayers l, LucentFloats sheenTable, vec3 n, vec3 v) 
         w.filmMetal = lucent_iridescence_fresnel(l.iridescenceIor, l.iridescenceThickness,
                                                  l.baseColor, nv);
     }
+    w.sheenAlbedoV = 0.0;
     w.sheenScaleV = 1.0;
     w.sheenNorm = 1.0;
     float sheenMax = lucent_max3(l.sheenColor);
     if (sheenMax > 0.0) {
         float e = lucent_sheen_albedo(sheenTable, nv, l.sheenRoughness);
-        w.sheenScaleV = 1.0 - sheenMax * min(e, 1.0);
+        w.sheenAlbedoV = min(e, 1.0);
+        w.sheenScaleV = 1.0 - sheenMax * w.sheenAlbedoV;
         w.sheenNorm = 1.0 / max(e, 1.0);
     }
     w.coatFresnelV = 0.0;
