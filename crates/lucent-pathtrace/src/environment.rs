@@ -203,6 +203,7 @@ impl EnvResources {
                 address_w: AddressMode::ClampToEdge,
                 max_anisotropy: None,
                 max_lod: Some(0.0),
+                compare: None,
             },
         )?);
         let mut buf = Buffer::create(

@@ -42,6 +42,7 @@ fn raster(ctx: &Context, gpu: &GpuScene, scene: &Scene, camera: Camera, size: (u
         camera,
         environment: Environment::Sky,
         msaa_samples: 1,
+        shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
     };
     let frame = r.render(ctx, gpu, scene, &settings).expect("raster render");
     r.destroy(ctx);

@@ -1,16 +1,73 @@
-// Punctual lights (KHR_lights_punctual) and pre-filtered environment light, through the
-// shared material model (material_model.glsl). No shadows; no transmission.
+// Punctual lights (KHR_lights_punctual) with shadow maps, and pre-filtered environment light,
+// through the shared material model (material_model.glsl). No transmission.
 #ifndef LUCENT_RASTER_LIGHTING_GLSL
 #define LUCENT_RASTER_LIGHTING_GLSL
 
 #include "common.glsl"
 #include "material_model.glsl"
+#include "shadow_block.glsl"
 
 layout(set = 0, binding = 2) uniform sampler2D envMap;       // unfiltered equirect (background)
 layout(set = 0, binding = 3) uniform sampler2D specularMap;  // GGX pre-filtered, roughness per mip
 layout(set = 0, binding = 4) uniform sampler2D brdfLut;      // split-sum (A, B) by (NoV, roughness)
+layout(set = 0, binding = 6) uniform sampler2DArrayShadow shadowMap; // ShadowBlock's layers
 
-vec3 punctualLights(vec3 P, vec3 N, vec3 V, LucentLayers m, LucentView w) {
+// The layer of a shadowed light (first layer, layer count) that sees P: the cascade of P's
+// view depth, the cube face of the major axis from a point light, or the spot's one layer.
+int shadowLayer(ivec4 owned, int type, vec3 P, vec3 lightPos) {
+    if (type == 0) {
+        float depth = dot(P - frame.cameraPos.xyz, frame.cameraForward.xyz);
+        int c = 0;
+        while (c < owned.y - 1 && depth > shadows.cascadeEnds[c]) {
+            ++c;
+        }
+        return owned.x + c;
+    }
+    if (type == 1) {
+        vec3 d = P - lightPos;
+        vec3 a = abs(d);
+        int face = a.x >= a.y && a.x >= a.z ? (d.x > 0.0 ? 0 : 1)
+                 : a.y >= a.z               ? (d.y > 0.0 ? 2 : 3)
+                                            : (d.z > 0.0 ? 4 : 5);
+        return owned.x + face;
+    }
+    return owned.x;
+}
+
+// Fraction of light `index` reaching P (1: unshadowed or outside its maps). The lookup point
+// moves off the surface along the face normal by about a texel at its distance (more where
+// the light grazes it), then a 3x3 grid of filtered comparisons softens the edge.
+float shadowVisibility(uint index, GltfLight l, vec3 P, vec3 ng, vec3 L) {
+    if (index >= MAX_SHADOW_LIGHTS || shadows.lights[index].y == 0) {
+        return 1.0;
+    }
+    int layer = shadowLayer(shadows.lights[index], l.type, P, l.position);
+    ShadowLayer s = shadows.layers[layer];
+    vec3 n = dot(ng, L) < 0.0 ? -ng : ng;
+    float texel = s.texel.y > 0.5 ? s.texel.x * length(P - l.position) : s.texel.x;
+    float grazing = 1.0 - clamp(dot(n, L), 0.0, 1.0);
+    vec4 clip = s.viewProj * vec4(P + n * (texel * (1.0 + 2.0 * grazing)), 1.0);
+    if (clip.w <= 0.0) {
+        return 1.0;
+    }
+    vec3 ndc = clip.xyz / clip.w;
+    vec2 uv = ndc.xy * 0.5 + 0.5;
+    if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0))) || ndc.z < 0.0 ||
+        ndc.z > 1.0) {
+        return 1.0;
+    }
+    vec2 step = vec2(1.0 / float(shadows.info.x));
+    float lit = 0.0;
+    for (int y = -1; y <= 1; ++y) {
+        for (int x = -1; x <= 1; ++x) {
+            lit += texture(shadowMap, vec4(uv + vec2(x, y) * step, float(layer), ndc.z));
+        }
+    }
+    return lit / 9.0;
+}
+
+// `ng`: the face normal (either side), for the shadow lookup's offset.
+vec3 punctualLights(vec3 P, vec3 N, vec3 ng, vec3 V, LucentLayers m, LucentView w) {
     vec3 sum = vec3(0.0);
     uint count = frame.scene.lightCount;
     for (uint i = 0u; i < count; ++i) {
@@ -46,6 +103,7 @@ vec3 punctualLights(vec3 P, vec3 N, vec3 V, LucentLayers m, LucentView w) {
         if (attenuation <= 0.0) {
             continue;
         }
+        attenuation *= shadowVisibility(i, l, P, ng, L);
         sum += lucent_brdf_cos(m, w, frame.scene.sheenAlbedo, N, V, L) * l.color * (l.intensity * attenuation);
     }
     return sum;

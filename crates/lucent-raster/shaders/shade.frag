@@ -52,7 +52,7 @@ void main() {
         m.clearcoatNormal = lucent_reflectable_normal(m.clearcoatNormal, ng, V);
         LucentView w = lucent_view(m, frame.scene.sheenAlbedo, N, V);
         color = s.emissive;
-        color += punctualLights(vWorldPos, N, V, m, w);
+        color += punctualLights(vWorldPos, N, ng, V, m, w);
         color += s.occlusion * environmentLight(N, V, m, w);
     }
     // Blending uses (src alpha, 1 - src alpha) for colour and (1, 1 - src alpha) for coverage.

@@ -196,6 +196,7 @@ pub(crate) fn create_samplers(ctx: &Context) -> Result<(Sampler, Sampler)> {
             address_w: AddressMode::ClampToEdge,
             max_anisotropy: None,
             max_lod: None,
+            compare: None,
         },
     )?;
     let lut = match Sampler::create(

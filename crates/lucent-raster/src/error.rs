@@ -33,8 +33,3 @@ pub enum RasterError {
 
 /// Crate result type.
 pub type Result<T, E = RasterError> = std::result::Result<T, E>;
-
-/// Attach the Vulkan call name to a raw `vk::Result`.
-pub(crate) fn vk_err(call: &'static str) -> impl FnOnce(lucent_vk::vk::Result) -> RasterError {
-    move |result| RasterError::Vulkan(VkError::Vulkan { call, result })
-}

@@ -6,9 +6,10 @@
 //!   `gl_InstanceIndex` is its index in `renderNodes[]` (as TLAS instance `i`). Vertices are
 //!   pulled through the device addresses of the render-primitive table; the index buffer is the
 //!   primitive's index stream in its geometry chunk.
-//! - glTF metallic-roughness PBR (GGX, height-correlated Smith, Schlick; Lambert diffuse
-//!   weighted by (1 − F)(1 − metallic)), punctual lights (no shadows), environment light from
-//!   CPU pre-filtering (SH9 irradiance, GGX mip chain, split-sum LUT).
+//! - The glTF material model shared with the path tracer (lucent-render's GLSL library),
+//!   punctual lights with shadow maps (cascades for directional lights, a cone for spots, cube
+//!   faces for points; 3x3 filtered comparisons), environment light from CPU pre-filtering
+//!   (SH9 irradiance, GGX mip chain, split-sum LUT).
 //! - Colour pass with optional 4× MSAA (resolved), then a non-multisampled AOV pass over the
 //!   same draws (id, material, primitive, normal, albedo, view depth).
 
@@ -20,9 +21,9 @@ mod environment;
 pub mod error;
 mod pipeline;
 pub mod prefilter;
-mod raw;
 mod render;
 mod shaders;
+mod shadow;
 mod targets;
 mod uniforms;
 
@@ -36,4 +37,4 @@ pub const UNRENDERED_EXTENSIONS: &[&str] = &[
 ];
 pub use pipeline::MAX_TEXTURES;
 pub use prefilter::{equirect_dir, equirect_uv, sky_radiance};
-pub use render::{RasterRenderer, RasterSettings};
+pub use render::{RasterRenderer, RasterSettings, DEFAULT_SHADOW_MAP_SIZE};

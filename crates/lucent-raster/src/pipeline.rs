@@ -1,17 +1,18 @@
 //! Pipelines and descriptors: one set layout (frame uniforms, the scene's texture array, the
-//! environment maps), the colour-pass pipelines per sample count (background, opaque/mask and
-//! blend per topology) and the AOV pipelines per topology. Created once and cached.
+//! environment maps, the shadow block and maps), the colour-pass pipelines per sample count
+//! (background, opaque/mask and blend per topology), the AOV pipelines per topology and the
+//! shadow pipeline (triangles, depth only, layer as push constant). Created once and cached.
 
 use std::collections::HashMap;
 
 use lucent_render::TextureBinding;
 use lucent_vk::{
     spirv_words, vk, write_descriptor_set, Buffer, Context, DescriptorBinding, DescriptorPool,
-    DescriptorSetLayout, DescriptorWrite, PipelineLayout, ShaderModule,
+    DescriptorSetLayout, DescriptorWrite, GraphicsDesc, GraphicsPipeline, PipelineLayout,
+    ShaderModule,
 };
 
 use crate::error::{RasterError, Result};
-use crate::raw::{self, GraphicsDesc};
 use crate::shaders;
 use crate::targets::{AOV_FORMATS, COLOR_FORMAT, DEPTH_FORMAT};
 
@@ -29,9 +30,9 @@ const TOPOLOGIES: [vk::PrimitiveTopology; 3] = [
 /// primitive's topology (0 points, 1 lines, 2 triangles).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ColorPipelines {
-    pub background: vk::Pipeline,
-    pub opaque: [vk::Pipeline; 3],
-    pub blend: [vk::Pipeline; 3],
+    pub background: GraphicsPipeline,
+    pub opaque: [GraphicsPipeline; 3],
+    pub blend: [GraphicsPipeline; 3],
 }
 
 struct Modules {
@@ -40,16 +41,57 @@ struct Modules {
     aov_frag: ShaderModule,
     background_vert: ShaderModule,
     background_frag: ShaderModule,
+    shadow_vert: ShaderModule,
+    shadow_frag: ShaderModule,
 }
 
 impl Modules {
     fn destroy(self, ctx: &Context) {
-        self.mesh_vert.destroy(ctx);
-        self.shade_frag.destroy(ctx);
-        self.aov_frag.destroy(ctx);
-        self.background_vert.destroy(ctx);
-        self.background_frag.destroy(ctx);
+        for m in [
+            self.mesh_vert,
+            self.shade_frag,
+            self.aov_frag,
+            self.background_vert,
+            self.background_frag,
+            self.shadow_vert,
+            self.shadow_frag,
+        ] {
+            m.destroy(ctx);
+        }
     }
+}
+
+/// Push constants of the shadow pass (vertex stage): the layer being rendered.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct ShadowPush {
+    pub layer: u32,
+    pub _pad: [u32; 3],
+}
+
+/// Stages that see [`ShadowPush`].
+pub(crate) const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::VERTEX;
+
+/// Depth bias of the shadow pass (constant, slope), on top of the lookup's normal offset.
+const SHADOW_DEPTH_BIAS: (f32, f32) = (1.0, 1.5);
+
+/// Create every pipeline of `descs`, or none.
+fn create_all(
+    ctx: &Context,
+    layout: &PipelineLayout,
+    descs: &[GraphicsDesc<'_>],
+) -> Result<Vec<GraphicsPipeline>> {
+    let mut made = Vec::with_capacity(descs.len());
+    for d in descs {
+        match GraphicsPipeline::create(ctx, layout.raw(), d) {
+            Ok(p) => made.push(p),
+            Err(e) => {
+                made.into_iter().for_each(|p| p.destroy(ctx));
+                return Err(e.into());
+            }
+        }
+    }
+    Ok(made)
 }
 
 fn module(ctx: &Context, bytes: &[u8]) -> Result<ShaderModule> {
@@ -61,7 +103,9 @@ pub(crate) struct Pipelines {
     pub set_layout: DescriptorSetLayout,
     pub layout: PipelineLayout,
     modules: Modules,
-    pub aov: [vk::Pipeline; 3],
+    pub aov: [GraphicsPipeline; 3],
+    /// Depth-only, triangles (points and lines cast no shadow).
+    pub shadow: GraphicsPipeline,
     color: HashMap<u32, ColorPipelines>,
 }
 
@@ -81,9 +125,16 @@ impl Pipelines {
                 DescriptorBinding::new(2, sampler, frag),
                 DescriptorBinding::new(3, sampler, frag),
                 DescriptorBinding::new(4, sampler, frag),
+                DescriptorBinding::new(
+                    5,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                    vk::ShaderStageFlags::VERTEX | frag,
+                ),
+                DescriptorBinding::new(6, sampler, frag),
             ],
         )?;
-        let layout = match PipelineLayout::create(ctx, &[&set_layout], 0, frag) {
+        let push = std::mem::size_of::<ShadowPush>() as u32;
+        let layout = match PipelineLayout::create(ctx, &[&set_layout], push, PUSH_STAGES) {
             Ok(l) => l,
             Err(e) => {
                 set_layout.destroy(ctx);
@@ -97,6 +148,8 @@ impl Pipelines {
                 aov_frag: module(ctx, shaders::AOV_FRAG)?,
                 background_vert: module(ctx, shaders::BACKGROUND_VERT)?,
                 background_frag: module(ctx, shaders::BACKGROUND_FRAG)?,
+                shadow_vert: module(ctx, shaders::SHADOW_VERT)?,
+                shadow_frag: module(ctx, shaders::SHADOW_FRAG)?,
             })
         })();
         let modules = match modules {
@@ -107,17 +160,11 @@ impl Pipelines {
                 return Err(e);
             }
         };
-        let mut me = Self {
-            set_layout,
-            layout,
-            modules,
-            aov: [vk::Pipeline::null(); 3],
-            color: HashMap::new(),
-        };
-        for (i, topology) in TOPOLOGIES.iter().enumerate() {
-            let desc = GraphicsDesc {
-                vert: me.modules.mesh_vert.raw(),
-                frag: me.modules.aov_frag.raw(),
+        let mut descs: Vec<GraphicsDesc> = TOPOLOGIES
+            .iter()
+            .map(|topology| GraphicsDesc {
+                vert: modules.mesh_vert.raw(),
+                frag: modules.aov_frag.raw(),
                 topology: *topology,
                 color_formats: &AOV_FORMATS,
                 depth_format: DEPTH_FORMAT,
@@ -125,16 +172,38 @@ impl Pipelines {
                 blend: false,
                 depth_test: true,
                 depth_write: true,
-            };
-            match raw::create_graphics_pipeline(ctx, me.layout.raw(), &desc) {
-                Ok(p) => me.aov[i] = p,
-                Err(e) => {
-                    me.destroy(ctx);
-                    return Err(e);
-                }
+                depth_bias: None,
+            })
+            .collect();
+        descs.push(GraphicsDesc {
+            vert: modules.shadow_vert.raw(),
+            frag: modules.shadow_frag.raw(),
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            color_formats: &[],
+            depth_format: DEPTH_FORMAT,
+            samples: vk::SampleCountFlags::TYPE_1,
+            blend: false,
+            depth_test: true,
+            depth_write: true,
+            depth_bias: Some(SHADOW_DEPTH_BIAS),
+        });
+        let made = match create_all(ctx, &layout, &descs) {
+            Ok(m) => m,
+            Err(e) => {
+                modules.destroy(ctx);
+                layout.destroy(ctx);
+                set_layout.destroy(ctx);
+                return Err(e);
             }
-        }
-        Ok(me)
+        };
+        Ok(Self {
+            set_layout,
+            layout,
+            modules,
+            aov: [made[0], made[1], made[2]],
+            shadow: made[3],
+            color: HashMap::new(),
+        })
     }
 
     /// The colour pipelines for `samples`, created on first use.
@@ -158,6 +227,7 @@ impl Pipelines {
             blend: false,
             depth_test: true,
             depth_write: true,
+            depth_bias: None,
         };
         let mut descs = vec![GraphicsDesc {
             vert: self.modules.background_vert.raw(),
@@ -177,16 +247,7 @@ impl Pipelines {
                 });
             }
         }
-        let mut made = Vec::with_capacity(descs.len());
-        for d in &descs {
-            match raw::create_graphics_pipeline(ctx, self.layout.raw(), d) {
-                Ok(p) => made.push(p),
-                Err(e) => {
-                    made.into_iter().for_each(|p| raw::destroy_pipeline(ctx, p));
-                    return Err(e);
-                }
-            }
-        }
+        let made = create_all(ctx, &self.layout, &descs)?;
         Ok(ColorPipelines {
             background: made[0],
             opaque: [made[1], made[2], made[3]],
@@ -195,14 +256,12 @@ impl Pipelines {
     }
 
     pub fn destroy(self, ctx: &Context) {
-        for p in self.aov {
-            if p != vk::Pipeline::null() {
-                raw::destroy_pipeline(ctx, p);
-            }
+        for p in self.aov.into_iter().chain([self.shadow]) {
+            p.destroy(ctx);
         }
         for (_, c) in self.color {
             for p in std::iter::once(c.background).chain(c.opaque).chain(c.blend) {
-                raw::destroy_pipeline(ctx, p);
+                p.destroy(ctx);
             }
         }
         self.modules.destroy(ctx);
@@ -222,6 +281,9 @@ pub(crate) struct BindingKey {
     /// (view, sampler) of the background, specular and LUT images (the renderer's own; the set
     /// is dropped with them when they are rebuilt).
     pub env: [(vk::ImageView, vk::Sampler); 3],
+    /// (array view, comparison sampler) of the shadow maps (rebuilt when more layers are
+    /// needed or the size changes).
+    pub shadow_map: (vk::ImageView, vk::Sampler),
 }
 
 /// The descriptor set of the current bindings (a fresh pool per change, so no stale
@@ -237,6 +299,7 @@ impl Bindings {
         ctx: &Context,
         layout: &DescriptorSetLayout,
         uniforms: &Buffer,
+        shadow_uniforms: &Buffer,
         textures: &[TextureBinding],
         key: BindingKey,
     ) -> Result<Self> {
@@ -255,10 +318,23 @@ impl Bindings {
             }
         };
         let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
-        let mut writes = vec![DescriptorWrite::UniformBuffer {
-            binding: 0,
-            buffer: uniforms,
-        }];
+        let mut writes = vec![
+            DescriptorWrite::UniformBuffer {
+                binding: 0,
+                buffer: uniforms,
+            },
+            DescriptorWrite::UniformBuffer {
+                binding: 5,
+                buffer: shadow_uniforms,
+            },
+            DescriptorWrite::SampledImage {
+                binding: 6,
+                element: 0,
+                view: key.shadow_map.0,
+                sampler: key.shadow_map.1,
+                layout: read,
+            },
+        ];
         for (i, t) in textures.iter().enumerate() {
             writes.push(DescriptorWrite::SampledImage {
                 binding: 1,

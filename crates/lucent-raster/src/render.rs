@@ -4,18 +4,22 @@
 
 use std::time::Instant;
 
-use lucent_render::view::{Camera, Environment, Frame};
+use lucent_render::view::{Camera, Environment, Frame, Projection};
 use lucent_render::GpuScene;
 use lucent_scene::Scene;
-use lucent_vk::{vk, Buffer, BufferDesc, Context, Image, MemLocation, Sampler, StagingUploader};
+use lucent_vk::{
+    cmd_image_transitions, vk, Access, AddressMode, Buffer, BufferDesc, Context, Filter,
+    GraphicsPipeline, GraphicsRecorder, Image, ImageDesc, ImageTransition, MemLocation, MipmapMode,
+    Sampler, SamplerDesc, StagingUploader,
+};
 
 use crate::aov;
 use crate::draw::{Draw, DrawLists};
 use crate::environment::{self, EnvResources};
 use crate::error::{RasterError, Result};
-use crate::pipeline::{BindingKey, Bindings, ColorPipelines, Pipelines};
-use crate::raw::Recorder;
-use crate::targets::{aov_clear_values, Targets};
+use crate::pipeline::{BindingKey, Bindings, ColorPipelines, Pipelines, ShadowPush, PUSH_STAGES};
+use crate::shadow::{self, CameraView, ShadowUniforms};
+use crate::targets::{aov_clear_values, Targets, AFTER_ALL, DEPTH_FORMAT, WRITE_DEPTH};
 use crate::uniforms::{CameraMatrices, FrameUniforms};
 
 /// What to render.
@@ -32,10 +36,17 @@ pub struct RasterSettings {
     /// Colour-pass samples: 1 (no anti-aliasing) or 4 (MSAA, resolved). 2 and 8 work where the
     /// device supports them.
     pub msaa_samples: u32,
+    /// Texels per side of each punctual light's shadow map (cascade, cube face or cone);
+    /// 0 turns shadows off.
+    pub shadow_map_size: u32,
 }
 
+/// Default [`RasterSettings::shadow_map_size`].
+pub const DEFAULT_SHADOW_MAP_SIZE: u32 = 1024;
+
 impl RasterSettings {
-    /// `width` x `height` through `camera`, under the procedural sky, with 4x MSAA.
+    /// `width` x `height` through `camera`, under the procedural sky, with 4x MSAA and
+    /// shadow maps of [`DEFAULT_SHADOW_MAP_SIZE`].
     pub fn new(width: u32, height: u32, camera: Camera) -> Self {
         Self {
             width,
@@ -43,6 +54,7 @@ impl RasterSettings {
             camera,
             environment: Environment::Sky,
             msaa_samples: 4,
+            shadow_map_size: DEFAULT_SHADOW_MAP_SIZE,
         }
     }
 }
@@ -57,6 +69,11 @@ pub struct RasterRenderer {
     lut_sampler: Sampler,
     brdf_lut: Image,
     env: Option<EnvResources>,
+    /// The shadow block of the frame being prepared.
+    shadow_uniforms: Buffer,
+    shadow_sampler: Sampler,
+    /// Depth array of the shadow maps: at least one layer (bound even when no light casts).
+    shadow_map: Option<Image>,
     targets: Option<Targets>,
     bindings: Option<Bindings>,
     /// Descriptor sets built so far (one per change of what they point at).
@@ -70,6 +87,7 @@ struct Partial {
     uniforms: Option<Buffer>,
     uploader: Option<StagingUploader>,
     samplers: Option<(Sampler, Sampler)>,
+    shadow: Option<(Buffer, Sampler)>,
 }
 
 impl Partial {
@@ -87,6 +105,10 @@ impl Partial {
             a.destroy(ctx);
             b.destroy(ctx);
         }
+        if let Some((u, s)) = self.shadow {
+            u.destroy(ctx);
+            s.destroy(ctx);
+        }
     }
 }
 
@@ -102,6 +124,7 @@ impl RasterRenderer {
             }
         };
         let (env_sampler, lut_sampler) = parts.samplers.expect("built");
+        let (shadow_uniforms, shadow_sampler) = parts.shadow.expect("built");
         Ok(Self {
             pipelines: parts.pipelines.expect("built"),
             uniforms: parts.uniforms.expect("built"),
@@ -110,6 +133,9 @@ impl RasterRenderer {
             lut_sampler,
             brdf_lut: lut,
             env: None,
+            shadow_uniforms,
+            shadow_sampler,
+            shadow_map: None,
             targets: None,
             bindings: None,
             sets_built: 0,
@@ -131,6 +157,37 @@ impl RasterRenderer {
         // the uploader streams in chunks.
         let up = parts.uploader.insert(StagingUploader::new(ctx, 4 << 20)?);
         parts.samplers = Some(environment::create_samplers(ctx)?);
+        let shadow_uniforms = Buffer::create(
+            ctx,
+            &BufferDesc::new(
+                "raster shadow uniforms",
+                std::mem::size_of::<ShadowUniforms>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemLocation::CpuToGpu,
+            ),
+        )?;
+        // Bilinear comparisons: each of the lookup's 3x3 taps is already a 2x2 filter.
+        let sampler = Sampler::create(
+            ctx,
+            &SamplerDesc {
+                mag_filter: Filter::Linear,
+                min_filter: Filter::Linear,
+                mipmap_mode: MipmapMode::Nearest,
+                address_u: AddressMode::ClampToEdge,
+                address_v: AddressMode::ClampToEdge,
+                address_w: AddressMode::ClampToEdge,
+                max_anisotropy: None,
+                max_lod: Some(0.0),
+                compare: Some(vk::CompareOp::LESS_OR_EQUAL),
+            },
+        );
+        match sampler {
+            Ok(s) => parts.shadow = Some((shadow_uniforms, s)),
+            Err(e) => {
+                shadow_uniforms.destroy(ctx);
+                return Err(e.into());
+            }
+        }
         environment::brdf_lut_image(ctx, up)
     }
 
@@ -214,6 +271,10 @@ impl RasterRenderer {
                 old.destroy(ctx);
             }
         }
+        let camera = CameraMatrices::new(&settings.camera, w, h);
+        let shadows = plan_shadows(scene, settings, &camera);
+        self.ensure_shadow_map(ctx, settings.shadow_map_size, shadows.layer_count())?;
+        let shadow_map = self.shadow_map.as_ref().expect("made above");
         let env = self.env.as_ref().expect("built above");
         let key = BindingKey {
             uniforms: self.uniforms.raw(),
@@ -223,12 +284,14 @@ impl RasterRenderer {
                 (env.specular.view(), self.env_sampler.raw()),
                 (self.brdf_lut.view(), self.lut_sampler.raw()),
             ],
+            shadow_map: (shadow_map.view(), self.shadow_sampler.raw()),
         };
         if self.bindings.as_ref().map(|b| &b.key) != Some(&key) {
             let fresh = Bindings::new(
                 ctx,
                 &self.pipelines.set_layout,
                 &self.uniforms,
+                &self.shadow_uniforms,
                 gpu.textures(),
                 key,
             )?;
@@ -238,7 +301,6 @@ impl RasterRenderer {
             self.sets_built += 1;
         }
 
-        let camera = CameraMatrices::new(&settings.camera, w, h);
         let u = FrameUniforms {
             scene: *gpu.scene_table_contents(),
             view_proj: camera.view_proj.to_cols_array(),
@@ -255,9 +317,46 @@ impl RasterRenderer {
             _pad: [0; 2],
         };
         self.uniforms.write_pod(0, &[u])?;
+        self.shadow_uniforms.write_pod(0, &[shadows])?;
         let draws = DrawLists::build(scene, gpu, &camera)?;
         let color = *self.pipelines.color(ctx, samples)?;
-        Ok(Prepared { draws, color })
+        Ok(Prepared {
+            draws,
+            color,
+            shadow_layers: shadows.layer_count(),
+        })
+    }
+
+    /// A shadow map of `size` (1 when off) with at least `layers` layers (one when none),
+    /// re-made (with the descriptor set that points at it) when it is too small or of
+    /// another size.
+    fn ensure_shadow_map(&mut self, ctx: &Context, size: u32, layers: u32) -> Result<()> {
+        let size = size.max(1);
+        let fits = self
+            .shadow_map
+            .as_ref()
+            .is_some_and(|m| m.width() == size && m.layers() >= layers.max(1));
+        if fits {
+            return Ok(());
+        }
+        let fresh = Image::create(
+            ctx,
+            &ImageDesc::new(
+                "raster shadow maps",
+                size,
+                size,
+                DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            )
+            .with_layers(layers.max(1)),
+        )?;
+        if let Some(b) = self.bindings.take() {
+            b.destroy(ctx);
+        }
+        if let Some(old) = self.shadow_map.replace(fresh) {
+            old.destroy(ctx);
+        }
+        Ok(())
     }
 
     fn check_samples(&self, ctx: &Context, samples: u32) -> Result<()> {
@@ -266,7 +365,7 @@ impl RasterRenderer {
                 "msaa_samples must be 1 or 4 (got {samples})"
             )));
         }
-        let limits = crate::raw::framebuffer_sample_counts(ctx);
+        let limits = lucent_vk::framebuffer_sample_counts(ctx);
         if samples > 1 && !limits.contains(vk::SampleCountFlags::from_raw(samples)) {
             return Err(RasterError::Settings(format!(
                 "{samples}x MSAA is not supported by this device"
@@ -279,7 +378,8 @@ impl RasterRenderer {
         let t = self.targets.as_ref().expect("prepared");
         let set = self.bindings.as_ref().expect("prepared").set;
         let layout = self.pipelines.layout.raw();
-        let rec = Recorder::new(ctx, cmd);
+        let rec = GraphicsRecorder::new(ctx, cmd);
+        self.record_shadows(ctx, &rec, set, p);
         t.cmd_begin_frame(ctx, cmd);
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
@@ -306,7 +406,7 @@ impl RasterRenderer {
             .clear_value(transparent);
         color = match &t.msaa_color {
             Some(m) => color
-                .image_view(m.view)
+                .image_view(m.view())
                 .store_op(vk::AttachmentStoreOp::DONT_CARE)
                 .resolve_mode(vk::ResolveModeFlags::AVERAGE)
                 .resolve_image_view(t.color.view())
@@ -317,7 +417,7 @@ impl RasterRenderer {
         };
         let colors = [color];
         let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(t.depth.view)
+            .image_view(t.depth.view())
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
@@ -368,6 +468,91 @@ impl RasterRenderer {
         t.cmd_end_frame(ctx, cmd);
     }
 
+    /// Render the frame's shadow layers and leave the whole map readable by fragment shaders.
+    fn record_shadows(
+        &self,
+        ctx: &Context,
+        rec: &GraphicsRecorder<'_>,
+        set: vk::DescriptorSet,
+        p: &Prepared,
+    ) {
+        let map = self.shadow_map.as_ref().expect("prepared");
+        let layout = self.pipelines.layout.raw();
+        let attachment = vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL;
+        let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        let to = |old, new, src, dst| ImageTransition::whole(map, old, new, src, dst);
+        cmd_image_transitions(
+            ctx,
+            rec.cmd(),
+            &[to(
+                vk::ImageLayout::UNDEFINED,
+                attachment,
+                AFTER_ALL,
+                WRITE_DEPTH,
+            )],
+        );
+        let size = map.width();
+        for layer in 0..p.shadow_layers {
+            let depth = vk::RenderingAttachmentInfo::default()
+                .image_view(map.layer_view(layer).expect("a layered attachment"))
+                .image_layout(attachment)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 1.0,
+                        stencil: 0,
+                    },
+                });
+            rec.begin_rendering(
+                &vk::RenderingInfo::default()
+                    .render_area(vk::Rect2D {
+                        offset: vk::Offset2D { x: 0, y: 0 },
+                        extent: vk::Extent2D {
+                            width: size,
+                            height: size,
+                        },
+                    })
+                    .layer_count(1)
+                    .depth_attachment(&depth),
+            );
+            rec.set_viewport(size, size);
+            rec.bind_set(layout, set);
+            rec.bind_pipeline(self.pipelines.shadow);
+            // Both sides cast: a single-sided wall still blocks the light behind it.
+            rec.set_raster_state(vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE);
+            rec.push_constants(
+                layout,
+                PUSH_STAGES,
+                &ShadowPush {
+                    layer,
+                    _pad: [0; 3],
+                },
+            );
+            let mut index = None;
+            for d in p.draws.opaque.iter().chain(&p.draws.blend) {
+                if d.topology != 2 {
+                    continue;
+                }
+                if index != Some((d.index_buffer, d.index_offset)) {
+                    rec.bind_index_buffer(d.index_buffer, d.index_offset);
+                    index = Some((d.index_buffer, d.index_offset));
+                }
+                rec.draw_indexed(d.index_count, d.node);
+            }
+            rec.end_rendering();
+        }
+        let sampled = Access::new(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+        );
+        cmd_image_transitions(
+            ctx,
+            rec.cmd(),
+            &[to(attachment, read, WRITE_DEPTH, sampled)],
+        );
+    }
+
     /// Destroy every GPU object. Waits for the GPU first.
     pub fn destroy(self, ctx: &Context) {
         let _ = ctx.wait_idle();
@@ -380,6 +565,11 @@ impl RasterRenderer {
         if let Some(e) = self.env {
             e.destroy(ctx);
         }
+        if let Some(m) = self.shadow_map {
+            m.destroy(ctx);
+        }
+        self.shadow_sampler.destroy(ctx);
+        self.shadow_uniforms.destroy(ctx);
         self.brdf_lut.destroy(ctx);
         self.env_sampler.destroy(ctx);
         self.lut_sampler.destroy(ctx);
@@ -393,18 +583,47 @@ impl RasterRenderer {
 struct Prepared {
     draws: DrawLists,
     color: ColorPipelines,
+    /// Layers of the shadow map this frame renders.
+    shadow_layers: u32,
+}
+
+/// The shadow layers of `scene`'s punctual lights as `settings` sees them.
+fn plan_shadows(
+    scene: &Scene,
+    settings: &RasterSettings,
+    camera: &CameraMatrices,
+) -> ShadowUniforms {
+    let lights = lucent_render::lights::gpu_lights(scene);
+    let size = settings.shadow_map_size;
+    let bounds = if lights.is_empty() || size == 0 {
+        None
+    } else {
+        scene.world_bounds()
+    };
+    let (znear, zfar) = match settings.camera.projection {
+        Projection::Perspective { znear, zfar, .. } => (znear, zfar),
+        Projection::Orthographic { znear, zfar, .. } => (znear, Some(zfar)),
+    };
+    let view = CameraView {
+        view_proj: camera.view_proj,
+        position: camera.position,
+        forward: camera.forward,
+        znear,
+        zfar,
+    };
+    shadow::plan(&lights, bounds, &view, size)
 }
 
 /// Record `draws` with the pipeline of each draw's topology, skipping redundant state changes.
-fn draw_list(rec: &Recorder<'_>, draws: &[Draw], pipelines: &[vk::Pipeline; 3]) {
-    let mut pipeline = vk::Pipeline::null();
+fn draw_list(rec: &GraphicsRecorder<'_>, draws: &[Draw], pipelines: &[GraphicsPipeline; 3]) {
+    let mut pipeline = None;
     let mut state = None;
     let mut index = None;
     for d in draws {
         let p = pipelines[d.topology];
-        if p != pipeline {
+        if pipeline != Some(p) {
             rec.bind_pipeline(p);
-            pipeline = p;
+            pipeline = Some(p);
         }
         if state != Some((d.cull, d.front)) {
             rec.set_raster_state(d.cull, d.front);

@@ -4,7 +4,6 @@
 use lucent_vk::{cmd_image_transitions, vk, Access, Context, Image, ImageDesc, ImageTransition};
 
 use crate::error::Result;
-use crate::raw::RawImage;
 
 /// Linear radiance + coverage. RGBA16F: blendable and filterable on every device.
 pub(crate) const COLOR_FORMAT: vk::Format = vk::Format::R16G16B16A16_SFLOAT;
@@ -46,7 +45,7 @@ const WRITE_COLOR: Access = Access::new(
             | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw(),
     ),
 );
-const WRITE_DEPTH: Access = Access::new(
+pub(crate) const WRITE_DEPTH: Access = Access::new(
     vk::PipelineStageFlags2::from_raw(
         vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw()
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw(),
@@ -58,7 +57,7 @@ const WRITE_DEPTH: Access = Access::new(
 );
 /// An execution dependency on everything before (previous frames' readback copies), no
 /// memory to make available: old contents are discarded.
-const AFTER_ALL: Access = Access::new(
+pub(crate) const AFTER_ALL: Access = Access::new(
     vk::PipelineStageFlags2::ALL_COMMANDS,
     vk::AccessFlags2::NONE,
 );
@@ -70,9 +69,9 @@ pub(crate) struct Targets {
     pub samples: u32,
     /// Single-sample colour: the resolve target with MSAA, else rendered directly.
     pub color: Image,
-    pub msaa_color: Option<RawImage>,
+    pub msaa_color: Option<Image>,
     /// Depth of the colour pass (same sample count).
-    pub depth: RawImage,
+    pub depth: Image,
     pub aovs: Vec<Image>,
     pub aov_depth: Image,
 }
@@ -93,11 +92,10 @@ fn attachment(ctx: &Context, name: &str, w: u32, h: u32, format: vk::Format) -> 
 impl Targets {
     pub fn new(ctx: &Context, width: u32, height: u32, samples: u32) -> Result<Self> {
         let mut made: Vec<Image> = Vec::new();
-        let mut raw: Vec<RawImage> = Vec::new();
+        let mut raw: Vec<Image> = Vec::new();
         let r = Self::create_all(ctx, width, height, samples, &mut made, &mut raw);
         if r.is_err() {
-            made.into_iter().for_each(|i| i.destroy(ctx));
-            raw.into_iter().for_each(|i| i.destroy(ctx));
+            made.into_iter().chain(raw).for_each(|i| i.destroy(ctx));
         }
         r
     }
@@ -108,7 +106,7 @@ impl Targets {
         height: u32,
         samples: u32,
         made: &mut Vec<Image>,
-        raw: &mut Vec<RawImage>,
+        raw: &mut Vec<Image>,
     ) -> Result<Self> {
         let sample_flags = vk::SampleCountFlags::from_raw(samples);
         made.push(attachment(
@@ -119,23 +117,30 @@ impl Targets {
             COLOR_FORMAT,
         )?);
         if samples > 1 {
-            raw.push(RawImage::create(
+            raw.push(Image::create(
                 ctx,
-                "raster colour msaa",
-                (width, height),
-                COLOR_FORMAT,
-                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                sample_flags,
+                &ImageDesc::new(
+                    "raster colour msaa",
+                    width,
+                    height,
+                    COLOR_FORMAT,
+                    vk::ImageUsageFlags::COLOR_ATTACHMENT
+                        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                )
+                .with_samples(sample_flags),
             )?);
         }
-        raw.push(RawImage::create(
+        raw.push(Image::create(
             ctx,
-            "raster depth",
-            (width, height),
-            DEPTH_FORMAT,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-            sample_flags,
+            &ImageDesc::new(
+                "raster depth",
+                width,
+                height,
+                DEPTH_FORMAT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+            )
+            .with_samples(sample_flags),
         )?);
         for (i, f) in AOV_FORMATS.iter().enumerate() {
             made.push(attachment(
@@ -192,11 +197,11 @@ impl Targets {
         let depth_layout = vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL;
         let mut t = vec![
             to(self.color.raw(), color_range, color_layout, WRITE_COLOR),
-            to(self.depth.image, depth_range, depth_layout, WRITE_DEPTH),
+            to(self.depth.raw(), depth_range, depth_layout, WRITE_DEPTH),
             to(self.aov_depth.raw(), depth_range, depth_layout, WRITE_DEPTH),
         ];
         if let Some(m) = &self.msaa_color {
-            t.push(to(m.image, color_range, color_layout, WRITE_COLOR));
+            t.push(to(m.raw(), color_range, color_layout, WRITE_COLOR));
         }
         for a in &self.aovs {
             t.push(to(a.raw(), color_range, color_layout, WRITE_COLOR));

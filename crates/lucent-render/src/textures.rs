@@ -108,6 +108,7 @@ fn sampler_desc(s: &doc::Sampler) -> SamplerDesc {
         address_w: AddressMode::Repeat,
         max_anisotropy: (min == Filter::Linear && max_lod.is_none()).then_some(8.0),
         max_lod,
+        compare: None,
     }
 }
 

@@ -11,6 +11,7 @@ pub mod accel;
 pub mod context;
 pub mod device;
 pub mod error;
+pub mod graphics;
 pub mod instance;
 pub mod memory;
 pub mod pipeline;
@@ -35,6 +36,7 @@ pub use device::{
     select_device, ApiVersion, DeviceInfo, DeviceSelector, DeviceType, FeatureSupport, RtProperties,
 };
 pub use error::{VkError, VkResult};
+pub use graphics::{framebuffer_sample_counts, GraphicsDesc, GraphicsPipeline, GraphicsRecorder};
 pub use instance::{list_devices, validation_forced_by_env, VALIDATION_LAYER};
 pub use memory::{
     format_aspect, format_texel_size, full_mip_count, AddressMode, Buffer, BufferDesc, Filter,

@@ -365,7 +365,8 @@ pub fn full_mip_count(width: u32, height: u32) -> u32 {
     32 - width.max(height).max(1).leading_zeros()
 }
 
-/// How to create an [`Image`] (2D, one layer, optimal tiling, device local).
+/// How to create an [`Image`] (2D, optimal tiling, device local; one layer and one sample
+/// unless set).
 #[derive(Debug, Clone)]
 pub struct ImageDesc<'a> {
     /// Debug name.
@@ -380,6 +381,13 @@ pub struct ImageDesc<'a> {
     pub usage: vk::ImageUsageFlags,
     /// Number of mip levels (>= 1).
     pub mip_levels: u32,
+    /// Number of array layers (>= 1).
+    pub layers: u32,
+    /// A layered image (set by [`ImageDesc::with_layers`]): its main view is a 2D array, even
+    /// of one layer, and an attachment gets a 2D view per layer to render into.
+    pub array: bool,
+    /// Samples per texel (multisampled attachments).
+    pub samples: vk::SampleCountFlags,
 }
 
 impl<'a> ImageDesc<'a> {
@@ -398,7 +406,23 @@ impl<'a> ImageDesc<'a> {
             format,
             usage,
             mip_levels: 1,
+            layers: 1,
+            array: false,
+            samples: vk::SampleCountFlags::TYPE_1,
         }
+    }
+
+    /// A layered image of `layers` array layers (see [`ImageDesc::array`]).
+    pub fn with_layers(mut self, layers: u32) -> Self {
+        self.layers = layers;
+        self.array = true;
+        self
+    }
+
+    /// Set the sample count (multisampled attachments).
+    pub fn with_samples(mut self, samples: vk::SampleCountFlags) -> Self {
+        self.samples = samples;
+        self
     }
 
     /// Set the number of mip levels.
@@ -408,11 +432,15 @@ impl<'a> ImageDesc<'a> {
     }
 }
 
-/// A 2D image with its memory and a view over all its mip levels (when its usage allows one).
+/// A 2D image (or 2D array) with its memory and a view over all its mip levels and layers
+/// (when its usage allows one).
 #[derive(Debug)]
 pub struct Image {
     raw: vk::Image,
     view: vk::ImageView,
+    /// One 2D view per layer of a layered attachment (empty otherwise).
+    layer_views: Vec<vk::ImageView>,
+    layers: u32,
     allocation: Option<Allocation>,
     format: vk::Format,
     width: u32,
@@ -425,9 +453,9 @@ pub struct Image {
 impl Image {
     /// Create the image, its memory and a 2D view. Initial layout is `UNDEFINED`.
     pub fn create(ctx: &Context, desc: &ImageDesc<'_>) -> VkResult<Self> {
-        if desc.width == 0 || desc.height == 0 || desc.mip_levels == 0 {
+        if desc.width == 0 || desc.height == 0 || desc.mip_levels == 0 || desc.layers == 0 {
             return Err(VkError::InvalidArgument(format!(
-                "image '{}' has zero extent or mip count",
+                "image '{}' has zero extent, mip or layer count",
                 desc.name
             )));
         }
@@ -447,8 +475,8 @@ impl Image {
                 depth: 1,
             })
             .mip_levels(desc.mip_levels)
-            .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .array_layers(desc.layers)
+            .samples(desc.samples)
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
@@ -491,19 +519,29 @@ impl Image {
                 // Views of transfer-only images are invalid (VUID-VkImageViewCreateInfo-image-04441).
                 return Ok(vk::ImageView::null());
             }
-            let view_info = vk::ImageViewCreateInfo::default()
-                .image(raw)
-                .view_type(vk::ImageViewType::TYPE_2D)
-                .format(desc.format)
-                .subresource_range(vk::ImageSubresourceRange {
-                    aspect_mask: format_aspect(desc.format),
-                    base_mip_level: 0,
-                    level_count: desc.mip_levels,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                });
-            // SAFETY: the image is bound to memory and the view matches its format and ranges.
-            unsafe { device.create_image_view(&view_info, None) }
+            let main = if desc.array {
+                vk::ImageViewType::TYPE_2D_ARRAY
+            } else {
+                vk::ImageViewType::TYPE_2D
+            };
+            create_view(ctx, raw, desc, main, 0, desc.layers)
+        });
+        let attachment =
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT;
+        let mut layer_views = Vec::new();
+        let view = view.and_then(|v| {
+            if desc.array && desc.usage.intersects(attachment) {
+                for layer in 0..desc.layers {
+                    match create_view(ctx, raw, desc, vk::ImageViewType::TYPE_2D, layer, 1) {
+                        Ok(l) => layer_views.push(l),
+                        Err(e) => {
+                            destroy_views(ctx, v, &layer_views);
+                            return Err(e);
+                        }
+                    }
+                }
+            }
+            Ok(v)
         });
         let view = match view {
             Ok(v) => v,
@@ -522,6 +560,8 @@ impl Image {
         Ok(Self {
             raw,
             view,
+            layer_views,
+            layers: desc.layers,
             allocation: Some(allocation),
             format: desc.format,
             width: desc.width,
@@ -535,12 +575,9 @@ impl Image {
     /// Destroy view, image and memory. The GPU must no longer use it.
     pub fn destroy(mut self, ctx: &Context) {
         // SAFETY: the caller guarantees no pending GPU work references the image or its view.
-        unsafe {
-            if self.view != vk::ImageView::null() {
-                ctx.device().destroy_image_view(self.view, None);
-            }
-            ctx.device().destroy_image(self.raw, None);
-        }
+        destroy_views(ctx, self.view, &self.layer_views);
+        // SAFETY: as above; the views are gone.
+        unsafe { ctx.device().destroy_image(self.raw, None) };
         if let Some(a) = self.allocation.take() {
             if let Some(alloc) = ctx.allocator().as_mut() {
                 if let Err(e) = alloc.free(a) {
@@ -556,9 +593,20 @@ impl Image {
         self.raw
     }
 
-    /// View over all mip levels; null for images whose usage allows no view (transfer only).
+    /// View over all mip levels and layers (2D, or 2D array for a layered image); null for
+    /// images whose usage allows no view (transfer only).
     pub fn view(&self) -> vk::ImageView {
         self.view
+    }
+
+    /// The 2D view of one layer of a layered attachment (to render into it).
+    pub fn layer_view(&self, layer: u32) -> Option<vk::ImageView> {
+        self.layer_views.get(layer as usize).copied()
+    }
+
+    /// Number of array layers.
+    pub fn layers(&self) -> u32 {
+        self.layers
     }
 
     /// Format.
@@ -633,7 +681,43 @@ impl Image {
             base_mip_level: 0,
             level_count: self.mip_levels,
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count: self.layers,
+        }
+    }
+}
+
+/// A view of `count` layers from `first` over every mip.
+fn create_view(
+    ctx: &Context,
+    image: vk::Image,
+    desc: &ImageDesc<'_>,
+    view_type: vk::ImageViewType,
+    first: u32,
+    count: u32,
+) -> Result<vk::ImageView, vk::Result> {
+    let view_info = vk::ImageViewCreateInfo::default()
+        .image(image)
+        .view_type(view_type)
+        .format(desc.format)
+        .subresource_range(vk::ImageSubresourceRange {
+            aspect_mask: format_aspect(desc.format),
+            base_mip_level: 0,
+            level_count: desc.mip_levels,
+            base_array_layer: first,
+            layer_count: count,
+        });
+    // SAFETY: the image is bound to memory and the view matches its format and ranges.
+    unsafe { ctx.device().create_image_view(&view_info, None) }
+}
+
+fn destroy_views(ctx: &Context, view: vk::ImageView, layer_views: &[vk::ImageView]) {
+    // SAFETY: the caller guarantees no pending GPU work uses the views.
+    unsafe {
+        if view != vk::ImageView::null() {
+            ctx.device().destroy_image_view(view, None);
+        }
+        for v in layer_views {
+            ctx.device().destroy_image_view(*v, None);
         }
     }
 }
@@ -691,6 +775,8 @@ pub struct SamplerDesc {
     pub max_anisotropy: Option<f32>,
     /// Maximum LOD (`None`: all mips).
     pub max_lod: Option<f32>,
+    /// Depth comparison (shadow samplers: `texture()` returns the filtered comparison result).
+    pub compare: Option<vk::CompareOp>,
 }
 
 impl Default for SamplerDesc {
@@ -704,6 +790,7 @@ impl Default for SamplerDesc {
             address_w: AddressMode::Repeat,
             max_anisotropy: None,
             max_lod: None,
+            compare: None,
         }
     }
 }
@@ -759,6 +846,8 @@ impl Sampler {
             .max_anisotropy(aniso.map(|a| a.min(limit)).unwrap_or(1.0))
             .min_lod(0.0)
             .max_lod(desc.max_lod.unwrap_or(vk::LOD_CLAMP_NONE))
+            .compare_enable(desc.compare.is_some())
+            .compare_op(desc.compare.unwrap_or(vk::CompareOp::ALWAYS))
             .border_color(vk::BorderColor::FLOAT_OPAQUE_BLACK);
         // SAFETY: valid create info; anisotropy only when the feature is enabled.
         let raw = unsafe { ctx.device().create_sampler(&info, None) }.vk("vkCreateSampler")?;

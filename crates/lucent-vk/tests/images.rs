@@ -125,6 +125,7 @@ fn samplers_from_plain_descriptions() {
             address_w: AddressMode::ClampToBorder,
             max_anisotropy: Some(16.0),
             max_lod: Some(0.0),
+            compare: None,
         },
     ];
     let samplers: Vec<Sampler> = descs

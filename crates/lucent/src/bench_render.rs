@@ -95,6 +95,7 @@ pub fn run(args: &RenderBenchArgs) -> Result<()> {
             camera,
             environment: Environment::Sky,
             msaa_samples: 4,
+            shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
         };
         let raster_ms = raster
             .render_timed(&ctx, &gpu, &scene, &settings, args.frames)

@@ -121,6 +121,7 @@ impl FrameRenderer {
                     camera,
                     environment: job.environment.clone(),
                     msaa_samples: args.msaa,
+                    shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
                 };
                 Ok((raster.render(ctx, gpu, scene, &settings)?, 1))
             }

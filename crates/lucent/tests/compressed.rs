@@ -37,6 +37,7 @@ fn render(
         camera,
         environment: Environment::Sky,
         msaa_samples: 1,
+        shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
     };
     let frame = raster.render(ctx, &gpu, &scene, &settings).unwrap();
     let warnings = gpu.warnings().to_vec();

@@ -56,6 +56,7 @@ fn raster_frame(
         camera,
         environment: Environment::Sky,
         msaa_samples: msaa,
+        shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
     };
     r.raster
         .render(ctx, gpu, scene, &settings)

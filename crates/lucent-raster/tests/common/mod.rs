@@ -73,6 +73,7 @@ pub fn settings(w: u32, h: u32, camera: Camera, env: Environment) -> RasterSetti
         camera,
         environment: env,
         msaa_samples: 1,
+        shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
     }
 }
 
