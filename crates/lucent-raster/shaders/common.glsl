@@ -28,8 +28,8 @@ layout(set = 0, binding = 0, std140) uniform FrameBlock {
     vec4 sh[9];          // cosine-convolved SH9 irradiance: E(n) = sum sh[i] * Y_i(n)
     uint envKind;
     float specularMaxLod; // last mip of the pre-filtered specular map (roughness 1)
+    float sceneCopyMaxLod; // last mip of the opaque scene copy (transmission)
     uint _pad0;
-    uint _pad1;
 } frame;
 
 // Equirect mapping shared with the path tracer: u = 0.5 + atan2(x, -z) / 2pi, v = acos(y) / pi.

@@ -1,5 +1,6 @@
 // Punctual lights (KHR_lights_punctual) with shadow maps, and pre-filtered environment light,
-// through the shared material model (material_model.glsl). No transmission.
+// through the shared material model (material_model.glsl); the weight of transmitted light
+// (transmission.glsl reads the light itself).
 #ifndef LUCENT_RASTER_LIGHTING_GLSL
 #define LUCENT_RASTER_LIGHTING_GLSL
 
@@ -147,13 +148,37 @@ vec3 anisotropicBentNormal(vec3 N, vec3 V, LucentLayers m) {
 // film's Fresnel at n.v into F0 and F90 alike; sheen reflects its albedo times the cosine-
 // weighted irradiance (an approximation: no sheen pre-filtered map); the coat adds its own
 // pre-filtered reflection around its normal and dims what lies below by its Fresnel at n.v.
-vec3 environmentLight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
-    float NoV = clamp(dot(N, V), 1e-4, 1.0);
-    vec2 ab = texture(brdfLut, vec2(NoV, m.roughness)).rg;
+// Split-sum directional albedo (A, B) of the base's GGX lobe at N, V.
+vec2 baseLobeAlbedo(vec3 N, vec3 V, LucentLayers m) {
+    return texture(brdfLut, vec2(clamp(dot(N, V), 1e-4, 1.0), m.roughness)).rg;
+}
+
+// Reflectance of the dielectric base over the hemisphere (F0 A + F90 B), thin film mixed in.
+vec3 dielectricAlbedo(vec2 ab, LucentLayers m, LucentView w) {
     vec3 dielectric = m.dielectricF0 * ab.x + w.dielectricF90 * ab.y;
-    vec3 metal = m.baseColor * ab.x + ab.y;
     if (m.iridescence > 0.0) {
         dielectric = mix(dielectric, w.filmDielectric * m.specularWeight * (ab.x + ab.y), m.iridescence);
+    }
+    return dielectric;
+}
+
+// What the layers pass on of light arriving from behind the surface: the dielectric base's
+// transmitted share (1 − metallic) · transmission · (1 − reflectance), tinted by the base
+// colour, under the sheen and the coat like the rest of the base.
+vec3 transmissionWeight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
+    vec3 weight = (1.0 - m.metallic) * m.transmission *
+                  (1.0 - dielectricAlbedo(baseLobeAlbedo(N, V, m), m, w)) * m.baseColor;
+    if (lucent_max3(m.sheenColor) > 0.0) {
+        weight *= w.sheenScaleV;
+    }
+    return weight * (1.0 - w.coatFresnelV);
+}
+
+vec3 environmentLight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
+    vec2 ab = baseLobeAlbedo(N, V, m);
+    vec3 dielectric = dielectricAlbedo(ab, m, w);
+    vec3 metal = m.baseColor * ab.x + ab.y;
+    if (m.iridescence > 0.0) {
         metal = mix(metal, w.filmMetal * (ab.x + ab.y), m.iridescence);
     }
     vec3 irradiance = shIrradiance(N);

@@ -3,6 +3,7 @@
 // environment.
 #include "material.glsl"
 #include "lighting.glsl"
+#include "transmission.glsl"
 
 layout(location = 0) out vec4 outColor;
 
@@ -54,6 +55,11 @@ void main() {
         color = s.emissive;
         color += punctualLights(vWorldPos, N, ng, V, m, w);
         color += s.occlusion * environmentLight(N, V, m, w);
+        if (m.transmission > 0.0) {
+            GltfMaterial material = frame.scene.materials.materials[s.materialIndex];
+            color += transmissionWeight(N, V, m, w) *
+                     transmittedRadiance(vWorldPos, N, V, m.roughness, material);
+        }
     }
     // Blending uses (src alpha, 1 - src alpha) for colour and (1, 1 - src alpha) for coverage.
     outColor = vec4(color, alpha);

@@ -1,6 +1,7 @@
 //! The draw lists of a frame, built on the CPU: one draw per visible render node (draw of node
-//! `i` has `firstInstance = i`), opaque and masked first, blended ones after, sorted back to
-//! front by the view depth of their world-bounds centre.
+//! `i` has `firstInstance = i`), opaque and masked first, then opaque and masked ones with
+//! transmission (they see a copy of the first), blended ones last, sorted back to front by the
+//! view depth of their world-bounds centre.
 
 use std::collections::HashMap;
 
@@ -33,17 +34,46 @@ pub(crate) struct Draw {
 #[derive(Debug, Default)]
 pub(crate) struct DrawLists {
     pub opaque: Vec<Draw>,
+    /// Opaque and masked draws whose material has KHR_materials_transmission.
+    pub transmissive: Vec<Draw>,
     /// Back to front.
     pub blend: Vec<Draw>,
+    /// Whether any draw (of any list) has a transmissive material: the frame then copies the
+    /// opaque scene for it to see through.
+    pub has_transmission: bool,
 }
 
-/// Alpha mode and double-sidedness of a render node's material (glTF's default material is
-/// opaque and single-sided).
-fn material_class(doc: &doc::Root, material: Option<u32>) -> (bool, bool) {
-    let Some(m) = material.and_then(|m| doc.materials.get(m as usize)) else {
-        return (false, false);
-    };
-    (m.alpha_mode() == doc::AlphaMode::Blend, m.double_sided())
+impl DrawLists {
+    /// Opaque, then transmissive draws: everything that writes depth.
+    pub fn depth_writers(&self) -> impl Iterator<Item = &Draw> {
+        self.opaque.iter().chain(&self.transmissive)
+    }
+}
+
+/// What decides how a material is drawn.
+#[derive(Debug, Clone, Copy, Default)]
+struct MaterialClass {
+    blend: bool,
+    double_sided: bool,
+    transmissive: bool,
+}
+
+/// The class of every material of `doc`, then glTF's default material (opaque, single-sided).
+fn material_classes(doc: &doc::Root) -> Vec<MaterialClass> {
+    doc.materials
+        .iter()
+        .map(|m| {
+            let transmission = lucent_scene::extensions::material_extensions(m).transmission;
+            MaterialClass {
+                blend: m.alpha_mode() == doc::AlphaMode::Blend,
+                double_sided: m.double_sided(),
+                transmissive: transmission.is_some_and(|t| {
+                    t.transmission_factor.unwrap_or(0.0) > 0.0 || t.transmission_texture.is_some()
+                }),
+            }
+        })
+        .chain(std::iter::once(MaterialClass::default()))
+        .collect()
 }
 
 impl DrawLists {
@@ -61,6 +91,8 @@ impl DrawLists {
         let layouts = geometry.layouts();
         let doc = scene.render_doc();
         let mut lists = DrawLists::default();
+        let classes = material_classes(doc);
+        let default_class = classes.len() - 1;
         let mut blend_depth: Vec<(f32, Draw)> = Vec::new();
         let mut centres: HashMap<u32, Vec3> = HashMap::new();
         for (i, rn) in nodes.iter().enumerate() {
@@ -85,7 +117,11 @@ impl DrawLists {
             let Some(chunk) = geometry.chunk(layout.chunk as usize) else {
                 continue;
             };
-            let (blend, double_sided) = material_class(doc, rn.material());
+            let class = classes[rn
+                .material()
+                .map_or(default_class, |m| (m as usize).min(default_class))];
+            let (blend, double_sided) = (class.blend, class.double_sided);
+            lists.has_transmission |= class.transmissive;
             let triangles = layout.topology == topology::TRIANGLES;
             let draw = Draw {
                 node: i as u32,
@@ -114,12 +150,15 @@ impl DrawLists {
                 });
                 let world = rn.world.to_affine3a().transform_point3(local);
                 blend_depth.push((camera.depth(world), draw));
+            } else if class.transmissive {
+                lists.transmissive.push(draw);
             } else {
                 lists.opaque.push(draw);
             }
         }
         // Fewer pipeline switches; stable, so render-node order is kept within a topology.
         lists.opaque.sort_by_key(|d| d.topology);
+        lists.transmissive.sort_by_key(|d| d.topology);
         blend_depth.sort_by(|a, b| b.0.total_cmp(&a.0));
         lists.blend = blend_depth.into_iter().map(|(_, d)| d).collect();
         Ok(lists)

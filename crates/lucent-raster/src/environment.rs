@@ -4,10 +4,7 @@
 
 use glam::Vec3;
 use lucent_render::view::Environment;
-use lucent_vk::{
-    vk, AddressMode, Context, Filter, Image, ImageDesc, MipmapMode, Sampler, SamplerDesc,
-    StagingUploader,
-};
+use lucent_vk::{vk, Context, Image, ImageDesc, StagingUploader};
 
 use crate::error::{RasterError, Result};
 use crate::prefilter::{self, BRDF_LUT_SIZE, SPECULAR_MIPS};
@@ -181,39 +178,4 @@ pub(crate) fn brdf_lut_image(ctx: &Context, up: &mut StagingUploader) -> Result<
             Err(e.into())
         }
     }
-}
-
-/// Samplers of the environment maps (u wraps around, v clamps at the poles) and the LUT.
-pub(crate) fn create_samplers(ctx: &Context) -> Result<(Sampler, Sampler)> {
-    let env = Sampler::create(
-        ctx,
-        &SamplerDesc {
-            mag_filter: Filter::Linear,
-            min_filter: Filter::Linear,
-            mipmap_mode: MipmapMode::Linear,
-            address_u: AddressMode::Repeat,
-            address_v: AddressMode::ClampToEdge,
-            address_w: AddressMode::ClampToEdge,
-            max_anisotropy: None,
-            max_lod: None,
-            compare: None,
-        },
-    )?;
-    let lut = match Sampler::create(
-        ctx,
-        &SamplerDesc {
-            mipmap_mode: MipmapMode::Nearest,
-            address_u: AddressMode::ClampToEdge,
-            address_v: AddressMode::ClampToEdge,
-            address_w: AddressMode::ClampToEdge,
-            ..SamplerDesc::default()
-        },
-    ) {
-        Ok(s) => s,
-        Err(e) => {
-            env.destroy(ctx);
-            return Err(e.into());
-        }
-    };
-    Ok((env, lut))
 }

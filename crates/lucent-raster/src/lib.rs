@@ -22,6 +22,7 @@ pub mod error;
 mod pipeline;
 pub mod prefilter;
 mod render;
+mod samplers;
 mod shaders;
 mod shadow;
 mod targets;
@@ -29,12 +30,6 @@ mod uniforms;
 
 pub use error::{RasterError, Result};
 
-/// Extensions Lucent loads (the path tracer renders them) that the rasterizer does not: a file
-/// that *requires* one is refused for raster rendering.
-pub const UNRENDERED_EXTENSIONS: &[&str] = &[
-    lucent_scene::extensions::KHR_MATERIALS_TRANSMISSION,
-    lucent_scene::extensions::KHR_MATERIALS_VOLUME,
-];
 pub use pipeline::MAX_TEXTURES;
 pub use prefilter::{equirect_dir, equirect_uv, sky_radiance};
 pub use render::{RasterRenderer, RasterSettings, DEFAULT_SHADOW_MAP_SIZE};

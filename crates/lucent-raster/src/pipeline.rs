@@ -131,6 +131,7 @@ impl Pipelines {
                     vk::ShaderStageFlags::VERTEX | frag,
                 ),
                 DescriptorBinding::new(6, sampler, frag),
+                DescriptorBinding::new(7, sampler, frag),
             ],
         )?;
         let push = std::mem::size_of::<ShadowPush>() as u32;
@@ -284,6 +285,8 @@ pub(crate) struct BindingKey {
     /// (array view, comparison sampler) of the shadow maps (rebuilt when more layers are
     /// needed or the size changes).
     pub shadow_map: (vk::ImageView, vk::Sampler),
+    /// (view, sampler) of the targets' opaque scene copy (re-made with the targets).
+    pub scene_copy: (vk::ImageView, vk::Sampler),
 }
 
 /// The descriptor set of the current bindings (a fresh pool per change, so no stale
@@ -332,6 +335,13 @@ impl Bindings {
                 element: 0,
                 view: key.shadow_map.0,
                 sampler: key.shadow_map.1,
+                layout: read,
+            },
+            DescriptorWrite::SampledImage {
+                binding: 7,
+                element: 0,
+                view: key.scene_copy.0,
+                sampler: key.scene_copy.1,
                 layout: read,
             },
         ];

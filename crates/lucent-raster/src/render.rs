@@ -8,9 +8,8 @@ use lucent_render::view::{Camera, Environment, Frame, Projection};
 use lucent_render::GpuScene;
 use lucent_scene::Scene;
 use lucent_vk::{
-    cmd_image_transitions, vk, Access, AddressMode, Buffer, BufferDesc, Context, Filter,
-    GraphicsPipeline, GraphicsRecorder, Image, ImageDesc, ImageTransition, MemLocation, MipmapMode,
-    Sampler, SamplerDesc, StagingUploader,
+    cmd_image_transitions, vk, Access, Buffer, BufferDesc, Context, GraphicsPipeline,
+    GraphicsRecorder, Image, ImageDesc, ImageTransition, MemLocation, StagingUploader,
 };
 
 use crate::aov;
@@ -18,8 +17,11 @@ use crate::draw::{Draw, DrawLists};
 use crate::environment::{self, EnvResources};
 use crate::error::{RasterError, Result};
 use crate::pipeline::{BindingKey, Bindings, ColorPipelines, Pipelines, ShadowPush, PUSH_STAGES};
+use crate::samplers::Samplers;
 use crate::shadow::{self, CameraView, ShadowUniforms};
-use crate::targets::{aov_clear_values, Targets, AFTER_ALL, DEPTH_FORMAT, WRITE_DEPTH};
+use crate::targets::{
+    aov_clear_values, Targets, AFTER_ALL, DEPTH_FORMAT, WRITE_COLOR, WRITE_DEPTH,
+};
 use crate::uniforms::{CameraMatrices, FrameUniforms};
 
 /// What to render.
@@ -65,13 +67,11 @@ pub struct RasterRenderer {
     pipelines: Pipelines,
     uniforms: Buffer,
     uploader: StagingUploader,
-    env_sampler: Sampler,
-    lut_sampler: Sampler,
+    samplers: Samplers,
     brdf_lut: Image,
     env: Option<EnvResources>,
     /// The shadow block of the frame being prepared.
     shadow_uniforms: Buffer,
-    shadow_sampler: Sampler,
     /// Depth array of the shadow maps: at least one layer (bound even when no light casts).
     shadow_map: Option<Image>,
     targets: Option<Targets>,
@@ -86,8 +86,8 @@ struct Partial {
     pipelines: Option<Pipelines>,
     uniforms: Option<Buffer>,
     uploader: Option<StagingUploader>,
-    samplers: Option<(Sampler, Sampler)>,
-    shadow: Option<(Buffer, Sampler)>,
+    samplers: Option<Samplers>,
+    shadow_uniforms: Option<Buffer>,
 }
 
 impl Partial {
@@ -101,13 +101,11 @@ impl Partial {
         if let Some(u) = self.uploader {
             u.destroy(ctx);
         }
-        if let Some((a, b)) = self.samplers {
-            a.destroy(ctx);
-            b.destroy(ctx);
-        }
-        if let Some((u, s)) = self.shadow {
-            u.destroy(ctx);
+        if let Some(s) = self.samplers {
             s.destroy(ctx);
+        }
+        if let Some(u) = self.shadow_uniforms {
+            u.destroy(ctx);
         }
     }
 }
@@ -123,18 +121,16 @@ impl RasterRenderer {
                 return Err(e);
             }
         };
-        let (env_sampler, lut_sampler) = parts.samplers.expect("built");
-        let (shadow_uniforms, shadow_sampler) = parts.shadow.expect("built");
+        let samplers = parts.samplers.expect("built");
+        let shadow_uniforms = parts.shadow_uniforms.expect("built");
         Ok(Self {
             pipelines: parts.pipelines.expect("built"),
             uniforms: parts.uniforms.expect("built"),
             uploader: parts.uploader.expect("built"),
-            env_sampler,
-            lut_sampler,
+            samplers,
             brdf_lut: lut,
             env: None,
             shadow_uniforms,
-            shadow_sampler,
             shadow_map: None,
             targets: None,
             bindings: None,
@@ -156,8 +152,8 @@ impl RasterRenderer {
         // Environment uploads are small (pre-filtered maps) except equirect backgrounds, which
         // the uploader streams in chunks.
         let up = parts.uploader.insert(StagingUploader::new(ctx, 4 << 20)?);
-        parts.samplers = Some(environment::create_samplers(ctx)?);
-        let shadow_uniforms = Buffer::create(
+        parts.samplers = Some(Samplers::new(ctx)?);
+        parts.shadow_uniforms = Some(Buffer::create(
             ctx,
             &BufferDesc::new(
                 "raster shadow uniforms",
@@ -165,29 +161,7 @@ impl RasterRenderer {
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
                 MemLocation::CpuToGpu,
             ),
-        )?;
-        // Bilinear comparisons: each of the lookup's 3x3 taps is already a 2x2 filter.
-        let sampler = Sampler::create(
-            ctx,
-            &SamplerDesc {
-                mag_filter: Filter::Linear,
-                min_filter: Filter::Linear,
-                mipmap_mode: MipmapMode::Nearest,
-                address_u: AddressMode::ClampToEdge,
-                address_v: AddressMode::ClampToEdge,
-                address_w: AddressMode::ClampToEdge,
-                max_anisotropy: None,
-                max_lod: Some(0.0),
-                compare: Some(vk::CompareOp::LESS_OR_EQUAL),
-            },
-        );
-        match sampler {
-            Ok(s) => parts.shadow = Some((shadow_uniforms, s)),
-            Err(e) => {
-                shadow_uniforms.destroy(ctx);
-                return Err(e.into());
-            }
-        }
+        )?);
         environment::brdf_lut_image(ctx, up)
     }
 
@@ -280,11 +254,15 @@ impl RasterRenderer {
             uniforms: self.uniforms.raw(),
             textures: gpu.texture_generation(),
             env: [
-                (env.background.view(), self.env_sampler.raw()),
-                (env.specular.view(), self.env_sampler.raw()),
-                (self.brdf_lut.view(), self.lut_sampler.raw()),
+                (env.background.view(), self.samplers.env.raw()),
+                (env.specular.view(), self.samplers.env.raw()),
+                (self.brdf_lut.view(), self.samplers.lut.raw()),
             ],
-            shadow_map: (shadow_map.view(), self.shadow_sampler.raw()),
+            shadow_map: (shadow_map.view(), self.samplers.shadow.raw()),
+            scene_copy: (
+                self.targets.as_ref().expect("made above").scene_copy.view(),
+                self.samplers.scene_copy.raw(),
+            ),
         };
         if self.bindings.as_ref().map(|b| &b.key) != Some(&key) {
             let fresh = Bindings::new(
@@ -314,7 +292,14 @@ impl RasterRenderer {
             sh: env.sh,
             env_kind: env.kind,
             specular_max_lod: env.max_lod(),
-            _pad: [0; 2],
+            scene_copy_max_lod: (self
+                .targets
+                .as_ref()
+                .expect("made above")
+                .scene_copy
+                .mip_levels()
+                - 1) as f32,
+            _pad: 0,
         };
         self.uniforms.write_pod(0, &[u])?;
         self.shadow_uniforms.write_pod(0, &[shadows])?;
@@ -399,42 +384,59 @@ impl RasterRenderer {
         };
 
         // Colour pass: render into the MSAA image and resolve into `color`, or straight into it.
+        // With transmission it is two passes: the opaque scene, copied (with mips) for the
+        // transmissive surfaces to see through, then those surfaces and the blended ones.
+        let split = p.draws.has_transmission;
         let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let mut color = vk::RenderingAttachmentInfo::default()
-            .image_layout(attach)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .clear_value(transparent);
-        color = match &t.msaa_color {
-            Some(m) => color
-                .image_view(m.view())
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                .resolve_image_view(t.color.view())
-                .resolve_image_layout(attach),
-            None => color
-                .image_view(t.color.view())
-                .store_op(vk::AttachmentStoreOp::STORE),
+        let color_pass = |load: vk::AttachmentLoadOp| {
+            let keep = if split && load == vk::AttachmentLoadOp::CLEAR {
+                vk::AttachmentStoreOp::STORE
+            } else {
+                vk::AttachmentStoreOp::DONT_CARE
+            };
+            let color = vk::RenderingAttachmentInfo::default()
+                .image_layout(attach)
+                .load_op(load)
+                .clear_value(transparent);
+            let color = match &t.msaa_color {
+                Some(m) => color
+                    .image_view(m.view())
+                    .store_op(keep)
+                    .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                    .resolve_image_view(t.color.view())
+                    .resolve_image_layout(attach),
+                None => color
+                    .image_view(t.color.view())
+                    .store_op(vk::AttachmentStoreOp::STORE),
+            };
+            let depth = vk::RenderingAttachmentInfo::default()
+                .image_view(t.depth.view())
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(load)
+                .store_op(keep)
+                .clear_value(depth_clear);
+            let colors = [color];
+            rec.begin_rendering(
+                &vk::RenderingInfo::default()
+                    .render_area(area)
+                    .layer_count(1)
+                    .color_attachments(&colors)
+                    .depth_attachment(&depth),
+            );
+            rec.set_viewport(t.width, t.height);
+            rec.bind_set(layout, set);
         };
-        let colors = [color];
-        let depth = vk::RenderingAttachmentInfo::default()
-            .image_view(t.depth.view())
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(depth_clear);
-        rec.begin_rendering(
-            &vk::RenderingInfo::default()
-                .render_area(area)
-                .layer_count(1)
-                .color_attachments(&colors)
-                .depth_attachment(&depth),
-        );
-        rec.set_viewport(t.width, t.height);
-        rec.bind_set(layout, set);
+        color_pass(vk::AttachmentLoadOp::CLEAR);
         rec.bind_pipeline(p.color.background);
         rec.set_raster_state(vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE);
         rec.draw(3);
         draw_list(&rec, &p.draws.opaque, &p.color.opaque);
+        if split {
+            rec.end_rendering();
+            self.copy_opaque_scene(ctx, &rec, t);
+            color_pass(vk::AttachmentLoadOp::LOAD);
+        }
+        draw_list(&rec, &p.draws.transmissive, &p.color.opaque);
         draw_list(&rec, &p.draws.blend, &p.color.blend);
         rec.end_rendering();
 
@@ -453,7 +455,12 @@ impl RasterRenderer {
                     .clear_value(clear)
             })
             .collect();
-        let aov_depth = depth.image_view(t.aov_depth.view());
+        let aov_depth = vk::RenderingAttachmentInfo::default()
+            .image_view(t.aov_depth.view())
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::DONT_CARE)
+            .clear_value(depth_clear);
         rec.begin_rendering(
             &vk::RenderingInfo::default()
                 .render_area(area)
@@ -463,9 +470,34 @@ impl RasterRenderer {
         );
         rec.set_viewport(t.width, t.height);
         draw_list(&rec, &p.draws.opaque, &self.pipelines.aov);
+        draw_list(&rec, &p.draws.transmissive, &self.pipelines.aov);
         draw_list(&rec, &p.draws.blend, &self.pipelines.aov);
         rec.end_rendering();
         t.cmd_end_frame(ctx, cmd);
+    }
+
+    /// Copy the resolved colour of the opaque draws into the scene copy's mip chain and hand
+    /// the colour target back to the second colour pass.
+    fn copy_opaque_scene(&self, ctx: &Context, rec: &GraphicsRecorder<'_>, t: &Targets) {
+        let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let transfer = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+        let color = |old, new, src, dst| ImageTransition::whole(&t.color, old, new, src, dst);
+        cmd_image_transitions(
+            ctx,
+            rec.cmd(),
+            &[color(attach, transfer, WRITE_COLOR, Access::TRANSFER_READ)],
+        );
+        // The first pass's shaders bound the copy (unread, in its first layout): wait for them.
+        let shaders = Access::new(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::NONE,
+        );
+        rec.blit_mip_chain(&t.color, shaders, &t.scene_copy);
+        cmd_image_transitions(
+            ctx,
+            rec.cmd(),
+            &[color(transfer, attach, Access::TRANSFER_READ, WRITE_COLOR)],
+        );
     }
 
     /// Render the frame's shadow layers and leave the whole map readable by fragment shaders.
@@ -530,7 +562,7 @@ impl RasterRenderer {
                 },
             );
             let mut index = None;
-            for d in p.draws.opaque.iter().chain(&p.draws.blend) {
+            for d in p.draws.depth_writers().chain(&p.draws.blend) {
                 if d.topology != 2 {
                     continue;
                 }
@@ -568,11 +600,9 @@ impl RasterRenderer {
         if let Some(m) = self.shadow_map {
             m.destroy(ctx);
         }
-        self.shadow_sampler.destroy(ctx);
         self.shadow_uniforms.destroy(ctx);
         self.brdf_lut.destroy(ctx);
-        self.env_sampler.destroy(ctx);
-        self.lut_sampler.destroy(ctx);
+        self.samplers.destroy(ctx);
         self.uploader.destroy(ctx);
         self.uniforms.destroy(ctx);
         self.pipelines.destroy(ctx);

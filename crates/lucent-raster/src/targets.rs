@@ -1,7 +1,10 @@
 //! Offscreen render targets: the colour pass (RGBA16F, optionally 4x multisampled and resolved,
-//! D32 depth) and the non-multisampled AOV pass (integer ids, normal, albedo, view depth).
+//! D32 depth), the copy of the opaque scene that transmissive surfaces see (RGBA16F, every mip)
+//! and the non-multisampled AOV pass (integer ids, normal, albedo, view depth).
 
-use lucent_vk::{cmd_image_transitions, vk, Access, Context, Image, ImageDesc, ImageTransition};
+use lucent_vk::{
+    cmd_image_transitions, full_mip_count, vk, Access, Context, Image, ImageDesc, ImageTransition,
+};
 
 use crate::error::Result;
 
@@ -38,7 +41,7 @@ pub(crate) fn aov_clear_values() -> [vk::ClearValue; 6] {
     [uint, uint, uint, zero, zero, inf]
 }
 
-const WRITE_COLOR: Access = Access::new(
+pub(crate) const WRITE_COLOR: Access = Access::new(
     vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
     vk::AccessFlags2::from_raw(
         vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw()
@@ -74,6 +77,9 @@ pub(crate) struct Targets {
     pub depth: Image,
     pub aovs: Vec<Image>,
     pub aov_depth: Image,
+    /// The resolved colour of the opaque draws, with its mip chain (rougher transmission reads
+    /// coarser mips); in `SHADER_READ_ONLY_OPTIMAL` during the colour pass.
+    pub scene_copy: Image,
 }
 
 fn attachment(ctx: &Context, name: &str, w: u32, h: u32, format: vk::Format) -> Result<Image> {
@@ -124,8 +130,8 @@ impl Targets {
                     width,
                     height,
                     COLOR_FORMAT,
-                    vk::ImageUsageFlags::COLOR_ATTACHMENT
-                        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                    // Not transient: a frame with transmission stores it between two passes.
+                    vk::ImageUsageFlags::COLOR_ATTACHMENT,
                 )
                 .with_samples(sample_flags),
             )?);
@@ -137,8 +143,7 @@ impl Targets {
                 width,
                 height,
                 DEPTH_FORMAT,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             )
             .with_samples(sample_flags),
         )?);
@@ -161,6 +166,20 @@ impl Targets {
                 vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             ),
         )?);
+        made.push(Image::create(
+            ctx,
+            &ImageDesc::new(
+                "raster opaque scene copy",
+                width,
+                height,
+                COLOR_FORMAT,
+                vk::ImageUsageFlags::TRANSFER_SRC
+                    | vk::ImageUsageFlags::TRANSFER_DST
+                    | vk::ImageUsageFlags::SAMPLED,
+            )
+            .with_mips(full_mip_count(width, height)),
+        )?);
+        let scene_copy = made.pop().expect("pushed");
         let aov_depth = made.pop().expect("pushed");
         let aovs = made.split_off(1);
         let color = made.pop().expect("pushed");
@@ -175,6 +194,7 @@ impl Targets {
             depth,
             aovs,
             aov_depth,
+            scene_copy,
         })
     }
 
@@ -206,6 +226,17 @@ impl Targets {
         for a in &self.aovs {
             t.push(to(a.raw(), color_range, color_layout, WRITE_COLOR));
         }
+        // Readable (if undefined) by every colour draw; a frame with transmission fills it.
+        t.push(ImageTransition::whole(
+            &self.scene_copy,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            AFTER_ALL,
+            Access::new(
+                vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                vk::AccessFlags2::SHADER_SAMPLED_READ,
+            ),
+        ));
         cmd_image_transitions(ctx, cmd, &t);
     }
 
@@ -234,5 +265,6 @@ impl Targets {
         self.depth.destroy(ctx);
         self.aovs.into_iter().for_each(|a| a.destroy(ctx));
         self.aov_depth.destroy(ctx);
+        self.scene_copy.destroy(ctx);
     }
 }

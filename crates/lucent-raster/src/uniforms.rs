@@ -28,7 +28,9 @@ pub(crate) struct FrameUniforms {
     pub sh: [[f32; 4]; 9],
     pub env_kind: u32,
     pub specular_max_lod: f32,
-    pub _pad: [u32; 2],
+    /// Last mip of the opaque scene copy (transmission blur).
+    pub scene_copy_max_lod: f32,
+    pub _pad: u32,
 }
 
 const _: () = assert!(size_of::<FrameUniforms>() == 400);

@@ -9,8 +9,7 @@ use serde::Deserialize;
 use crate::doc::{self, Extensions, Material, Node, Primitive, Root, TextureInfo, Value};
 
 /// Extensions a file may list in `extensionsRequired` and still be loaded: those Lucent
-/// decodes and renders (material extensions in at least one renderer; a renderer that lacks
-/// one refuses such a file, see [`required_among`]). Any other extension is kept verbatim on
+/// decodes and both renderers render. Any other extension is kept verbatim on
 /// save and, when only used, ignored; when required, the file is refused, because accepting
 /// it would present a wrong picture as a right one.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
@@ -35,15 +34,6 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     crate::codecs::meshopt::EXT_MESHOPT_COMPRESSION,
     crate::codecs::draco::KHR_DRACO_MESH_COMPRESSION,
 ];
-
-/// The first of `extensions` that the document requires, if any: a renderer passes the
-/// supported extensions it does not render, and refuses a file that requires one.
-pub fn required_among<'a>(doc: &Root, extensions: &[&'a str]) -> Option<&'a str> {
-    extensions
-        .iter()
-        .copied()
-        .find(|e| doc.extensions_required.iter().any(|r| r == e))
-}
 
 pub const EXT_MESH_GPU_INSTANCING: &str = "EXT_mesh_gpu_instancing";
 pub const KHR_NODE_VISIBILITY: &str = "KHR_node_visibility";

@@ -20,6 +20,10 @@ pub const MATERIAL_EXTENSION_MODELS: &[(&str, &str)] = &[
         "IridescenceSuzanne/glTF-Binary/IridescenceSuzanne.glb",
         "KHR_materials_iridescence",
     ),
+    (
+        "TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb",
+        "KHR_materials_transmission",
+    ),
 ];
 
 /// The least [`relative_change`] an extension must make to its model's image.

@@ -78,12 +78,6 @@ fn mode(ui: &mut egui::Ui, state: &mut UiState) {
     if let Some(why) = &state.pathtrace_unavailable {
         ui.small(format!("Path tracing unavailable: {why}"));
     }
-    if let (RenderMode::Raster, Some(ext)) = (state.render.mode, &state.raster_unrendered) {
-        ui.small(format!(
-            "The file requires {ext}, which the rasterizer does not render: this view is not \
-             the file's picture"
-        ));
-    }
 }
 
 fn environment(ui: &mut egui::Ui, state: &mut UiState) {

@@ -31,9 +31,6 @@ pub(crate) struct UiState {
     pub display: DisplaySettings,
     /// Why path tracing is off (None: available).
     pub pathtrace_unavailable: Option<String>,
-    /// An extension the file requires that the rasterizer does not render (its viewport is
-    /// then not a true picture of the file).
-    pub raster_unrendered: Option<String>,
     pub renaming: Option<(usize, String)>,
     pub status: Status,
     pub vsync: bool,
@@ -60,7 +57,6 @@ impl UiState {
             render: RenderSettings::default(),
             display: DisplaySettings::default(),
             pathtrace_unavailable,
-            raster_unrendered: None,
             renaming: None,
             status,
             vsync,

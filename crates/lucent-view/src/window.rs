@@ -170,16 +170,6 @@ impl App {
         );
         let mut ui = ui;
         ui.render.cpu_display = cpu_display;
-        // A file that requires what only the path tracer renders opens in path tracing
-        // where the device has it; the raster mode then says what it leaves out.
-        ui.raster_unrendered = lucent_scene::extensions::required_among(
-            &scene.model().doc,
-            lucent_raster::UNRENDERED_EXTENSIONS,
-        )
-        .map(str::to_owned);
-        if ui.raster_unrendered.is_some() && ui.pathtrace_unavailable.is_none() {
-            ui.render.mode = crate::settings::RenderMode::PathTrace;
-        }
         App {
             doc: Document::new(scene, path),
             ctx: Some(ctx),

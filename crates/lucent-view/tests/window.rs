@@ -756,39 +756,6 @@ fn an_edit_is_on_screen_in_the_frame_that_applies_it() {
     );
 }
 
-/// A file that requires an extension only the path tracer renders (here transmission) opens
-/// in path tracing, so the first picture is the file's; switching to raster stays possible.
-#[test]
-fn a_file_requiring_transmission_opens_path_traced() {
-    if !have("xvfb-run") {
-        return;
-    }
-    let bin = lucent_bin();
-    let dir = scratch("view-required");
-    let file = dir.join("glass.gltf");
-    let patch = serde_json::json!({"extensions": {"KHR_materials_transmission": {"transmissionFactor": 1}}});
-    let out = Command::new(&bin)
-        .args(["edit", "--demo", "-o"])
-        .arg(&file)
-        .args(["--op", &format!("set_material 0 {patch}")])
-        .output()
-        .expect("lucent edit runs");
-    check(&out);
-    let mut doc: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&file).unwrap()).unwrap();
-    doc["extensionsRequired"] = serde_json::json!(["KHR_materials_transmission"]);
-    std::fs::write(&file, doc.to_string()).unwrap();
-    let script = serde_json::json!([
-        {"step": "wait_frames", "frames": 2},
-        {"step": "assert_render_mode", "mode": "path_trace"},
-        {"step": "render_settings", "mode": "raster"},
-        {"step": "wait_frames", "frames": 2},
-        {"step": "assert_render_mode", "mode": "raster"},
-        {"step": "quit"}
-    ]);
-    check(&view_file(&bin, &dir, Some(&file), &script));
-}
-
 /// Choosing a `KHR_materials_variants` variant re-materials exactly the render nodes whose
 /// material the variant changes (counted here from two flattenings), and is a view, not an
 /// edit: no history, the document stays unmodified.

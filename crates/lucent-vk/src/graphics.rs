@@ -7,6 +7,8 @@
 
 use crate::context::Context;
 use crate::error::{VkError, VkResult};
+use crate::memory::Image;
+use crate::sync::{cmd_image_transitions, Access, ImageTransition};
 use ash::vk;
 
 /// What distinguishes one graphics pipeline from another. Vertex input is empty (shaders
@@ -287,6 +289,124 @@ impl<'a> GraphicsRecorder<'a> {
     pub fn draw(&self, vertex_count: u32) {
         // SAFETY: recording inside a rendering scope with a graphics pipeline and set bound.
         unsafe { self.ctx.device().cmd_draw(self.cmd, vertex_count, 1, 0, 0) };
+    }
+}
+
+/// One mip level of `image` as a blit subresource.
+fn mip_layers(image: &Image, mip: u32) -> vk::ImageSubresourceLayers {
+    vk::ImageSubresourceLayers {
+        aspect_mask: image.aspect(),
+        mip_level: mip,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
+}
+
+fn mip_range(image: &Image, mip: u32) -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange {
+        base_mip_level: mip,
+        level_count: 1,
+        ..image.full_range()
+    }
+}
+
+/// The far corner of a mip level, as a blit offset.
+fn mip_corner(image: &Image, mip: u32) -> vk::Offset3D {
+    let (w, h) = image.mip_extent(mip);
+    vk::Offset3D {
+        x: w as i32,
+        y: h as i32,
+        z: 1,
+    }
+}
+
+impl GraphicsRecorder<'_> {
+    /// Filter mip 0 of `src` (in `TRANSFER_SRC_OPTIMAL`, colour) into mip 0 of `dst`, then
+    /// each further mip of `dst` from the one above (linear blits: a box-filtered chain), and
+    /// leave all of `dst` in `SHADER_READ_ONLY_OPTIMAL` for fragment shaders. `dst` needs
+    /// `TRANSFER_SRC | TRANSFER_DST | SAMPLED` usage and a format with linear blits;
+    /// its old contents are discarded. Waits for `src_writes` first.
+    pub fn blit_mip_chain(&self, src: &Image, src_writes: Access, dst: &Image) {
+        let ctx = self.ctx;
+        let dst_layout = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+        let src_layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+        cmd_image_transitions(
+            ctx,
+            self.cmd,
+            &[ImageTransition::whole(
+                dst,
+                vk::ImageLayout::UNDEFINED,
+                dst_layout,
+                src_writes,
+                Access::TRANSFER_WRITE,
+            )],
+        );
+        for mip in 0..dst.mip_levels() {
+            let (from, from_mip) = if mip == 0 { (src, 0) } else { (dst, mip - 1) };
+            if mip > 0 {
+                // The level above was just written: make it the source.
+                cmd_image_transitions(
+                    ctx,
+                    self.cmd,
+                    &[ImageTransition {
+                        image: dst.raw(),
+                        range: mip_range(dst, mip - 1),
+                        old_layout: dst_layout,
+                        new_layout: src_layout,
+                        src: Access::TRANSFER_WRITE,
+                        dst: Access::TRANSFER_READ,
+                    }],
+                );
+            }
+            let region = vk::ImageBlit::default()
+                .src_subresource(mip_layers(from, from_mip))
+                .src_offsets([vk::Offset3D::default(), mip_corner(from, from_mip)])
+                .dst_subresource(mip_layers(dst, mip))
+                .dst_offsets([vk::Offset3D::default(), mip_corner(dst, mip)]);
+            // SAFETY: recording; `from` is in TRANSFER_SRC_OPTIMAL (the caller's src, or a level
+            // transitioned above), `dst`'s level in TRANSFER_DST_OPTIMAL; both regions lie
+            // inside their levels; the caller's formats support linear blits.
+            unsafe {
+                ctx.device().cmd_blit_image(
+                    self.cmd,
+                    from.raw(),
+                    src_layout,
+                    dst.raw(),
+                    dst_layout,
+                    &[region],
+                    vk::Filter::LINEAR,
+                )
+            };
+        }
+        let last = dst.mip_levels() - 1;
+        let sampled = Access::new(
+            vk::PipelineStageFlags2::FRAGMENT_SHADER,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+        );
+        let read = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        let mut to_read = vec![ImageTransition {
+            image: dst.raw(),
+            range: mip_range(dst, last),
+            old_layout: dst_layout,
+            new_layout: read,
+            src: Access::TRANSFER_WRITE,
+            dst: sampled,
+        }];
+        if last > 0 {
+            to_read.push(ImageTransition {
+                image: dst.raw(),
+                range: vk::ImageSubresourceRange {
+                    base_mip_level: 0,
+                    level_count: last,
+                    ..dst.full_range()
+                },
+                old_layout: src_layout,
+                new_layout: read,
+                src: Access::TRANSFER_READ,
+                dst: sampled,
+            });
+        }
+        cmd_image_transitions(ctx, self.cmd, &to_read);
     }
 }
 

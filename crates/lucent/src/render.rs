@@ -234,16 +234,6 @@ pub fn run(args: &RenderArgs) -> Result<()> {
         bail!("--time-limit is for --renderer pathtrace: the rasterizer draws one frame");
     }
     let mut scene = args.scene.load()?;
-    if args.renderer == Renderer::Raster {
-        let doc = &scene.model().doc;
-        if let Some(ext) = extensions::required_among(doc, lucent_raster::UNRENDERED_EXTENSIONS) {
-            bail!(
-                "{}: the file requires {ext}, which the rasterizer does not render; \
-                 use --renderer pathtrace",
-                args.scene.label()
-            );
-        }
-    }
     if let Some(path) = &args.edits {
         crate::edits::apply_all(&mut scene, &crate::edits::read_script(path)?)?;
     }

@@ -83,8 +83,7 @@ fn required_extensions_are_rendered_or_refused() {
         );
     }
 
-    // Transmission and volume: the path tracer renders them, the rasterizer refuses and says
-    // what to use.
+    // Transmission and volume: both renderers render them.
     for (extension, payload) in [
         (
             "KHR_materials_transmission",
@@ -96,20 +95,16 @@ fn required_extensions_are_rendered_or_refused() {
         ),
     ] {
         let file = demo_requiring(&dir, extension, payload);
-        let _ = std::fs::remove_file(&png);
-        let err = error_line(&render(&file, "raster"));
-        assert!(
-            err.contains(extension) && err.contains("--renderer pathtrace"),
-            "{err}"
-        );
-        assert!(!png.exists(), "a refused render writes nothing");
-        let out = render(&file, "pathtrace");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        assert!(png.exists());
+        for renderer in ["raster", "pathtrace"] {
+            let _ = std::fs::remove_file(&png);
+            let out = render(&file, renderer);
+            assert!(
+                out.status.success(),
+                "{extension}, {renderer}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert!(png.exists());
+        }
     }
 
     // Clearcoat is rendered by both.
