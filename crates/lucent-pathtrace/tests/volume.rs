@@ -130,3 +130,60 @@ fn clear_refracting_glass_vanishes_in_the_furnace() {
     rig.destroy(&ctx);
     common::finish(ctx);
 }
+
+fn dispersive_sphere(dispersion: f32) -> Scene {
+    let mut scene = glass_sphere(1.5, serde_json::json!({"thicknessFactor": 1}));
+    let mut model = scene.model().clone();
+    if dispersion > 0.0 {
+        let ext = model.doc.materials[0]
+            .extensions
+            .get_or_insert_with(Default::default);
+        ext.insert(
+            "KHR_materials_dispersion".to_owned(),
+            serde_json::json!({ "dispersion": dispersion }),
+        );
+    }
+    scene = Scene::new(model).unwrap();
+    scene
+}
+
+/// KHR_materials_dispersion: each channel refracts by the ior of its wavelength, and a path
+/// carries one channel from its first dispersive refraction on (weighted 3). Absorbing nothing,
+/// the dispersive sphere still vanishes in the white furnace, in every channel; under the sky
+/// (which varies with direction) the wavelength-dependent bending changes the image.
+#[test]
+fn dispersive_glass_keeps_every_channel_and_splits_the_sky() {
+    let ctx = common::context();
+    let furnace = settings(64);
+    let mut rig = common::Rig::new(&ctx, dispersive_sphere(1.0));
+    let frame = rig.render(&ctx, &furnace);
+    common::dump(&frame, "dispersion");
+    let covered: Vec<usize> = (0..frame.color.len())
+        .filter(|&i| frame.id[i] != NO_HIT && frame.color[i][3] == 1.0)
+        .collect();
+    assert!(covered.len() > 300, "{} covered pixels", covered.len());
+    for k in 0..3 {
+        let mean = covered.iter().map(|&i| frame.color[i][k]).sum::<f32>() / covered.len() as f32;
+        assert!((mean - 1.0).abs() < 0.03, "channel {k}: mean {mean}");
+    }
+    rig.destroy(&ctx);
+    let sky = PathTraceSettings {
+        environment: Environment::Sky,
+        ..furnace
+    };
+    let mut frames = Vec::new();
+    for dispersion in [0.0, 1.0] {
+        let mut rig = common::Rig::new(&ctx, dispersive_sphere(dispersion));
+        frames.push(rig.render(&ctx, &sky));
+        rig.destroy(&ctx);
+    }
+    let change = lucent_testdata::relative_change(&frames[0].color, &frames[1].color, |i| {
+        frames[0].id[i] != NO_HIT
+    });
+    assert!(
+        change > lucent_testdata::LEAST_CHANGE,
+        "dispersion changes the image by {change}"
+    );
+    common::assert_clean_so_far(&ctx);
+    common::finish(ctx);
+}

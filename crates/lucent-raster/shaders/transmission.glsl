@@ -17,16 +17,29 @@ float nodeScale(uint node) {
     return (length(w[0].xyz) + length(w[1].xyz) + length(w[2].xyz)) / 3.0;
 }
 
-// Radiance reaching P through the surface toward V, before the layers' weights.
-vec3 transmittedRadiance(vec3 P, vec3 N, vec3 V, float roughness, GltfMaterial m) {
-    float thickness = m.thicknessFactor * sampleSlot(m.thicknessTexture).g * nodeScale(vNode);
-    vec3 ray = refract(-V, N, 1.0 / m.ior);
+// The opaque scene where a view ray refracted by `ior` at P leaves a slab `thickness` thick.
+vec3 seenThrough(vec3 P, vec3 N, vec3 V, float ior, float thickness, float lod) {
+    vec3 ray = refract(-V, N, 1.0 / ior);
     ray = dot(ray, ray) > 0.0 ? normalize(ray) : -V;
     vec4 clip = frame.viewProj * vec4(P + ray * thickness, 1.0);
-    vec2 uv = clip.xy / clip.w * 0.5 + 0.5;
+    return textureLod(sceneCopy, clip.xy / clip.w * 0.5 + 0.5, lod).rgb;
+}
+
+// Radiance reaching P through the surface toward V, before the layers' weights. With
+// KHR_materials_dispersion each channel refracts by the ior of its wavelength.
+vec3 transmittedRadiance(vec3 P, vec3 N, vec3 V, float roughness, GltfMaterial m) {
+    float thickness = m.thicknessFactor * sampleSlot(m.thicknessTexture).g * nodeScale(vNode);
     // An ior of 1 does not bend light and so does not blur it (the sample viewer's rule).
     float lod = frame.sceneCopyMaxLod * roughness * clamp(m.ior * 2.0 - 2.0, 0.0, 1.0);
-    vec3 behind = textureLod(sceneCopy, uv, lod).rgb;
+    vec3 behind;
+    if (m.dispersion > 0.0 && thickness > 0.0) {
+        for (int c = 0; c < 3; ++c) {
+            float ior = lucent_dispersed_ior(m.ior, m.dispersion, LUCENT_CHANNEL_WAVELENGTHS[c]);
+            behind[c] = seenThrough(P, N, V, ior, thickness, lod)[c];
+        }
+    } else {
+        behind = seenThrough(P, N, V, m.ior, thickness, lod);
+    }
     if (m.attenuationDistance > 0.0 && thickness > 0.0) {
         behind *= pow(m.attenuationColor, vec3(thickness / m.attenuationDistance));
     }

@@ -10,7 +10,7 @@ mod common;
 use common::{add_material, add_plane, ortho, px, settings, Rig};
 use glam::Vec3;
 use lucent_render::view::{Environment, Frame};
-use lucent_scene::builder::ModelBuilder;
+use lucent_scene::builder::{MeshData, ModelBuilder};
 use lucent_scene::Trs;
 use serde_json::{json, Value};
 
@@ -106,4 +106,77 @@ fn volume_attenuates_by_beer_lambert_over_the_thickness() {
             "channel {k}: {got} vs c^(t/d) = {want}"
         );
     }
+}
+
+/// KHR_materials_dispersion: each channel reads the scene copy where the ior of its wavelength
+/// refracts it, so a thick dispersive glass block in front of a striped backdrop changes the
+/// image (identical renders, were the extension ignored).
+#[test]
+fn dispersion_refracts_each_channel_its_own_way() {
+    let render = |dispersion: Option<f32>| {
+        let mut b = ModelBuilder::new();
+        let mut ext = json!({
+            "KHR_materials_ior": { "ior": 1.5 },
+            CLEAR: { "transmissionFactor": 1.0 },
+            "KHR_materials_volume": { "thicknessFactor": 1.0 },
+        });
+        if let Some(d) = dispersion {
+            ext["KHR_materials_dispersion"] = json!({ "dispersion": d });
+        }
+        let glass = add_material(
+            &mut b,
+            json!({
+                "pbrMetallicRoughness": { "metallicFactor": 0.0, "roughnessFactor": 0.0 },
+                "extensions": ext,
+            }),
+        );
+        let geo = b.add_mesh_geometry(&MeshData::cuboid([0.6, 0.6, 0.6]));
+        let block = b.add_mesh("Block", &[(geo, Some(glass))]);
+        let mut roots = vec![b.add_node("Block", Some(block), Trs::default())];
+        // Stripes of unlit colour behind it.
+        for i in 0..8 {
+            let c = if i % 2 == 0 {
+                [1.0, 0.9, 0.2, 1.0]
+            } else {
+                [0.1, 0.2, 0.9, 1.0]
+            };
+            let m = add_material(
+                &mut b,
+                json!({
+                    "pbrMetallicRoughness": { "baseColorFactor": c },
+                    "extensions": { "KHR_materials_unlit": {} },
+                }),
+            );
+            let geo = b.add_mesh_geometry(&MeshData::cuboid([0.1, 2.0, 0.05]));
+            let mesh = b.add_mesh("Stripe", &[(geo, Some(m))]);
+            roots.push(b.add_node(
+                "Stripe",
+                Some(mesh),
+                Trs {
+                    translation: [-0.7 + 0.2 * i as f32, 0.0, -1.5],
+                    ..Trs::default()
+                },
+            ));
+        }
+        b.add_scene("S", &roots);
+        let mut rig = Rig::new(b.build());
+        let camera = lucent_render::view::Camera::look_at(
+            Vec3::new(1.2, 0.8, 2.5),
+            Vec3::new(0.0, 0.0, -0.5),
+            0.7,
+            0.05,
+            Some(50.0),
+        );
+        let frame = rig.render(&settings(48, 48, camera, Environment::Uniform([0.5; 3])));
+        rig.finish();
+        frame
+    };
+    let plain = render(None);
+    let dispersive = render(Some(3.0));
+    let change =
+        lucent_testdata::relative_change(&plain.color, &dispersive.color, |i| plain.id[i] == 0);
+    assert!(
+        change > lucent_testdata::LEAST_CHANGE,
+        "dispersion changes the block by {change}"
+    );
 }

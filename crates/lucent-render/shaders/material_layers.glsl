@@ -77,6 +77,7 @@ LucentLayers lucent_material_layers(GltfMaterial m, vec3 baseColor, float metall
     l.baseColor = baseColor;
     l.metallic = clamp(metallic, 0.0, 1.0);
     l.roughness = clamp(roughness, 0.0, 1.0);
+    l.dispersion = m.dispersion;
     l.transmission = clamp(m.transmissionFactor * lucent_material_texture(m.transmissionTexture).r, 0.0, 1.0);
     l.specularWeight = m.specularFactor * lucent_material_texture(m.specularTexture).a;
     vec3 tint = m.specularColorFactor * lucent_material_texture(m.specularColorTexture).rgb;

@@ -47,7 +47,23 @@ struct LucentLayers {
     float iridescenceThickness;   // nm
     vec3 anisotropyDirection;     // world space, in the tangent plane (unit; zero when isotropic)
     float anisotropyStrength;
+    float dispersion;             // 20 / Abbe number (0: one ior for every wavelength)
 };
+
+// The wavelengths (nm) the red, green and blue channels stand for where the ior depends on the
+// wavelength: the dominant wavelengths of the sRGB primaries.
+const vec3 LUCENT_CHANNEL_WAVELENGTHS = vec3(611.4, 549.1, 464.2);
+
+// KHR_materials_dispersion: the ior at wavelength `nm` of a material whose ior (at the
+// Fraunhofer d line, 587.56 nm) is `ior` and whose dispersion is 20 / V, by the extension's
+// Cauchy fit through the F and C lines.
+float lucent_dispersed_ior(float ior, float dispersion, float nm) {
+    if (dispersion <= 0.0) {
+        return ior;
+    }
+    float abbe = 20.0 / dispersion;
+    return max(ior + (ior - 1.0) / abbe * (523655.0 / (nm * nm) - 1.5168), 1.0);
+}
 
 float lucent_max3(vec3 v) {
     return max(v.x, max(v.y, v.z));

@@ -56,7 +56,7 @@ struct GltfMaterial {
     float iridescenceThicknessMax;   // nm
     float anisotropyStrength;        // KHR_materials_anisotropy (0: isotropic)
     float anisotropyRotation;        // radians from the tangent, counter-clockwise
-    float _pad0;
+    float dispersion;                // KHR_materials_dispersion: 20 / Abbe number (0: none)
     GltfTextureInfo specularTexture;            // A
     GltfTextureInfo specularColorTexture;       // sRGB RGB
     GltfTextureInfo transmissionTexture;        // R

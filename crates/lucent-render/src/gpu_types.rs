@@ -214,8 +214,8 @@ pub struct GltfMaterial {
     pub anisotropy_strength: f32,
     /// Rotation of the anisotropy direction from the tangent, radians (counter-clockwise).
     pub anisotropy_rotation: f32,
-    /// Keeps the texture slots below on 16-byte boundaries.
-    pub _pad: f32,
+    /// `KHR_materials_dispersion`: 20 / Abbe number (0: none; acts through a volume).
+    pub dispersion: f32,
     /// Specular strength (A).
     pub specular_texture: GltfTextureInfo,
     /// Specular colour (sRGB RGB).
@@ -295,7 +295,7 @@ impl Default for GltfMaterial {
             iridescence_thickness_max: 400.0,
             anisotropy_strength: 0.0,
             anisotropy_rotation: 0.0,
-            _pad: 0.0,
+            dispersion: 0.0,
             specular_texture: GltfTextureInfo::NONE,
             specular_color_texture: GltfTextureInfo::NONE,
             transmission_texture: GltfTextureInfo::NONE,

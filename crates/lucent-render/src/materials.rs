@@ -232,7 +232,7 @@ fn specular_glossiness(
 }
 
 /// The factors of the layered extensions (specular, transmission, clearcoat, sheen,
-/// iridescence, anisotropy, volume), with the specification's defaults for absent properties.
+/// iridescence, anisotropy, volume, dispersion), with the specification's defaults for absent properties.
 fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
     let f = |v: Option<f64>, default: f32| v.map_or(default, |v| v as f32);
     if let Some(s) = &ext.specular {
@@ -273,6 +273,8 @@ fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
         g.anisotropy_strength = f(a.anisotropy_strength, 0.0).clamp(0.0, 1.0);
         g.anisotropy_rotation = f(a.anisotropy_rotation, 0.0);
     }
+    // The spec's dispersion is not negative; a file that says so is read as none.
+    g.dispersion = f(ext.dispersion, 0.0).max(0.0);
 }
 
 /// Counts of one material sync.

@@ -28,6 +28,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     KHR_MATERIALS_IRIDESCENCE,
     KHR_MATERIALS_ANISOTROPY,
     KHR_MATERIALS_VOLUME,
+    KHR_MATERIALS_DISPERSION,
     KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS,
     EXT_MESH_GPU_INSTANCING,
     crate::codecs::webp::EXT_TEXTURE_WEBP,
@@ -46,6 +47,7 @@ pub const KHR_MATERIALS_IOR: &str = "KHR_materials_ior";
 pub const KHR_MATERIALS_TRANSMISSION: &str = "KHR_materials_transmission";
 pub const KHR_MATERIALS_UNLIT: &str = "KHR_materials_unlit";
 pub const KHR_MATERIALS_VOLUME: &str = "KHR_materials_volume";
+pub const KHR_MATERIALS_DISPERSION: &str = "KHR_materials_dispersion";
 pub const KHR_MATERIALS_SPECULAR: &str = "KHR_materials_specular";
 pub const KHR_MATERIALS_CLEARCOAT: &str = "KHR_materials_clearcoat";
 pub const KHR_MATERIALS_SHEEN: &str = "KHR_materials_sheen";
@@ -471,6 +473,12 @@ pub struct Ior {
     pub ior: Option<f64>,
 }
 
+/// `KHR_materials_dispersion`: 20 / Abbe number (0: none); it acts through a volume.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+pub struct Dispersion {
+    pub dispersion: Option<f64>,
+}
+
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(rename_all = "camelCase")]
 pub struct EmissiveStrength {
@@ -490,6 +498,7 @@ pub struct MaterialExtensions {
     pub sheen: Option<Sheen>,
     pub iridescence: Option<Iridescence>,
     pub anisotropy: Option<Anisotropy>,
+    pub dispersion: Option<f64>,
     pub specular_glossiness: Option<SpecularGlossiness>,
 }
 
@@ -518,6 +527,7 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
         sheen: get(m, KHR_MATERIALS_SHEEN)?,
         iridescence: get(m, KHR_MATERIALS_IRIDESCENCE)?,
         anisotropy: get(m, KHR_MATERIALS_ANISOTROPY)?,
+        dispersion: get::<Dispersion>(m, KHR_MATERIALS_DISPERSION)?.and_then(|d| d.dispersion),
         specular_glossiness: get(m, KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS)?,
     })
 }

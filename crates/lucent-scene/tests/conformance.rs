@@ -124,7 +124,7 @@ const RULES: &[Rule] = &[
     scoped("VALUE_NOT_IN_RANGE", Under("/cameras/"), Load, "a camera's projection is used only when rendering through that camera, which must refuse it there"),
     scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_emissive_strength/"), Refuse, "the strength is material data Lucent uploads: a negative one renders negative light"),
     scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_anisotropy/"), Load, "kept verbatim; the renderers clamp the strength to [0, 1]"),
-    scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_dispersion/"), Load, "kept verbatim, not used by Lucent"),
+    scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_dispersion/"), Load, "kept verbatim; the renderers read a negative dispersion as none"),
     scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_ior/"), Load, "kept verbatim, not used by Lucent"),
     scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_specular/"), Load, "kept verbatim, not used by Lucent"),
     scoped("VALUE_NOT_IN_RANGE", Within("/KHR_materials_volume/"), Load, "kept verbatim; the path tracer reads a negative thickness as 0 (thin-walled) and a non-positive distance as infinite"),

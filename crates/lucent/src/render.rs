@@ -17,6 +17,7 @@ use crate::progress::ProgressMode;
 pub use crate::render_args::parse_size_arg;
 use crate::render_args::{
     parse_duration, parse_finite, parse_fov, parse_look_at, parse_msaa, parse_positive,
+    parse_shadow_map_size,
 };
 use crate::render_frames::{self as frames, FrameRenderer, Job, Sequence};
 use crate::sequence::{AnimationArgs, SequenceOutput};
@@ -82,6 +83,11 @@ pub struct RenderArgs {
     /// Rasterizer anti-aliasing samples: 1 (off) or 4.
     #[arg(long, default_value_t = 4, value_parser = parse_msaa)]
     pub msaa: u32,
+    /// Rasterizer shadow maps: texels a side of each light's map (cascade, cone or cube
+    /// face); 0 turns shadows off.
+    #[arg(long, default_value_t = lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
+          value_parser = parse_shadow_map_size)]
+    pub shadow_map_size: u32,
     /// How a long render shows progress: auto (a bar on a terminal, else a line every
     /// 10 s), lines (a line at every tenth), none.
     #[arg(long, value_enum, default_value_t = ProgressMode::Auto)]

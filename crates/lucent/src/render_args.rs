@@ -71,6 +71,16 @@ pub fn parse_msaa(s: &str) -> Result<u32, String> {
     }
 }
 
+/// `--shadow-map-size`: 0 (shadows off) or 16 to 8192 texels.
+pub fn parse_shadow_map_size(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<u32>() {
+        Ok(v) if v == 0 || (16..=8192).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "{s:?}: a shadow map is 16 to 8192 texels a side, or 0 for no shadows"
+        )),
+    }
+}
+
 /// `--time-limit`: `10s`, `1.5s`, `500ms`, `2m`, or a bare number of seconds.
 pub fn parse_duration(s: &str) -> Result<Duration, String> {
     let t = s.trim();
@@ -106,6 +116,15 @@ mod tests {
         for bad in ["0s", "-1s", "nan", "10h", "", "s"] {
             assert!(parse_duration(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn shadow_map_sizes_are_off_or_a_sane_size() {
+        assert_eq!(parse_shadow_map_size("0"), Ok(0));
+        assert_eq!(parse_shadow_map_size("2048"), Ok(2048));
+        assert!(parse_shadow_map_size("8").is_err());
+        assert!(parse_shadow_map_size("16384").is_err());
+        assert!(parse_shadow_map_size("big").is_err());
     }
 
     #[test]

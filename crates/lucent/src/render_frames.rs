@@ -121,7 +121,7 @@ impl FrameRenderer {
                     camera,
                     environment: job.environment.clone(),
                     msaa_samples: args.msaa,
-                    shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
+                    shadow_map_size: args.shadow_map_size,
                 };
                 Ok((raster.render(ctx, gpu, scene, &settings)?, 1))
             }

@@ -69,21 +69,21 @@ fn required_extensions_are_rendered_or_refused() {
         ])
     };
 
-    // Nothing renders dispersion: refused at load, by name, whichever renderer.
-    let dispersion = demo_requiring(
+    // Nothing renders diffuse transmission: refused at load, by name, whichever renderer.
+    let diffuse = demo_requiring(
         &dir,
-        "KHR_materials_dispersion",
-        serde_json::json!({"dispersion": 1}),
+        "KHR_materials_diffuse_transmission",
+        serde_json::json!({"diffuseTransmissionFactor": 1}),
     );
     for renderer in ["raster", "pathtrace"] {
-        let err = error_line(&render(&dispersion, renderer));
+        let err = error_line(&render(&diffuse, renderer));
         assert!(
-            err.contains("requires extension KHR_materials_dispersion"),
+            err.contains("requires extension KHR_materials_diffuse_transmission"),
             "{err}"
         );
     }
 
-    // Transmission and volume: both renderers render them.
+    // Transmission, volume and dispersion: both renderers render them.
     for (extension, payload) in [
         (
             "KHR_materials_transmission",
@@ -92,6 +92,10 @@ fn required_extensions_are_rendered_or_refused() {
         (
             "KHR_materials_volume",
             serde_json::json!({"thicknessFactor": 1}),
+        ),
+        (
+            "KHR_materials_dispersion",
+            serde_json::json!({"dispersion": 1}),
         ),
     ] {
         let file = demo_requiring(&dir, extension, payload);
