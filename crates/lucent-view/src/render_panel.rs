@@ -1,5 +1,5 @@
-//! The render-settings panel: renderer, path-tracing sample target and bounces, environment,
-//! tone mapper, exposure, AOV view, vsync.
+//! The render-settings panel: renderer, path-tracing sample target and bounces, raster shadow
+//! maps, environment, tone mapper, exposure, AOV view, vsync.
 
 use std::path::PathBuf;
 
@@ -7,6 +7,15 @@ use lucent_render::output::ToneMapper;
 
 use crate::settings::{AovView, EnvChoice, RenderMode};
 use crate::ui::UiState;
+
+/// Shadow-map sizes offered for the rasterizer (0: off).
+const SHADOW_MAP_SIZES: [(u32, &str); 5] = [
+    (0, "Off"),
+    (512, "512"),
+    (1024, "1024"),
+    (2048, "2048"),
+    (4096, "4096"),
+];
 
 const TONE_MAPPERS: [(ToneMapper, &str); 3] = [
     (ToneMapper::PbrNeutral, "PBR Neutral"),
@@ -26,6 +35,23 @@ pub(crate) fn show(ui: &mut egui::Ui, state: &mut UiState) {
             ui.label("Bounces");
             ui.add(egui::DragValue::new(&mut r.bounces).range(0..=64));
             ui.end_row();
+        });
+    });
+    let r = &mut state.render;
+    ui.add_enabled_ui(r.mode == RenderMode::Raster, |ui| {
+        ui.horizontal(|ui| {
+            ui.label("Shadow maps");
+            let current = SHADOW_MAP_SIZES
+                .iter()
+                .find(|(s, _)| *s == r.shadow_map_size)
+                .map_or("?", |(_, n)| n);
+            egui::ComboBox::from_id_salt("shadow maps")
+                .selected_text(current)
+                .show_ui(ui, |ui| {
+                    for (size, name) in SHADOW_MAP_SIZES {
+                        ui.selectable_value(&mut r.shadow_map_size, size, name);
+                    }
+                });
         });
     });
     environment(ui, state);

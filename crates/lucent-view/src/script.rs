@@ -213,6 +213,9 @@ pub enum Step {
         /// Path tracing's bounce limit.
         #[serde(default)]
         bounces: Option<u32>,
+        /// Raster shadow-map size (0: no shadows).
+        #[serde(default)]
+        shadow_map_size: Option<u32>,
         /// `beauty`, `id`, `material`, `normal`, `albedo` or `depth`.
         #[serde(default)]
         aov: Option<String>,

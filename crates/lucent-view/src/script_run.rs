@@ -192,8 +192,12 @@ impl App {
                 exposure,
                 spp,
                 bounces,
+                shadow_map_size,
                 aov,
             } => {
+                if let Some(size) = shadow_map_size {
+                    self.ui.render.shadow_map_size = size;
+                }
                 if let Some(m) = mode {
                     let m = parse_mode(&m)?;
                     if let (RenderMode::PathTrace, Some(why)) = (m, &self.ui.pathtrace_unavailable)

@@ -83,6 +83,8 @@ pub(crate) struct RenderSettings {
     pub trace_divisor: u32,
     /// Raster colour-pass samples (1 or 4).
     pub msaa: u32,
+    /// Raster shadow-map size in texels (0: no shadows).
+    pub shadow_map_size: u32,
     pub env: EnvChoice,
     /// The loaded environment of `env` (kept here so a change of `env` re-renders).
     pub environment: EnvHandle,
@@ -102,6 +104,7 @@ impl Default for RenderSettings {
             bounces: 8,
             trace_divisor: 2,
             msaa: 4,
+            shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
             env: EnvChoice::Sky,
             environment: EnvHandle::new(Environment::Sky),
             aov: AovView::Beauty,

@@ -252,7 +252,7 @@ impl Viewport {
             camera: self.camera.camera(),
             environment: settings.environment.get().clone(),
             msaa_samples: settings.msaa,
-            shadow_map_size: lucent_raster::DEFAULT_SHADOW_MAP_SIZE,
+            shadow_map_size: settings.shadow_map_size,
         }
     }
 

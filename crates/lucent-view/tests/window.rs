@@ -283,6 +283,55 @@ fn switching_the_environment_changes_the_background_and_keeps_the_scene() {
     }
 }
 
+/// The demo's sun casts the car's shadow in raster mode; turning shadow maps off (the render
+/// panel's setting, here through the script) lights the ground under the car again, so the
+/// viewport gets brighter, and only there: the sky above keeps its colour.
+#[test]
+fn raster_shadow_maps_darken_the_ground_and_can_be_turned_off() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-shadows");
+    let shots = ["on", "off"].map(|s| dir.join(format!("shadows-{s}.png")));
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "screenshot", "path": shots[0]},
+        {"step": "render_settings", "shadow_map_size": 0},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "screenshot", "path": shots[1]},
+        {"step": "wait_frames", "frames": 1}
+    ]);
+    check(&view(&bin, &dir, &script));
+    let [on, off] = shots.map(|p| image::open(&p).expect("screenshot").to_rgba8());
+    let (w, h) = on.dimensions();
+    let (left, right) = (
+        lucent_view::TREE_WIDTH as u32,
+        w - lucent_view::INSPECTOR_WIDTH as u32,
+    );
+    let mut darker = 0;
+    // The viewport only: the panels show the setting itself.
+    for y in 0..h - lucent_view::STATUS_HEIGHT as u32 {
+        for x in left..right {
+            let (a, b) = (on.get_pixel(x, y).0, off.get_pixel(x, y).0);
+            let lum = |p: [u8; 4]| p[..3].iter().map(|&c| u32::from(c)).sum::<u32>();
+            if lum(a) + 30 < lum(b) {
+                darker += 1;
+            }
+            assert!(
+                lum(a) <= lum(b) + 6,
+                "pixel {x},{y} is brighter with shadows: {a:?} vs {b:?}"
+            );
+        }
+    }
+    assert!(darker > 150, "only {darker} pixels are in the car's shadow");
+    assert_eq!(
+        viewport_pixel(&on, 4, 4),
+        viewport_pixel(&off, 4, 4),
+        "the sky changed"
+    );
+}
+
 #[test]
 fn path_tracing_accumulates_restarts_on_an_edit_and_still_picks() {
     if !have("xvfb-run") {
