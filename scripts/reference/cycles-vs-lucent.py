@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Lucent's path tracer and rasterizer against an independent path tracer, Blender's Cycles,
 per model: mean HDR-FLIP of each against a Cycles image, beside the FLIP between two Cycles
-images of different seeds (the reference's own noise floor). For docs/IMAGE_QUALITY.md.
+images of different seeds (the reference's own noise floor) and between two of Lucent's path
+tracer (its noise at the same sample count). For docs/IMAGE_QUALITY.md.
 
 Usage: scripts/reference/cycles-vs-lucent.py LUCENT_BIN CORPUS_DIR OUT_DIR [SAMPLES]
 
@@ -58,8 +59,9 @@ def main():
     binary, corpus, out = sys.argv[1], Path(sys.argv[2]), Path(sys.argv[3])
     samples = int(sys.argv[4]) if len(sys.argv) > 4 else 256
     out.mkdir(parents=True, exist_ok=True)
-    print("| model | Cycles seed 2 (noise floor) | Lucent path tracer | Lucent rasterizer |")
-    print("|---|---|---|---|")
+    print("| model | Cycles seed 2 (Cycles' noise) | Lucent path tracer, seed 2 (Lucent's noise) "
+          "| Lucent path tracer | Lucent rasterizer |")
+    print("|---|---|---|---|---|")
     for rel in MODELS:
         model = corpus / rel
         d = out / rel.split("/")[0]
@@ -69,9 +71,12 @@ def main():
         cycles(model, d / "cycles2.exr", samples, 2, d / "camera2.json")
         lucent(binary, model, d / "pathtrace.exr", camera,
                "--renderer", "pathtrace", "--spp", str(samples))
+        lucent(binary, model, d / "pathtrace2.exr", camera,
+               "--renderer", "pathtrace", "--spp", str(samples), "--seed", "2")
         lucent(binary, model, d / "raster.exr", camera)
         ref = d / "cycles1.exr"
-        cells = [flip(ref, d / n) for n in ("cycles2.exr", "pathtrace.exr", "raster.exr")]
+        cells = [flip(ref, d / "cycles2.exr"), flip(d / "pathtrace.exr", d / "pathtrace2.exr")]
+        cells += [flip(ref, d / n) for n in ("pathtrace.exr", "raster.exr")]
         print(f"| {rel.split('/')[0]} | " + " | ".join(f"{c:.4f}" for c in cells) + " |",
               flush=True)
 

@@ -1,7 +1,8 @@
 """Run inside Blender (`blender -b -P cycles_render.py -- MODEL OUT.exr SAMPLES SEED WxH CAMERA.json`):
 imports a glTF file with Blender's own importer, frames it as `lucent render` frames a file
 without cameras (Camera::framing: 45° vertical field of view, from direction (0.55, 0.35, 1)
-in glTF axes, at the distance that fits the bounding sphere), lights it with a uniform white
+in glTF axes, at the distance that fits the bounding sphere), sets the Principled BSDFs to
+single-scattering GGX (as the glTF BRDF), lights it with a uniform white
 world (radiance 1, as `--env white`), renders it with Cycles (no denoising, box filter of one
 pixel, 8 bounces as Lucent's default) to a linear EXR, and writes the camera it used (glTF
 axes) to CAMERA.json so Lucent can render the same view."""
@@ -26,6 +27,11 @@ for obj in list(bpy.data.objects):
     bpy.data.objects.remove(obj, do_unlink=True)
 bpy.ops.import_scene.gltf(filepath=model)
 scene = bpy.context.scene
+# Single-scattering GGX, as glTF's BRDF and Lucent have it (Blender defaults to multiscatter).
+for material in bpy.data.materials:
+    for node in material.node_tree.nodes if material.node_tree else []:
+        if node.type == "BSDF_PRINCIPLED":
+            node.distribution = "GGX"
 
 
 def to_gltf(v):

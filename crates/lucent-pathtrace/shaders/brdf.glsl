@@ -83,6 +83,7 @@ struct Bsdf {
     float pSpecular;
     float pCosine;      // diffuse and sheen
     float pTransmission;
+    float pDiffuseTransmission; // KHR_materials_diffuse_transmission: cosine, other side
     float transmissionWeight;   // what reaches the transmission lobe through coat and sheen
     bool refracts;      // a volume's boundary: transmission refracts (else thin-walled)
     float eta;          // refracts: index outside / index inside the side entered
@@ -111,30 +112,36 @@ Bsdf makeBsdf(LucentLayers m, vec3 n, vec3 v) {
     float below = (1.0 - b.w.coatFresnelV) * b.w.sheenScaleV;
     float dielectric = below * (1.0 - m.metallic) * (1.0 - lucent_max3(fDielectric));
     float ws = max(below * luminance(mix(fDielectric, fMetal, m.metallic)), 1e-3);
-    float wd = dielectric * luminance(m.baseColor) * (1.0 - m.transmission);
+    float wd = dielectric * luminance(m.baseColor) * (1.0 - m.transmission) *
+               (1.0 - m.diffuseTransmission);
+    float wdt = dielectric * luminance(m.diffuseTransmissionColor) * (1.0 - m.transmission) *
+                m.diffuseTransmission;
     float wsh = (1.0 - b.w.coatFresnelV) * (1.0 - b.w.sheenScaleV);
     float wt = dielectric * luminance(m.baseColor) * m.transmission;
     float wc = dot(m.clearcoatNormal, v) > 0.0 ? b.w.coatFresnelV : 0.0;
-    float sum = ws + wd + wsh + wt + wc;
+    float sum = ws + wd + wsh + wt + wc + wdt;
     b.pCoat = wc / sum;
     b.pSpecular = ws / sum;
     b.pCosine = (wd + wsh) / sum;
     b.pTransmission = wt / sum;
+    b.pDiffuseTransmission = wdt / sum;
     b.transmissionWeight = below * (1.0 - m.metallic) * m.transmission;
     b.refracts = false;
     b.eta = 1.0;
     return b;
 }
 
-// Reflective BSDF x cosine for light direction l, and the pdf with which bsdfSample() would
-// produce l from a reflective lobe (for MIS).
+// BSDF x |cosine| for light direction l (reflective lobes above n, diffuse transmission below),
+// and the pdf with which bsdfSample() would produce l from a non-delta lobe (for MIS).
 vec3 bsdfEval(Bsdf b, vec3 n, vec3 v, vec3 l, out float pdf) {
     pdf = 0.0;
     if (dot(n, v) <= 0.0) {
         return vec3(0.0);
     }
-    vec3 f = lucent_brdf_cos(b.m, b.w, sheenTable(), n, v, l);
-    pdf = b.pSpecular * ggxReflectionPdf(b.base, v, l) + b.pCosine * max(dot(n, l), 0.0) * INV_PI;
+    vec3 f = lucent_brdf_cos(b.m, b.w, sheenTable(), n, v, l) +
+             lucent_diffuse_btdf_cos(b.m, b.w, n, v, l);
+    pdf = b.pSpecular * ggxReflectionPdf(b.base, v, l) + b.pCosine * max(dot(n, l), 0.0) * INV_PI +
+          b.pDiffuseTransmission * max(-dot(n, l), 0.0) * INV_PI;
     if (b.pCoat > 0.0) {
         pdf += b.pCoat * ggxReflectionPdf(b.coat, v, l);
     }
@@ -185,8 +192,10 @@ bool bsdfSample(Bsdf b, vec3 n, vec3 v, vec3 u, out vec3 l, out vec3 weight, out
             delta = true;
             return dot(n, l) < 0.0;
         }
-    } else {
+    } else if (pick < 1.0 - b.pDiffuseTransmission) {
         l = toWorld(cosineHemisphere(u.yz), n);
+    } else {
+        l = toWorld(cosineHemisphere(u.yz), -n);
     }
     vec3 f = bsdfEval(b, n, v, l, pdf);
     if (pdf <= 0.0) {

@@ -167,7 +167,8 @@ fn grey_sphere_reflects_its_albedo() {
 // of a layered white sphere stay at or below 1 (within the noise of 64 spp), and the
 // configurations that lose nothing by construction stay near 1. The bounds, per case:
 // - specular factor 0 turns the specular lobe off and leaves pure Lambert with (1 - max F)
-//   = 1: exactly 1 (the classic furnace, the sphere vanishes) — within 1 %;
+//   = 1: exactly 1 (the classic furnace, the sphere vanishes) — within 1 %; so does diffuse
+//   transmission on it, which sends part of that Lambert lobe through the surface;
 // - a clear coat over white Lambert reflects Fc and passes 1 - Fc(n.v) to a base that returns
 //   96-100 % (the test above): between 0.9 and 1;
 // - a white sheen over white Lambert scales the base by 1 - E(n.v) and adds the sheen's E:
@@ -189,9 +190,13 @@ fn layered_sphere_scene(material: serde_json::Value) -> Scene {
 /// Mean and 98th-percentile luminance of a layered sphere's interior pixels in the white
 /// furnace (a percentile rather than the brightest pixel, which is one noise sample).
 fn layered_furnace(name: &str, material: serde_json::Value) -> (f32, f32) {
+    layered_furnace_at(name, material, SPP)
+}
+
+fn layered_furnace_at(name: &str, material: serde_json::Value, spp: u32) -> (f32, f32) {
     let ctx = common::context();
     let mut rig = common::Rig::new(&ctx, layered_sphere_scene(material));
-    let settings = furnace_settings(SPP, 11);
+    let settings = furnace_settings(spp, 11);
     let frame = rig.render(&ctx, &settings);
     common::dump(&frame, &format!("furnace-{name}"));
     let mut lums = Vec::new();
@@ -228,6 +233,26 @@ fn specular_factor_zero_leaves_an_ideal_lambert_sphere() {
     let (mean, bright) = layered_furnace(
         "specular0",
         white_dielectric(serde_json::json!({"KHR_materials_specular": {"specularFactor": 0}})),
+    );
+    assert!((mean - 1.0).abs() < 0.01, "mean {mean}");
+    assert!(bright < 1.0 + NOISE, "98th percentile {bright}");
+}
+
+/// Diffuse transmission on the same ideal Lambert sphere (specular off) only moves energy to
+/// the other side: half transmitted in, then out through the far side, half reflected — all
+/// of it leaves, so the sphere still vanishes (within 1 %).
+#[test]
+fn diffuse_transmission_moves_energy_and_loses_none() {
+    let (mean, bright) = layered_furnace_at(
+        "diffuse-transmission",
+        white_dielectric(serde_json::json!({
+            "KHR_materials_specular": {"specularFactor": 0},
+            "KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 0.5},
+        })),
+        // Paths that go in walk about inside before they leave: noisier pixels than one
+        // bounce (about twice the spread at 64 spp), so 16 times the samples to keep the
+        // same noise allowance with room to spare.
+        16 * SPP,
     );
     assert!((mean - 1.0).abs() < 0.01, "mean {mean}");
     assert!(bright < 1.0 + NOISE, "98th percentile {bright}");

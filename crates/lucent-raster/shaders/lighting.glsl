@@ -105,7 +105,10 @@ vec3 punctualLights(vec3 P, vec3 N, vec3 ng, vec3 V, LucentLayers m, LucentView 
             continue;
         }
         attenuation *= shadowVisibility(i, l, P, ng, L);
-        sum += lucent_brdf_cos(m, w, frame.scene.sheenAlbedo, N, V, L) * l.color * (l.intensity * attenuation);
+        // Light from behind reaches the viewer only by diffuse transmission.
+        vec3 f = lucent_brdf_cos(m, w, frame.scene.sheenAlbedo, N, V, L) +
+                 lucent_diffuse_btdf_cos(m, w, N, V, L);
+        sum += f * l.color * (l.intensity * attenuation);
     }
     return sum;
 }
@@ -146,7 +149,9 @@ vec3 anisotropicBentNormal(vec3 N, vec3 V, LucentLayers m) {
 // Split-sum image-based light: SH irradiance for the diffuse lobe, the pre-filtered map and the
 // BRDF LUT (A, B: reflectance = F0 A + F90 B) for the specular ones. Iridescence mixes the
 // film's Fresnel at n.v into F0 and F90 alike; sheen reflects its albedo times the cosine-
-// weighted irradiance (an approximation: no sheen pre-filtered map); the coat adds its own
+// weighted irradiance (an approximation: no sheen pre-filtered map); diffuse transmission passes
+// on the irradiance around −N (environment light only: the scene behind is not seen); the coat
+// adds its own
 // pre-filtered reflection around its normal and dims what lies below by its Fresnel at n.v.
 // Split-sum directional albedo (A, B) of the base's GGX lobe at N, V.
 vec2 baseLobeAlbedo(vec3 N, vec3 V, LucentLayers m) {
@@ -184,8 +189,12 @@ vec3 environmentLight(vec3 N, vec3 V, LucentLayers m, LucentView w) {
     vec3 irradiance = shIrradiance(N);
     vec3 base = mix(dielectric, metal, m.metallic) *
                 prefilteredRadiance(reflect(-V, anisotropicBentNormal(N, V, m)), m.roughness);
-    base += ((1.0 - m.metallic) * (1.0 - lucent_max3(dielectric)) * (1.0 - m.transmission) / PI) *
-            m.baseColor * irradiance;
+    float diffuse = (1.0 - m.metallic) * (1.0 - lucent_max3(dielectric)) * (1.0 - m.transmission) / PI;
+    base += diffuse * (1.0 - m.diffuseTransmission) * m.baseColor * irradiance;
+    if (m.diffuseTransmission > 0.0) {
+        // KHR_materials_diffuse_transmission: the irradiance of the other side, passed on.
+        base += diffuse * m.diffuseTransmission * m.diffuseTransmissionColor * shIrradiance(-N);
+    }
     if (lucent_max3(m.sheenColor) > 0.0) {
         base = base * w.sheenScaleV + m.sheenColor * (w.sheenAlbedoV / PI) * irradiance;
     }

@@ -139,3 +139,55 @@ fn spot_light_cone_and_range_window() {
     assert!(frame.color[0][0] < 1e-4, "corner {:?}", frame.color[0]);
     rig.finish();
 }
+
+/// KHR_materials_diffuse_transmission: the same plane lit only from below (a directional
+/// light of illuminance E along the normal) shows (1 − F0) · dt · c · E / π from above, the
+/// Lambertian BTDF's closed form with F0 = 0.04 at normal incidence; without the extension it
+/// is black.
+#[test]
+fn diffuse_transmission_passes_light_from_behind() {
+    let (e, dt, c) = (3.0f32, 0.6f32, [1.0f32, 0.5, 0.25]);
+    let render = |with: bool| {
+        let mut b = ModelBuilder::new();
+        let mut m = json!({ "pbrMetallicRoughness": {
+            "baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0
+        }});
+        if with {
+            m["extensions"] = json!({ "KHR_materials_diffuse_transmission": {
+                "diffuseTransmissionFactor": dt, "diffuseTransmissionColorFactor": c
+            }});
+        }
+        let mat = add_material(&mut b, m);
+        let mesh = add_plane(&mut b, 4.0, Some(mat));
+        let plane = b.add_node("Plane", Some(mesh), Trs::default());
+        let up = glam::Quat::from_rotation_arc(Vec3::NEG_Z, Vec3::Y).to_array();
+        let lights = add_lights(
+            &mut b,
+            &[(
+                json!({ "type": "directional", "intensity": e }),
+                Trs {
+                    rotation: up,
+                    ..Trs::default()
+                },
+            )],
+        );
+        b.add_scene("S", &[plane, lights[0]]);
+        let mut rig = Rig::new(b.build());
+        let camera = ortho(Vec3::new(0.0, 5.0, 0.0), Vec3::ZERO, 1.0);
+        let frame = rig.render(&settings(16, 16, camera, Environment::Uniform([0.0; 3])));
+        rig.finish();
+        frame
+    };
+    let lit = render(true);
+    let dark = render(false);
+    for (p, q) in lit.color.iter().zip(&dark.color) {
+        for k in 0..3 {
+            let want = (1.0 - 0.04) * dt * c[k] * e / PI;
+            assert!(
+                (p[k] - want).abs() <= 0.01 * want,
+                "{p:?} vs {want} in channel {k}"
+            );
+            assert!(q[k] < 1e-6, "without the extension: {q:?}");
+        }
+    }
+}

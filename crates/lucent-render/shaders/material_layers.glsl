@@ -78,6 +78,14 @@ LucentLayers lucent_material_layers(GltfMaterial m, vec3 baseColor, float metall
     l.metallic = clamp(metallic, 0.0, 1.0);
     l.roughness = clamp(roughness, 0.0, 1.0);
     l.dispersion = m.dispersion;
+    l.diffuseTransmission = 0.0;
+    l.diffuseTransmissionColor = vec3(0.0);
+    if (m.diffuseTransmissionFactor > 0.0) {
+        l.diffuseTransmission = clamp(m.diffuseTransmissionFactor *
+                                      lucent_material_texture(m.diffuseTransmissionTexture).a, 0.0, 1.0);
+        l.diffuseTransmissionColor = m.diffuseTransmissionColorFactor *
+                                     lucent_material_texture(m.diffuseTransmissionColorTexture).rgb;
+    }
     l.transmission = clamp(m.transmissionFactor * lucent_material_texture(m.transmissionTexture).r, 0.0, 1.0);
     l.specularWeight = m.specularFactor * lucent_material_texture(m.specularTexture).a;
     vec3 tint = m.specularColorFactor * lucent_material_texture(m.specularColorTexture).rgb;

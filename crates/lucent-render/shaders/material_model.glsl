@@ -48,6 +48,8 @@ struct LucentLayers {
     vec3 anisotropyDirection;     // world space, in the tangent plane (unit; zero when isotropic)
     float anisotropyStrength;
     float dispersion;             // 20 / Abbe number (0: one ior for every wavelength)
+    float diffuseTransmission;    // share of the diffuse lobe sent to the other side
+    vec3 diffuseTransmissionColor;
 };
 
 // The wavelengths (nm) the red, green and blue channels stand for where the ior depends on the
@@ -293,6 +295,23 @@ void lucent_base_fresnel(LucentLayers l, LucentView w, float vh, out vec3 dielec
     }
 }
 
+// KHR_materials_diffuse_transmission: the Lambertian BTDF x |n.l| for light `L` arriving from
+// the other side of the surface (n.l < 0), viewed from `v` (n.v > 0). It takes the share of
+// the diffuse lobe the reflective BRDF leaves, under the same Fresnel weight (at n.v) and the
+// layers above the base on the viewer's side (sheen, coat). Thin-walled.
+vec3 lucent_diffuse_btdf_cos(LucentLayers l, LucentView w, vec3 n, vec3 v, vec3 L) {
+    float nl = dot(n, L);
+    float nv = dot(n, v);
+    if (l.diffuseTransmission <= 0.0 || nl >= 0.0 || nv <= 0.0) {
+        return vec3(0.0);
+    }
+    vec3 fDielectric, fMetal;
+    lucent_base_fresnel(l, w, nv, fDielectric, fMetal);
+    float share = (1.0 - l.metallic) * (1.0 - lucent_max3(fDielectric)) * (1.0 - l.transmission) *
+                  l.diffuseTransmission * w.sheenScaleV * (1.0 - w.coatFresnelV);
+    return l.diffuseTransmissionColor * (share / LUCENT_PI * -nl);
+}
+
 // The reflective BRDF x n.l for light direction `L` (transmission is not part of it).
 vec3 lucent_brdf_cos(LucentLayers l, LucentView w, LucentFloats sheenTable, vec3 n, vec3 v, vec3 L) {
     float nl = dot(n, L);
@@ -306,7 +325,8 @@ vec3 lucent_brdf_cos(LucentLayers l, LucentView w, LucentFloats sheenTable, vec3
         lucent_base_fresnel(l, w, vh, fDielectric, fMetal);
         float dv = lucent_base_dv(l, n, v, L, h);
         vec3 base = dv * mix(fDielectric, fMetal, l.metallic);
-        base += ((1.0 - l.metallic) * (1.0 - lucent_max3(fDielectric)) * (1.0 - l.transmission) / LUCENT_PI) * l.baseColor;
+        base += ((1.0 - l.metallic) * (1.0 - lucent_max3(fDielectric)) * (1.0 - l.transmission) *
+                 (1.0 - l.diffuseTransmission) / LUCENT_PI) * l.baseColor;
         float sheenMax = lucent_max3(l.sheenColor);
         if (sheenMax > 0.0) {
             float alpha = l.sheenRoughness * l.sheenRoughness;

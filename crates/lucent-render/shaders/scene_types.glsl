@@ -75,6 +75,10 @@ struct GltfMaterial {
     float _pad4;
     float _pad5;
     GltfTextureInfo thicknessTexture;           // G
+    vec3 diffuseTransmissionColorFactor; // KHR_materials_diffuse_transmission
+    float diffuseTransmissionFactor;     // 0: none
+    GltfTextureInfo diffuseTransmissionTexture;      // A
+    GltfTextureInfo diffuseTransmissionColorTexture; // sRGB RGB
 };
 
 // KHR_lights_punctual light placed in the world.

@@ -248,9 +248,17 @@ pub struct GltfMaterial {
     pub _pad2: [f32; 3],
     /// Thickness (G).
     pub thickness_texture: GltfTextureInfo,
+    /// `KHR_materials_diffuse_transmission`: colour of the transmitted light.
+    pub diffuse_transmission_color_factor: [f32; 3],
+    /// Share of the diffuse lobe transmitted (0: none).
+    pub diffuse_transmission_factor: f32,
+    /// Diffuse transmission share (A).
+    pub diffuse_transmission_texture: GltfTextureInfo,
+    /// Diffuse transmission colour (sRGB RGB).
+    pub diffuse_transmission_color_texture: GltfTextureInfo,
 }
 
-const _: () = assert!(size_of::<GltfMaterial>() == 720);
+const _: () = assert!(size_of::<GltfMaterial>() == 800);
 const _: () = assert!(offset_of!(GltfMaterial, attenuation_color) == 656);
 const _: () = assert!(offset_of!(GltfMaterial, specular_color_factor) == 240);
 const _: () = assert!(offset_of!(GltfMaterial, clearcoat_normal_scale) == 272);
@@ -312,6 +320,10 @@ impl Default for GltfMaterial {
             thickness_factor: 0.0,
             _pad2: [0.0; 3],
             thickness_texture: GltfTextureInfo::NONE,
+            diffuse_transmission_color_factor: [1.0; 3],
+            diffuse_transmission_factor: 0.0,
+            diffuse_transmission_texture: GltfTextureInfo::NONE,
+            diffuse_transmission_color_texture: GltfTextureInfo::NONE,
         }
     }
 }

@@ -33,7 +33,11 @@ fn texture_info(
 fn is_srgb_slot(slot: &str) -> bool {
     matches!(
         slot,
-        "baseColorTexture" | "emissiveTexture" | "specularColorTexture" | "sheenColorTexture"
+        "baseColorTexture"
+            | "emissiveTexture"
+            | "specularColorTexture"
+            | "sheenColorTexture"
+            | "diffuseTransmissionColorTexture"
     )
 }
 
@@ -55,11 +59,12 @@ pub fn texture_uses(doc: &doc::Root) -> Vec<(u32, bool)> {
 }
 
 /// The texture slots of the material extensions the renderers read, by their glTF names.
-fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 12] {
+fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::TextureInfo>); 14] {
     let spec = ext.specular.as_ref();
     let coat = ext.clearcoat.as_ref();
     let sheen = ext.sheen.as_ref();
     let film = ext.iridescence.as_ref();
+    let diffuse = ext.diffuse_transmission.as_ref();
     [
         (
             "specularTexture",
@@ -114,6 +119,14 @@ fn extension_textures(ext: &MaterialExtensions) -> [(&'static str, Option<&doc::
             ext.volume
                 .as_ref()
                 .and_then(|e| e.thickness_texture.as_ref()),
+        ),
+        (
+            "diffuseTransmissionTexture",
+            diffuse.and_then(|e| e.diffuse_transmission_texture.as_ref()),
+        ),
+        (
+            "diffuseTransmissionColorTexture",
+            diffuse.and_then(|e| e.diffuse_transmission_color_texture.as_ref()),
         ),
     ]
 }
@@ -186,7 +199,7 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
         ..GltfMaterial::default()
     };
     layer_extensions(&mut g, &ext);
-    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness, anisotropy, thickness] =
+    let [spec, spec_color, transmission, coat, coat_roughness, coat_normal, sheen_color, sheen_roughness, film, film_thickness, anisotropy, thickness, diffuse, diffuse_color] =
         extension_textures(&ext).map(|(name, t)| info(t, is_srgb_slot(name)));
     g.specular_texture = spec;
     g.specular_color_texture = spec_color;
@@ -200,6 +213,8 @@ pub fn gpu_material(m: &doc::Material, slot: &dyn Fn(u32, bool) -> i32) -> GltfM
     g.iridescence_thickness_texture = film_thickness;
     g.anisotropy_texture = anisotropy;
     g.thickness_texture = thickness;
+    g.diffuse_transmission_texture = diffuse;
+    g.diffuse_transmission_color_texture = diffuse_color;
     if let Some(sg) = &ext.specular_glossiness {
         specular_glossiness(&mut g, sg, &info);
     }
@@ -232,7 +247,7 @@ fn specular_glossiness(
 }
 
 /// The factors of the layered extensions (specular, transmission, clearcoat, sheen,
-/// iridescence, anisotropy, volume, dispersion), with the specification's defaults for absent properties.
+/// iridescence, anisotropy, volume, dispersion, diffuse transmission), with the specification's defaults for absent properties.
 fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
     let f = |v: Option<f64>, default: f32| v.map_or(default, |v| v as f32);
     if let Some(s) = &ext.specular {
@@ -275,6 +290,11 @@ fn layer_extensions(g: &mut GltfMaterial, ext: &MaterialExtensions) {
     }
     // The spec's dispersion is not negative; a file that says so is read as none.
     g.dispersion = f(ext.dispersion, 0.0).max(0.0);
+    if let Some(d) = &ext.diffuse_transmission {
+        g.diffuse_transmission_factor = f(d.diffuse_transmission_factor, 0.0).clamp(0.0, 1.0);
+        g.diffuse_transmission_color_factor =
+            doc::number::f32s(d.diffuse_transmission_color_factor.unwrap_or([1.0; 3]));
+    }
 }
 
 /// Counts of one material sync.

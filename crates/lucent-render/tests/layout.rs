@@ -223,6 +223,27 @@ fn material_layout_matches_spirv() {
             "iridescenceThicknessTexture",
             offset_of!(GltfMaterial, iridescence_thickness_texture),
         ),
+        ("dispersion", offset_of!(GltfMaterial, dispersion)),
+        (
+            "thicknessTexture",
+            offset_of!(GltfMaterial, thickness_texture),
+        ),
+        (
+            "diffuseTransmissionColorFactor",
+            offset_of!(GltfMaterial, diffuse_transmission_color_factor),
+        ),
+        (
+            "diffuseTransmissionFactor",
+            offset_of!(GltfMaterial, diffuse_transmission_factor),
+        ),
+        (
+            "diffuseTransmissionTexture",
+            offset_of!(GltfMaterial, diffuse_transmission_texture),
+        ),
+        (
+            "diffuseTransmissionColorTexture",
+            offset_of!(GltfMaterial, diffuse_transmission_color_texture),
+        ),
     ];
     for (name, want) in fields {
         assert_eq!(offset(s, name), want, "GltfMaterial.{name}");

@@ -29,6 +29,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     KHR_MATERIALS_ANISOTROPY,
     KHR_MATERIALS_VOLUME,
     KHR_MATERIALS_DISPERSION,
+    KHR_MATERIALS_DIFFUSE_TRANSMISSION,
     KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS,
     EXT_MESH_GPU_INSTANCING,
     crate::codecs::webp::EXT_TEXTURE_WEBP,
@@ -48,6 +49,7 @@ pub const KHR_MATERIALS_TRANSMISSION: &str = "KHR_materials_transmission";
 pub const KHR_MATERIALS_UNLIT: &str = "KHR_materials_unlit";
 pub const KHR_MATERIALS_VOLUME: &str = "KHR_materials_volume";
 pub const KHR_MATERIALS_DISPERSION: &str = "KHR_materials_dispersion";
+pub const KHR_MATERIALS_DIFFUSE_TRANSMISSION: &str = "KHR_materials_diffuse_transmission";
 pub const KHR_MATERIALS_SPECULAR: &str = "KHR_materials_specular";
 pub const KHR_MATERIALS_CLEARCOAT: &str = "KHR_materials_clearcoat";
 pub const KHR_MATERIALS_SHEEN: &str = "KHR_materials_sheen";
@@ -473,6 +475,17 @@ pub struct Ior {
     pub ior: Option<f64>,
 }
 
+/// `KHR_materials_diffuse_transmission`: the share of the diffuse lobe that is transmitted
+/// (Lambertian, to the other side; texture A) and its colour (texture RGB, sRGB).
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub struct DiffuseTransmission {
+    pub diffuse_transmission_factor: Option<f64>,
+    pub diffuse_transmission_texture: Option<TextureInfo>,
+    pub diffuse_transmission_color_factor: Option<[f64; 3]>,
+    pub diffuse_transmission_color_texture: Option<TextureInfo>,
+}
+
 /// `KHR_materials_dispersion`: 20 / Abbe number (0: none); it acts through a volume.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 pub struct Dispersion {
@@ -499,6 +512,7 @@ pub struct MaterialExtensions {
     pub iridescence: Option<Iridescence>,
     pub anisotropy: Option<Anisotropy>,
     pub dispersion: Option<f64>,
+    pub diffuse_transmission: Option<DiffuseTransmission>,
     pub specular_glossiness: Option<SpecularGlossiness>,
 }
 
@@ -528,6 +542,7 @@ pub fn decode_material_extensions(m: &Material) -> Result<MaterialExtensions, St
         iridescence: get(m, KHR_MATERIALS_IRIDESCENCE)?,
         anisotropy: get(m, KHR_MATERIALS_ANISOTROPY)?,
         dispersion: get::<Dispersion>(m, KHR_MATERIALS_DISPERSION)?.and_then(|d| d.dispersion),
+        diffuse_transmission: get(m, KHR_MATERIALS_DIFFUSE_TRANSMISSION)?,
         specular_glossiness: get(m, KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS)?,
     })
 }

@@ -69,21 +69,22 @@ fn required_extensions_are_rendered_or_refused() {
         ])
     };
 
-    // Nothing renders diffuse transmission: refused at load, by name, whichever renderer.
-    let diffuse = demo_requiring(
+    // A material extension nothing renders (here the proposed volume scattering): refused at
+    // load, by name, whichever renderer.
+    let scatter = demo_requiring(
         &dir,
-        "KHR_materials_diffuse_transmission",
-        serde_json::json!({"diffuseTransmissionFactor": 1}),
+        "KHR_materials_volume_scatter",
+        serde_json::json!({"multiscatterColor": [1, 1, 1]}),
     );
     for renderer in ["raster", "pathtrace"] {
-        let err = error_line(&render(&diffuse, renderer));
+        let err = error_line(&render(&scatter, renderer));
         assert!(
-            err.contains("requires extension KHR_materials_diffuse_transmission"),
+            err.contains("requires extension KHR_materials_volume_scatter"),
             "{err}"
         );
     }
 
-    // Transmission, volume and dispersion: both renderers render them.
+    // Transmission, volume, dispersion and diffuse transmission: both renderers render them.
     for (extension, payload) in [
         (
             "KHR_materials_transmission",
@@ -96,6 +97,10 @@ fn required_extensions_are_rendered_or_refused() {
         (
             "KHR_materials_dispersion",
             serde_json::json!({"dispersion": 1}),
+        ),
+        (
+            "KHR_materials_diffuse_transmission",
+            serde_json::json!({"diffuseTransmissionFactor": 1}),
         ),
     ] {
         let file = demo_requiring(&dir, extension, payload);
