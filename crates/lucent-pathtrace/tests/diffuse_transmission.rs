@@ -77,12 +77,11 @@ fn a_backlit_plane_passes_light_by_the_lambertian_btdf() {
     let want = COLOUR.map(|c| (1.0 - 0.04) * DT * c * E / std::f32::consts::PI);
     for i in 0..lit.color.len() {
         assert_ne!(lit.id[i], NO_HIT, "pixel {i} misses the plane");
-        for k in 0..3 {
+        for (k, want) in want.iter().enumerate() {
             let got = lit.color[i][k];
             assert!(
-                (got - want[k]).abs() <= 0.01 * want[k],
-                "pixel {i} channel {k}: {got} vs {}",
-                want[k]
+                (got - want).abs() <= 0.01 * want,
+                "pixel {i} channel {k}: {got} vs {want}"
             );
             assert!(
                 dark.color[i][k] < 1e-6,
