@@ -174,6 +174,7 @@ impl Pipelines {
                 depth_test: true,
                 depth_write: true,
                 depth_bias: None,
+                render_pass: None,
             })
             .collect();
         descs.push(GraphicsDesc {
@@ -187,6 +188,7 @@ impl Pipelines {
             depth_test: true,
             depth_write: true,
             depth_bias: Some(SHADOW_DEPTH_BIAS),
+            render_pass: None,
         });
         let made = match create_all(ctx, &layout, &descs) {
             Ok(m) => m,
@@ -229,6 +231,7 @@ impl Pipelines {
             depth_test: true,
             depth_write: true,
             depth_bias: None,
+            render_pass: None,
         };
         let mut descs = vec![GraphicsDesc {
             vert: self.modules.background_vert.raw(),

@@ -6,8 +6,8 @@
 use lucent_render::output::ToneMapper;
 use lucent_vk::{
     vk, write_descriptor_set, Access, Buffer, Context, DescriptorBinding, DescriptorPool,
-    DescriptorSetLayout, DescriptorWrite, Image, ImageDesc, PipelineLayout, Sampler, SamplerDesc,
-    StagingUploader,
+    DescriptorSetLayout, DescriptorWrite, GraphicsPipeline, GraphicsRecorder, Image, ImageDesc,
+    PipelineLayout, Sampler, SamplerDesc, StagingUploader,
 };
 
 use crate::display_copy::{record_blit, record_id_buffer_copy, record_id_image_copy};
@@ -68,7 +68,7 @@ pub(crate) struct Display {
     pool: DescriptorPool,
     set: vk::DescriptorSet,
     layout: PipelineLayout,
-    pipeline: vk::Pipeline,
+    pipeline: GraphicsPipeline,
     sampler: Sampler,
     id_sampler: Sampler,
     image: Option<Image>,
@@ -82,8 +82,13 @@ pub(crate) struct Display {
 }
 
 impl Display {
-    /// Builds the pipeline for subpass 0 of `render_pass` (the swapchain's).
-    pub fn new(ctx: &Context, render_pass: vk::RenderPass) -> Result<Display, ViewError> {
+    /// Builds the pipeline for subpass 0 of `render_pass` (the swapchain's, whose colour
+    /// attachment has `color_format`).
+    pub fn new(
+        ctx: &Context,
+        render_pass: vk::RenderPass,
+        color_format: vk::Format,
+    ) -> Result<Display, ViewError> {
         let frag = vk::ShaderStageFlags::FRAGMENT;
         let sampled = vk::DescriptorType::COMBINED_IMAGE_SAMPLER;
         let set_layout = DescriptorSetLayout::create(
@@ -119,7 +124,7 @@ impl Display {
                 ..clamp
             },
         )?;
-        let pipeline = create_pipeline(ctx, render_pass, layout.raw())?;
+        let pipeline = create_pipeline(ctx, render_pass, color_format, layout.raw())?;
         Ok(Display {
             set_layout,
             pool,
@@ -273,39 +278,15 @@ impl Display {
             id_stride: self.id_stride,
             _pad: 0,
         };
-        let viewport = vk::Viewport {
-            x: rect.offset.x as f32,
-            y: rect.offset.y as f32,
-            width: rect.extent.width as f32,
-            height: rect.extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
-        let d = ctx.device();
-        // SAFETY: `cmd` is recording inside the swapchain render pass this pipeline was made
-        // for; the set points at the live display images in SHADER_READ_ONLY_OPTIMAL (`show`
-        // left them there); the push block matches the layout's range.
-        unsafe {
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipeline);
-            d.cmd_set_viewport(cmd, 0, &[viewport]);
-            d.cmd_set_scissor(cmd, 0, &[rect]);
-            d.cmd_bind_descriptor_sets(
-                cmd,
-                vk::PipelineBindPoint::GRAPHICS,
-                self.layout.raw(),
-                0,
-                &[self.set],
-                &[],
-            );
-            d.cmd_push_constants(
-                cmd,
-                self.layout.raw(),
-                vk::ShaderStageFlags::FRAGMENT,
-                0,
-                bytemuck::bytes_of(&push),
-            );
-            d.cmd_draw(cmd, 3, 1, 0, 0);
-        }
+        // `cmd` records inside the swapchain render pass the pipeline was made for; the set
+        // points at the display images in SHADER_READ_ONLY_OPTIMAL (`show` left them there).
+        let rec = GraphicsRecorder::new(ctx, cmd);
+        rec.bind_pipeline(self.pipeline);
+        rec.set_viewport_rect(rect);
+        rec.set_raster_state(vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE);
+        rec.bind_set(self.layout.raw(), self.set);
+        rec.push_constants(self.layout.raw(), vk::ShaderStageFlags::FRAGMENT, &push);
+        rec.draw(3);
     }
 
     /// Destroys everything (the GPU must be idle).
@@ -313,8 +294,7 @@ impl Display {
         for i in [self.image, self.ids, self.upload].into_iter().flatten() {
             i.destroy(ctx);
         }
-        // SAFETY: the device is idle (caller); the pipeline was created here.
-        unsafe { ctx.device().destroy_pipeline(self.pipeline, None) };
+        self.pipeline.destroy(ctx);
         self.layout.destroy(ctx);
         self.pool.destroy(ctx);
         self.set_layout.destroy(ctx);

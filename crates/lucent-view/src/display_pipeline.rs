@@ -1,7 +1,7 @@
 //! The display pass's graphics pipeline: one full-viewport triangle in subpass 0 of the
-//! swapchain's render pass, viewport and scissor dynamic.
+//! swapchain's render pass (which egui records into too), through lucent-vk.
 
-use lucent_vk::{vk, Context, ShaderModule, VkError};
+use lucent_vk::{vk, Context, GraphicsDesc, GraphicsPipeline, ShaderModule};
 
 use crate::error::ViewError;
 
@@ -11,8 +11,9 @@ const DISPLAY_FRAG: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/display.fr
 pub(crate) fn create_pipeline(
     ctx: &Context,
     render_pass: vk::RenderPass,
+    color_format: vk::Format,
     layout: vk::PipelineLayout,
-) -> Result<vk::Pipeline, ViewError> {
+) -> Result<GraphicsPipeline, ViewError> {
     let vert = ShaderModule::create(ctx, &lucent_vk::spirv_words(DISPLAY_VERT)?)?;
     let frag = match ShaderModule::create(ctx, &lucent_vk::spirv_words(DISPLAY_FRAG)?) {
         Ok(f) => f,
@@ -21,59 +22,24 @@ pub(crate) fn create_pipeline(
             return Err(e.into());
         }
     };
-    let entry = c"main";
-    let stages = [
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vert.raw())
-            .name(entry),
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::FRAGMENT)
-            .module(frag.raw())
-            .name(entry),
-    ];
-    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
-    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
-    let raster = vk::PipelineRasterizationStateCreateInfo::default()
-        .polygon_mode(vk::PolygonMode::FILL)
-        .cull_mode(vk::CullModeFlags::NONE)
-        .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-    let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-        .color_write_mask(vk::ColorComponentFlags::RGBA)];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let info = vk::GraphicsPipelineCreateInfo::default()
-        .stages(&stages)
-        .vertex_input_state(&vertex_input)
-        .input_assembly_state(&assembly)
-        .viewport_state(&viewport)
-        .rasterization_state(&raster)
-        .multisample_state(&multisample)
-        .color_blend_state(&blend)
-        .dynamic_state(&dynamic)
-        .layout(layout)
-        .render_pass(render_pass)
-        .subpass(0);
-    // SAFETY: every structure `info` points at lives across the call; the modules are valid
-    // SPIR-V built with this crate; the render pass and layout are live.
-    let made = unsafe {
-        ctx.device()
-            .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-    };
+    let made = GraphicsPipeline::create(
+        ctx,
+        layout,
+        &GraphicsDesc {
+            vert: vert.raw(),
+            frag: frag.raw(),
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            color_formats: &[color_format],
+            depth_format: vk::Format::UNDEFINED,
+            samples: vk::SampleCountFlags::TYPE_1,
+            blend: false,
+            depth_test: false,
+            depth_write: false,
+            depth_bias: None,
+            render_pass: Some((render_pass, 0)),
+        },
+    );
     vert.destroy(ctx);
     frag.destroy(ctx);
-    match made {
-        Ok(p) => Ok(p[0]),
-        Err((_, result)) => Err(ViewError::Vulkan(VkError::Vulkan {
-            call: "vkCreateGraphicsPipelines",
-            result,
-        })),
-    }
+    Ok(made?)
 }

@@ -119,7 +119,7 @@ impl Gfx {
         let gpu = parts.gpu.insert(GpuScene::new(ctx, scene)?);
         gpu.update_scene_changes(ctx, scene)?;
         parts.raster = Some(lucent_raster::RasterRenderer::new(ctx)?);
-        Display::new(ctx, swapchain.render_pass())
+        Display::new(ctx, swapchain.render_pass(), swapchain.format())
     }
 
     /// The path tracer, made on first use (a field, so callers can borrow the GPU scene

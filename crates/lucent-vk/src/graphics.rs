@@ -22,10 +22,14 @@ pub struct GraphicsDesc<'a> {
     pub frag: vk::ShaderModule,
     /// Primitive topology.
     pub topology: vk::PrimitiveTopology,
-    /// Formats of the colour attachments, in order (may be empty).
+    /// Formats of the colour attachments, in order (may be empty); with a render pass, one
+    /// entry per colour attachment of its subpass.
     pub color_formats: &'a [vk::Format],
-    /// Format of the depth attachment.
+    /// Format of the depth attachment (ignored with a render pass).
     pub depth_format: vk::Format,
+    /// A render pass and subpass to draw in, instead of dynamic rendering (a swapchain pass
+    /// that other code records into too).
+    pub render_pass: Option<(vk::RenderPass, u32)>,
     /// Rasterization samples.
     pub samples: vk::SampleCountFlags,
     /// Alpha blending on attachment 0 (colour: src alpha; coverage: one).
@@ -116,7 +120,7 @@ impl GraphicsPipeline {
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(desc.color_formats)
             .depth_attachment_format(desc.depth_format);
-        let info = [vk::GraphicsPipelineCreateInfo::default()
+        let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)
             .input_assembly_state(&assembly)
@@ -126,10 +130,13 @@ impl GraphicsPipeline {
             .depth_stencil_state(&depth)
             .color_blend_state(&blend)
             .dynamic_state(&dynamic)
-            .layout(layout)
-            .push_next(&mut rendering)];
-        // SAFETY: every struct referenced by `info` lives across the call; modules and layout
-        // are live; dynamicRendering is enabled by the context (no render pass needed).
+            .layout(layout);
+        let info = [match desc.render_pass {
+            Some((pass, subpass)) => info.render_pass(pass).subpass(subpass),
+            None => info.push_next(&mut rendering),
+        }];
+        // SAFETY: every struct referenced by `info` lives across the call; modules, layout and
+        // render pass (if any) are live; without one, dynamicRendering is enabled by the context.
         let r = unsafe {
             ctx.device()
                 .create_graphics_pipelines(vk::PipelineCache::null(), &info, None)
@@ -187,23 +194,10 @@ impl<'a> GraphicsRecorder<'a> {
 
     /// Full-target viewport (y down, depth 0..1) and scissor.
     pub fn set_viewport(&self, width: u32, height: u32) {
-        let viewport = [vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: width as f32,
-            height: height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        }];
-        let scissor = [vk::Rect2D {
+        self.set_viewport_rect(vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D { width, height },
-        }];
-        // SAFETY: recording; every GraphicsPipeline declares viewport and scissor dynamic.
-        unsafe {
-            self.ctx.device().cmd_set_viewport(self.cmd, 0, &viewport);
-            self.ctx.device().cmd_set_scissor(self.cmd, 0, &scissor);
-        }
+        });
     }
 
     /// Bind a graphics pipeline.
@@ -216,6 +210,23 @@ impl<'a> GraphicsRecorder<'a> {
                 pipeline.raw,
             )
         };
+    }
+
+    /// Viewport and scissor over `rect` (y down, depth 0..1), part of the target.
+    pub fn set_viewport_rect(&self, rect: vk::Rect2D) {
+        let viewport = [vk::Viewport {
+            x: rect.offset.x as f32,
+            y: rect.offset.y as f32,
+            width: rect.extent.width as f32,
+            height: rect.extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        // SAFETY: recording; every GraphicsPipeline declares viewport and scissor dynamic.
+        unsafe {
+            self.ctx.device().cmd_set_viewport(self.cmd, 0, &viewport);
+            self.ctx.device().cmd_set_scissor(self.cmd, 0, &[rect]);
+        }
     }
 
     /// Bind `set` as set 0 of `layout`.
