@@ -80,6 +80,27 @@ pub fn sheen_albedo_table() -> &'static [f32] {
 mod tests {
     use super::*;
 
+    /// The shaders declare the table's size and the roughness floor themselves (GLSL cannot
+    /// read Rust); the two declarations must say the same.
+    #[test]
+    fn the_shared_model_declares_the_same_table() {
+        let glsl = include_str!("../shaders/material_model.glsl");
+        let value = |name: &str| -> f64 {
+            let line = glsl
+                .lines()
+                .find(|l| l.contains(&format!(" {name} = ")))
+                .unwrap_or_else(|| panic!("material_model.glsl declares {name}"));
+            let v = line.split('=').nth(1).expect("a value").trim();
+            v.trim_end_matches(|c| c != ';')
+                .trim_end_matches(';')
+                .trim()
+                .parse()
+                .unwrap_or_else(|e| panic!("{name}: {v:?}: {e}"))
+        };
+        assert_eq!(value("LUCENT_SHEEN_ALBEDO_SIZE"), SHEEN_ALBEDO_SIZE as f64);
+        assert_eq!(value("LUCENT_MIN_SHEEN_ROUGHNESS"), MIN_SHEEN_ROUGHNESS);
+    }
+
     /// The distribution is normalised: ∫ D (n.h) dω_h = 1 (a check of `charlie_d` that does not
     /// go through the albedo integral).
     #[test]
