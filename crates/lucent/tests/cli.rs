@@ -2,14 +2,9 @@
 //! one clear error line and exit code 1 on bad input.
 
 use std::path::PathBuf;
-use std::process::{Command, Output};
 
-fn lucent(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(args)
-        .output()
-        .expect("run lucent")
-}
+mod common;
+use common::lucent;
 
 /// `rel` in the shared corpus; `None` (skipped) only where `lucent_testdata` allows it, and a
 /// file the corpus lacks fails.

@@ -2,15 +2,10 @@
 //! output, progress lines for a log, on the demo and corpus files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn lucent(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(args)
-        .env_remove("LUCENT_LOG")
-        .output()
-        .expect("run lucent")
-}
+mod common;
+use common::lucent;
 
 fn succeeds(out: &Output) {
     assert!(

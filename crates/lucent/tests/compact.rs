@@ -7,13 +7,8 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn lucent(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(args)
-        .env_remove("LUCENT_LOG")
-        .output()
-        .expect("run lucent")
-}
+mod common;
+use common::lucent;
 
 fn succeeds(out: &Output) -> String {
     let err = String::from_utf8_lossy(&out.stderr).into_owned();

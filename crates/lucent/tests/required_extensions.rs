@@ -2,15 +2,10 @@
 //! demo scene saved as glTF, then made to require an extension.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn lucent(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lucent"))
-        .args(args)
-        .env_remove("LUCENT_LOG")
-        .output()
-        .expect("run lucent")
-}
+mod common;
+use common::lucent;
 
 fn text(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -2,20 +2,10 @@
 //! met (issue 13) to its fix, on the built-in demo or corpus files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn lucent(args: &[&str]) -> Output {
-    lucent_with(args, &[])
-}
-
-fn lucent_with(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_lucent"));
-    cmd.args(args).env_remove("LUCENT_LOG");
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    cmd.output().expect("run lucent")
-}
+mod common;
+use common::{lucent, lucent_with};
 
 fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
