@@ -6,9 +6,8 @@
 use std::collections::HashMap;
 
 use glam::Vec3;
-use lucent_render::gpu_types::topology;
-use lucent_render::GpuScene;
-use lucent_scene::doc;
+use lucent_render::gpu_types::{alpha_mode, topology};
+use lucent_render::{GltfMaterial, GpuScene};
 use lucent_scene::Scene;
 use lucent_vk::vk;
 
@@ -50,30 +49,24 @@ impl DrawLists {
     }
 }
 
-/// What decides how a material is drawn.
-#[derive(Debug, Clone, Copy, Default)]
+/// What decides how a material is drawn, read off the GPU material (the mirror's last entry
+/// is glTF's default material).
+#[derive(Debug, Clone, Copy)]
 struct MaterialClass {
     blend: bool,
     double_sided: bool,
+    /// Transmission is factor × texture: a zero factor transmits nothing.
     transmissive: bool,
 }
 
-/// The class of every material of `doc`, then glTF's default material (opaque, single-sided).
-fn material_classes(doc: &doc::Root) -> Vec<MaterialClass> {
-    doc.materials
-        .iter()
-        .map(|m| {
-            let transmission = lucent_scene::extensions::material_extensions(m).transmission;
-            MaterialClass {
-                blend: m.alpha_mode() == doc::AlphaMode::Blend,
-                double_sided: m.double_sided(),
-                transmissive: transmission.is_some_and(|t| {
-                    t.transmission_factor.unwrap_or(0.0) > 0.0 || t.transmission_texture.is_some()
-                }),
-            }
-        })
-        .chain(std::iter::once(MaterialClass::default()))
-        .collect()
+impl MaterialClass {
+    fn of(m: &GltfMaterial) -> Self {
+        Self {
+            blend: m.alpha_mode == alpha_mode::BLEND,
+            double_sided: m.double_sided != 0,
+            transmissive: m.transmission_factor > 0.0,
+        }
+    }
 }
 
 impl DrawLists {
@@ -89,10 +82,11 @@ impl DrawLists {
         }
         let geometry = gpu.geometry();
         let layouts = geometry.layouts();
-        let doc = scene.render_doc();
         let mut lists = DrawLists::default();
-        let classes = material_classes(doc);
-        let default_class = classes.len() - 1;
+        let materials = gpu.materials();
+        let Some(default_class) = materials.len().checked_sub(1) else {
+            return Err(RasterError::OutOfSync("no materials on the GPU".into()));
+        };
         let mut blend_depth: Vec<(f32, Draw)> = Vec::new();
         let mut centres: HashMap<u32, Vec3> = HashMap::new();
         for (i, rn) in nodes.iter().enumerate() {
@@ -117,9 +111,11 @@ impl DrawLists {
             let Some(chunk) = geometry.chunk(layout.chunk as usize) else {
                 continue;
             };
-            let class = classes[rn
-                .material()
-                .map_or(default_class, |m| (m as usize).min(default_class))];
+            let class = MaterialClass::of(
+                &materials[rn
+                    .material()
+                    .map_or(default_class, |m| (m as usize).min(default_class))],
+            );
             let (blend, double_sided) = (class.blend, class.double_sided);
             lists.has_transmission |= class.transmissive;
             let triangles = layout.topology == topology::TRIANGLES;

@@ -246,7 +246,7 @@ impl RasterRenderer {
             }
         }
         let camera = CameraMatrices::new(&settings.camera, w, h);
-        let shadows = plan_shadows(scene, settings, &camera);
+        let shadows = plan_shadows(gpu, scene, settings, &camera);
         self.ensure_shadow_map(ctx, settings.shadow_map_size, shadows.layer_count())?;
         let shadow_map = self.shadow_map.as_ref().expect("made above");
         let env = self.env.as_ref().expect("built above");
@@ -617,13 +617,15 @@ struct Prepared {
     shadow_layers: u32,
 }
 
-/// The shadow layers of `scene`'s punctual lights as `settings` sees them.
+/// The shadow layers of the punctual lights (as the mirror holds them) over `scene`, as
+/// `settings` sees them.
 fn plan_shadows(
+    gpu: &GpuScene,
     scene: &Scene,
     settings: &RasterSettings,
     camera: &CameraMatrices,
 ) -> ShadowUniforms {
-    let lights = lucent_render::lights::gpu_lights(scene);
+    let lights = gpu.lights();
     let size = settings.shadow_map_size;
     let bounds = if lights.is_empty() || size == 0 {
         None
@@ -641,7 +643,7 @@ fn plan_shadows(
         znear,
         zfar,
     };
-    shadow::plan(&lights, bounds, &view, size)
+    shadow::plan(lights, bounds, &view, size)
 }
 
 /// Record `draws` with the pipeline of each draw's topology, skipping redundant state changes.

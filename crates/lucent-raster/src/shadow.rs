@@ -24,6 +24,16 @@ pub(crate) const MAX_SHADOW_LIGHTS: usize = 8;
 pub(crate) const MAX_SHADOW_LAYERS: usize = 24;
 /// Cascades of a directional light.
 pub(crate) const CASCADES: usize = 3;
+/// The axes of a point light's cube faces, in layer order: `shadowLayer` in
+/// `shaders/lighting.glsl` picks face 0..5 by the major axis of P − light in this order.
+const CUBE_FACES: [Vec3; 6] = [
+    Vec3::X,
+    Vec3::NEG_X,
+    Vec3::Y,
+    Vec3::NEG_Y,
+    Vec3::Z,
+    Vec3::NEG_Z,
+];
 /// Weight of the logarithmic split against the uniform one.
 const LOG_SPLIT: f32 = 0.75;
 
@@ -50,7 +60,8 @@ pub(crate) struct ShadowUniforms {
     pub layers: [ShadowLayer; MAX_SHADOW_LAYERS],
 }
 
-const _: () = assert!(size_of::<ShadowUniforms>() == 32 + 16 * MAX_SHADOW_LIGHTS + 80 * 24);
+const _: () =
+    assert!(size_of::<ShadowUniforms>() == 32 + 16 * MAX_SHADOW_LIGHTS + 80 * MAX_SHADOW_LAYERS);
 
 impl ShadowUniforms {
     /// Layers the frame renders.
@@ -265,23 +276,16 @@ fn spot(l: &GltfLight, scene: &[Vec3; 8], size: u32) -> ShadowLayer {
     perspective_layer(pos, dir, fov, near, far, size)
 }
 
-/// Cube faces +X, -X, +Y, -Y, +Z, -Z (the shader picks one by the major axis of P − light),
-/// each a little wider than 90° so the filter footprint stays inside at the seams.
+/// The [`CUBE_FACES`], each a little wider than 90° so the filter footprint stays inside at
+/// the seams.
 fn point_faces(l: &GltfLight, scene: &[Vec3; 8], size: u32) -> Vec<ShadowLayer> {
     let pos = Vec3::from(l.position);
     let (near, far) = near_far(l, pos, scene);
     let fov = 2.0 * (1.0 + 4.0 / size as f32).atan();
-    [
-        Vec3::X,
-        Vec3::NEG_X,
-        Vec3::Y,
-        Vec3::NEG_Y,
-        Vec3::Z,
-        Vec3::NEG_Z,
-    ]
-    .into_iter()
-    .map(|axis| perspective_layer(pos, axis, fov, near, far, size))
-    .collect()
+    CUBE_FACES
+        .into_iter()
+        .map(|axis| perspective_layer(pos, axis, fov, near, far, size))
+        .collect()
 }
 
 #[cfg(test)]
@@ -391,15 +395,7 @@ mod tests {
             512,
         );
         assert_eq!(u.lights[0][..2], [0, 6]);
-        let dirs = [
-            Vec3::X,
-            Vec3::NEG_X,
-            Vec3::Y,
-            Vec3::NEG_Y,
-            Vec3::Z,
-            Vec3::NEG_Z,
-        ];
-        for (face, d) in dirs.iter().enumerate() {
+        for (face, d) in CUBE_FACES.iter().enumerate() {
             let p = project(&u.layers[face], pos + *d + d.any_orthonormal_vector() * 0.9);
             assert!(
                 p.x.abs() < 1.0 && p.y.abs() < 1.0 && (0.0..1.0).contains(&p.z),

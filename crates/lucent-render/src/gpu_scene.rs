@@ -11,7 +11,9 @@ use crate::accel::{BlasRefs, BlasSet, TlasState};
 use crate::buffers::{self, GpuArray};
 use crate::deform::{BlasRule, DeformPipeline, Deformer, PhaseTimes};
 use crate::error::{RenderError, Result};
-use crate::gpu_types::{GltfLight, GltfRenderNode, GltfSceneTable, SCENE_TABLE_CONSTANTS_OFFSET};
+use crate::gpu_types::{
+    GltfLight, GltfMaterial, GltfRenderNode, GltfSceneTable, SCENE_TABLE_CONSTANTS_OFFSET,
+};
 use crate::lights;
 use crate::materials::Materials;
 use crate::probe::TlasProbe;
@@ -71,6 +73,8 @@ pub struct GpuScene {
     pub(crate) render_nodes: GpuArray,
     pub(crate) materials: Materials,
     pub(crate) lights: GpuArray,
+    /// What `lights` holds (the rasterizer plans its shadow maps from it).
+    pub(crate) light_mirror: Vec<GltfLight>,
     pub(crate) scene_table: Buffer,
     pub(crate) table: GltfSceneTable,
     /// Deformed geometry (`None` while the scene has no deformations).
@@ -114,6 +118,7 @@ struct Partial {
     render_nodes: Option<GpuArray>,
     materials: Option<Materials>,
     lights: Option<GpuArray>,
+    light_mirror: Vec<GltfLight>,
     scene_table: Option<Buffer>,
     deform: Option<Deformer>,
     deform_pipeline: Option<DeformPipeline>,
@@ -189,6 +194,7 @@ impl GpuScene {
             render_nodes: parts.render_nodes.expect("built"),
             materials: parts.materials.expect("built"),
             lights: parts.lights.expect("built"),
+            light_mirror: std::mem::take(&mut parts.light_mirror),
             scene_table: parts.scene_table.expect("built"),
             table: GltfSceneTable::default(),
             deform: parts.deform,
@@ -248,6 +254,7 @@ impl GpuScene {
             light_data.len(),
         )?);
         la.write(ctx, up, 0, &light_data)?;
+        parts.light_mirror = light_data;
         let sheen = crate::sheen::sheen_albedo_table();
         let table = parts.scene_table.insert(buffers::create(
             ctx,
@@ -414,6 +421,16 @@ impl GpuScene {
     /// Vertex/index chunks and the primitive table.
     pub fn geometry(&self) -> &GeometryBuffers {
         &self.geometry
+    }
+
+    /// The lights as uploaded.
+    pub fn lights(&self) -> &[GltfLight] {
+        &self.light_mirror
+    }
+
+    /// The materials as uploaded: the file's, then glTF's default material (the last).
+    pub fn materials(&self) -> &[GltfMaterial] {
+        self.materials.mirror()
     }
 
     /// The texture descriptor array materials index into.

@@ -406,6 +406,11 @@ impl Materials {
         self.array.address()
     }
 
+    /// What the SSBO holds: the file's materials, then glTF's default one.
+    pub fn mirror(&self) -> &[GltfMaterial] {
+        &self.mirror
+    }
+
     /// File materials (without the default one).
     pub fn count(&self) -> usize {
         self.mirror.len().saturating_sub(1)

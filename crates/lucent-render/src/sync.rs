@@ -224,6 +224,7 @@ impl GpuScene {
             self.lights.resize(ctx, data.len())?;
             report.light_bytes = self.lights.write(ctx, &mut self.uploader, 0, &data)?;
             report.light_entries = data.len();
+            self.light_mirror = data;
         }
         report.scene_table_written = self.write_scene_table(ctx, scene)?;
         self.uploader.flush(ctx)?;
