@@ -1,7 +1,7 @@
 //! Textures of the materials: decoded by the scene crate (`lucent_scene::codecs::texture`:
-//! PNG, JPEG, `EXT_texture_webp`, fallbacks), uploaded as RGBA8 (sRGB for base colour and
-//! emissive, UNORM otherwise) with a full mip chain blitted on the GPU, and the samplers of
-//! the file.
+//! PNG, JPEG, `EXT_texture_webp`, `KHR_texture_basisu`, fallbacks), uploaded as RGBA8 (sRGB
+//! for base colour and emissive, UNORM otherwise) with a full mip chain blitted on the GPU,
+//! and the samplers of the file.
 //!
 //! The descriptor array the shaders index is [`Textures::bindings`]: one entry per distinct
 //! (glTF texture, colour space) a material uses. A missing or undecodable image becomes a 1×1
@@ -29,7 +29,7 @@ pub struct TextureBinding {
 }
 
 /// The pixels texture `texture` shows, or `None` (white) with a warning; a warning too for
-/// each image it names that was passed over (a WebP that does not decode, a KTX2).
+/// each image it names that was passed over (a WebP or KTX2 that does not decode).
 fn decode(model: &Model, texture: u32, warnings: &mut Vec<String>) -> Option<Rgba8> {
     let mut warn = |msg: String| {
         tracing::warn!("{msg}");

@@ -21,16 +21,9 @@ pub enum SceneError {
     Asset(String),
     #[error("{name}: {problem}")]
     Extension { name: &'static str, problem: String },
-    /// A required extension Lucent does not render; `why` says more where Lucent knows
-    /// the extension ([`crate::extensions::unsupported_reason`]).
-    #[error(
-        "the file requires extension {name}, which Lucent does not render{}",
-        why.map(|w| format!(": {w}")).unwrap_or_default()
-    )]
-    UnsupportedExtension {
-        name: String,
-        why: Option<&'static str>,
-    },
+    /// A required extension Lucent does not render.
+    #[error("the file requires extension {name}, which Lucent does not render")]
+    UnsupportedExtension { name: String },
     #[error("buffer {index}: {problem}")]
     Buffer { index: usize, problem: String },
     #[error("image {index}: {problem}")]

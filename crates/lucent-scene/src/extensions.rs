@@ -33,6 +33,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     KHR_MATERIALS_PBR_SPECULAR_GLOSSINESS,
     EXT_MESH_GPU_INSTANCING,
     crate::codecs::webp::EXT_TEXTURE_WEBP,
+    crate::codecs::basisu::KHR_TEXTURE_BASISU,
     crate::codecs::meshopt::EXT_MESHOPT_COMPRESSION,
     crate::codecs::draco::KHR_DRACO_MESH_COMPRESSION,
 ];
@@ -573,15 +574,4 @@ pub fn material_textures(m: &Material) -> Vec<(String, TextureInfo)> {
         }
     }
     out
-}
-
-// --- Extensions Lucent knows but cannot decode ---------------------------------------------
-
-/// Why a file that requires a known extension Lucent does not implement is refused, where
-/// there is more to say than "not supported".
-pub fn unsupported_reason(name: &str) -> Option<&'static str> {
-    match name {
-        crate::codecs::basisu::KHR_TEXTURE_BASISU => Some(crate::codecs::basisu::WHY_NOT),
-        _ => None,
-    }
 }

@@ -104,10 +104,7 @@ fn parse_document(json: &[u8]) -> Result<doc::Root> {
 fn check_required_extensions(doc: &doc::Root) -> Result<()> {
     for ext in &doc.extensions_required {
         if !SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
-            return Err(SceneError::UnsupportedExtension {
-                name: ext.clone(),
-                why: crate::extensions::unsupported_reason(ext),
-            });
+            return Err(SceneError::UnsupportedExtension { name: ext.clone() });
         }
     }
     Ok(())

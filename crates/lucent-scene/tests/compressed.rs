@@ -1,10 +1,10 @@
 //! Compressed and alternative-format data: `EXT_meshopt_compression` and
 //! `KHR_draco_mesh_compression` (decoded at load, kept compressed on save), `EXT_texture_webp`
-//! (decoded, preferred over a fallback only when it decodes), and `KHR_texture_basisu`, which
-//! Lucent cannot transcode (refused when required, its PNG fallback used otherwise).
+//! (decoded, preferred over a fallback only when it decodes), and `KHR_texture_basisu`
+//! (transcoded from KTX2, preferred over a fallback only when it decodes).
 //!
 //! The fixtures in `tests/data/compressed` were made by independent encoders (gltfpack,
-//! gltf-pipeline, Pillow/libwebp; see its README), so every comparison here is between
+//! gltf-pipeline, Pillow/libwebp, Binomial's basisu; see its README), so every comparison here is between
 //! Lucent's decoding and another program's uncompressed output or the original model.
 
 mod common;
@@ -610,25 +610,105 @@ fn the_validator_webp_images_decode_to_red() {
 
 // --- KHR_texture_basisu -----------------------------------------------------------------
 
-#[test]
-fn a_required_basisu_texture_is_refused_saying_why() {
-    let err = load_error(&fixture("quad_basisu.gltf"));
-    assert!(
-        err.contains("requires extension KHR_texture_basisu, which Lucent does not render"),
-        "{err}"
-    );
-    assert!(err.contains("cannot transcode KTX2"), "{err}");
+/// The texels of the blocks image, from its PNG (decoded by the `image` crate).
+fn blocks_png() -> Vec<u8> {
+    let png = load_fixture("quad_blocks_png.gltf");
+    let (rgba, passed) = texture::decode_texture(&png, &png.doc.textures[0]).unwrap();
+    assert!(passed.is_empty(), "{passed:?}");
+    assert_eq!((rgba.width, rgba.height), (16, 16));
+    rgba.pixels
+}
+
+/// The largest difference of any channel of any texel.
+fn largest_difference(a: &[u8], b: &[u8]) -> u8 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0)
 }
 
 #[test]
-fn a_used_basisu_texture_shows_its_png_fallback() {
-    let model = load_fixture("quad_basisu_fallback.gltf");
+fn required_basisu_textures_transcode_to_the_encoded_image() {
+    let want = blocks_png();
+    // UASTC keeps a block of one colour exactly; ETC1S quantizes colours to 5 bits (a step of
+    // 8) with intensity offsets, and the encoder's own report is within 5 steps here.
+    for (name, tolerance) in [("quad_basisu.gltf", 1), ("quad_basisu_etc1s.gltf", 8)] {
+        let model = load_fixture(name);
+        let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
+        assert!(passed.is_empty(), "{name}: {passed:?}");
+        assert_eq!((rgba.width, rgba.height), (16, 16), "{name}");
+        let off = largest_difference(&rgba.pixels, &want);
+        assert!(off <= tolerance, "{name}: a channel is {off} off the PNG");
+        Scene::new(model).unwrap_or_else(|e| panic!("{name} flattens: {e}"));
+    }
+    // The blocks differ by 64 a step: an image flipped or mirrored would be far off.
+    let mut flipped = want.clone();
+    flipped.reverse();
+    assert!(largest_difference(&flipped, &want) > 8);
+}
+
+#[test]
+fn a_used_basisu_texture_is_preferred_over_its_fallback_only_when_it_decodes() {
+    let mut model = load_fixture("quad_basisu_fallback.gltf");
     let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
-    assert_eq!((rgba.image, &rgba.pixels), (0, &pattern()));
+    assert_eq!(rgba.image, 1, "the KTX2 image");
+    assert!(passed.is_empty(), "{passed:?}");
+    // A KTX2 whose data is cut short: the PNG shows, and the reason is reported.
+    let ktx2 = model.images[1].bytes.as_mut().unwrap();
+    ktx2.truncate(ktx2.len() - 40);
+    let (rgba, passed) = texture::decode_texture(&model, &model.doc.textures[0]).unwrap();
+    assert_eq!((rgba.image, &rgba.pixels), (0, &blocks_png()), "the PNG");
+    assert_eq!(passed.len(), 1, "{passed:?}");
     assert!(
-        passed.len() == 1 && passed[0].contains("KHR_texture_basisu"),
+        passed[0].contains("image 1 (KHR_texture_basisu)"),
         "{passed:?}"
     );
+}
+
+/// Every prefix of the file and every byte set to 0x00, 0xFF and 0x55 in turn.
+fn damaged_copies(bytes: &[u8]) -> impl Iterator<Item = Vec<u8>> + '_ {
+    let cut = (0..bytes.len()).map(|n| bytes[..n].to_vec());
+    let set = (0..bytes.len()).flat_map(move |i| {
+        [0u8, 0xff, 0x55].map(|v| {
+            let mut b = bytes.to_vec();
+            b[i] = v;
+            b
+        })
+    });
+    cut.chain(set)
+}
+
+#[test]
+fn damaged_ktx2_files_are_an_error_or_an_image_never_a_panic_or_a_huge_allocation() {
+    // A header byte set to 0xFF once made the transcoder allocate 16 GB (a 4-billion-texel
+    // width) or 4 GB (a level's stated Zstandard length): the container is checked first.
+    for name in ["blocks_uastc.ktx2", "blocks_etc1s.ktx2"] {
+        let bytes = std::fs::read(fixture(name)).unwrap();
+        let (mut decoded, mut refused) = (0, 0);
+        for damaged in damaged_copies(&bytes) {
+            match texture::dimensions(&damaged) {
+                Some((w, h)) if w > 16384 || h > 16384 => assert!(
+                    lucent_scene::codecs::basisu::decode_rgba(&damaged).is_err(),
+                    "{name}: a {w}×{h} image decoded"
+                ),
+                _ => {}
+            }
+            match lucent_scene::codecs::basisu::decode_rgba(&damaged) {
+                Ok((w, h, pixels)) => {
+                    assert_eq!(pixels.len(), (w * h * 4) as usize, "{name}");
+                    decoded += 1;
+                }
+                Err(_) => refused += 1,
+            }
+        }
+        // Bytes the transcoder never reads (padding, key-value data) may change freely.
+        assert!(
+            decoded > 0 && refused > 0,
+            "{name}: {decoded} decoded, {refused} refused"
+        );
+    }
 }
 
 // --- KHR_draco_mesh_compression ---------------------------------------------------------

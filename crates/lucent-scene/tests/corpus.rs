@@ -77,9 +77,8 @@ fn unknown_required_extension_is_refused_with_its_name() {
     };
     let m = corpus.model("AG_Compatibility_05");
     match Scene::load(&m.path, &LoadOptions::default()) {
-        Err(SceneError::UnsupportedExtension { name, why }) => {
+        Err(SceneError::UnsupportedExtension { name }) => {
             assert_eq!(name, "FAKE_materials_quantumRendering");
-            assert_eq!(why, None, "an unknown extension has no known reason");
         }
         other => panic!("expected an unsupported-extension error, got {other:?}"),
     }

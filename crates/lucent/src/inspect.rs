@@ -43,42 +43,22 @@ fn extension_names(e: &Option<doc::Extensions>) -> Vec<&str> {
 }
 
 /// The image a texture shows: the first it names whose size can be read, in Lucent's order
-/// (`EXT_texture_webp`, then the core `source`: `lucent_scene::codecs::texture`), else the
-/// first it names (a KTX2, a missing file).
+/// (`EXT_texture_webp`, `KHR_texture_basisu`, then the core `source`:
+/// `lucent_scene::codecs::texture`), else the first it names (a missing file).
 fn texture_image(model: &Model, t: &doc::Texture) -> Option<usize> {
     let candidates = codecs::texture::candidates(t);
     candidates
         .iter()
-        .find(|c| {
-            c.via != codecs::basisu::KHR_TEXTURE_BASISU && image_size(model, c.image).is_some()
-        })
+        .find(|c| image_size(model, c.image).is_some())
         .or(candidates.first())
         .map(|c| c.image)
 }
 
-/// The encoded bytes of an image: from its buffer view, or as read from its URI.
-fn image_bytes(model: &Model, index: usize) -> Option<&[u8]> {
-    let image = model.doc.images.get(index)?;
-    match image.buffer_view {
-        Some(view) => {
-            let v = model.doc.buffer_views.get(view.value())?;
-            let start = v.offset() as usize;
-            let end = start.checked_add(v.byte_length as usize)?;
-            model.buffers.get(v.buffer.value())?.get(start..end)
-        }
-        None => model.images.get(index)?.bytes.as_deref(),
-    }
-}
-
 /// Width and height from the image's header, where the bytes are there and the format
-/// is one Lucent decodes (`None` otherwise: a missing file, KTX2).
+/// is one Lucent decodes (`None` otherwise: a missing file, an unknown format).
 fn image_size(model: &Model, index: usize) -> Option<(u32, u32)> {
-    let bytes = image_bytes(model, index)?;
-    image::ImageReader::new(std::io::Cursor::new(bytes))
-        .with_guessed_format()
-        .ok()?
-        .into_dimensions()
-        .ok()
+    let bytes = codecs::texture::image_bytes(model, index).ok()?;
+    codecs::texture::dimensions(bytes)
 }
 
 fn mime(model: &Model, index: usize) -> Option<String> {

@@ -3,7 +3,8 @@
 //! WebP is used beside a PNG fallback, too), and a model compressed with
 //! `EXT_meshopt_compression` renders exactly as its encoder's uncompressed copy, and the Box
 //! compressed with `KHR_draco_mesh_compression` (required, no fallback) as the Box does,
-//! within Draco's quantization. Fixtures: `tests/data/compressed` (see its README).
+//! within Draco's quantization, and a quad whose texture is a Basis Universal KTX2
+//! (`KHR_texture_basisu`, UASTC) as the quad with the PNG it was encoded from. Fixtures: `tests/data/compressed` (see its README).
 
 use std::path::PathBuf;
 
@@ -75,6 +76,28 @@ fn webp_textures_render_like_the_png() {
         distinct.len()
     );
     for name in ["quad_webp.gltf", "quad_webp_fallback.gltf"] {
+        let (frame, warnings) = render(&ctx, &mut raster, load(name), camera);
+        assert!(warnings.is_empty(), "{name}: {warnings:?}");
+        assert!(
+            covered(&frame) == reference,
+            "{name}: the image differs from the PNG's"
+        );
+    }
+    raster.destroy(&ctx);
+    lucent_vk::testing::finish_clean(ctx);
+}
+
+#[test]
+fn basisu_textures_render_like_the_png_they_were_encoded_from() {
+    let ctx = context();
+    let mut raster = lucent_raster::RasterRenderer::new(&ctx).unwrap();
+    let camera = Camera::look_at([0.0, 0.0, 2.2].into(), [0.0; 3].into(), 1.0, 0.1, None);
+    let (png, warnings) = render(&ctx, &mut raster, load("quad_blocks_png.gltf"), camera);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let reference = covered(&png);
+    assert!(reference.len() > 48 * 48 / 2, "the quad fills the frame");
+    // UASTC keeps each one-colour block of the image exactly (the scene crate's tests).
+    for name in ["quad_basisu.gltf", "quad_basisu_fallback.gltf"] {
         let (frame, warnings) = render(&ctx, &mut raster, load(name), camera);
         assert!(warnings.is_empty(), "{name}: {warnings:?}");
         assert!(

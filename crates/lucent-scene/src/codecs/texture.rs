@@ -1,8 +1,8 @@
 //! The image a texture shows, decoded to RGBA8. A texture may name several images: the
 //! sources of its image-format extensions and the core `source` (their fallback). They are
-//! tried in Lucent's order of preference — WebP, then the core source — and the first that
-//! decodes wins; KTX2 is never decodable (see [`super::basisu`]). Every candidate that was
-//! passed over is reported, so a viewer can say why it shows the fallback.
+//! tried in Lucent's order of preference — WebP, KTX2 (Basis Universal), then the core
+//! source — and the first that decodes wins. Every candidate that was passed over is
+//! reported, so a viewer can say why it shows the fallback.
 
 use crate::doc::Texture;
 use crate::Model;
@@ -47,7 +47,7 @@ pub fn decode_texture(model: &Model, texture: &Texture) -> Result<(Rgba8, Vec<St
     let mut passed = Vec::new();
     for c in candidates(texture) {
         let decoded = match c.via {
-            basisu::KHR_TEXTURE_BASISU => Err(basisu::WHY_NOT.to_owned()),
+            basisu::KHR_TEXTURE_BASISU => image_bytes(model, c.image).and_then(basisu::decode_rgba),
             _ => image_bytes(model, c.image).and_then(decode_rgba),
         };
         match decoded {
@@ -98,6 +98,16 @@ pub fn image_bytes(model: &Model, index: usize) -> Result<&[u8], String> {
         .get(index)
         .and_then(|i| i.bytes.as_deref())
         .ok_or_else(|| "no bytes (file missing or unsupported URI)".to_owned())
+}
+
+/// Width and height from an image's header, without decoding it: PNG, JPEG, WebP or KTX2
+/// (`None` for anything else, or a header that does not parse).
+pub fn dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
+    let known = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .ok()
+        .and_then(|reader| reader.into_dimensions().ok());
+    known.or_else(|| basisu::header(bytes).map(|h| (h.width, h.height)))
 }
 
 /// Decodes PNG, JPEG or WebP (told apart by their bytes) into RGBA8.
