@@ -25,13 +25,6 @@ fn load_fixture(name: &str) -> Model {
     load(fixture(name), &LoadOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
 
-fn load_error(path: &Path) -> String {
-    match load(path, &LoadOptions::default()) {
-        Ok(_) => panic!("{} loaded, but should be refused", path.display()),
-        Err(e) => e.to_string(),
-    }
-}
-
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("lucent-compressed-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
