@@ -589,13 +589,14 @@ impl Deformer {
             return Ok((0, 0));
         };
         let (mut refit, mut rebuilt) = (0, 0);
+        let mut builds = Vec::with_capacity(list.len());
         for &d in list {
             let Some(e) = self.entries.get_mut(d as usize) else {
                 continue;
             };
             let Some(blas) = &mut e.blas else { continue };
             let mode = rule.mode(blas.is_built(), e.refits);
-            blas.cmd_build(ctx, cmd, mode, scratch + e.scratch_offset)?;
+            builds.push(blas.prepare(ctx, mode, scratch + e.scratch_offset)?);
             match mode {
                 BlasMode::Build => {
                     e.refits = 0;
@@ -607,6 +608,8 @@ impl Deformer {
                 }
             }
         }
+        // One call for all: per-structure calls cost a crowd of skins more than the refits.
+        lucent_vk::cmd_dynamic_blas_builds(ctx, cmd, &builds)?;
         Ok((refit, rebuilt))
     }
 

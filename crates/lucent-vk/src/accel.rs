@@ -797,7 +797,19 @@ impl DynamicBlas {
         mode: BlasMode,
         scratch_address: vk::DeviceAddress,
     ) -> VkResult<()> {
-        let loader = ctx.accel_loader()?;
+        let build = self.prepare(ctx, mode, scratch_address)?;
+        cmd_dynamic_blas_builds(ctx, cmd, &[build])
+    }
+
+    /// The command that builds or refits this structure, checked, for
+    /// [`cmd_dynamic_blas_builds`] to record with others in one call; the structure counts as
+    /// built from here on. Scratch as for [`DynamicBlas::cmd_build`].
+    pub fn prepare(
+        &mut self,
+        ctx: &Context,
+        mode: BlasMode,
+        scratch_address: vk::DeviceAddress,
+    ) -> VkResult<DynamicBlasBuild> {
         let align = ctx
             .require_rt_properties()?
             .min_acceleration_structure_scratch_offset_alignment
@@ -816,32 +828,74 @@ impl DynamicBlas {
             }
             BlasMode::Update => vk::BuildAccelerationStructureModeKHR::UPDATE,
         };
-        let geometries: Vec<_> = self.geometries.iter().map(triangle_geometry).collect();
-        let ranges = build_ranges(&self.geometries);
-        let mut info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
-            .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
-            .flags(self.flags.to_vk())
-            .mode(vk_mode)
-            .dst_acceleration_structure(self.accel.raw)
-            .geometries(&geometries)
-            .scratch_data(vk::DeviceOrHostAddressKHR {
-                device_address: scratch_address,
-            });
-        if mode == BlasMode::Update {
-            info = info.src_acceleration_structure(self.accel.raw);
-        }
-        // SAFETY: storage was sized by the build-size query for these geometries and counts
-        // (unchanged since `create`); scratch is aligned and sized by the caller contract; an
-        // update has src == dst, built before with ALLOW_UPDATE and the same geometry.
-        unsafe { loader.cmd_build_acceleration_structures(cmd, &[info], &[&ranges]) };
         self.built = true;
-        Ok(())
+        Ok(DynamicBlasBuild {
+            accel: self.accel.raw,
+            mode: vk_mode,
+            flags: self.flags.to_vk(),
+            geometries: self.geometries.iter().map(triangle_geometry).collect(),
+            ranges: build_ranges(&self.geometries),
+            scratch_address,
+        })
     }
 
     /// Destroy the structure. The GPU must no longer use it.
     pub fn destroy(self, ctx: &Context) {
         self.accel.destroy(ctx);
     }
+}
+
+/// One prepared [`DynamicBlas`] build or refit ([`DynamicBlas::prepare`]).
+#[derive(Debug)]
+pub struct DynamicBlasBuild {
+    accel: vk::AccelerationStructureKHR,
+    mode: vk::BuildAccelerationStructureModeKHR,
+    flags: vk::BuildAccelerationStructureFlagsKHR,
+    geometries: Vec<vk::AccelerationStructureGeometryKHR<'static>>,
+    ranges: Vec<vk::AccelerationStructureBuildRangeInfoKHR>,
+    scratch_address: vk::DeviceAddress,
+}
+
+/// Records `builds` in one `vkCmdBuildAccelerationStructuresKHR`, so the driver may run them
+/// side by side, each structure at most once. No barriers are recorded.
+pub fn cmd_dynamic_blas_builds(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    builds: &[DynamicBlasBuild],
+) -> VkResult<()> {
+    if builds.is_empty() {
+        return Ok(());
+    }
+    let loader = ctx.accel_loader()?;
+    let infos: Vec<_> = builds
+        .iter()
+        .map(|b| {
+            let info = vk::AccelerationStructureBuildGeometryInfoKHR::default()
+                .ty(vk::AccelerationStructureTypeKHR::BOTTOM_LEVEL)
+                .flags(b.flags)
+                .mode(b.mode)
+                .dst_acceleration_structure(b.accel)
+                .geometries(&b.geometries)
+                .scratch_data(vk::DeviceOrHostAddressKHR {
+                    device_address: b.scratch_address,
+                });
+            match b.mode {
+                vk::BuildAccelerationStructureModeKHR::UPDATE => {
+                    info.src_acceleration_structure(b.accel)
+                }
+                _ => info,
+            }
+        })
+        .collect();
+    let ranges: Vec<&[vk::AccelerationStructureBuildRangeInfoKHR]> =
+        builds.iter().map(|b| b.ranges.as_slice()).collect();
+    // SAFETY: each structure's storage was sized by the build-size query for its geometries
+    // and counts (unchanged since `create`); `prepare` checked each scratch address's
+    // alignment and the caller gives every build its own scratch range; an update has
+    // src == dst, built before with ALLOW_UPDATE and the same geometry; callers pass each
+    // structure once per call (the validation layer checks overlaps in the tests).
+    unsafe { loader.cmd_build_acceleration_structures(cmd, &infos, &ranges) };
+    Ok(())
 }
 
 /// Mirror of `VkAccelerationStructureInstanceKHR` (64 bytes, `bytemuck::Pod`).

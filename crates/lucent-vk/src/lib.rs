@@ -25,9 +25,9 @@ pub mod validation;
 pub mod window;
 
 pub use accel::{
-    build_blases, pack_24_8, AccelStruct, AsBuildFlags, AsLevel, AsScratch, BlasBuildOptions,
-    BlasBuildStats, BlasDesc, BlasMode, DynamicBlas, Tlas, TlasInstance, TlasMode,
-    TriangleGeometry, AS_INPUT_USAGE,
+    build_blases, cmd_dynamic_blas_builds, pack_24_8, AccelStruct, AsBuildFlags, AsLevel,
+    AsScratch, BlasBuildOptions, BlasBuildStats, BlasDesc, BlasMode, DynamicBlas, DynamicBlasBuild,
+    Tlas, TlasInstance, TlasMode, TriangleGeometry, AS_INPUT_USAGE,
 };
 pub use ash;
 pub use ash::vk;
