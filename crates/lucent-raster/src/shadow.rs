@@ -205,21 +205,19 @@ fn cascades(
         if lo.x >= hi.x || lo.y >= hi.y {
             (lo, hi) = (slo, shi);
         }
-        let extent = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
-        // Two texels of margin for the filter footprint.
-        let pad = 2.0 * extent / size as f32;
+        let (lo, hi, texel) = snapped_window(lo, hi, size);
         let depth_pad = (shi.z - slo.z).max(1e-4) * 0.01;
         let proj = directx::orthographic(
-            lo.x - pad,
-            hi.x + pad,
-            lo.y - pad,
-            hi.y + pad,
+            lo.x,
+            hi.x,
+            lo.y,
+            hi.y,
             -shi.z - depth_pad,
             -slo.z + depth_pad,
         );
         layers.push(ShadowLayer {
             view_proj: (proj * view).to_cols_array(),
-            texel: [(extent + 2.0 * pad) / size as f32, 0.0, 0.0, 0.0],
+            texel: [texel, 0.0, 0.0, 0.0],
         });
         start = end;
     }
@@ -228,6 +226,23 @@ fn cascades(
     // The last cascade reaches as far as anything can be seen.
     out[CASCADES - 1] = f32::INFINITY;
     (layers, out)
+}
+
+/// The light-space window (x and y) of a cascade that holds `lo..hi` with two texels of
+/// margin for the filter, and its texel size. Stable as the camera moves: the side is
+/// rounded up to a step of 2^(1/4), so it changes only when the slice grows or shrinks past a
+/// step, and the window's corner lies on the texel grid, so shadow edges do not crawl.
+fn snapped_window(lo: Vec3, hi: Vec3, size: u32) -> (Vec3, Vec3, f32) {
+    let extent = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
+    // Two texels of margin each side, one for the snap and one for the rounding of the step.
+    let needed = extent * (1.0 + 8.0 / size as f32);
+    let side = (needed.log2() * 4.0).ceil() * 0.25;
+    let side = side.exp2();
+    let texel = side / size as f32;
+    let centre = (lo + hi) * 0.5;
+    let corner = ((centre - Vec3::splat(side * 0.5)) / texel).floor() * texel;
+    let far = corner + Vec3::splat(side);
+    (corner, far, texel)
 }
 
 fn bounds_of(points: &[Vec3]) -> (Vec3, Vec3) {
@@ -291,6 +306,7 @@ fn point_faces(l: &GltfLight, scene: &[Vec3; 8], size: u32) -> Vec<ShadowLayer> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3Swizzles;
 
     fn light(kind: i32, position: Vec3, direction: Vec3) -> GltfLight {
         GltfLight {
@@ -382,6 +398,37 @@ mod tests {
             }
         }
         assert!(seen > 1000, "{seen} points seen");
+    }
+
+    /// A camera that moves less than a step keeps each cascade's texel size, and moves its
+    /// window by whole texels: a fixed point keeps its place within its texel.
+    #[test]
+    fn cascades_move_by_whole_texels() {
+        let sun = [light(
+            light_type::DIRECTIONAL,
+            Vec3::ZERO,
+            Vec3::new(0.3, -1.0, 0.2),
+        )];
+        let size = 1024;
+        let at = |shift: Vec3| {
+            let mut cam = camera();
+            cam.position += shift;
+            cam.view_proj = cam.view_proj * Mat4::from_translation(-shift);
+            plan(&sun, Some(BOUNDS), &cam, size)
+        };
+        let (a, b) = (at(Vec3::ZERO), at(Vec3::new(0.0137, 0.0, -0.0091)));
+        let p = Vec3::new(0.4, 0.2, -0.3);
+        for c in 0..CASCADES {
+            let (la, lb) = (&a.layers[c], &b.layers[c]);
+            assert_eq!(
+                la.texel[0], lb.texel[0],
+                "cascade {c}: the texel size changed"
+            );
+            let texel_of = |l: &ShadowLayer| (project(l, p).xy() * 0.5 + 0.5) * size as f32;
+            let moved = texel_of(la) - texel_of(lb);
+            let off = (moved - moved.round()).abs().max_element();
+            assert!(off < 0.02, "cascade {c}: moved {moved} texels");
+        }
     }
 
     /// Each point-light face sees the points whose major axis it looks along.

@@ -608,7 +608,7 @@ impl Deformer {
                 }
             }
         }
-        // One call for all: per-structure calls cost a crowd of skins more than the refits.
+        // One call for all (on an H200 as fast as one call per skin: the GPU work dominates).
         lucent_vk::cmd_dynamic_blas_builds(ctx, cmd, &builds)?;
         Ok((refit, rebuilt))
     }
