@@ -182,3 +182,42 @@ proptest! {
         prop_assert!(worlds(&scene) == worlds(&fresh));
     }
 }
+
+/// Which nodes the model's animations drive.
+fn animated_mask(model: &Model) -> Vec<bool> {
+    let mut animated = vec![false; model.doc.nodes.len()];
+    let channels = model.doc.animations.iter().flat_map(|a| &a.channels);
+    for node in channels.filter_map(|c| c.target.node) {
+        animated[node.value()] = true;
+    }
+    animated
+}
+
+/// Thousands of moving nodes: animated leaves only (no dirty node under another: the walks
+/// run in parallel) and animated nodes anywhere (some under others: the walks run in order).
+/// Both agree with a full flattening, with exact dirty sets, on four threads.
+#[test]
+fn posing_thousands_of_nodes_agrees_with_a_full_flattening_on_either_path() {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(4)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let leaves = synthetic_scene(&SyntheticParams {
+            animated_nodes: 6000,
+            ..SyntheticParams::with_nodes(24_000)
+        });
+        let mut anywhere = synthetic_scene(&SyntheticParams::with_nodes(24_000));
+        animate(&mut anywhere, &mut SplitMix::new(7), 0.25);
+        for (name, model) in [("leaves", leaves), ("anywhere", anywhere)] {
+            let animated = animated_mask(&model);
+            let count = animated.iter().filter(|&&a| a).count();
+            assert!(count >= 5000, "{name}: {count} animated");
+            let mut scene = Scene::new(model).unwrap();
+            for t in [0.25, 0.8, 1.9] {
+                check_pose(&mut scene, t, &animated)
+                    .unwrap_or_else(|e| panic!("{name} at {t}: {e}"));
+            }
+        }
+    });
+}

@@ -1,13 +1,40 @@
 //! The cheap path for transform and visibility edits: the model changes, the node is marked
 //! dirty, and `update_world_matrices` recomputes only the dirty subtrees — O(subtree), not
 //! O(scene) — marking exactly the render nodes whose state changed.
+//!
+//! Each dirty subtree is first *walked* (read only: the nodes and render nodes whose state
+//! changes, and their new values), then *applied* (the writes). Many dirty roots none of which
+//! lies under another — a pose moving thousands of nodes — are walked in parallel.
 
 use glam::Affine3A;
+use rayon::prelude::*;
 
 use super::prefetch::prefetch;
-use super::render::{Affine, RenderNode, NONE};
+use super::render::{Affine, NONE};
 use super::view::{Flattened, Source, INSTANCED, IN_SCENE, VISIBLE};
 use crate::extensions;
+
+/// From this many dirty roots on, the walks run in parallel (fewer are cheaper on one thread).
+const PARALLEL_ROOTS: usize = 2048;
+
+/// Dirty roots walked by one parallel task.
+const ROOTS_PER_TASK: usize = 512;
+
+/// What walks found: the changed nodes and render nodes with their new state.
+#[derive(Default)]
+struct Walked {
+    nodes: Vec<(u32, Affine, bool)>,
+    render_nodes: Vec<(u32, Affine, bool)>,
+    /// The walk's stack (kept for its allocation).
+    stack: Vec<(u32, Affine3A, bool)>,
+}
+
+impl Walked {
+    fn clear(&mut self) {
+        self.nodes.clear();
+        self.render_nodes.clear();
+    }
+}
 
 impl Flattened {
     /// Recomputes world matrices and visibility of the dirty nodes' subtrees, updates their
@@ -15,63 +42,130 @@ impl Flattened {
     /// Cost: O(subtree) per dirty node; a subtree whose root did not move is skipped.
     pub(crate) fn update_world_matrices(&mut self, src: &Source) {
         let dirty = std::mem::take(&mut self.dirty_nodes);
-        let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
+        let independent = self.independent_roots(&dirty);
+        for &d in &dirty {
+            self.dirty_node_marks[d as usize] = false;
+        }
         let mut lights_changed = false;
-        for (k, &start) in dirty.iter().enumerate() {
-            self.prefetch_ahead(src, &dirty, k);
-            let start = start as usize;
-            self.dirty_node_marks[start] = false;
-            if !self.nodes.in_scene(start) {
-                continue;
+        if independent {
+            // Disjoint subtrees: walking one never reads what applying another writes.
+            let walked: Vec<Walked> = dirty
+                .par_chunks(ROOTS_PER_TASK)
+                .map(|roots| {
+                    let mut w = Walked::default();
+                    for (k, &root) in roots.iter().enumerate() {
+                        self.prefetch_ahead(src, roots, k);
+                        self.walk(src, root as usize, &mut w);
+                    }
+                    w
+                })
+                .collect();
+            for w in &walked {
+                lights_changed |= self.apply(src, w);
             }
-            let parent = self.nodes.parent[start];
-            let (parent_world, parent_visible) = if parent == NONE {
-                (Affine3A::IDENTITY, true)
-            } else {
-                (
-                    self.nodes.world[parent as usize].to_affine3a(),
-                    self.nodes.visible(parent as usize),
-                )
-            };
-            stack.clear();
-            stack.push((start as u32, parent_world, parent_visible));
-            while let Some((n, parent_world, parent_visible)) = stack.pop() {
-                let n = n as usize;
-                let node = &src.model.doc.nodes[n];
-                // The pose overrides the animated components (see `crate::anim`).
-                let local = src.pose.local_affine(n, node);
-                let world3a = if self.nodes.parent[n] == NONE {
-                    local
-                } else {
-                    parent_world * local
-                };
-                let world = Affine::from_affine3a(&world3a);
-                let visible = parent_visible && src.pose.node_visible(n, node);
-                if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
-                    continue; // nothing below can change either
-                }
-                self.nodes.world[n] = world;
-                self.nodes.flags[n] = (self.nodes.flags[n] & INSTANCED)
-                    | IN_SCENE
-                    | if visible { VISIBLE } else { 0 };
-                if self.deform.has_joints() {
-                    self.deform.note_moved_joint(n);
-                }
-                self.refresh_render_nodes(n, &world3a, visible);
-                lights_changed |= self.refresh_lights_and_cameras(src, n, &world3a, visible);
-                if let children @ [_, ..] = src.model.doc.nodes[n].children.as_slice() {
-                    stack.extend(
-                        children
-                            .iter()
-                            .map(|c| (c.value() as u32, world3a, visible)),
-                    );
-                }
+        } else {
+            // In order, each applied before the next is walked: a root under another one
+            // sees its parent's new world.
+            let mut w = Walked::default();
+            for (k, &root) in dirty.iter().enumerate() {
+                self.prefetch_ahead(src, &dirty, k);
+                w.clear();
+                self.walk(src, root as usize, &mut w);
+                lights_changed |= self.apply(src, &w);
             }
         }
         if lights_changed {
             self.dirty.lights = true;
         }
         self.refresh_moved_skins(src);
+    }
+
+    /// Whether the dirty roots are many, and none lies under another (checked with the dirty
+    /// marks, still set: a walk up from each root, given up past a few steps per root).
+    fn independent_roots(&self, dirty: &[u32]) -> bool {
+        if dirty.len() < PARALLEL_ROOTS || rayon::current_num_threads() < 2 {
+            return false;
+        }
+        let mut budget = 16 * dirty.len();
+        for &root in dirty {
+            let mut n = self.nodes.parent[root as usize];
+            while n != NONE {
+                if self.dirty_node_marks[n as usize] || budget == 0 {
+                    return false;
+                }
+                budget -= 1;
+                n = self.nodes.parent[n as usize];
+            }
+        }
+        true
+    }
+
+    /// Finds what changes in the subtree of `start` (read only): every node whose world or
+    /// visibility differs from what is stored, below `start` only where its parent changed.
+    fn walk(&self, src: &Source, start: usize, out: &mut Walked) {
+        if !self.nodes.in_scene(start) {
+            return;
+        }
+        let parent = self.nodes.parent[start];
+        let (parent_world, parent_visible) = if parent == NONE {
+            (Affine3A::IDENTITY, true)
+        } else {
+            (
+                self.nodes.world[parent as usize].to_affine3a(),
+                self.nodes.visible(parent as usize),
+            )
+        };
+        let mut stack = std::mem::take(&mut out.stack);
+        stack.clear();
+        stack.push((start as u32, parent_world, parent_visible));
+        while let Some((n, parent_world, parent_visible)) = stack.pop() {
+            let n = n as usize;
+            let node = &src.model.doc.nodes[n];
+            // The pose overrides the animated components (see `crate::anim`).
+            let local = src.pose.local_affine(n, node);
+            let world3a = if self.nodes.parent[n] == NONE {
+                local
+            } else {
+                parent_world * local
+            };
+            let world = Affine::from_affine3a(&world3a);
+            let visible = parent_visible && src.pose.node_visible(n, node);
+            if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
+                continue; // nothing below can change either
+            }
+            out.nodes.push((n as u32, world, visible));
+            self.render_node_changes(n, &world3a, visible, &mut out.render_nodes);
+            stack.extend(
+                node.children
+                    .iter()
+                    .map(|c| (c.value() as u32, world3a, visible)),
+            );
+        }
+        out.stack = stack;
+    }
+
+    /// Writes what a walk found and marks the changed render nodes dirty; returns whether a
+    /// light changed.
+    fn apply(&mut self, src: &Source, walked: &Walked) -> bool {
+        let mut lights_changed = false;
+        for &(n, world, visible) in &walked.nodes {
+            let n = n as usize;
+            self.nodes.world[n] = world;
+            self.nodes.flags[n] =
+                (self.nodes.flags[n] & INSTANCED) | IN_SCENE | if visible { VISIBLE } else { 0 };
+            if self.deform.has_joints() {
+                self.deform.note_moved_joint(n);
+            }
+            lights_changed |= self.refresh_lights_and_cameras(src, n, &world, visible);
+        }
+        for &(i, world, visible) in &walked.render_nodes {
+            let rn = &mut self.registry.nodes[i as usize];
+            rn.world = world;
+            rn.visible = visible as u32;
+            self.dirty.ssbo.insert(i);
+            self.dirty.tlas.insert(i);
+        }
+        lights_changed
     }
 
     /// Prefetches what the walk from `dirty[k + AHEAD]` reads first, in two stages: the
@@ -99,29 +193,33 @@ impl Flattened {
         }
     }
 
-    fn refresh_render_nodes(&mut self, n: usize, world: &Affine3A, visible: bool) {
+    /// The render nodes of node `n` whose world or visibility changes, with the new values.
+    fn render_node_changes(
+        &self,
+        n: usize,
+        world: &Affine3A,
+        visible: bool,
+        out: &mut Vec<(u32, Affine, bool)>,
+    ) {
         let range = self.registry.render_nodes_for_node(n);
         if range.is_empty() {
             return;
         }
         let instances = if self.nodes.flags[n] & INSTANCED != 0 {
-            self.instancing.get(&(n as u32)).cloned()
+            self.instancing.get(&(n as u32))
         } else {
             None
         };
         let world_affine = Affine::from_affine3a(world);
         for i in range {
-            let rn: &mut RenderNode = &mut self.registry.nodes[i];
-            let new_world = match &instances {
+            let rn = &self.registry.nodes[i];
+            let new_world = match instances {
                 _ if rn.skin != NONE => Affine::IDENTITY,
                 Some(list) => Affine::from_affine3a(&(*world * list[rn.instance as usize])),
                 None => world_affine,
             };
             if rn.world != new_world || rn.is_visible() != visible {
-                rn.world = new_world;
-                rn.visible = visible as u32;
-                self.dirty.ssbo.insert(i as u32);
-                self.dirty.tlas.insert(i as u32);
+                out.push((i as u32, new_world, visible));
             }
         }
     }
@@ -130,12 +228,12 @@ impl Flattened {
         &mut self,
         src: &Source,
         n: usize,
-        world: &Affine3A,
+        w: &Affine,
         visible: bool,
     ) -> bool {
         let node = &src.model.doc.nodes[n];
         let mut changed = false;
-        let w = Affine::from_affine3a(world);
+        let w = *w;
         if extensions::node_light(node).is_some() {
             for l in self.lights.iter_mut().filter(|l| l.node == n as u32) {
                 if l.world != w || l.visible != visible {
