@@ -595,11 +595,12 @@ impl Deformer {
                 continue;
             };
             let Some(blas) = &mut e.blas else { continue };
-            let mode = rule.mode(blas.is_built(), e.refits);
+            let first = !blas.is_built();
+            let mode = rule.mode(!first, e.refits);
             builds.push(blas.prepare(ctx, mode, scratch + e.scratch_offset)?);
             match mode {
                 BlasMode::Build => {
-                    e.refits = 0;
+                    e.refits = if first { rule.phase(d) } else { 0 };
                     rebuilt += 1;
                 }
                 BlasMode::Update => {
@@ -738,6 +739,13 @@ pub(crate) struct BlasRule {
 }
 
 impl BlasRule {
+    /// Refits deformation `d` counts as having done after its first build: deformations built
+    /// together (a crowd) then reach the limit on different frames, so each frame rebuilds
+    /// about one in `max_refits + 1` of them instead of all at once every so many frames.
+    fn phase(self, d: u32) -> u32 {
+        self.max_refits.checked_add(1).map_or(0, |span| d % span)
+    }
+
     fn mode(self, built: bool, refits: u32) -> BlasMode {
         if !built || refits >= self.max_refits {
             BlasMode::Build

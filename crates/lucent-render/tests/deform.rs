@@ -10,6 +10,7 @@ use std::collections::BTreeSet;
 
 use glam::{Quat, Vec3};
 use lucent_render::{GpuScene, TlasOp, DEFAULT_BLAS_REFITS};
+use lucent_scene::anim::AnimationSelection;
 use lucent_scene::editor::Edit;
 use lucent_scene::flatten::NONE;
 use lucent_scene::{deform_reference, Scene, Trs};
@@ -287,6 +288,40 @@ fn a_joint_edit_deforms_uploads_and_refits_only_what_it_moved_then_rebuilds_afte
     let r = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
     assert!(r.is_noop(), "{r:?}");
     compare_with_reference(&ctx, &gpu, &scene, "after the refits");
+    gpu.destroy(&ctx);
+    common::finish(ctx);
+}
+
+/// A crowd built together does not rebuild all at once: with the default limit of 8 refits,
+/// nine characters posed every frame rebuild one BLAS a frame, each in its turn.
+#[test]
+fn a_crowd_spreads_its_blas_rebuilds_over_the_frames() {
+    let Some(mut scene) = load("CesiumMan") else {
+        return;
+    };
+    let span = DEFAULT_BLAS_REFITS as usize + 1;
+    let root = scene.model().doc.scenes[0].nodes[0].value();
+    for _ in 1..span {
+        scene.apply(Edit::Duplicate { node: root }).unwrap();
+    }
+    scene.update_world_matrices();
+    let ctx = common::context();
+    let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+    assert_eq!(scene.deformations().len(), span);
+    for k in 1..=2 * span {
+        scene
+            .set_pose(&AnimationSelection::All, k as f32 / 30.0)
+            .unwrap();
+        let r = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+        assert_eq!(r.deformed, span, "frame {k}: every character moves");
+        assert_eq!(
+            (r.deformed_blas_refit, r.deformed_blas_rebuilt),
+            (span - 1, 1),
+            "frame {k}"
+        );
+        assert!(r.mismatches.is_empty(), "frame {k}: {:?}", r.mismatches);
+    }
+    common::assert_in_sync(&ctx, &gpu, &scene, "after the crowd's frames");
     gpu.destroy(&ctx);
     common::finish(ctx);
 }

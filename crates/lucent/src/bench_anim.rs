@@ -195,6 +195,10 @@ fn gpu_case(
         "blas_refit_ms": median(|f| f.blas_ms),
         "tlas_update_ms": median(|f| f.tlas_ms),
         "gpu_sync_ms": median(|f| f.sync_ms),
+        // Rebuilds make some frames slower than the median: the worst and the mean show them.
+        "blas_ms_max": report.frames.iter().map(|f| f.blas_ms).fold(0.0, f64::max),
+        "blas_ms_mean": report.mean_blas_ms,
+        "gpu_sync_ms_max": report.frames.iter().map(|f| f.sync_ms).fold(0.0, f64::max),
         "blas_rebuilt_per_frame_max": report.frames.iter().map(|f| f.blas_rebuilt).max(),
         "max_blas_refits_before_rebuild": report.max_blas_refits_before_rebuild,
     }))

@@ -2,15 +2,15 @@
 //! dirty, and `update_world_matrices` recomputes only the dirty subtrees — O(subtree), not
 //! O(scene) — marking exactly the render nodes whose state changed.
 //!
-//! Each dirty subtree is first *walked* (read only: the nodes and render nodes whose state
-//! changes, and their new values), then *applied* (the writes). Many dirty roots none of which
-//! lies under another — a pose moving thousands of nodes — are walked in parallel.
+//! Many dirty roots none of which lies under another (a pose moving thousands of nodes) are
+//! handled in two steps: each subtree is *walked* in parallel, read only (the nodes and render
+//! nodes whose state changes, with their new values), then the findings are *applied*.
 
 use glam::Affine3A;
 use rayon::prelude::*;
 
 use super::prefetch::prefetch;
-use super::render::{Affine, NONE};
+use super::render::{Affine, RenderNode, NONE};
 use super::view::{Flattened, Source, INSTANCED, IN_SCENE, VISIBLE};
 use crate::extensions;
 
@@ -21,8 +21,8 @@ const PARALLEL_ROOTS: usize = 2048;
 const ROOTS_PER_TASK: usize = 512;
 
 /// What walks found: the changed nodes and render nodes with their new state.
-#[derive(Default)]
-struct Walked {
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Walked {
     nodes: Vec<(u32, Affine, bool)>,
     render_nodes: Vec<(u32, Affine, bool)>,
     /// The walk's stack (kept for its allocation).
@@ -42,42 +42,91 @@ impl Flattened {
     /// Cost: O(subtree) per dirty node; a subtree whose root did not move is skipped.
     pub(crate) fn update_world_matrices(&mut self, src: &Source) {
         let dirty = std::mem::take(&mut self.dirty_nodes);
-        let independent = self.independent_roots(&dirty);
-        for &d in &dirty {
-            self.dirty_node_marks[d as usize] = false;
-        }
-        let mut lights_changed = false;
-        if independent {
-            // Disjoint subtrees: walking one never reads what applying another writes.
-            let walked: Vec<Walked> = dirty
-                .par_chunks(ROOTS_PER_TASK)
-                .map(|roots| {
-                    let mut w = Walked::default();
-                    for (k, &root) in roots.iter().enumerate() {
-                        self.prefetch_ahead(src, roots, k);
-                        self.walk(src, root as usize, &mut w);
-                    }
-                    w
-                })
-                .collect();
-            for w in &walked {
-                lights_changed |= self.apply(src, w);
+        let lights_changed = if self.independent_roots(&dirty) {
+            for &d in &dirty {
+                self.dirty_node_marks[d as usize] = false;
             }
+            self.update_in_parallel(src, &dirty)
         } else {
-            // In order, each applied before the next is walked: a root under another one
-            // sees its parent's new world.
-            let mut w = Walked::default();
-            for (k, &root) in dirty.iter().enumerate() {
-                self.prefetch_ahead(src, &dirty, k);
-                w.clear();
-                self.walk(src, root as usize, &mut w);
-                lights_changed |= self.apply(src, &w);
-            }
-        }
+            self.update_in_order(src, &dirty)
+        };
         if lights_changed {
             self.dirty.lights = true;
         }
         self.refresh_moved_skins(src);
+    }
+
+    /// Walks the subtrees of `dirty` in parallel (disjoint: walking one never reads what
+    /// applying another writes), then applies what was found; returns whether a light changed.
+    fn update_in_parallel(&mut self, src: &Source, dirty: &[u32]) -> bool {
+        let mut pool = std::mem::take(&mut self.walk_pool);
+        pool.resize_with(dirty.len().div_ceil(ROOTS_PER_TASK), Walked::default);
+        pool.par_iter_mut()
+            .zip(dirty.par_chunks(ROOTS_PER_TASK))
+            .for_each(|(w, roots)| {
+                w.clear();
+                for (k, &root) in roots.iter().enumerate() {
+                    self.prefetch_ahead(src, roots, k);
+                    self.walk(src, root as usize, w);
+                }
+            });
+        let mut lights_changed = false;
+        for w in &pool {
+            lights_changed |= self.apply(src, w);
+        }
+        self.walk_pool = pool;
+        lights_changed
+    }
+
+    /// One subtree after the other, each written as it is walked: a root under another one
+    /// sees its parent's new world. Returns whether a light changed.
+    fn update_in_order(&mut self, src: &Source, dirty: &[u32]) -> bool {
+        let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
+        let mut lights_changed = false;
+        for (k, &start) in dirty.iter().enumerate() {
+            self.prefetch_ahead(src, &dirty, k);
+            let start = start as usize;
+            self.dirty_node_marks[start] = false;
+            if !self.nodes.in_scene(start) {
+                continue;
+            }
+            let parent = self.nodes.parent[start];
+            let (parent_world, parent_visible) = if parent == NONE {
+                (Affine3A::IDENTITY, true)
+            } else {
+                (
+                    self.nodes.world[parent as usize].to_affine3a(),
+                    self.nodes.visible(parent as usize),
+                )
+            };
+            stack.clear();
+            stack.push((start as u32, parent_world, parent_visible));
+            while let Some((n, parent_world, parent_visible)) = stack.pop() {
+                let n = n as usize;
+                let (world3a, world, visible) =
+                    self.node_state(src, n, &parent_world, parent_visible);
+                if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
+                    continue; // nothing below can change either
+                }
+                self.nodes.world[n] = world;
+                self.nodes.flags[n] = (self.nodes.flags[n] & INSTANCED)
+                    | IN_SCENE
+                    | if visible { VISIBLE } else { 0 };
+                if self.deform.has_joints() {
+                    self.deform.note_moved_joint(n);
+                }
+                self.refresh_render_nodes(n, &world3a, visible);
+                lights_changed |= self.refresh_lights_and_cameras(src, n, &world3a, visible);
+                if let children @ [_, ..] = src.model.doc.nodes[n].children.as_slice() {
+                    stack.extend(
+                        children
+                            .iter()
+                            .map(|c| (c.value() as u32, world3a, visible)),
+                    );
+                }
+            }
+        }
+        lights_changed
     }
 
     /// Whether the dirty roots are many, and none lies under another (checked with the dirty
@@ -120,23 +169,15 @@ impl Flattened {
         stack.push((start as u32, parent_world, parent_visible));
         while let Some((n, parent_world, parent_visible)) = stack.pop() {
             let n = n as usize;
-            let node = &src.model.doc.nodes[n];
-            // The pose overrides the animated components (see `crate::anim`).
-            let local = src.pose.local_affine(n, node);
-            let world3a = if self.nodes.parent[n] == NONE {
-                local
-            } else {
-                parent_world * local
-            };
-            let world = Affine::from_affine3a(&world3a);
-            let visible = parent_visible && src.pose.node_visible(n, node);
+            let (world3a, world, visible) = self.node_state(src, n, &parent_world, parent_visible);
             if n != start && world == self.nodes.world[n] && visible == self.nodes.visible(n) {
                 continue; // nothing below can change either
             }
             out.nodes.push((n as u32, world, visible));
             self.render_node_changes(n, &world3a, visible, &mut out.render_nodes);
             stack.extend(
-                node.children
+                src.model.doc.nodes[n]
+                    .children
                     .iter()
                     .map(|c| (c.value() as u32, world3a, visible)),
             );
@@ -156,7 +197,8 @@ impl Flattened {
             if self.deform.has_joints() {
                 self.deform.note_moved_joint(n);
             }
-            lights_changed |= self.refresh_lights_and_cameras(src, n, &world, visible);
+            lights_changed |=
+                self.refresh_lights_and_cameras(src, n, &world.to_affine3a(), visible);
         }
         for &(i, world, visible) in &walked.render_nodes {
             let rn = &mut self.registry.nodes[i as usize];
@@ -166,6 +208,27 @@ impl Flattened {
             self.dirty.tlas.insert(i);
         }
         lights_changed
+    }
+
+    /// A node's world (both forms) and visibility under a parent's.
+    #[inline]
+    fn node_state(
+        &self,
+        src: &Source,
+        n: usize,
+        parent_world: &Affine3A,
+        parent_visible: bool,
+    ) -> (Affine3A, Affine, bool) {
+        let node = &src.model.doc.nodes[n];
+        // The pose overrides the animated components (see `crate::anim`).
+        let local = src.pose.local_affine(n, node);
+        let world3a = if self.nodes.parent[n] == NONE {
+            local
+        } else {
+            *parent_world * local
+        };
+        let visible = parent_visible && src.pose.node_visible(n, node);
+        (world3a, Affine::from_affine3a(&world3a), visible)
     }
 
     /// Prefetches what the walk from `dirty[k + AHEAD]` reads first, in two stages: the
@@ -205,21 +268,39 @@ impl Flattened {
         if range.is_empty() {
             return;
         }
-        let instances = if self.nodes.flags[n] & INSTANCED != 0 {
-            self.instancing.get(&(n as u32))
-        } else {
-            None
-        };
+        let instances = self.instances_of(n);
         let world_affine = Affine::from_affine3a(world);
         for i in range {
             let rn = &self.registry.nodes[i];
-            let new_world = match instances {
-                _ if rn.skin != NONE => Affine::IDENTITY,
-                Some(list) => Affine::from_affine3a(&(*world * list[rn.instance as usize])),
-                None => world_affine,
-            };
+            let new_world = render_world(rn, world, world_affine, instances.as_deref());
             if rn.world != new_world || rn.is_visible() != visible {
                 out.push((i as u32, new_world, visible));
+            }
+        }
+    }
+
+    /// The `EXT_mesh_gpu_instancing` transforms of node `n`, if it has them.
+    fn instances_of(&self, n: usize) -> Option<std::sync::Arc<[Affine3A]>> {
+        (self.nodes.flags[n] & INSTANCED != 0)
+            .then(|| self.instancing.get(&(n as u32)).cloned())
+            .flatten()
+    }
+
+    fn refresh_render_nodes(&mut self, n: usize, world: &Affine3A, visible: bool) {
+        let range = self.registry.render_nodes_for_node(n);
+        if range.is_empty() {
+            return;
+        }
+        let instances = self.instances_of(n);
+        let world_affine = Affine::from_affine3a(world);
+        for i in range {
+            let rn: &mut RenderNode = &mut self.registry.nodes[i];
+            let new_world = render_world(rn, world, world_affine, instances.as_deref());
+            if rn.world != new_world || rn.is_visible() != visible {
+                rn.world = new_world;
+                rn.visible = visible as u32;
+                self.dirty.ssbo.insert(i as u32);
+                self.dirty.tlas.insert(i as u32);
             }
         }
     }
@@ -228,12 +309,12 @@ impl Flattened {
         &mut self,
         src: &Source,
         n: usize,
-        w: &Affine,
+        world: &Affine3A,
         visible: bool,
     ) -> bool {
         let node = &src.model.doc.nodes[n];
         let mut changed = false;
-        let w = *w;
+        let w = Affine::from_affine3a(world);
         if extensions::node_light(node).is_some() {
             for l in self.lights.iter_mut().filter(|l| l.node == n as u32) {
                 if l.world != w || l.visible != visible {
@@ -249,5 +330,20 @@ impl Flattened {
             }
         }
         changed
+    }
+}
+
+/// The world of render node `rn` of a node whose world is `world` (`world_affine`, packed).
+#[inline]
+fn render_world(
+    rn: &RenderNode,
+    world: &Affine3A,
+    world_affine: Affine,
+    instances: Option<&[Affine3A]>,
+) -> Affine {
+    match instances {
+        _ if rn.skin != NONE => Affine::IDENTITY,
+        Some(list) => Affine::from_affine3a(&(*world * list[rn.instance as usize])),
+        None => world_affine,
     }
 }

@@ -97,6 +97,8 @@ pub(crate) struct Flattened {
     pub(super) flattened_scene: Option<usize>,
     /// Per-thread traversal buffers, reused between flattenings.
     pub(super) traversal_pool: Vec<GroupOutput>,
+    /// Per-task buffers of the parallel world update, reused between updates.
+    pub(super) walk_pool: Vec<super::transform::Walked>,
     /// Skins and morph targets: deformations, joint matrices, weights.
     pub(crate) deform: DeformState,
 }
