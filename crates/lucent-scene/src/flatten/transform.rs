@@ -84,7 +84,7 @@ impl Flattened {
         let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
         let mut lights_changed = false;
         for (k, &start) in dirty.iter().enumerate() {
-            self.prefetch_ahead(src, &dirty, k);
+            self.prefetch_ahead(src, dirty, k);
             let start = start as usize;
             self.dirty_node_marks[start] = false;
             if !self.nodes.in_scene(start) {
