@@ -4,15 +4,18 @@ per model: mean HDR-FLIP of each against a Cycles image, beside the FLIP between
 images of different seeds (the reference's own noise floor) and between two of Lucent's path
 tracer (its noise at the same sample count). For docs/IMAGE_QUALITY.md.
 
-Usage: scripts/reference/cycles-vs-lucent.py LUCENT_BIN CORPUS_DIR OUT_DIR [SAMPLES]
+Usage: scripts/reference/cycles-vs-lucent.py LUCENT_BIN CORPUS_DIR OUT_DIR [SAMPLES [MODEL,...]]
 
-Needs `blender` (Debian package; its glTF importer turns glTF materials into Principled BSDFs)
-and the `flip-evaluator` package (PyPI). Same camera (Blender's script frames the model the way
+Needs Blender — the `blender` command (Debian 12 packages 3.4), or, with BLENDER_PYTHON set to a
+Python that has the `bpy` module (PyPI `bpy`, Blender 4.2 with Principled BSDF v2), that one;
+its glTF importer turns glTF materials into Principled BSDFs — and the `flip-evaluator` package
+(PyPI). Same camera (Blender's script frames the model the way
 `lucent render` does and writes the camera; Lucent is given it with --look-at / --fov), same
 size, a uniform white environment, linear EXR images.
 """
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -30,13 +33,17 @@ MODELS = [
     "TransmissionRoughnessTest/glTF-Binary/TransmissionRoughnessTest.glb",
     "SheenChair/glTF/SheenChair.gltf",
     "ToyCar/glTF/ToyCar.gltf",
+    "IridescenceSuzanne/glTF-Binary/IridescenceSuzanne.glb",
+    "AnisotropyStrengthTest/glTF-Binary/AnisotropyStrengthTest.glb",
 ]
 
 
 def cycles(model, out, samples, seed, camera):
+    script = str(HERE / "cycles_render.py")
+    python = os.environ.get("BLENDER_PYTHON")
+    blender = [python, script] if python else ["blender", "-b", "--factory-startup", "-P", script]
     subprocess.run(
-        ["blender", "-b", "--factory-startup", "-P", str(HERE / "cycles_render.py"), "--",
-         str(model), str(out), str(samples), str(seed), SIZE, str(camera)],
+        [*blender, "--", str(model), str(out), str(samples), str(seed), SIZE, str(camera)],
         check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
 
@@ -58,16 +65,25 @@ def flip(reference, test):
 def main():
     binary, corpus, out = sys.argv[1], Path(sys.argv[2]), Path(sys.argv[3])
     samples = int(sys.argv[4]) if len(sys.argv) > 4 else 256
+    only = sys.argv[5].split(",") if len(sys.argv) > 5 else None
     out.mkdir(parents=True, exist_ok=True)
     print("| model | Cycles seed 2 (Cycles' noise) | Lucent path tracer, seed 2 (Lucent's noise) "
           "| Lucent path tracer | Lucent rasterizer |")
     print("|---|---|---|---|---|")
     for rel in MODELS:
+        name = rel.split("/")[0]
+        if only and name not in only:
+            continue
         model = corpus / rel
-        d = out / rel.split("/")[0]
+        d = out / name
         d.mkdir(exist_ok=True)
         camera = d / "camera.json"
-        cycles(model, d / "cycles1.exr", samples, 1, camera)
+        try:
+            cycles(model, d / "cycles1.exr", samples, 1, camera)
+        except subprocess.CalledProcessError:
+            # Blender's importer refuses files that require an extension it lacks.
+            print(f"| {name} | — | — | — | — (this Blender does not import it) |", flush=True)
+            continue
         cycles(model, d / "cycles2.exr", samples, 2, d / "camera2.json")
         lucent(binary, model, d / "pathtrace.exr", camera,
                "--renderer", "pathtrace", "--spp", str(samples))
@@ -77,7 +93,7 @@ def main():
         ref = d / "cycles1.exr"
         cells = [flip(ref, d / "cycles2.exr"), flip(d / "pathtrace.exr", d / "pathtrace2.exr")]
         cells += [flip(ref, d / n) for n in ("pathtrace.exr", "raster.exr")]
-        print(f"| {rel.split('/')[0]} | " + " | ".join(f"{c:.4f}" for c in cells) + " |",
+        print(f"| {name} | " + " | ".join(f"{c:.4f}" for c in cells) + " |",
               flush=True)
 
 

@@ -1,4 +1,5 @@
-"""Run inside Blender (`blender -b -P cycles_render.py -- MODEL OUT.exr SAMPLES SEED WxH CAMERA.json`):
+"""Run inside Blender (`blender -b -P cycles_render.py -- MODEL OUT.exr SAMPLES SEED WxH CAMERA.json`,
+or `python cycles_render.py -- …` with the `bpy` module):
 imports a glTF file with Blender's own importer, frames it as `lucent render` frames a file
 without cameras (Camera::framing: 45° vertical field of view, from direction (0.55, 0.35, 1)
 in glTF axes, at the distance that fits the bounding sphere), sets the Principled BSDFs to

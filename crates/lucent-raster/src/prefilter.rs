@@ -90,7 +90,11 @@ impl EnvImage {
         let (fx, fy) = (self.width / width, self.height / height);
         for y in 0..height {
             for x in 0..width {
-                if fx >= 1 && fy >= 1 && self.width % width == 0 && self.height % height == 0 {
+                if fx >= 1
+                    && fy >= 1
+                    && self.width.is_multiple_of(width)
+                    && self.height.is_multiple_of(height)
+                {
                     let mut sum = Vec3::ZERO;
                     for sy in 0..fy {
                         for sx in 0..fx {

@@ -413,7 +413,7 @@ mod tests {
         let at = |shift: Vec3| {
             let mut cam = camera();
             cam.position += shift;
-            cam.view_proj = cam.view_proj * Mat4::from_translation(-shift);
+            cam.view_proj *= Mat4::from_translation(-shift);
             plan(&sun, Some(BOUNDS), &cam, size)
         };
         let (a, b) = (at(Vec3::ZERO), at(Vec3::new(0.0137, 0.0, -0.0091)));

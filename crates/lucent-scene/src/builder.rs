@@ -47,7 +47,7 @@ impl ModelBuilder {
     }
 
     fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> u32 {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let offset = self.bin.len();

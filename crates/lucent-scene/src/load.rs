@@ -140,7 +140,7 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>)> {
             .checked_add(len)
             .filter(|&e| e <= total)
             .ok_or_else(|| SceneError::Glb(format!("chunk at byte {at} runs past the end")))?;
-        if len % 4 != 0 {
+        if !len.is_multiple_of(4) {
             return Err(SceneError::Glb(format!(
                 "chunk at byte {at} has length {len}, not a multiple of 4"
             )));

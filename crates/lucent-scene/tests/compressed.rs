@@ -354,7 +354,7 @@ fn edited_glb(path: &Path, edit: impl FnOnce(&mut Value)) -> Vec<u8> {
     let bin = &bytes[20 + json_len..];
     edit(&mut json);
     let mut text = serde_json::to_vec(&json).unwrap();
-    while text.len() % 4 != 0 {
+    while !text.len().is_multiple_of(4) {
         text.push(b' ');
     }
     let total = 12 + 8 + text.len() + bin.len();

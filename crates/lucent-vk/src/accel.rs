@@ -814,7 +814,7 @@ impl DynamicBlas {
             .require_rt_properties()?
             .min_acceleration_structure_scratch_offset_alignment
             .max(1) as u64;
-        if scratch_address == 0 || scratch_address % align != 0 {
+        if scratch_address == 0 || !scratch_address.is_multiple_of(align) {
             return Err(VkError::InvalidArgument(format!(
                 "BLAS scratch address {scratch_address:#x} is not {align}-byte aligned"
             )));
@@ -1175,7 +1175,7 @@ impl Tlas {
                 self.name, self.capacity
             )));
         }
-        if instance_address % 16 != 0 {
+        if !instance_address.is_multiple_of(16) {
             return Err(VkError::InvalidArgument(
                 "TLAS instance address must be 16-byte aligned".into(),
             ));

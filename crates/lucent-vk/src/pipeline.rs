@@ -12,7 +12,7 @@ pub const SPIRV_MAGIC: u32 = 0x0723_0203;
 
 /// Turn SPIR-V bytes (e.g. from `include_bytes!`, any alignment) into words.
 pub fn spirv_words(bytes: &[u8]) -> VkResult<Vec<u32>> {
-    if bytes.len() % 4 != 0 || bytes.len() < 20 {
+    if !bytes.len().is_multiple_of(4) || bytes.len() < 20 {
         return Err(VkError::InvalidSpirv(
             "length is not a multiple of 4 or too short",
         ));

@@ -47,7 +47,7 @@ impl PathTracer {
     /// pixel's record in 16-byte units: each record starts with the render-node id (`NO_HIT`
     /// for a miss) of the pixel-centre sample.
     pub fn aov_buffer(&self) -> Option<(&lucent_vk::Buffer, u32, u32, u32)> {
-        const _: () = assert!(std::mem::size_of::<GpuAov>() % 16 == 0);
+        const _: () = assert!(std::mem::size_of::<GpuAov>().is_multiple_of(16));
         let stride = (std::mem::size_of::<GpuAov>() / 16) as u32;
         self.targets
             .as_ref()

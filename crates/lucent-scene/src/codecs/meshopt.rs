@@ -103,12 +103,14 @@ pub fn check(c: &Compressed, view: &BufferView) -> Result<(), String> {
 fn check_mode(c: &Compressed) -> Result<(), String> {
     let stride = c.byte_stride;
     match c.mode {
-        Mode::Attributes if stride == 0 || stride % 4 != 0 || stride > MAX_ATTRIBUTE_STRIDE => {
+        Mode::Attributes
+            if stride == 0 || !stride.is_multiple_of(4) || stride > MAX_ATTRIBUTE_STRIDE =>
+        {
             return Err(format!(
                 "ATTRIBUTES byteStride {stride} is not a multiple of 4 in 4..=256"
             ))
         }
-        Mode::Triangles if c.count % 3 != 0 => {
+        Mode::Triangles if !c.count.is_multiple_of(3) => {
             return Err(format!(
                 "TRIANGLES count {} is not a multiple of 3",
                 c.count

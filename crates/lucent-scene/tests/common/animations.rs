@@ -14,7 +14,7 @@ fn push_view(model: &mut Model, bytes: &[u8]) -> usize {
         model.doc.buffers.push(from_json(json!({"byteLength": 0})));
     }
     let bin = &mut model.buffers[0];
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let offset = bin.len();
