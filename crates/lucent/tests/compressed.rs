@@ -58,55 +58,56 @@ fn covered(frame: &Frame) -> Vec<(usize, [f32; 4])> {
         .collect()
 }
 
-#[test]
-fn webp_textures_render_like_the_png() {
+/// Renders the quad of `reference` (a PNG texture) and each of `others`, straight on, and
+/// checks each covers the same pixels with the same colours, without warnings; returns the
+/// reference's pixels.
+fn assert_render_like(reference: &str, others: &[&str]) -> Vec<(usize, [f32; 4])> {
     let ctx = context();
     let mut raster = lucent_raster::RasterRenderer::new(&ctx).unwrap();
     // Straight at the quad (z = 0, two units wide), filling most of the frame.
     let camera = Camera::look_at([0.0, 0.0, 2.2].into(), [0.0; 3].into(), 1.0, 0.1, None);
-    let (png, warnings) = render(&ctx, &mut raster, load("quad_png.gltf"), camera);
+    let (png, warnings) = render(&ctx, &mut raster, load(reference), camera);
     assert!(warnings.is_empty(), "{warnings:?}");
-    let reference = covered(&png);
-    assert!(reference.len() > 48 * 48 / 2, "the quad fills the frame");
-    let distinct: std::collections::BTreeSet<[u32; 4]> =
-        reference.iter().map(|(_, c)| c.map(f32::to_bits)).collect();
-    assert!(
-        distinct.len() >= 32,
-        "the pattern's texels show ({})",
-        distinct.len()
-    );
-    for name in ["quad_webp.gltf", "quad_webp_fallback.gltf"] {
+    let pixels = covered(&png);
+    assert!(pixels.len() > 48 * 48 / 2, "the quad fills the frame");
+    for name in others {
         let (frame, warnings) = render(&ctx, &mut raster, load(name), camera);
         assert!(warnings.is_empty(), "{name}: {warnings:?}");
         assert!(
-            covered(&frame) == reference,
-            "{name}: the image differs from the PNG's"
+            covered(&frame) == pixels,
+            "{name}: the image differs from {reference}'s"
         );
     }
     raster.destroy(&ctx);
     lucent_vk::testing::finish_clean(ctx);
+    pixels
+}
+
+fn distinct_colours(pixels: &[(usize, [f32; 4])]) -> usize {
+    let set: std::collections::BTreeSet<[u32; 4]> =
+        pixels.iter().map(|(_, c)| c.map(f32::to_bits)).collect();
+    set.len()
+}
+
+#[test]
+fn webp_textures_render_like_the_png() {
+    let reference = assert_render_like(
+        "quad_png.gltf",
+        &["quad_webp.gltf", "quad_webp_fallback.gltf"],
+    );
+    let distinct = distinct_colours(&reference);
+    assert!(distinct >= 32, "the pattern's texels show ({distinct})");
 }
 
 #[test]
 fn basisu_textures_render_like_the_png_they_were_encoded_from() {
-    let ctx = context();
-    let mut raster = lucent_raster::RasterRenderer::new(&ctx).unwrap();
-    let camera = Camera::look_at([0.0, 0.0, 2.2].into(), [0.0; 3].into(), 1.0, 0.1, None);
-    let (png, warnings) = render(&ctx, &mut raster, load("quad_blocks_png.gltf"), camera);
-    assert!(warnings.is_empty(), "{warnings:?}");
-    let reference = covered(&png);
-    assert!(reference.len() > 48 * 48 / 2, "the quad fills the frame");
     // UASTC keeps each one-colour block of the image exactly (the scene crate's tests).
-    for name in ["quad_basisu.gltf", "quad_basisu_fallback.gltf"] {
-        let (frame, warnings) = render(&ctx, &mut raster, load(name), camera);
-        assert!(warnings.is_empty(), "{name}: {warnings:?}");
-        assert!(
-            covered(&frame) == reference,
-            "{name}: the image differs from the PNG's"
-        );
-    }
-    raster.destroy(&ctx);
-    lucent_vk::testing::finish_clean(ctx);
+    let reference = assert_render_like(
+        "quad_blocks_png.gltf",
+        &["quad_basisu.gltf", "quad_basisu_fallback.gltf"],
+    );
+    let distinct = distinct_colours(&reference);
+    assert!(distinct >= 16, "the blocks show ({distinct})");
 }
 
 #[test]

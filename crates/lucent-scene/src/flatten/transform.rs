@@ -90,15 +90,7 @@ impl Flattened {
             if !self.nodes.in_scene(start) {
                 continue;
             }
-            let parent = self.nodes.parent[start];
-            let (parent_world, parent_visible) = if parent == NONE {
-                (Affine3A::IDENTITY, true)
-            } else {
-                (
-                    self.nodes.world[parent as usize].to_affine3a(),
-                    self.nodes.visible(parent as usize),
-                )
-            };
+            let (parent_world, parent_visible) = self.parent_state(start);
             stack.clear();
             stack.push((start as u32, parent_world, parent_visible));
             while let Some((n, parent_world, parent_visible)) = stack.pop() {
@@ -155,15 +147,7 @@ impl Flattened {
         if !self.nodes.in_scene(start) {
             return;
         }
-        let parent = self.nodes.parent[start];
-        let (parent_world, parent_visible) = if parent == NONE {
-            (Affine3A::IDENTITY, true)
-        } else {
-            (
-                self.nodes.world[parent as usize].to_affine3a(),
-                self.nodes.visible(parent as usize),
-            )
-        };
+        let (parent_world, parent_visible) = self.parent_state(start);
         let mut stack = std::mem::take(&mut out.stack);
         stack.clear();
         stack.push((start as u32, parent_world, parent_visible));
@@ -208,6 +192,17 @@ impl Flattened {
             self.dirty.tlas.insert(i);
         }
         lights_changed
+    }
+
+    /// The stored world and visibility of `n`'s parent (identity and visible for a root).
+    fn parent_state(&self, n: usize) -> (Affine3A, bool) {
+        match self.nodes.parent[n] {
+            NONE => (Affine3A::IDENTITY, true),
+            p => (
+                self.nodes.world[p as usize].to_affine3a(),
+                self.nodes.visible(p as usize),
+            ),
+        }
     }
 
     /// A node's world (both forms) and visibility under a parent's.
