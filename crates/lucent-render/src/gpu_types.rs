@@ -64,14 +64,29 @@ pub fn primitive_entry(scene: &Scene, render_node: usize) -> u32 {
 }
 
 impl GltfRenderNode {
+    /// The GPU entries of every render node of `scene`, in order, converted in parallel (a
+    /// full upload of a million nodes spends most of its time here: an inverse per node).
+    pub fn all_for_scene(scene: &Scene) -> Vec<Self> {
+        use rayon::prelude::*;
+        scene
+            .render_nodes()
+            .par_iter()
+            .enumerate()
+            .map(|(i, rn)| Self::entry(scene, i, rn))
+            .collect()
+    }
+
     /// The GPU entry of render node `i` of `scene`: [`GltfRenderNode::from_render_node`] with
     /// the primitive entry of [`primitive_entry`] (a deformed node reads its deformed vertices).
     pub fn for_scene(scene: &Scene, i: usize) -> Option<Self> {
-        let rn = scene.render_nodes().get(i)?;
-        Some(Self {
+        Some(Self::entry(scene, i, scene.render_nodes().get(i)?))
+    }
+
+    fn entry(scene: &Scene, i: usize, rn: &RenderNode) -> Self {
+        Self {
             render_prim_id: primitive_entry(scene, i) as i32,
             ..Self::from_render_node(rn)
-        })
+        }
     }
 }
 

@@ -349,9 +349,7 @@ impl GpuScene {
         let nodes = scene.render_nodes();
         let recreated = self.render_nodes.resize(ctx, nodes.len())?;
         if recreated || dirty.is_all() {
-            let all: Vec<GltfRenderNode> = (0..nodes.len())
-                .filter_map(|i| GltfRenderNode::for_scene(scene, i))
-                .collect();
+            let all = GltfRenderNode::all_for_scene(scene);
             report.render_node_bytes = self.render_nodes.write(ctx, &mut self.uploader, 0, &all)?;
             report.render_node_entries = all.len();
             report.render_nodes_full = true;
@@ -377,12 +375,9 @@ impl GpuScene {
         scene: &Scene,
         indices: Option<&[u32]>,
     ) -> Result<u64> {
-        let nodes = scene.render_nodes();
         let bytes = match indices {
             None => {
-                let all: Vec<GltfRenderNode> = (0..nodes.len())
-                    .filter_map(|i| GltfRenderNode::for_scene(scene, i))
-                    .collect();
+                let all = GltfRenderNode::all_for_scene(scene);
                 self.render_nodes.write(ctx, &mut self.uploader, 0, &all)?
             }
             Some(list) => {
