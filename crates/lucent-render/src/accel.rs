@@ -8,6 +8,7 @@ use lucent_vk::{
     build_blases, vk, AccelStruct, AsBuildFlags, BlasBuildOptions, BlasBuildStats, BlasDesc,
     Context, StagingUploader, Tlas, TlasInstance,
 };
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::buffers::GpuArray;
@@ -317,7 +318,8 @@ impl TlasState {
             instance_of(&nodes[i], entry, blas.address(entry as usize), &flags)
         };
         if rewrite_all {
-            let fresh: Vec<TlasInstance> = (0..nodes.len()).map(compute).collect();
+            // In parallel: a full rewrite of a million instances is mostly this conversion.
+            let fresh: Vec<TlasInstance> = (0..nodes.len()).into_par_iter().map(compute).collect();
             references_changed = count_changed
                 || fresh
                     .iter()
