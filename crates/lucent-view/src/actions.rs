@@ -101,9 +101,13 @@ impl App {
         self.gizmo_keys(ctx);
     }
 
-    /// W / E / R pick the gizmo's mode (as in most editors), unmodified.
+    /// W / E / R pick the gizmo's mode (as in most editors), unmodified, unless the right
+    /// button is held: then W and E fly the camera.
     fn gizmo_keys(&mut self, ctx: &egui::Context) {
         use crate::gizmo::GizmoMode;
+        if ctx.input(|i| i.pointer.secondary_down()) {
+            return;
+        }
         let pressed = |k: Key| ctx.input(|i| i.key_pressed(k) && i.modifiers.is_none());
         for (k, mode) in [
             (Key::W, GizmoMode::Translate),

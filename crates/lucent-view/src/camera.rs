@@ -1,4 +1,5 @@
-//! The viewport's orbit camera: orbit around a target, pan, zoom, frame a box.
+//! The viewport's orbit camera: orbit around a target, pan, zoom, frame a box, and fly (look
+//! around from the eye, move along the view's axes).
 
 use glam::Vec3;
 use lucent_render::view::Camera;
@@ -79,11 +80,31 @@ impl OrbitCamera {
         self.pitch = (self.pitch + dy * 0.01).clamp(-1.55, 1.55);
     }
 
-    /// Pans by a pointer drag of `dx`, `dy` pixels in a view `height` pixels tall.
-    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+    /// Looks around by a pointer drag of `dx`, `dy` pixels: turns the view about the eye,
+    /// which stays where it is (the target moves).
+    pub fn look(&mut self, dx: f32, dy: f32) {
+        let eye = self.eye();
+        self.orbit(dx * 0.5, dy * 0.5);
+        self.target = eye - self.direction() * self.distance;
+    }
+
+    /// The view's right, up and forward axes (world space).
+    pub fn axes(&self) -> [Vec3; 3] {
         let forward = -self.direction();
         let right = forward.cross(Vec3::Y).normalize_or_zero();
-        let up = right.cross(forward);
+        [right, right.cross(forward), forward]
+    }
+
+    /// Flies by `steps` along the view's right, up and forward axes, a step being the
+    /// distance to the target: eye and target move together.
+    pub fn fly(&mut self, steps: Vec3) {
+        let [right, up, forward] = self.axes();
+        self.target += (right * steps.x + up * steps.y + forward * steps.z) * self.distance;
+    }
+
+    /// Pans by a pointer drag of `dx`, `dy` pixels in a view `height` pixels tall.
+    pub fn pan(&mut self, dx: f32, dy: f32, height: f32) {
+        let [right, up, _] = self.axes();
         let scale = 2.0 * self.distance * (self.yfov * 0.5).tan() / height.max(1.0);
         self.target += (-right * dx + up * dy) * scale;
     }
@@ -124,6 +145,30 @@ mod tests {
         let forward = world.transform_vector3(-Vec3::Z);
         assert!((c.target - c.eye()).normalize().abs_diff_eq(forward, 1e-4));
         assert_eq!(c.yfov, 0.6);
+    }
+
+    #[test]
+    fn looking_keeps_the_eye_and_flying_moves_eye_and_target_along_the_view() {
+        let mut c = OrbitCamera::framing(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let eye = c.eye();
+        c.look(40.0, -25.0);
+        assert!(
+            c.eye().abs_diff_eq(eye, 1e-4),
+            "{} moved from {eye}",
+            c.eye()
+        );
+        let [right, up, forward] = c.axes();
+        assert!((right.dot(up).abs() + right.dot(forward).abs() + up.dot(forward).abs()) < 1e-5);
+        let (eye, target) = (c.eye(), c.target);
+        c.fly(Vec3::new(0.0, 0.0, 0.25));
+        let moved = c.eye() - eye;
+        assert!(
+            moved.abs_diff_eq(forward * 0.25 * c.distance, 1e-4),
+            "{moved}"
+        );
+        assert!((c.target - target).abs_diff_eq(moved, 1e-5));
+        c.fly(Vec3::new(0.5, 0.0, 0.0));
+        assert!((c.eye() - eye - moved).abs_diff_eq(right * 0.5 * c.distance, 1e-4));
     }
 
     #[test]

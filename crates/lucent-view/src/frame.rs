@@ -81,12 +81,21 @@ impl App {
         let vp = crate::viewproj::ViewProj::new(&self.view.camera, rect);
         self.ui.gizmo.ui(ui, &resp, &vp, &mut self.doc);
         let d = resp.drag_delta();
+        // Fly mode: the right button went down in the viewport and is held.
+        let flying = resp.is_pointer_button_down_on() && ui.input(|i| i.pointer.secondary_down());
         if d != egui::Vec2::ZERO && !self.ui.gizmo.dragging() {
-            if resp.dragged_by(egui::PointerButton::Primary) && !ui.input(|i| i.modifiers.shift) {
+            if resp.dragged_by(egui::PointerButton::Secondary) {
+                self.view.camera.look(d.x, d.y);
+            } else if resp.dragged_by(egui::PointerButton::Primary)
+                && !ui.input(|i| i.modifiers.shift)
+            {
                 self.view.camera.orbit(d.x, d.y);
             } else {
                 self.view.camera.pan(d.x, d.y, rect.height());
             }
+            self.view.needs_render = true;
+        }
+        if flying && self.fly_keys(ui) {
             self.view.needs_render = true;
         }
         let moved = ui.input(|i| i.pointer.delta() != egui::Vec2::ZERO);
@@ -108,6 +117,30 @@ impl App {
         }
         let pos = resp.interact_pointer_pos().filter(|_| resp.clicked())?;
         Some(to_pixel(pos - rect.min, ppp))
+    }
+
+    /// While the right button is held in the viewport (fly mode, as in most editors): W/S move
+    /// forward and back, A/D left and right, Q/E down and up, a target distance per second
+    /// (four with Shift). Returns whether the camera moved.
+    fn fly_keys(&mut self, ui: &egui::Ui) -> bool {
+        use egui::Key;
+        let (axes, dt, fast) = ui.input(|i| {
+            let axis = |plus: Key, minus: Key| {
+                f32::from(u8::from(i.key_down(plus))) - f32::from(u8::from(i.key_down(minus)))
+            };
+            let axes = glam::Vec3::new(
+                axis(Key::D, Key::A),
+                axis(Key::E, Key::Q),
+                axis(Key::W, Key::S),
+            );
+            (axes, i.stable_dt.min(0.1), i.modifiers.shift)
+        });
+        if axes == glam::Vec3::ZERO {
+            return false;
+        }
+        let speed = if fast { 4.0 } else { 1.0 };
+        self.view.camera.fly(axes * speed * dt);
+        true
     }
 
     /// The node under the pointer, read from the ids on screen when the pointer moved.

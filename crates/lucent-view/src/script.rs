@@ -86,6 +86,16 @@ pub enum Step {
         #[serde(default)]
         shift: bool,
     },
+    /// Hold a key down (until `key_up`), as for flying the camera.
+    KeyDown {
+        /// The key.
+        key: String,
+    },
+    /// Let a held key go.
+    KeyUp {
+        /// The key.
+        key: String,
+    },
     /// Type text.
     Text {
         /// The text.
@@ -236,6 +246,15 @@ pub enum Step {
     },
     /// The status bar shows a measured frame rate (frames were timed; no threshold).
     AssertFpsReported,
+    /// Remember the viewport camera, for `assert_camera_moved`.
+    MarkCamera,
+    /// Since `mark_camera`, the eye moved along one of the marked view's axes (`forward`,
+    /// `back`, `right`, `left`, `up`, `down`: at least 90 % of the way along it), or did not
+    /// move (`none`).
+    AssertCameraMoved {
+        /// The axis.
+        along: String,
+    },
     /// The viewport's renderer (`raster` or `path_trace`).
     AssertRenderMode {
         /// The mode's name.

@@ -24,6 +24,8 @@ pub(crate) struct ScriptRunner {
     /// A `resize` step waits until the window and the viewport render have this size
     /// (logical pixels), and for how many frames it has waited.
     resizing: Option<((u32, u32), u32)>,
+    /// The camera a `mark_camera` step remembered.
+    marked_camera: Option<crate::camera::OrbitCamera>,
 }
 
 /// How many frames a `resize` step waits for the window system.
@@ -38,6 +40,7 @@ impl ScriptRunner {
             release: None,
             tries: 0,
             resizing: None,
+            marked_camera: None,
         }
     }
 
@@ -133,6 +136,8 @@ impl App {
                 s.release = Some(button);
             }
             Step::Key { key, ctrl, shift } => self.key(&key, ctrl, shift)?,
+            Step::KeyDown { key } => self.hold(&key, true)?,
+            Step::KeyUp { key } => self.hold(&key, false)?,
             Step::Text { text } => self.input(Input::Text(text)),
             Step::Scroll { delta } => self.input(Input::Scroll(delta)),
             Step::Resize { width, height } => {
@@ -226,12 +231,26 @@ impl App {
                 }
             }
             Step::Quit => self.quit = true,
+            Step::MarkCamera => s.marked_camera = Some(self.view.camera),
+            Step::AssertCameraMoved { along } => {
+                let marked = s
+                    .marked_camera
+                    .ok_or("assert_camera_moved needs a mark_camera")?;
+                camera_moved(&marked, &self.view.camera, &along)?;
+            }
             assertion => {
                 self.check(assertion)?;
                 return Ok(Flow::Next);
             }
         }
         Ok(Flow::Yield)
+    }
+
+    /// A key going down or up alone (no release follows).
+    fn hold(&mut self, key: &str, pressed: bool) -> Result<(), String> {
+        let key = script::key(key).ok_or_else(|| format!("unknown key {key:?}"))?;
+        self.input(Input::Key { key, pressed });
+        Ok(())
     }
 
     fn key(&mut self, key: &str, ctrl: bool, shift: bool) -> Result<(), String> {
@@ -445,4 +464,32 @@ fn parse_aov(name: &str) -> Result<AovView, String> {
         .ok_or_else(|| {
             format!("unknown AOV view {name:?} (beauty, id, material, normal, albedo, depth)")
         })
+}
+
+/// Whether the eye moved from `marked`'s along its axis `along` (see `Step::AssertCameraMoved`).
+fn camera_moved(
+    marked: &crate::camera::OrbitCamera,
+    now: &crate::camera::OrbitCamera,
+    along: &str,
+) -> Result<(), String> {
+    let [right, up, forward] = marked.axes();
+    let moved = now.eye() - marked.eye();
+    let axis = match along {
+        "none" if moved.length() <= 1e-6 * marked.distance => return Ok(()),
+        "none" => return Err(format!("the eye moved by {moved}")),
+        "forward" => forward,
+        "back" => -forward,
+        "right" => right,
+        "left" => -right,
+        "up" => up,
+        "down" => -up,
+        other => return Err(format!("unknown camera axis {other:?}")),
+    };
+    if moved.length() > 1e-6 * marked.distance && moved.dot(axis) >= 0.9 * moved.length() {
+        Ok(())
+    } else {
+        Err(format!(
+            "the eye moved by {moved}, not along {along} ({axis})"
+        ))
+    }
 }

@@ -593,6 +593,62 @@ fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
     check(&view(&bin, &dir, &script));
 }
 
+/// Fly mode: with the right button held in the viewport, W flies forward and D right; a
+/// right-drag turns the view about the eye, which stays put; the keys do nothing to the
+/// camera once the button is up.
+#[test]
+fn holding_the_right_button_flies_the_camera_with_the_keys_and_looks_around() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-fly");
+    let (x, y) = front_wheel_pixel(&demo());
+    let fly = |key: &str| {
+        serde_json::json!([
+            {"step": "mark_camera"},
+            {"step": "mouse_press", "button": "right"},
+            {"step": "wait_frames", "frames": 1},
+            {"step": "key_down", "key": key},
+            {"step": "wait_frames", "frames": 4},
+            {"step": "key_up", "key": key},
+            {"step": "mouse_release", "button": "right"},
+            {"step": "wait_frames", "frames": 1},
+        ])
+    };
+    let mut steps = vec![
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "mouse_move", "x": x, "y": y}),
+    ];
+    for (key, along) in [("W", "forward"), ("D", "right"), ("Q", "down")] {
+        steps.extend(fly(key).as_array().unwrap().iter().cloned());
+        steps.push(serde_json::json!({"step": "assert_camera_moved", "along": along}));
+    }
+    steps.extend(
+        serde_json::json!([
+            {"step": "mark_camera"},
+            {"step": "mouse_press", "button": "right"},
+            {"step": "wait_frames", "frames": 1},
+            {"step": "mouse_move", "x": x + 60.0, "y": y},
+            {"step": "wait_frames", "frames": 1},
+            {"step": "mouse_move", "x": x + 120.0, "y": y + 20.0},
+            {"step": "wait_frames", "frames": 1},
+            {"step": "mouse_release", "button": "right"},
+            {"step": "wait_frames", "frames": 1},
+            {"step": "assert_camera_moved", "along": "none"},
+            {"step": "mark_camera"},
+            {"step": "key", "key": "W"},
+            {"step": "wait_frames", "frames": 2},
+            {"step": "assert_camera_moved", "along": "none"},
+        ])
+        .as_array()
+        .unwrap()
+        .iter()
+        .cloned(),
+    );
+    check(&view(&bin, &dir, &serde_json::Value::Array(steps)));
+}
+
 #[test]
 fn a_resized_window_renders_and_picks_at_its_new_size() {
     if !have("xvfb-run") {
