@@ -369,3 +369,28 @@ fn the_validator_catches_drift() {
     gpu.destroy(&ctx);
     common::finish(ctx);
 }
+
+/// A light edit (`SetLight`) reaches the GPU on the next sync: the lights are uploaded, no
+/// render node or TLAS instance is, and the validator finds the lights SSBO equal to the
+/// lights computed from the edited document; undo does the same back.
+#[test]
+fn a_light_edit_uploads_the_lights_and_nothing_else() {
+    let ctx = common::context();
+    let mut scene = Scene::new(lucent_scene::demo::demo_model()).unwrap();
+    let mut gpu = GpuScene::new(&ctx, &mut scene).unwrap();
+    let patch = serde_json::json!({"intensity": 9.0, "color": [0.2, 0.4, 1.0]});
+    scene
+        .apply(lucent_scene::editor::Edit::SetLight { light: 0, patch })
+        .unwrap();
+    for what in ["after the edit", "after its undo"] {
+        let report = gpu.update_scene_changes(&ctx, &mut scene).unwrap();
+        assert_eq!(report.light_entries, scene.lights().len(), "{what}");
+        assert!(report.light_bytes > 0, "{what}");
+        assert_eq!(report.render_node_entries, 0, "{what}");
+        assert_eq!(report.tlas_op, TlasOp::None, "{what}");
+        common::assert_in_sync(&ctx, &gpu, &scene, what);
+        scene.undo().unwrap();
+    }
+    gpu.destroy(&ctx);
+    common::finish(ctx);
+}

@@ -68,6 +68,7 @@ const KINDS: &[&str] = &[
     "add_node",
     "reparent",
     "set_material",
+    "set_light",
     "assign_material",
     "merge_mesh",
     "merge_scene",
@@ -89,13 +90,14 @@ fn kind_of(step: &Step) -> usize {
             Edit::AddNode { .. } => 7,
             Edit::Reparent { .. } => 8,
             Edit::SetMaterial { .. } => 9,
-            Edit::AssignMaterial { .. } => 10,
-            Edit::MergeMesh { .. } => 11,
-            Edit::MergeScene { .. } => 12,
-            Edit::Compact => 13,
+            Edit::SetLight { .. } => 10,
+            Edit::AssignMaterial { .. } => 11,
+            Edit::MergeMesh { .. } => 12,
+            Edit::MergeScene { .. } => 13,
+            Edit::Compact => 14,
         },
-        Step::Undo => 14,
-        Step::Redo => 15,
+        Step::Undo => 15,
+        Step::Redo => 16,
     }
 }
 
@@ -232,6 +234,19 @@ fn material_patch(rng: &mut Rng) -> Value {
     }
 }
 
+fn light_patch(rng: &mut Rng) -> Value {
+    match rng.below(6) {
+        0 => json!({ "intensity": 10.0 * rng.unit() }),
+        1 => json!({ "color": [rng.unit(), rng.unit(), rng.unit()] }),
+        2 => json!({ "range": 0.5 + 20.0 * rng.unit() }),
+        3 => json!({ "type": "point", "range": null }),
+        4 => json!({ "type": "spot", "spot": {
+            "innerConeAngle": 0.3 * rng.unit(), "outerConeAngle": 0.4 + 0.5 * rng.unit() } }),
+        // Cone angles out of order: refused.
+        _ => json!({ "type": "spot", "spot": { "innerConeAngle": 1.0, "outerConeAngle": 0.5 } }),
+    }
+}
+
 fn merge_file(rng: &mut Rng, data: &std::path::Path) -> PathBuf {
     data.join(MERGE_FILES[rng.below(MERGE_FILES.len() as u64) as usize])
 }
@@ -332,7 +347,12 @@ fn random_step(
             parent: (rng.below(4) != 0).then(|| pick_node(rng, scene)),
             keep_world: rng.below(2) == 0,
         },
-        58..=67 => {
+        64..=67 => Edit::SetLight {
+            light: rng.below(lucent_scene::extensions::light_count(&scene.model().doc) as u64 + 1)
+                as usize,
+            patch: light_patch(rng),
+        },
+        58..=63 => {
             let materials = material_count(scene);
             Edit::SetMaterial {
                 material: rng.below(materials as u64 + 1) as usize,

@@ -1021,3 +1021,86 @@ fn duplicate_matches_a_fresh_flattening_across_the_corpus() {
     assert!(appended > 5, "most copies were appended ({appended})");
     assert!(cut > 2, "most undos cut the copy off ({cut})");
 }
+
+/// `set_light` merges a patch into one light definition: the decoded light and the saved file
+/// show it, the lights are marked for upload, a patch that leaves the light invalid (a spot
+/// whose cone angles are out of order, a spot without its cone) or names no light is refused with the
+/// document unchanged, and undo restores the definition exactly.
+#[test]
+fn set_light_patches_the_definition_refuses_bad_patches_and_undo_restores_it() {
+    let mut scene = Scene::new(demo::demo_model()).unwrap();
+    let authored = lucent_scene::extensions::light_json(&scene.model().doc, 0)
+        .cloned()
+        .expect("the demo has a light");
+    scene.take_dirty();
+    let patch = js!({"intensity": 7.5, "color": [1.0, 0.5, 0.25]});
+    scene
+        .apply(Edit::SetLight { light: 0, patch })
+        .expect("a valid patch");
+    let light = &lucent_scene::extensions::lights(&scene.model().doc)[0];
+    assert_eq!(light.intensity, Some(7.5));
+    assert_eq!(light.color, Some([1.0, 0.5, 0.25]));
+    assert!(
+        scene.take_dirty().lights,
+        "the lights are marked for upload"
+    );
+    let saved = lucent_scene::save::to_glb_bytes(scene.model(), &Default::default()).unwrap();
+    let reloaded =
+        lucent_scene::load_from_slice(&saved, std::path::Path::new("."), &Default::default())
+            .unwrap();
+    assert_eq!(
+        lucent_scene::extensions::lights(&reloaded.doc)[0].intensity,
+        Some(7.5),
+        "saved"
+    );
+
+    let before = serde_json::to_value(&scene.model().doc).unwrap();
+    for bad in [
+        js!({"type": "spot", "spot": {"innerConeAngle": 0.9, "outerConeAngle": 0.2}}),
+        js!({"type": "spot"}),
+    ] {
+        let err = scene
+            .apply(Edit::SetLight {
+                light: 0,
+                patch: bad.clone(),
+            })
+            .expect_err(&format!("{bad} is refused"));
+        assert!(err.to_string().contains("light 0"), "{err}");
+        assert_eq!(serde_json::to_value(&scene.model().doc).unwrap(), before);
+    }
+    let err = scene
+        .apply(Edit::SetLight {
+            light: 9,
+            patch: js!({"intensity": 1}),
+        })
+        .expect_err("no light 9");
+    assert!(err.to_string().contains("light 9 does not exist"), "{err}");
+    assert_eq!(
+        scene.history().len(),
+        1,
+        "refused edits are not in the history"
+    );
+
+    assert!(scene.undo().unwrap());
+    assert_eq!(
+        lucent_scene::extensions::light_json(&scene.model().doc, 0),
+        Some(&authored)
+    );
+    assert!(scene.take_dirty().lights);
+}
+
+#[test]
+fn set_light_reads_from_edit_scripts() {
+    let op = lucent_scene::editor::script::parse_op(r#"set_light 0 {"intensity": 2}"#).unwrap();
+    assert_eq!(
+        op,
+        EditOp::SetLight {
+            light: 0,
+            patch: js!({"intensity": 2})
+        }
+    );
+    let json: ScriptEdit =
+        serde_json::from_value(js!({"op": "set_light", "light": 0, "patch": {"range": 4}}))
+            .unwrap();
+    assert!(matches!(json, EditOp::SetLight { light: 0, .. }));
+}

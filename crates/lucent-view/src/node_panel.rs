@@ -1,32 +1,42 @@
-//! The inspector's light and camera sections for the selected node: what the renderers read,
-//! shown read-only, and "View through this camera" for a camera node.
+//! The inspector's light and camera sections for the selected node: the light's colour,
+//! intensity, range and cone as fields (a change is a `SetLight` merge patch; dragging edits
+//! live, one undo step per drag), the camera read-only with "View through this camera".
 
-use std::collections::HashMap;
-
+use lucent_scene::doc::number::f64_of;
+use lucent_scene::editor::Edit;
 use lucent_scene::extensions::{self, Light};
+use serde_json::{json, Value};
 
 use crate::camera::OrbitCamera;
 use crate::editor::Document;
+use crate::material_panel::Drag;
+use crate::ui::UiState;
 
 /// Shows the node's light and camera; returns the viewport camera to switch to when the user
 /// asked to look through the node's camera.
 /// The button is `inspector/view_through` for scripts.
 pub(crate) fn show(
     ui: &mut egui::Ui,
-    doc: &Document,
+    doc: &mut Document,
+    state: &mut UiState,
     node: usize,
-    widgets: &mut HashMap<String, egui::Rect>,
 ) -> Option<OrbitCamera> {
     let d = &doc.scene.model().doc;
     let n = d.nodes.get(node)?;
     if let Some(i) = extensions::node_light(n) {
-        match extensions::lights(d).get(i) {
-            Some(l) => light(ui, i, l),
+        match extensions::lights(d).get(i).cloned() {
+            Some(l) => {
+                if let Some((patch, drag)) = light(ui, state, i, &l) {
+                    state.queue(doc, Edit::SetLight { light: i, patch }, drag);
+                }
+            }
             None => {
                 ui.small(format!("light {i}: not defined"));
             }
         }
     }
+    let d = &doc.scene.model().doc;
+    let n = d.nodes.get(node)?;
     let index = n.camera?.value();
     let cam = d.cameras.get(index)?;
     let name = cam.name.as_deref().unwrap_or("unnamed");
@@ -41,7 +51,9 @@ pub(crate) fn show(
         p.yfov as f32
     });
     let button = ui.button("View through this camera");
-    widgets.insert("inspector/view_through".into(), button.rect);
+    state
+        .widgets
+        .insert("inspector/view_through".into(), button.rect);
     if !button.clicked() {
         return None;
     }
@@ -54,21 +66,59 @@ pub(crate) fn show(
     Some(OrbitCamera::through(&world, yfov, distance))
 }
 
-fn light(ui: &mut egui::Ui, index: usize, l: &Light) {
+/// The light's fields (widgets `inspector/light/intensity`, `.../range`, `.../inner_cone`,
+/// `.../outer_cone` for scripts); returns the patch of what changed and whether it came from
+/// a drag.
+fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Option<(Value, Drag)> {
     let name = l.name.as_deref().unwrap_or("unnamed");
     ui.label(format!("Light {index}: {name} ({:?})", l.type_));
-    let [r, g, b] = l.color();
-    let range = l.range.map_or("infinite".to_owned(), |r| r.to_string());
-    ui.small(format!(
-        "colour ({r:.3}, {g:.3}, {b:.3}), intensity {}, range {range}",
-        l.intensity()
-    ));
-    if l.spot.is_some() {
-        let (inner, outer) = l.cone();
-        ui.small(format!(
-            "cone {:.1}° .. {:.1}°",
-            inner.to_degrees(),
-            outer.to_degrees()
-        ));
-    }
+    let mut colour = l.color().map(|c| c as f32);
+    let mut intensity = l.intensity() as f32;
+    let mut range = l.range.unwrap_or(0.0) as f32;
+    let (inner, outer) = l.cone();
+    let (mut inner, mut outer) = (inner.to_degrees() as f32, outer.to_degrees() as f32);
+    let mut patch = serde_json::Map::new();
+    let mut drag = Drag::default();
+    egui::Grid::new(("light", index))
+        .num_columns(2)
+        .show(ui, |ui| {
+            ui.label("Colour");
+            if ui.color_edit_button_rgb(&mut colour).changed() {
+                patch.insert("color".into(), json!(colour.map(f64_of)));
+            }
+            ui.end_row();
+            let mut field = |ui: &mut egui::Ui, label: &str, key: &str, v: &mut f32, speed: f64| {
+                ui.label(label);
+                let r = ui.add(egui::DragValue::new(v).speed(speed).range(0.0..=f32::MAX));
+                state
+                    .widgets
+                    .insert(format!("inspector/light/{key}"), r.rect);
+                drag.note(&r);
+                ui.end_row();
+                r.changed()
+            };
+            if field(ui, "Intensity", "intensity", &mut intensity, 0.05) {
+                patch.insert("intensity".into(), json!(f64_of(intensity)));
+            }
+            if l.type_ != extensions::LightType::Directional
+                && field(ui, "Range (0: infinite)", "range", &mut range, 0.05)
+            {
+                // glTF's range is > 0 when present; absent means infinite.
+                let value = (range > 0.0).then(|| json!(f64_of(range)));
+                patch.insert("range".into(), value.unwrap_or(Value::Null));
+            }
+            if l.spot.is_some() {
+                let mut cone = serde_json::Map::new();
+                if field(ui, "Inner cone °", "inner_cone", &mut inner, 0.2) {
+                    cone.insert("innerConeAngle".into(), json!(f64_of(inner.to_radians())));
+                }
+                if field(ui, "Outer cone °", "outer_cone", &mut outer, 0.2) {
+                    cone.insert("outerConeAngle".into(), json!(f64_of(outer.to_radians())));
+                }
+                if !cone.is_empty() {
+                    patch.insert("spot".into(), Value::Object(cone));
+                }
+            }
+        });
+    (!patch.is_empty()).then(|| (Value::Object(patch), drag))
 }

@@ -167,7 +167,7 @@ fn inspector(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState) {
     if let Some(trs) = doc.trs(node) {
         trs_fields(ui, doc, state, node, &trs);
     }
-    if let Some(camera) = crate::node_panel::show(ui, doc, node, &mut state.widgets) {
+    if let Some(camera) = crate::node_panel::show(ui, doc, state, node) {
         state.view_through = Some(camera);
     }
     mesh_summary(ui, doc, node);

@@ -593,6 +593,51 @@ fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
     check(&view(&bin, &dir, &script));
 }
 
+/// The inspector edits the selected node's light: dragging the sun's intensity is one live
+/// edit (one undo step) that the saved file shows, and Ctrl+Z restores the authored value.
+#[test]
+fn dragging_the_lights_intensity_edits_it_in_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-light");
+    let (edited, undone) = (dir.join("edited.gltf"), dir.join("undone.gltf"));
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "tree/Sun"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "Sun"},
+        {"step": "move_to_widget", "widget": "inspector/light/intensity"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "move_to_widget", "widget": "inspector/light/intensity", "dx": 20},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "move_to_widget", "widget": "inspector/light/intensity", "dx": 40},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        {"step": "save_as", "path": edited},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 0},
+        {"step": "save_as", "path": undone},
+    ]);
+    check(&view(&bin, &dir, &script));
+    let intensity = |path: &Path| {
+        saved(path).0["extensions"]["KHR_lights_punctual"]["lights"][0]["intensity"]
+            .as_f64()
+            .expect("an intensity")
+    };
+    let after = intensity(&edited);
+    assert!(
+        after > 3.5,
+        "the drag raised the intensity from 3 to {after}"
+    );
+    assert_eq!(intensity(&undone), 3.0, "undo restores the authored value");
+}
+
 /// Fly mode: with the right button held in the viewport, W flies forward and D right; a
 /// right-drag turns the view about the eye, which stays put; the keys do nothing to the
 /// camera once the button is up.

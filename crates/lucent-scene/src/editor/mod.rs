@@ -11,6 +11,7 @@ mod delete;
 mod duplicate;
 mod hierarchy;
 mod indices;
+mod lights;
 mod materials;
 mod merge;
 mod ops;
@@ -59,6 +60,10 @@ pub(crate) enum Undo {
     Material {
         material: usize,
         old: Box<crate::doc::Material>,
+    },
+    Light {
+        light: usize,
+        old: serde_json::Value,
     },
     /// Remove the node appended by `AddNode`.
     AddNode {
@@ -220,6 +225,7 @@ impl Scene {
                 keep_world,
             } => self.edit_reparent(*node, *parent, *keep_world),
             SetMaterial { material, patch } => self.edit_material(*material, patch),
+            SetLight { light, patch } => self.edit_light(*light, patch),
             AssignMaterial {
                 node,
                 primitive,
@@ -244,6 +250,7 @@ impl Scene {
                 Ok(())
             }
             Undo::Material { material, old } => self.revert_material(material, *old),
+            Undo::Light { light, old } => self.revert_light(light, old),
             Undo::AddNode {
                 node,
                 parent,

@@ -67,6 +67,11 @@ pub const OPERATIONS: &[OpSyntax] = &[
         summary: "merge a JSON patch (RFC 7386) into material number MATERIAL",
     },
     OpSyntax {
+        name: "set_light",
+        words: "LIGHT JSON-MERGE-PATCH",
+        summary: "merge a JSON patch into KHR_lights_punctual light number LIGHT",
+    },
+    OpSyntax {
         name: "assign_material",
         words: "NODE PRIMITIVE MATERIAL|none",
         summary: "give one primitive of NODE another material (splits its mesh)",
@@ -137,7 +142,7 @@ An --op starting with '{' is one JSON edit object, as in --script files, e.g.
 Its fields are the words above: translate has \"offset\", set_trs \"translation\", \"rotation\",
 \"scale\", set_matrix \"matrix\", set_visible \"visible\", rename and add_node \"name\" (add_node
 \"parent\", null for a root), reparent \"parent\" (null: root) and \"keep_world\", set_material
-\"material\" and \"patch\", assign_material \"primitive\" and \"material\" (null: none),
+\"material\" and \"patch\", set_light \"light\" and \"patch\", assign_material \"primitive\" and \"material\" (null: none),
 merge_scene \"path\".",
     );
     out
@@ -361,6 +366,19 @@ pub fn parse_op(line: &str) -> Result<ScriptEdit, String> {
             let patch =
                 serde_json::from_str(raw).map_err(|e| format!("bad material patch: {e}"))?;
             return Ok(EditOp::SetMaterial { material, patch });
+        }
+        "set_light" => {
+            let light = args.index("LIGHT")?;
+            // The patch is the raw rest of the line: JSON has quotes of its own.
+            let raw = after_words(line, 2);
+            if raw.is_empty() {
+                return Err(format!(
+                    "`set_light` needs a JSON merge patch ({})",
+                    args.usage()
+                ));
+            }
+            let patch = serde_json::from_str(raw).map_err(|e| format!("bad light patch: {e}"))?;
+            return Ok(EditOp::SetLight { light, patch });
         }
         "assign_material" => {
             let node_ref = args.node()?;
