@@ -69,6 +69,7 @@ const KINDS: &[&str] = &[
     "reparent",
     "set_material",
     "set_light",
+    "set_camera",
     "assign_material",
     "merge_mesh",
     "merge_scene",
@@ -91,13 +92,14 @@ fn kind_of(step: &Step) -> usize {
             Edit::Reparent { .. } => 8,
             Edit::SetMaterial { .. } => 9,
             Edit::SetLight { .. } => 10,
-            Edit::AssignMaterial { .. } => 11,
-            Edit::MergeMesh { .. } => 12,
-            Edit::MergeScene { .. } => 13,
-            Edit::Compact => 14,
+            Edit::SetCamera { .. } => 11,
+            Edit::AssignMaterial { .. } => 12,
+            Edit::MergeMesh { .. } => 13,
+            Edit::MergeScene { .. } => 14,
+            Edit::Compact => 15,
         },
-        Step::Undo => 15,
-        Step::Redo => 16,
+        Step::Undo => 16,
+        Step::Redo => 17,
     }
 }
 
@@ -247,6 +249,16 @@ fn light_patch(rng: &mut Rng) -> Value {
     }
 }
 
+fn camera_patch(rng: &mut Rng) -> Value {
+    match rng.below(4) {
+        0 => json!({ "perspective": { "yfov": 0.2 + 1.5 * rng.unit() } }),
+        1 => json!({ "perspective": { "znear": 0.01 + rng.unit(), "zfar": null } }),
+        2 => json!({ "name": "patched" }),
+        // zfar before znear: refused.
+        _ => json!({ "perspective": { "znear": 5.0, "zfar": 1.0 } }),
+    }
+}
+
 fn merge_file(rng: &mut Rng, data: &std::path::Path) -> PathBuf {
     data.join(MERGE_FILES[rng.below(MERGE_FILES.len() as u64) as usize])
 }
@@ -347,7 +359,11 @@ fn random_step(
             parent: (rng.below(4) != 0).then(|| pick_node(rng, scene)),
             keep_world: rng.below(2) == 0,
         },
-        64..=67 => Edit::SetLight {
+        66..=67 => Edit::SetCamera {
+            camera: rng.below(scene.model().doc.cameras.len() as u64 + 1) as usize,
+            patch: camera_patch(rng),
+        },
+        64..=65 => Edit::SetLight {
             light: rng.below(lucent_scene::extensions::light_count(&scene.model().doc) as u64 + 1)
                 as usize,
             patch: light_patch(rng),

@@ -1104,3 +1104,58 @@ fn set_light_reads_from_edit_scripts() {
             .unwrap();
     assert!(matches!(json, EditOp::SetLight { light: 0, .. }));
 }
+
+/// `set_camera` merges a patch into one camera: the saved file shows it, a patch that leaves
+/// the projection unusable (zfar before znear, a zero field of view, no projection) or names
+/// no camera is refused with the document unchanged, and undo restores the camera.
+#[test]
+fn set_camera_patches_the_camera_refuses_bad_projections_and_undo_restores_it() {
+    let mut scene = Scene::new(demo::demo_model()).unwrap();
+    let authored = scene.model().doc.cameras[0].clone();
+    scene
+        .apply(Edit::SetCamera {
+            camera: 0,
+            patch: js!({"perspective": {"yfov": 1.1, "zfar": null}}),
+        })
+        .expect("a valid patch");
+    let p = scene.model().doc.cameras[0].perspective.clone().unwrap();
+    assert_eq!((p.yfov, p.zfar), (1.1, None));
+    assert_eq!(
+        p.znear,
+        authored.perspective.as_ref().unwrap().znear,
+        "kept"
+    );
+    let saved = lucent_scene::save::to_glb_bytes(scene.model(), &Default::default()).unwrap();
+    let reloaded =
+        lucent_scene::load_from_slice(&saved, std::path::Path::new("."), &Default::default())
+            .unwrap();
+    assert_eq!(
+        reloaded.doc.cameras[0].perspective.as_ref().unwrap().yfov,
+        1.1
+    );
+
+    let before = serde_json::to_value(&scene.model().doc).unwrap();
+    for bad in [
+        js!({"perspective": {"znear": 5.0, "zfar": 1.0}}),
+        js!({"perspective": {"yfov": 0.0}}),
+        js!({"type": "orthographic"}),
+    ] {
+        let err = scene
+            .apply(Edit::SetCamera {
+                camera: 0,
+                patch: bad.clone(),
+            })
+            .expect_err(&format!("{bad} is refused"));
+        assert!(err.to_string().contains("camera 0: invalid"), "{err}");
+        assert_eq!(serde_json::to_value(&scene.model().doc).unwrap(), before);
+    }
+    let err = scene
+        .apply(Edit::SetCamera {
+            camera: 3,
+            patch: js!({"name": "x"}),
+        })
+        .expect_err("no camera 3");
+    assert!(err.to_string().contains("camera 3 does not exist"), "{err}");
+    assert!(scene.undo().unwrap());
+    assert_eq!(scene.model().doc.cameras[0], authored);
+}

@@ -1,6 +1,7 @@
 //! The inspector's light and camera sections for the selected node: the light's colour,
 //! intensity, range and cone as fields (a change is a `SetLight` merge patch; dragging edits
-//! live, one undo step per drag), the camera read-only with "View through this camera".
+//! live, one undo step per drag), a perspective camera's field of view, near and far planes
+//! the same way (`SetCamera`), and "View through this camera".
 
 use lucent_scene::doc::number::f64_of;
 use lucent_scene::editor::Edit;
@@ -38,18 +39,25 @@ pub(crate) fn show(
     let d = &doc.scene.model().doc;
     let n = d.nodes.get(node)?;
     let index = n.camera?.value();
-    let cam = d.cameras.get(index)?;
+    let cam = d.cameras.get(index)?.clone();
     let name = cam.name.as_deref().unwrap_or("unnamed");
     ui.label(format!("Camera {index}: {name} ({:?})", cam.type_));
-    let yfov = cam.perspective.as_ref().map(|p| {
-        ui.small(format!(
-            "yfov {:.1}°, znear {}, zfar {}",
-            p.yfov.to_degrees(),
-            p.znear,
-            p.zfar.map_or("infinite".to_owned(), |z| z.to_string())
-        ));
-        p.yfov as f32
-    });
+    let yfov = cam.perspective.as_ref().map(|p| p.yfov as f32);
+    if let Some((patch, drag)) = cam
+        .perspective
+        .as_ref()
+        .and_then(|p| perspective(ui, state, p))
+    {
+        let patch = json!({ "perspective": patch });
+        state.queue(
+            doc,
+            Edit::SetCamera {
+                camera: index,
+                patch,
+            },
+            drag,
+        );
+    }
     let button = ui.button("View through this camera");
     state
         .widgets
@@ -64,6 +72,43 @@ pub(crate) fn show(
     let distance = (((lo + hi) * 0.5) - eye).length();
     let yfov = yfov.unwrap_or(45f32.to_radians());
     Some(OrbitCamera::through(&world, yfov, distance))
+}
+
+/// A perspective camera's fields (widgets `inspector/camera/yfov`, `.../znear`, `.../zfar`);
+/// returns the `perspective` patch of what changed and whether it came from a drag.
+fn perspective(
+    ui: &mut egui::Ui,
+    state: &mut UiState,
+    p: &lucent_scene::doc::Perspective,
+) -> Option<(Value, Drag)> {
+    let mut yfov = p.yfov.to_degrees() as f32;
+    let mut znear = p.znear as f32;
+    let mut zfar = p.zfar.unwrap_or(0.0) as f32;
+    let mut patch = serde_json::Map::new();
+    let mut drag = Drag::default();
+    egui::Grid::new("camera").num_columns(2).show(ui, |ui| {
+        let mut field = |ui: &mut egui::Ui, label: &str, key: &str, v: &mut f32, range| {
+            ui.label(label);
+            let r = ui.add(egui::DragValue::new(v).speed(0.05).range(range));
+            state
+                .widgets
+                .insert(format!("inspector/camera/{key}"), r.rect);
+            drag.note(&r);
+            ui.end_row();
+            r.changed()
+        };
+        if field(ui, "Field of view °", "yfov", &mut yfov, 1.0..=179.0) {
+            patch.insert("yfov".into(), json!(f64_of(yfov.to_radians())));
+        }
+        if field(ui, "Near", "znear", &mut znear, 1e-4..=f32::MAX) {
+            patch.insert("znear".into(), json!(f64_of(znear)));
+        }
+        if field(ui, "Far (0: infinite)", "zfar", &mut zfar, 0.0..=f32::MAX) {
+            let value = (zfar > 0.0).then(|| json!(f64_of(zfar)));
+            patch.insert("zfar".into(), value.unwrap_or(Value::Null));
+        }
+    });
+    (!patch.is_empty()).then(|| (Value::Object(patch), drag))
 }
 
 /// The light's fields (widgets `inspector/light/intensity`, `.../range`, `.../inner_cone`,

@@ -593,16 +593,18 @@ fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
     check(&view(&bin, &dir, &script));
 }
 
-/// The inspector edits the selected node's light: dragging the sun's intensity is one live
-/// edit (one undo step) that the saved file shows, and Ctrl+Z restores the authored value.
+/// The inspector edits the selected node's light and camera: dragging the sun's intensity is
+/// one live edit (one undo step) that the saved file shows, Ctrl+Z restores the authored
+/// value, and dragging the camera's field of view widens it.
 #[test]
-fn dragging_the_lights_intensity_edits_it_in_one_undo_step() {
+fn dragging_the_light_and_camera_fields_edits_them_in_one_undo_step() {
     if !have("xvfb-run") {
         return;
     }
     let bin = lucent_bin();
     let dir = scratch("view-light");
     let (edited, undone) = (dir.join("edited.gltf"), dir.join("undone.gltf"));
+    let camera = dir.join("camera.gltf");
     let script = serde_json::json!([
         {"step": "wait_frames", "frames": 2},
         {"step": "click_widget", "widget": "tree/Sun"},
@@ -623,6 +625,20 @@ fn dragging_the_lights_intensity_edits_it_in_one_undo_step() {
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_history", "len": 0},
         {"step": "save_as", "path": undone},
+        {"step": "click_widget", "widget": "tree/Camera"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "Camera"},
+        {"step": "move_to_widget", "widget": "inspector/camera/yfov"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_press"},
+        {"step": "move_to_widget", "widget": "inspector/camera/yfov", "dx": 30},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "move_to_widget", "widget": "inspector/camera/yfov", "dx": 60},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "mouse_release"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        {"step": "save_as", "path": camera},
     ]);
     check(&view(&bin, &dir, &script));
     let intensity = |path: &Path| {
@@ -636,6 +652,13 @@ fn dragging_the_lights_intensity_edits_it_in_one_undo_step() {
         "the drag raised the intensity from 3 to {after}"
     );
     assert_eq!(intensity(&undone), 3.0, "undo restores the authored value");
+    let yfov = saved(&camera).0["cameras"][0]["perspective"]["yfov"]
+        .as_f64()
+        .expect("a yfov");
+    assert!(
+        yfov > 0.75 + 0.02,
+        "the drag widened the field of view from 0.75 to {yfov}"
+    );
 }
 
 /// Fly mode: with the right button held in the viewport, W flies forward and D right; a

@@ -6,6 +6,7 @@
 //! the undo history holds no whole-model snapshots except for `compact`.
 
 mod address;
+mod cameras;
 mod compact;
 mod delete;
 mod duplicate;
@@ -64,6 +65,10 @@ pub(crate) enum Undo {
     Light {
         light: usize,
         old: serde_json::Value,
+    },
+    Camera {
+        camera: usize,
+        old: Box<crate::doc::Camera>,
     },
     /// Remove the node appended by `AddNode`.
     AddNode {
@@ -226,6 +231,7 @@ impl Scene {
             } => self.edit_reparent(*node, *parent, *keep_world),
             SetMaterial { material, patch } => self.edit_material(*material, patch),
             SetLight { light, patch } => self.edit_light(*light, patch),
+            SetCamera { camera, patch } => self.edit_camera(*camera, patch),
             AssignMaterial {
                 node,
                 primitive,
@@ -251,6 +257,7 @@ impl Scene {
             }
             Undo::Material { material, old } => self.revert_material(material, *old),
             Undo::Light { light, old } => self.revert_light(light, old),
+            Undo::Camera { camera, old } => self.revert_camera(camera, *old),
             Undo::AddNode {
                 node,
                 parent,

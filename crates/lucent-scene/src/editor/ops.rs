@@ -77,6 +77,11 @@ pub enum EditOp<N> {
         light: usize,
         patch: serde_json::Value,
     },
+    /// Apply a JSON merge patch (RFC 7386) to a camera definition.
+    SetCamera {
+        camera: usize,
+        patch: serde_json::Value,
+    },
     /// Give one primitive of one node another material, splitting the node's mesh.
     AssignMaterial {
         node: N,
@@ -152,6 +157,7 @@ impl<N> EditOp<N> {
             },
             SetMaterial { material, patch } => SetMaterial { material, patch },
             SetLight { light, patch } => SetLight { light, patch },
+            SetCamera { camera, patch } => SetCamera { camera, patch },
             AssignMaterial {
                 node,
                 primitive,
@@ -172,9 +178,9 @@ impl<N> EditOp<N> {
             EditOp::Rename { name, .. } | EditOp::AddNode { name, .. } => {
                 name.as_ref().map_or(0, String::capacity)
             }
-            EditOp::SetMaterial { patch, .. } | EditOp::SetLight { patch, .. } => {
-                patch.to_string().len()
-            }
+            EditOp::SetMaterial { patch, .. }
+            | EditOp::SetLight { patch, .. }
+            | EditOp::SetCamera { patch, .. } => patch.to_string().len(),
             EditOp::MergeScene { path } => path.as_os_str().len(),
             _ => 0,
         }
@@ -212,6 +218,7 @@ pub(crate) fn undo_heap_bytes(undo: &Undo) -> usize {
         Undo::Transform { .. } => std::mem::size_of::<NodeTransform>(),
         Undo::Visibility { old, .. } => old.as_ref().map_or(0, |v| v.to_string().len()),
         Undo::Light { old, .. } => old.to_string().len(),
+        Undo::Camera { .. } => std::mem::size_of::<doc::Camera>(),
         Undo::Rename { old, .. } => old.as_ref().map_or(0, String::capacity),
         Undo::Material { old, .. } => serde_json::to_vec(old).map_or(0, |v| v.len()),
         Undo::AddNode { scenes, .. } => scenes.capacity() * 8,

@@ -72,6 +72,11 @@ pub const OPERATIONS: &[OpSyntax] = &[
         summary: "merge a JSON patch into KHR_lights_punctual light number LIGHT",
     },
     OpSyntax {
+        name: "set_camera",
+        words: "CAMERA JSON-MERGE-PATCH",
+        summary: "merge a JSON patch into camera number CAMERA",
+    },
+    OpSyntax {
         name: "assign_material",
         words: "NODE PRIMITIVE MATERIAL|none",
         summary: "give one primitive of NODE another material (splits its mesh)",
@@ -142,7 +147,7 @@ An --op starting with '{' is one JSON edit object, as in --script files, e.g.
 Its fields are the words above: translate has \"offset\", set_trs \"translation\", \"rotation\",
 \"scale\", set_matrix \"matrix\", set_visible \"visible\", rename and add_node \"name\" (add_node
 \"parent\", null for a root), reparent \"parent\" (null: root) and \"keep_world\", set_material
-\"material\" and \"patch\", set_light \"light\" and \"patch\", assign_material \"primitive\" and \"material\" (null: none),
+\"material\" and \"patch\", set_light \"light\" and \"patch\", set_camera \"camera\" and \"patch\", assign_material \"primitive\" and \"material\" (null: none),
 merge_scene \"path\".",
     );
     out
@@ -379,6 +384,19 @@ pub fn parse_op(line: &str) -> Result<ScriptEdit, String> {
             }
             let patch = serde_json::from_str(raw).map_err(|e| format!("bad light patch: {e}"))?;
             return Ok(EditOp::SetLight { light, patch });
+        }
+        "set_camera" => {
+            let camera = args.index("CAMERA")?;
+            // The patch is the raw rest of the line: JSON has quotes of its own.
+            let raw = after_words(line, 2);
+            if raw.is_empty() {
+                return Err(format!(
+                    "`set_camera` needs a JSON merge patch ({})",
+                    args.usage()
+                ));
+            }
+            let patch = serde_json::from_str(raw).map_err(|e| format!("bad camera patch: {e}"))?;
+            return Ok(EditOp::SetCamera { camera, patch });
         }
         "assign_material" => {
             let node_ref = args.node()?;
