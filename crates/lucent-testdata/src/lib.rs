@@ -19,6 +19,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
+pub mod golden;
 mod material_models;
 pub use material_models::{relative_change, LEAST_CHANGE, MATERIAL_EXTENSION_MODELS};
 

@@ -283,6 +283,34 @@ fn switching_the_environment_changes_the_background_and_keeps_the_scene() {
     }
 }
 
+/// Logical pixels of the status bar at the window's foot, left out of golden comparisons:
+/// it shows the measured frame rate, which differs from run to run.
+const STATUS_BAR: u32 = 30;
+
+/// The demo window as it opens — panels, viewport, raster image through the display pass —
+/// matches its golden screenshot (`tests/golden/window-demo.png`; the renderers' rule: RMSE
+/// of 8-bit RGBA within 3, `LUCENT_UPDATE_GOLDEN=1` rewrites it), the status bar left out.
+#[test]
+fn the_demo_window_matches_its_golden_screenshot() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-golden");
+    let shot = dir.join("demo.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 3},
+        {"step": "screenshot", "path": shot},
+    ]);
+    check(&view(&bin, &dir, &script));
+    let img = image::open(&shot).expect("screenshot").to_rgba8();
+    assert_eq!(img.dimensions(), (W, H), "logical size at scale 1");
+    let kept = image::imageops::crop_imm(&img, 0, 0, W, H - STATUS_BAR).to_image();
+    let golden = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/window-demo.png");
+    lucent_testdata::golden::check(&golden, kept.as_raw(), W, H - STATUS_BAR, 3.0)
+        .unwrap_or_else(|e| panic!("{e}"));
+}
+
 /// The demo's sun casts the car's shadow in raster mode; turning shadow maps off (the render
 /// panel's setting, here through the script) lights the ground under the car again, so the
 /// viewport gets brighter, and only there: the sky above keeps its colour.

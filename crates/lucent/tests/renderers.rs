@@ -208,69 +208,21 @@ fn raster_and_ray_traced_ids_agree_on_every_corpus_model_and_after_edits() {
     assert_clean(ctx);
 }
 
-fn rmse(a: &[u8], b: &[u8]) -> f64 {
-    let sum: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| (*x as f64 - *y as f64).powi(2))
-        .sum();
-    (sum / a.len().max(1) as f64).sqrt()
-}
-
 fn golden_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden")
 }
 
-/// Compares an image with its golden file (or writes it with LUCENT_UPDATE_GOLDEN=1).
+/// Compares a frame with its golden file (`lucent_testdata::golden`'s rule).
 fn check_golden(name: &str, frame: &Frame, tolerance: f64, failures: &mut Vec<String>) {
     let rgba = lucent_render::output::to_rgba8(frame, Default::default(), 0.0);
     let path = golden_dir().join(format!("{name}.png"));
-    if std::env::var_os("LUCENT_UPDATE_GOLDEN").is_some() {
-        image::save_buffer(
-            &path,
-            &rgba,
-            frame.width,
-            frame.height,
-            image::ExtendedColorType::Rgba8,
-        )
-        .unwrap();
-        return;
-    }
-    let Ok(golden) = image::open(&path) else {
-        failures.push(format!(
-            "{name}: no golden image at {} (run with LUCENT_UPDATE_GOLDEN=1)",
-            path.display()
-        ));
-        return;
-    };
-    let golden = golden.to_rgba8();
-    if golden.dimensions() != (frame.width, frame.height) {
-        failures.push(format!(
-            "{name}: golden is {:?}, render is {}x{}",
-            golden.dimensions(),
-            frame.width,
-            frame.height
-        ));
-        return;
-    }
-    let e = rmse(golden.as_raw(), &rgba);
-    if e > tolerance {
-        let actual = std::env::temp_dir().join(format!("lucent-{name}-actual.png"));
-        let _ = image::save_buffer(
-            &actual,
-            &rgba,
-            frame.width,
-            frame.height,
-            image::ExtendedColorType::Rgba8,
-        );
-        failures.push(format!(
-            "{name}: RMSE {e:.2} > {tolerance} (8-bit); actual image at {}",
-            actual.display()
-        ));
+    if let Err(e) =
+        lucent_testdata::golden::check(&path, &rgba, frame.width, frame.height, tolerance)
+    {
+        failures.push(e);
     }
 }
 
-/// Models whose licenses allow committing renders of them (CC0 / CC-BY / MIT).
 const GOLDEN_MODELS: &[&str] = &[
     "Box",
     "MetalRoughSpheresNoTextures",
