@@ -229,6 +229,9 @@ pub enum Step {
         /// `beauty`, `id`, `material`, `normal`, `albedo` or `depth`.
         #[serde(default)]
         aov: Option<String>,
+        /// Wait for vertical blank (the render panel's VSync box).
+        #[serde(default)]
+        vsync: Option<bool>,
     },
     /// Let frames pass until path tracing has accumulated `spp` samples per pixel (at most
     /// `max_frames`, then fail).
@@ -246,6 +249,11 @@ pub enum Step {
     },
     /// The status bar shows a measured frame rate (frames were timed; no threshold).
     AssertFpsReported,
+    /// The swapchain presents with vertical sync (FIFO) or without it (MAILBOX or IMMEDIATE).
+    AssertVsync {
+        /// Expected.
+        vsync: bool,
+    },
     /// Remember the viewport camera, for `assert_camera_moved`.
     MarkCamera,
     /// Since `mark_camera`, the eye moved along one of the marked view's axes (`forward`,

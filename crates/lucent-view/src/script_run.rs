@@ -199,7 +199,11 @@ impl App {
                 bounces,
                 shadow_map_size,
                 aov,
+                vsync,
             } => {
+                if let Some(v) = vsync {
+                    self.ui.vsync = v;
+                }
                 if let Some(size) = shadow_map_size {
                     self.ui.render.shadow_map_size = size;
                 }
@@ -232,6 +236,15 @@ impl App {
             }
             Step::Quit => self.quit = true,
             Step::MarkCamera => s.marked_camera = Some(self.view.camera),
+            Step::AssertVsync { vsync } => {
+                let mode = self.gfx.as_ref().map(|g| g.swapchain.present_mode());
+                let fifo = mode == Some(lucent_vk::vk::PresentModeKHR::FIFO);
+                if mode.is_none() || fifo != vsync {
+                    return Err(format!(
+                        "the swapchain presents with {mode:?}, vsync {vsync} expected"
+                    ));
+                }
+            }
             Step::AssertCameraMoved { along } => {
                 let marked = s
                     .marked_camera

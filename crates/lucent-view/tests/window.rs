@@ -311,6 +311,34 @@ fn the_demo_window_matches_its_golden_screenshot() {
         .unwrap_or_else(|e| panic!("{e}"));
 }
 
+/// The VSync setting recreates the swapchain: FIFO with it, MAILBOX or IMMEDIATE without
+/// (Xvfb's lavapipe surface offers both), and the window keeps presenting frames either way.
+#[test]
+fn turning_vsync_off_and_on_switches_the_present_mode() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-vsync");
+    let shot = dir.join("no-vsync.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_vsync", "vsync": true},
+        {"step": "render_settings", "vsync": false},
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_vsync", "vsync": false},
+        {"step": "screenshot", "path": shot},
+        {"step": "render_settings", "vsync": true},
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_vsync", "vsync": true},
+    ]);
+    check(&view(&bin, &dir, &script));
+    let img = image::open(&shot)
+        .expect("a frame presented without vsync")
+        .to_rgba8();
+    assert_eq!(img.dimensions(), (W, H));
+}
+
 /// The demo's sun casts the car's shadow in raster mode; turning shadow maps off (the render
 /// panel's setting, here through the script) lights the ground under the car again, so the
 /// viewport gets brighter, and only there: the sky above keeps its colour.
