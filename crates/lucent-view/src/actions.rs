@@ -120,9 +120,18 @@ impl App {
         }
     }
 
-    /// Replaces the document with the file at `path` (a drop or File ▸ Open); a file that
-    /// does not load leaves the document as it was and says why in the status bar.
+    /// Replaces the document with the file at `path` (a drop, or Open in the scene panel); a
+    /// file that does not load, or a document with unsaved changes, is left as it was and the
+    /// status bar says why.
     pub(crate) fn open(&mut self, path: PathBuf) {
+        // Never drop unsaved edits silently: the user saves or undoes them first.
+        if self.doc.dirty() {
+            self.doc.last_error = Some(format!(
+                "{} not opened: the document has unsaved changes (save with Ctrl+S, or undo them)",
+                path.display()
+            ));
+            return;
+        }
         let scene = match Scene::load(&path, &LoadOptions::default()) {
             Ok(s) => s,
             Err(e) => {

@@ -52,6 +52,9 @@ impl App {
             self.view.camera = camera;
             self.view.needs_render = true;
         }
+        if let Some(path) = self.ui.open_request.take() {
+            self.open(path);
+        }
         if let Some(path) = self.ui.env_request.take() {
             if let Err(e) = self.load_environment(&path) {
                 self.doc.last_error = Some(e);

@@ -20,6 +20,7 @@ mod display_pipeline;
 mod editor;
 mod error;
 mod events;
+mod file_panel;
 mod frame;
 mod gfx;
 mod gizmo;

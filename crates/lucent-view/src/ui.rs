@@ -40,6 +40,10 @@ pub(crate) struct UiState {
     pub env_path: String,
     /// The panel asked for this environment file (the app loads it after the UI pass).
     pub env_request: Option<std::path::PathBuf>,
+    /// The file field of the scene panel.
+    pub file_path: String,
+    /// Open was pressed with this file (the app opens it after the UI pass).
+    pub open_request: Option<std::path::PathBuf>,
     /// The transform gizmo's mode, space, snapping and drag.
     pub gizmo: crate::gizmo::Gizmo,
     /// Where the last frame put the widgets scripts address by name (`tree/Body`,
@@ -63,6 +67,8 @@ impl UiState {
             confirm_quit: false,
             env_path: String::new(),
             env_request: None,
+            file_path: String::new(),
+            open_request: None,
             gizmo: crate::gizmo::Gizmo::new(),
             widgets: Default::default(),
             field_drags: 0,
@@ -113,6 +119,7 @@ pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiStat
         .exact_size(TREE_WIDTH)
         .show(root, |ui| {
             ui.heading("Scene");
+            crate::file_panel::show(ui, doc, state);
             crate::tree::show(ui, doc, state);
         });
     egui::Panel::right("inspector")

@@ -311,6 +311,48 @@ fn the_demo_window_matches_its_golden_screenshot() {
         .unwrap_or_else(|e| panic!("{e}"));
 }
 
+/// The scene panel's file row: Merge appends a file under a new root (one undo step); Open is
+/// refused while the document has unsaved changes, and replaces it once it has none.
+#[test]
+fn the_file_row_merges_and_opens_files_and_keeps_unsaved_changes() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-file");
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/Box/Box.gltf");
+    let file = file.canonicalize().expect("tests/data/Box");
+    let opened = Scene::load(&file, &Default::default()).unwrap();
+    let (demo_nodes, box_nodes) = (
+        demo().model().doc.nodes.len(),
+        opened.model().doc.nodes.len(),
+    );
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "file/path"},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "text", "text": file.display().to_string()},
+        {"step": "wait_frames", "frames": 1},
+        {"step": "click_widget", "widget": "file/merge"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_node_count", "count": demo_nodes + box_nodes + 1},
+        {"step": "assert_history", "len": 1},
+        {"step": "assert_dirty", "dirty": true},
+        {"step": "click_widget", "widget": "file/open"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_node_count", "count": demo_nodes + box_nodes + 1},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_dirty", "dirty": false},
+        {"step": "assert_node_count", "count": demo_nodes},
+        {"step": "click_widget", "widget": "file/open"},
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_node_count", "count": box_nodes},
+        {"step": "assert_history", "len": 0},
+    ]);
+    check(&view(&bin, &dir, &script));
+}
+
 /// The VSync setting recreates the swapchain: FIFO with it, MAILBOX or IMMEDIATE without
 /// (Xvfb's lavapipe surface offers both), and the window keeps presenting frames either way.
 #[test]
