@@ -228,13 +228,15 @@ fn cascades(
     (layers, out)
 }
 
-/// The light-space window (x and y) of a cascade that holds `lo..hi` with two texels of
-/// margin for the filter, and its texel size. Stable as the camera moves: the side is
-/// rounded up to a step of 2^(1/4), so it changes only when the slice grows or shrinks past a
-/// step, and the window's corner lies on the texel grid, so shadow edges do not crawl.
+/// The light-space window (x and y) of a cascade that holds `lo..hi` with at least two
+/// texels of margin for the filter, and its texel size. Steadier as the camera moves: the
+/// side is rounded up to a step of 2^(1/4), so the texel size changes only when the slice
+/// grows or shrinks past a step (then the map's resolution pops once), and the window's
+/// corner lies on the texel grid, so shadow edges do not crawl between steps.
 fn snapped_window(lo: Vec3, hi: Vec3, size: u32) -> (Vec3, Vec3, f32) {
     let extent = (hi.x - lo.x).max(hi.y - lo.y).max(1e-6);
-    // Two texels of margin each side, one for the snap and one for the rounding of the step.
+    // Four texels of extent each side at the slice's own texel size: at least two of margin
+    // remain after the snap and the step's rounding.
     let needed = extent * (1.0 + 8.0 / size as f32);
     let side = (needed.log2() * 4.0).ceil() * 0.25;
     let side = side.exp2();

@@ -6,7 +6,8 @@
 //! deformation index) sharing UVs, colours and indices with the source primitive, and — on
 //! ray-tracing devices — its own BLAS over the deformed positions, built with `ALLOW_UPDATE`,
 //! refit while its deformation changes and rebuilt every
-//! [`crate::GpuSceneOptions::max_blas_refits_before_rebuild`] refits.
+//! [`crate::GpuSceneOptions::max_blas_refits_before_rebuild`] refits (the first time sooner,
+//! by a phase of its own: deformations built together then do not all rebuild at once).
 //!
 //! Uploads: morph-target deltas, joints and weights once per render primitive when the
 //! deformations are (re)created; per sync only the joint matrices of the skins and the morph
@@ -588,19 +589,30 @@ impl Deformer {
         let Some(scratch) = self.scratch.as_ref().map(|s| s.address()) else {
             return Ok((0, 0));
         };
-        let (mut refit, mut rebuilt) = (0, 0);
+        // Prepared first, recorded in one call (on an H200 as fast as one call per skin), and
+        // only then counted: a failure on the way leaves every structure and counter as it was.
         let mut builds = Vec::with_capacity(list.len());
+        let mut planned = Vec::with_capacity(list.len());
         for &d in list {
-            let Some(e) = self.entries.get_mut(d as usize) else {
+            let Some(e) = self.entries.get(d as usize) else {
                 continue;
             };
-            let Some(blas) = &mut e.blas else { continue };
+            let Some(blas) = &e.blas else { continue };
             let first = !blas.is_built();
             let mode = rule.mode(!first, e.refits);
             builds.push(blas.prepare(ctx, mode, scratch + e.scratch_offset)?);
+            planned.push((d as usize, mode, first));
+        }
+        lucent_vk::cmd_dynamic_blas_builds(ctx, cmd, &builds)?;
+        let (mut refit, mut rebuilt) = (0, 0);
+        for (d, mode, first) in planned {
+            let e = &mut self.entries[d];
+            if let Some(blas) = &mut e.blas {
+                blas.mark_built();
+            }
             match mode {
                 BlasMode::Build => {
-                    e.refits = if first { rule.phase(d) } else { 0 };
+                    e.refits = if first { rule.phase(d as u32) } else { 0 };
                     rebuilt += 1;
                 }
                 BlasMode::Update => {
@@ -609,8 +621,6 @@ impl Deformer {
                 }
             }
         }
-        // One call for all (on an H200 as fast as one call per skin: the GPU work dominates).
-        lucent_vk::cmd_dynamic_blas_builds(ctx, cmd, &builds)?;
         Ok((refit, rebuilt))
     }
 

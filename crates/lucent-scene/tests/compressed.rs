@@ -701,6 +701,25 @@ fn damaged_ktx2_files_are_an_error_or_an_image_never_a_panic_or_a_huge_allocatio
             decoded > 0 && refused > 0,
             "{name}: {decoded} decoded, {refused} refused"
         );
+        // Whole header fields set to what one flipped byte cannot reach: a section offset
+        // near 2^64 (the transcoder's own bound check overflowed on it), key/value data not a
+        // whole number of words (its parser ran past the end), a size claiming 16384² texels.
+        let field = |at: usize, value: &[u8]| {
+            let mut b = bytes.clone();
+            b[at..at + value.len()].copy_from_slice(value);
+            b
+        };
+        let kvd_length = u32::from_le_bytes(bytes[60..64].try_into().unwrap());
+        for (what, damaged) in [
+            ("sgd offset", field(64, &(u64::MAX - 8).to_le_bytes())),
+            ("kvd offset", field(56, &u32::MAX.to_le_bytes())),
+            ("kvd length", field(60, &(kvd_length + 1).to_le_bytes())),
+            ("size", field(20, &[0, 0x40, 0, 0, 0, 0x40, 0, 0])),
+        ] {
+            let err = lucent_scene::codecs::basisu::decode_rgba(&damaged)
+                .expect_err(&format!("{name}: a damaged {what} decoded"));
+            assert!(err.contains("KTX2"), "{name}, {what}: {err}");
+        }
     }
 }
 

@@ -150,12 +150,18 @@ mod tests {
     #[test]
     fn looking_keeps_the_eye_and_flying_moves_eye_and_target_along_the_view() {
         let mut c = OrbitCamera::framing(Vec3::splat(-1.0), Vec3::splat(1.0));
-        let eye = c.eye();
+        let (eye, [right, up, forward]) = (c.eye(), c.axes());
         c.look(40.0, -25.0);
         assert!(
             c.eye().abs_diff_eq(eye, 1e-4),
             "{} moved from {eye}",
             c.eye()
+        );
+        // Dragging right and up turns the view right and up.
+        let turned = c.axes()[2] - forward;
+        assert!(
+            turned.dot(right) > 0.0 && turned.dot(up) > 0.0,
+            "turned by {turned}"
         );
         let [right, up, forward] = c.axes();
         assert!((right.dot(up).abs() + right.dot(forward).abs() + up.dot(forward).abs()) < 1e-5);

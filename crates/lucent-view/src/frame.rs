@@ -143,6 +143,8 @@ impl App {
         }
         let speed = if fast { 4.0 } else { 1.0 };
         self.view.camera.fly(axes * speed * dt);
+        // Held keys send no events: ask for the next frame, so the flight is smooth.
+        ui.ctx().request_repaint();
         true
     }
 

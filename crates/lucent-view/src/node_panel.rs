@@ -89,7 +89,12 @@ fn perspective(
     egui::Grid::new("camera").num_columns(2).show(ui, |ui| {
         let mut field = |ui: &mut egui::Ui, label: &str, key: &str, v: &mut f32, range| {
             ui.label(label);
-            let r = ui.add(egui::DragValue::new(v).speed(0.05).range(range));
+            let r = ui.add(
+                egui::DragValue::new(v)
+                    .speed(0.05)
+                    .range(range)
+                    .clamp_existing_to_range(false),
+            );
             state
                 .widgets
                 .insert(format!("inspector/camera/{key}"), r.rect);
@@ -134,7 +139,12 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
             ui.end_row();
             let mut field = |ui: &mut egui::Ui, label: &str, key: &str, v: &mut f32, speed: f64| {
                 ui.label(label);
-                let r = ui.add(egui::DragValue::new(v).speed(speed).range(0.0..=f32::MAX));
+                let r = ui.add(
+                    egui::DragValue::new(v)
+                        .speed(speed)
+                        .range(0.0..=f32::MAX)
+                        .clamp_existing_to_range(false),
+                );
                 state
                     .widgets
                     .insert(format!("inspector/light/{key}"), r.rect);

@@ -487,8 +487,10 @@ fn camera_moved(
 ) -> Result<(), String> {
     let [right, up, forward] = marked.axes();
     let moved = now.eye() - marked.eye();
+    // Float error grows with the eye's distance from the origin as well as the target's.
+    let still = 1e-5 * (marked.distance + marked.eye().length());
     let axis = match along {
-        "none" if moved.length() <= 1e-6 * marked.distance => return Ok(()),
+        "none" if moved.length() <= still => return Ok(()),
         "none" => return Err(format!("the eye moved by {moved}")),
         "forward" => forward,
         "back" => -forward,
@@ -498,7 +500,7 @@ fn camera_moved(
         "down" => -up,
         other => return Err(format!("unknown camera axis {other:?}")),
     };
-    if moved.length() > 1e-6 * marked.distance && moved.dot(axis) >= 0.9 * moved.length() {
+    if moved.length() > still && moved.dot(axis) >= 0.9 * moved.length() {
         Ok(())
     } else {
         Err(format!(

@@ -798,14 +798,22 @@ impl DynamicBlas {
         scratch_address: vk::DeviceAddress,
     ) -> VkResult<()> {
         let build = self.prepare(ctx, mode, scratch_address)?;
-        cmd_dynamic_blas_builds(ctx, cmd, &[build])
+        cmd_dynamic_blas_builds(ctx, cmd, &[build])?;
+        self.mark_built();
+        Ok(())
+    }
+
+    /// Records that a build of this structure was recorded (an update may follow). Call it
+    /// only once [`cmd_dynamic_blas_builds`] has recorded the structure's build.
+    pub fn mark_built(&mut self) {
+        self.built = true;
     }
 
     /// The command that builds or refits this structure, checked, for
-    /// [`cmd_dynamic_blas_builds`] to record with others in one call; the structure counts as
-    /// built from here on. Scratch as for [`DynamicBlas::cmd_build`].
+    /// [`cmd_dynamic_blas_builds`] to record with others in one call (then
+    /// [`DynamicBlas::mark_built`]). Scratch as for [`DynamicBlas::cmd_build`].
     pub fn prepare(
-        &mut self,
+        &self,
         ctx: &Context,
         mode: BlasMode,
         scratch_address: vk::DeviceAddress,
@@ -828,7 +836,6 @@ impl DynamicBlas {
             }
             BlasMode::Update => vk::BuildAccelerationStructureModeKHR::UPDATE,
         };
-        self.built = true;
         Ok(DynamicBlasBuild {
             accel: self.accel.raw,
             mode: vk_mode,

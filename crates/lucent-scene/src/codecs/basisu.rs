@@ -16,6 +16,10 @@ pub const KHR_TEXTURE_BASISU: &str = "KHR_texture_basisu";
 /// The largest width or height accepted: what Vulkan devices commonly allow for 2D images.
 pub const MAX_DIMENSION: u32 = 16384;
 
+/// The most texels accepted (8192², 256 MiB of RGBA8): a tiny file must not be able to ask
+/// for more, and the `image` crate's own limit for PNG and JPEG is of that order.
+pub const MAX_TEXELS: u64 = 8192 * 8192;
+
 /// The largest a Basis block (4×4 texels, or 6×6 for UASTC HDR) decompresses to.
 const MAX_BLOCK_BYTES: u64 = 16;
 
@@ -39,14 +43,21 @@ pub fn source(texture: &Texture) -> Option<usize> {
 /// Width, height and RGBA8 pixels (top row first) of mip 0 of a Basis Universal KTX2 file.
 pub fn decode_rgba(bytes: &[u8]) -> Result<(u32, u32, Vec<u8>), String> {
     let (width, height) = check_container(bytes)?;
-    let transcoder = basisu::Transcoder::new(bytes)
-        .map_err(|e| format!("not a Basis Universal KTX2 file ({e:?})"))?;
-    if transcoder.base_dimensions() != (width, height) {
-        return Err("the Basis data and the KTX2 header disagree on the size".into());
-    }
-    let pixels = transcoder
-        .transcode(0, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
-        .map_err(|e| format!("Basis Universal data does not transcode ({e:?})"))?;
+    // The container is checked above; the transcoder is still a port of C++ that indexes
+    // its input directly, so a panic it raises on a file we did not foresee becomes an error
+    // naming the file's problem, never a crash of the program that loaded it.
+    let transcoded = std::panic::catch_unwind(|| -> Result<Vec<u8>, String> {
+        let transcoder = basisu::Transcoder::new(bytes)
+            .map_err(|e| format!("not a Basis Universal KTX2 file ({e:?})"))?;
+        if transcoder.base_dimensions() != (width, height) {
+            return Err("the Basis data and the KTX2 header disagree on the size".into());
+        }
+        transcoder
+            .transcode(0, basisu::TargetFormat::Rgba32, basisu::DecodeFlags::NONE)
+            .map_err(|e| format!("Basis Universal data does not transcode ({e:?})"))
+    });
+    let pixels = transcoded
+        .map_err(|_| "the Basis Universal transcoder failed on this file".to_owned())??;
     if pixels.len() != width as usize * height as usize * 4 {
         return Err("the transcoded image has the wrong size".into());
     }
@@ -94,6 +105,48 @@ pub fn header(bytes: &[u8]) -> Option<Ktx2Header> {
     })
 }
 
+/// The data-format descriptor, key/value data and supercompression global data must lie in
+/// the file, and the key/value data be a whole number of 4-byte words (the `basisu` crate
+/// indexes them without checking).
+fn check_sections(bytes: &[u8]) -> Result<(), String> {
+    let len = bytes.len() as u64;
+    let sections = [
+        (
+            "data-format descriptor",
+            u32_at(bytes, 48).map(u64::from),
+            u32_at(bytes, 52).map(u64::from),
+        ),
+        (
+            "key/value data",
+            u32_at(bytes, 56).map(u64::from),
+            u32_at(bytes, 60).map(u64::from),
+        ),
+        (
+            "supercompression data",
+            u64_at(bytes, 64),
+            u64_at(bytes, 72),
+        ),
+    ];
+    for (name, offset, length) in sections {
+        let (Some(offset), Some(length)) = (offset, length) else {
+            return Err("the KTX2 header is cut short".into());
+        };
+        if offset.checked_add(length).is_none_or(|end| end > len) {
+            return Err(format!("the KTX2 {name} lies outside the file"));
+        }
+    }
+    if u32_at(bytes, 60).is_some_and(|kvd| kvd % 4 != 0) {
+        return Err("the KTX2 key/value data is not a whole number of 4-byte words".into());
+    }
+    Ok(())
+}
+
+/// Width and height of a KTX2 file whose container passes Lucent's checks (the transcoder
+/// may still refuse its data).
+pub fn checked_dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
+    check_container(bytes).ok()
+}
+
 /// Checks what the transcoder trusts: the container's shape and the lengths its levels
 /// claim. Returns the base size.
 fn check_container(bytes: &[u8]) -> Result<(u32, u32), String> {
@@ -102,11 +155,15 @@ fn check_container(bytes: &[u8]) -> Result<(u32, u32), String> {
     if width == 0 || height == 0 || h.depth != 0 || h.layers > 1 || h.faces != 1 {
         return Err("the KTX2 image is not a single 2D image".into());
     }
-    if width > MAX_DIMENSION || height > MAX_DIMENSION {
+    if width > MAX_DIMENSION
+        || height > MAX_DIMENSION
+        || u64::from(width) * u64::from(height) > MAX_TEXELS
+    {
         return Err(format!(
-            "the KTX2 image is {width}×{height}, over the {MAX_DIMENSION}-texel limit"
+            "the KTX2 image is {width}×{height}, over the limit ({MAX_DIMENSION} a side, {MAX_TEXELS} texels)"
         ));
     }
+    check_sections(bytes)?;
     for level in 0..h.levels {
         let entry = HEADER_BYTES + level as usize * LEVEL_ENTRY_BYTES;
         let (offset, length, uncompressed) = (

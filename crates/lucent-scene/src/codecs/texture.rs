@@ -101,13 +101,14 @@ pub fn image_bytes(model: &Model, index: usize) -> Result<&[u8], String> {
 }
 
 /// Width and height from an image's header, without decoding it: PNG, JPEG, WebP or KTX2
-/// (`None` for anything else, or a header that does not parse).
+/// (`None` for anything else, a header that does not parse, or a KTX2 container that fails
+/// the checks made before transcoding).
 pub fn dimensions(bytes: &[u8]) -> Option<(u32, u32)> {
     let known = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .ok()
         .and_then(|reader| reader.into_dimensions().ok());
-    known.or_else(|| basisu::header(bytes).map(|h| (h.width, h.height)))
+    known.or_else(|| basisu::checked_dimensions(bytes))
 }
 
 /// Decodes PNG, JPEG or WebP (told apart by their bytes) into RGBA8.

@@ -49,6 +49,9 @@ fn projection_problem(c: &Camera) -> Option<String> {
             if !(p.yfov > 0.0 && p.yfov < std::f64::consts::PI) {
                 return Some(format!("yfov {} is not in (0, π)", p.yfov));
             }
+            if p.aspect_ratio.is_some_and(|a| a <= 0.0) {
+                return Some(format!("aspectRatio {:?} is not > 0", p.aspect_ratio));
+            }
             if p.znear <= 0.0 || p.zfar.is_some_and(|far| far <= p.znear) {
                 return Some(format!(
                     "znear {} and zfar {:?} are not 0 < znear < zfar",

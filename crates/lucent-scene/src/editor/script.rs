@@ -558,6 +558,8 @@ mod tests {
             "add_node Foo",
             "reparent 1 root",
             r#"set_material 0 {"doubleSided": true}"#,
+            r#"set_light 0 {"intensity": 2}"#,
+            r#"set_camera 0 {"name": "c"}"#,
             "assign_material 1 0 none",
             "merge_mesh 1",
             "merge_scene other.glb",
