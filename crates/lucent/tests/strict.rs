@@ -68,7 +68,7 @@ fn floats(v: &serde_json::Value) -> Vec<f64> {
     serde_json::from_value(v.clone()).unwrap_or_else(|e| panic!("{v}: {e}"))
 }
 
-const OP_NAMES: [&str; 14] = [
+const OP_NAMES: [&str; 16] = [
     "translate",
     "set_trs",
     "set_matrix",
@@ -79,6 +79,8 @@ const OP_NAMES: [&str; 14] = [
     "add_node",
     "reparent",
     "set_material",
+    "set_light",
+    "set_camera",
     "assign_material",
     "merge_mesh",
     "merge_scene",
@@ -349,5 +351,33 @@ fn renders_that_show_nothing_are_warned_about() {
     );
     let err = render(&[&bx]);
     assert!(!err.contains("warning"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `set_light` and `set_camera` from the command line: the saved file carries the patched
+/// values, and a patch that leaves a camera unusable fails naming it, writing nothing.
+#[test]
+fn light_and_camera_edits_from_the_command_line() {
+    let dir = temp("light-camera");
+    let out_path = dir.join("lit.gltf");
+    succeeds(&edit_demo(
+        &out_path,
+        &[
+            r#"set_light 0 {"intensity": 6, "color": [1, 0, 0]}"#,
+            r#"set_camera 0 {"perspective": {"yfov": 0.5}}"#,
+        ],
+    ));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    let light = &doc["extensions"]["KHR_lights_punctual"]["lights"][0];
+    assert_eq!(light["intensity"], 6.0);
+    assert_eq!(floats(&light["color"]), vec![1.0, 0.0, 0.0]);
+    assert_eq!(doc["cameras"][0]["perspective"]["yfov"], 0.5);
+    let refused = dir.join("refused.gltf");
+    fails_with(
+        &edit_demo(&refused, &[r#"set_camera 0 {"perspective": {"znear": 0}}"#]),
+        "camera 0",
+    );
+    assert!(!refused.exists(), "nothing is written");
     std::fs::remove_dir_all(&dir).unwrap();
 }
