@@ -102,7 +102,7 @@ fn view_file(
     script: &serde_json::Value,
 ) -> std::process::Output {
     let path = dir.join("steps.json");
-    std::fs::write(&path, script.to_string()).expect("write script");
+    std::fs::write(&path, expand_test_drags(script).to_string()).expect("write script");
     let mut cmd = Command::new("xvfb-run");
     cmd.args(["-a", "-s", "-screen 0 1280x800x24"])
         .arg(bin)
@@ -114,6 +114,31 @@ fn view_file(
         .arg(&path)
         .output()
         .expect("xvfb-run runs")
+}
+
+/// Expands the tests' shorthand `{"step": "test_drag", "widget": W, "dx": [a, b]}` into the
+/// steps of a mouse drag on widget W: press on it, move `a` then `b` pixels right, a frame
+/// after each, release.
+fn expand_test_drags(script: &serde_json::Value) -> serde_json::Value {
+    let steps = script.as_array().expect("a script is an array");
+    let expanded = steps.iter().flat_map(|step| {
+        if step["step"] != "test_drag" {
+            return vec![step.clone()];
+        }
+        let (widget, dx) = (&step["widget"], &step["dx"]);
+        let mut out = vec![
+            serde_json::json!({"step": "move_to_widget", "widget": widget}),
+            serde_json::json!({"step": "wait_frames", "frames": 1}),
+            serde_json::json!({"step": "mouse_press"}),
+        ];
+        for d in dx.as_array().expect("dx: [a, b]") {
+            out.push(serde_json::json!({"step": "move_to_widget", "widget": widget, "dx": d}));
+            out.push(serde_json::json!({"step": "wait_frames", "frames": 1}));
+        }
+        out.push(serde_json::json!({"step": "mouse_release"}));
+        out
+    });
+    serde_json::Value::Array(expanded.collect())
 }
 
 fn check(out: &std::process::Output) {
@@ -673,14 +698,7 @@ fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
         {"step": "click_widget", "widget": "tree/Engine"},
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_selection", "node": "Engine"},
-        {"step": "move_to_widget", "widget": "inspector/translation/y"},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "mouse_press"},
-        {"step": "move_to_widget", "widget": "inspector/translation/y", "dx": 20},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "move_to_widget", "widget": "inspector/translation/y", "dx": 30},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "mouse_release"},
+        {"step": "test_drag", "widget": "inspector/translation/y", "dx": [20, 30]},
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_history", "len": 1},
         {"step": "assert_trs", "node": "Engine", "translation": [t0[0], t0[1] + 0.3, t0[2]], "tolerance": 0.02},
@@ -708,14 +726,7 @@ fn dragging_the_light_and_camera_fields_edits_them_in_one_undo_step() {
         {"step": "click_widget", "widget": "tree/Sun"},
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_selection", "node": "Sun"},
-        {"step": "move_to_widget", "widget": "inspector/light/intensity"},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "mouse_press"},
-        {"step": "move_to_widget", "widget": "inspector/light/intensity", "dx": 20},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "move_to_widget", "widget": "inspector/light/intensity", "dx": 40},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "mouse_release"},
+        {"step": "test_drag", "widget": "inspector/light/intensity", "dx": [20, 40]},
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_history", "len": 1},
         {"step": "save_as", "path": edited},
@@ -726,14 +737,7 @@ fn dragging_the_light_and_camera_fields_edits_them_in_one_undo_step() {
         {"step": "click_widget", "widget": "tree/Camera"},
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_selection", "node": "Camera"},
-        {"step": "move_to_widget", "widget": "inspector/camera/yfov"},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "mouse_press"},
-        {"step": "move_to_widget", "widget": "inspector/camera/yfov", "dx": 30},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "move_to_widget", "widget": "inspector/camera/yfov", "dx": 60},
-        {"step": "wait_frames", "frames": 1},
-        {"step": "mouse_release"},
+        {"step": "test_drag", "widget": "inspector/camera/yfov", "dx": [30, 60]},
         {"step": "wait_frames", "frames": 2},
         {"step": "assert_history", "len": 1},
         {"step": "save_as", "path": camera},

@@ -226,6 +226,28 @@ impl<'a> Args<'a> {
             .map_err(|_| format!("{w:?} is not a {what} number ({})", self.usage()))
     }
 
+    /// An index (`what`), then the raw rest of `line` as a JSON merge patch (JSON has quotes
+    /// of its own, so it is not split into words).
+    fn index_and_patch(
+        &mut self,
+        line: &str,
+        what: &str,
+    ) -> Result<(usize, serde_json::Value), String> {
+        let index = self.index(what)?;
+        let raw = after_words(line, 2);
+        if raw.is_empty() {
+            return Err(format!(
+                "`{}` needs a JSON merge patch ({})",
+                self.op.name,
+                self.usage()
+            ));
+        }
+        let patch = serde_json::from_str(raw)
+            .map_err(|e| format!("bad {} patch: {e}", what.to_lowercase()))?;
+        self.rest = &[];
+        Ok((index, patch))
+    }
+
     fn floats<const N: usize>(&mut self) -> Result<[f32; N], String> {
         let mut out = [0.0; N];
         for o in &mut out {
@@ -359,43 +381,15 @@ pub fn parse_op(line: &str) -> Result<ScriptEdit, String> {
             }
         }
         "set_material" => {
-            let material = args.index("MATERIAL")?;
-            // The patch is the raw rest of the line: JSON has quotes of its own.
-            let raw = after_words(line, 2);
-            if raw.is_empty() {
-                return Err(format!(
-                    "`set_material` needs a JSON merge patch ({})",
-                    args.usage()
-                ));
-            }
-            let patch =
-                serde_json::from_str(raw).map_err(|e| format!("bad material patch: {e}"))?;
+            let (material, patch) = args.index_and_patch(line, "MATERIAL")?;
             return Ok(EditOp::SetMaterial { material, patch });
         }
         "set_light" => {
-            let light = args.index("LIGHT")?;
-            // The patch is the raw rest of the line: JSON has quotes of its own.
-            let raw = after_words(line, 2);
-            if raw.is_empty() {
-                return Err(format!(
-                    "`set_light` needs a JSON merge patch ({})",
-                    args.usage()
-                ));
-            }
-            let patch = serde_json::from_str(raw).map_err(|e| format!("bad light patch: {e}"))?;
+            let (light, patch) = args.index_and_patch(line, "LIGHT")?;
             return Ok(EditOp::SetLight { light, patch });
         }
         "set_camera" => {
-            let camera = args.index("CAMERA")?;
-            // The patch is the raw rest of the line: JSON has quotes of its own.
-            let raw = after_words(line, 2);
-            if raw.is_empty() {
-                return Err(format!(
-                    "`set_camera` needs a JSON merge patch ({})",
-                    args.usage()
-                ));
-            }
-            let patch = serde_json::from_str(raw).map_err(|e| format!("bad camera patch: {e}"))?;
+            let (camera, patch) = args.index_and_patch(line, "CAMERA")?;
             return Ok(EditOp::SetCamera { camera, patch });
         }
         "assign_material" => {
