@@ -52,8 +52,6 @@ fn backlit_plane(diffuse_transmission: bool) -> Scene {
 }
 
 fn render(diffuse_transmission: bool) -> lucent_render::view::Frame {
-    let ctx = common::context();
-    let mut rig = common::Rig::new(&ctx, backlit_plane(diffuse_transmission));
     let settings = PathTraceSettings {
         width: 9,
         height: 9,
@@ -63,11 +61,7 @@ fn render(diffuse_transmission: bool) -> lucent_render::view::Frame {
         max_bounces: 1,
         ..Default::default()
     };
-    let frame = rig.render(&ctx, &settings);
-    common::assert_clean_so_far(&ctx);
-    rig.destroy(&ctx);
-    common::finish(ctx);
-    frame
+    common::render_once(backlit_plane(diffuse_transmission), &settings)
 }
 
 #[test]

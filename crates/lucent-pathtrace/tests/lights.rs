@@ -42,8 +42,6 @@ fn lit_plane(range: Option<f32>) -> Scene {
 }
 
 fn render(range: Option<f32>) -> (PathTraceSettings, lucent_render::view::Frame) {
-    let ctx = common::context();
-    let mut rig = common::Rig::new(&ctx, lit_plane(range));
     let settings = PathTraceSettings {
         width: SIZE,
         height: SIZE,
@@ -53,10 +51,7 @@ fn render(range: Option<f32>) -> (PathTraceSettings, lucent_render::view::Frame)
         max_bounces: 1,
         ..Default::default()
     };
-    let frame = rig.render(&ctx, &settings);
-    common::assert_clean_so_far(&ctx);
-    rig.destroy(&ctx);
-    common::finish(ctx);
+    let frame = common::render_once(lit_plane(range), &settings);
     (settings, frame)
 }
 

@@ -85,34 +85,27 @@ fn perspective(
     let mut znear = p.znear as f32;
     let mut zfar = p.zfar.unwrap_or(0.0) as f32;
     let mut patch = serde_json::Map::new();
-    let mut drag = Drag::default();
+    let mut fields = NumberFields::new(state, "inspector/camera");
     egui::Grid::new("camera").num_columns(2).show(ui, |ui| {
-        let mut field = |ui: &mut egui::Ui, label: &str, key: &str, v: &mut f32, range| {
-            ui.label(label);
-            let r = ui.add(
-                egui::DragValue::new(v)
-                    .speed(0.05)
-                    .range(range)
-                    .clamp_existing_to_range(false),
-            );
-            state
-                .widgets
-                .insert(format!("inspector/camera/{key}"), r.rect);
-            drag.note(&r);
-            ui.end_row();
-            r.changed()
-        };
-        if field(ui, "Field of view °", "yfov", &mut yfov, 1.0..=179.0) {
+        if fields.add(ui, "Field of view °", "yfov", &mut yfov, 0.05, 1.0..=179.0) {
             patch.insert("yfov".into(), json!(f64_of(yfov.to_radians())));
         }
-        if field(ui, "Near", "znear", &mut znear, 1e-4..=f32::MAX) {
+        if fields.add(ui, "Near", "znear", &mut znear, 0.05, 1e-4..=f32::MAX) {
             patch.insert("znear".into(), json!(f64_of(znear)));
         }
-        if field(ui, "Far (0: infinite)", "zfar", &mut zfar, 0.0..=f32::MAX) {
+        if fields.add(
+            ui,
+            "Far (0: infinite)",
+            "zfar",
+            &mut zfar,
+            0.05,
+            0.0..=f32::MAX,
+        ) {
             let value = (zfar > 0.0).then(|| json!(f64_of(zfar)));
             patch.insert("zfar".into(), value.unwrap_or(Value::Null));
         }
     });
+    let drag = fields.drag;
     (!patch.is_empty()).then(|| (Value::Object(patch), drag))
 }
 
@@ -128,7 +121,7 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
     let (inner, outer) = l.cone();
     let (mut inner, mut outer) = (inner.to_degrees() as f32, outer.to_degrees() as f32);
     let mut patch = serde_json::Map::new();
-    let mut drag = Drag::default();
+    let mut fields = NumberFields::new(state, "inspector/light");
     egui::Grid::new(("light", index))
         .num_columns(2)
         .show(ui, |ui| {
@@ -137,26 +130,25 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
                 patch.insert("color".into(), json!(colour.map(f64_of)));
             }
             ui.end_row();
-            let mut field = |ui: &mut egui::Ui, label: &str, key: &str, v: &mut f32, speed: f64| {
-                ui.label(label);
-                let r = ui.add(
-                    egui::DragValue::new(v)
-                        .speed(speed)
-                        .range(0.0..=f32::MAX)
-                        .clamp_existing_to_range(false),
-                );
-                state
-                    .widgets
-                    .insert(format!("inspector/light/{key}"), r.rect);
-                drag.note(&r);
-                ui.end_row();
-                r.changed()
-            };
-            if field(ui, "Intensity", "intensity", &mut intensity, 0.05) {
+            if fields.add(
+                ui,
+                "Intensity",
+                "intensity",
+                &mut intensity,
+                0.05,
+                0.0..=f32::MAX,
+            ) {
                 patch.insert("intensity".into(), json!(f64_of(intensity)));
             }
             if l.type_ != extensions::LightType::Directional
-                && field(ui, "Range (0: infinite)", "range", &mut range, 0.05)
+                && fields.add(
+                    ui,
+                    "Range (0: infinite)",
+                    "range",
+                    &mut range,
+                    0.05,
+                    0.0..=f32::MAX,
+                )
             {
                 // glTF's range is > 0 when present; absent means infinite.
                 let value = (range > 0.0).then(|| json!(f64_of(range)));
@@ -164,10 +156,24 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
             }
             if l.spot.is_some() {
                 let mut cone = serde_json::Map::new();
-                if field(ui, "Inner cone °", "inner_cone", &mut inner, 0.2) {
+                if fields.add(
+                    ui,
+                    "Inner cone °",
+                    "inner_cone",
+                    &mut inner,
+                    0.2,
+                    0.0..=f32::MAX,
+                ) {
                     cone.insert("innerConeAngle".into(), json!(f64_of(inner.to_radians())));
                 }
-                if field(ui, "Outer cone °", "outer_cone", &mut outer, 0.2) {
+                if fields.add(
+                    ui,
+                    "Outer cone °",
+                    "outer_cone",
+                    &mut outer,
+                    0.2,
+                    0.0..=f32::MAX,
+                ) {
                     cone.insert("outerConeAngle".into(), json!(f64_of(outer.to_radians())));
                 }
                 if !cone.is_empty() {
@@ -175,5 +181,49 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
                 }
             }
         });
+    let drag = fields.drag;
     (!patch.is_empty()).then(|| (Value::Object(patch), drag))
+}
+
+/// The number fields of one inspector section: each a labelled grid row whose widget is
+/// `<prefix>/<key>` for scripts, noted for live drags. A value shown is never clamped to the
+/// field's range: showing a value must not edit it.
+struct NumberFields<'s> {
+    state: &'s mut UiState,
+    prefix: &'static str,
+    drag: Drag,
+}
+
+impl<'s> NumberFields<'s> {
+    fn new(state: &'s mut UiState, prefix: &'static str) -> Self {
+        NumberFields {
+            state,
+            prefix,
+            drag: Drag::default(),
+        }
+    }
+
+    /// Adds the row; returns whether the value changed.
+    fn add(
+        &mut self,
+        ui: &mut egui::Ui,
+        label: &str,
+        key: &str,
+        v: &mut f32,
+        speed: f64,
+        range: std::ops::RangeInclusive<f32>,
+    ) -> bool {
+        ui.label(label);
+        let r = ui.add(
+            egui::DragValue::new(v)
+                .speed(speed)
+                .range(range)
+                .clamp_existing_to_range(false),
+        );
+        let widget = format!("{}/{key}", self.prefix);
+        self.state.widgets.insert(widget, r.rect);
+        self.drag.note(&r);
+        ui.end_row();
+        r.changed()
+    }
 }

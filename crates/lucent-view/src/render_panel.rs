@@ -41,50 +41,48 @@ pub(crate) fn show(ui: &mut egui::Ui, state: &mut UiState) {
     ui.add_enabled_ui(r.mode == RenderMode::Raster, |ui| {
         ui.horizontal(|ui| {
             ui.label("Shadow maps");
-            let current = SHADOW_MAP_SIZES
-                .iter()
-                .find(|(s, _)| *s == r.shadow_map_size)
-                .map_or("?", |(_, n)| n);
-            egui::ComboBox::from_id_salt("shadow maps")
-                .selected_text(current)
-                .show_ui(ui, |ui| {
-                    for (size, name) in SHADOW_MAP_SIZES {
-                        ui.selectable_value(&mut r.shadow_map_size, size, name);
-                    }
-                });
+            choice(ui, "shadow maps", &mut r.shadow_map_size, SHADOW_MAP_SIZES);
         });
     });
     environment(ui, state);
     let d = &mut state.display;
     egui::Grid::new("display").num_columns(2).show(ui, |ui| {
         ui.label("Tone mapper");
-        let current = TONE_MAPPERS
-            .iter()
-            .find(|(t, _)| *t == d.tone_mapper)
-            .map_or("?", |(_, n)| n);
-        egui::ComboBox::from_id_salt("tone mapper")
-            .selected_text(current)
-            .show_ui(ui, |ui| {
-                for (t, name) in TONE_MAPPERS {
-                    ui.selectable_value(&mut d.tone_mapper, t, name);
-                }
-            });
+        choice(ui, "tone mapper", &mut d.tone_mapper, TONE_MAPPERS);
         ui.end_row();
         ui.label("Exposure (EV)");
         ui.add(egui::Slider::new(&mut d.exposure, -8.0..=8.0).step_by(0.1));
         ui.end_row();
         ui.label("View");
-        let aov = &mut state.render.aov;
-        egui::ComboBox::from_id_salt("aov")
-            .selected_text(aov.label())
-            .show_ui(ui, |ui| {
-                for a in AovView::ALL {
-                    ui.selectable_value(aov, a, a.label());
-                }
-            });
+        choice(
+            ui,
+            "aov",
+            &mut state.render.aov,
+            AovView::ALL.map(|a| (a, a.label())),
+        );
         ui.end_row();
     });
     ui.checkbox(&mut state.vsync, "VSync");
+}
+
+/// A combo box choosing `value` among `options` (value, label).
+fn choice<T: PartialEq + Copy, const N: usize>(
+    ui: &mut egui::Ui,
+    id: &str,
+    value: &mut T,
+    options: [(T, &str); N],
+) {
+    let current = options
+        .iter()
+        .find(|(v, _)| v == value)
+        .map_or("?", |(_, label)| label);
+    egui::ComboBox::from_id_salt(id)
+        .selected_text(current)
+        .show_ui(ui, |ui| {
+            for (v, label) in options {
+                ui.selectable_value(value, v, label);
+            }
+        });
 }
 
 fn mode(ui: &mut egui::Ui, state: &mut UiState) {

@@ -65,6 +65,18 @@ impl Rig {
 }
 
 /// Shape and finiteness of every channel.
+/// One render of `scene` on a fresh validated context, checked clean before and after the
+/// teardown.
+pub fn render_once(scene: Scene, settings: &PathTraceSettings) -> Frame {
+    let ctx = context();
+    let mut rig = Rig::new(&ctx, scene);
+    let frame = rig.render(&ctx, settings);
+    assert_clean_so_far(&ctx);
+    rig.destroy(&ctx);
+    finish(ctx);
+    frame
+}
+
 pub fn assert_frame_sane(frame: &Frame, s: &PathTraceSettings) {
     let n = (s.width * s.height) as usize;
     assert_eq!((frame.width, frame.height), (s.width, s.height));

@@ -69,13 +69,13 @@ const IDENTIFIER: &[u8; 12] = b"\xABKTX 20\xBB\r\n\x1A\n";
 
 /// What the fixed-size KTX2 header says (the fields Lucent checks).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Ktx2Header {
-    pub width: u32,
-    pub height: u32,
-    pub depth: u32,
-    pub layers: u32,
-    pub faces: u32,
-    pub levels: u32,
+struct Ktx2Header {
+    width: u32,
+    height: u32,
+    depth: u32,
+    layers: u32,
+    faces: u32,
+    levels: u32,
 }
 
 /// Bytes of the header before the level index, and of one level-index entry.
@@ -91,7 +91,7 @@ fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
 }
 
 /// The header of a KTX2 file (`None` when the bytes are not one).
-pub fn header(bytes: &[u8]) -> Option<Ktx2Header> {
+fn header(bytes: &[u8]) -> Option<Ktx2Header> {
     if !bytes.starts_with(IDENTIFIER) || bytes.len() < HEADER_BYTES {
         return None;
     }
