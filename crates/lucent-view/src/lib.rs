@@ -14,6 +14,7 @@
 mod actions;
 mod bench;
 pub mod camera;
+mod colour_field;
 mod display;
 mod display_copy;
 mod display_pipeline;

@@ -1,12 +1,14 @@
 //! The inspector's material section: the factors both renderers read (base colour, metallic,
 //! roughness, emissive, alpha cutoff, double-sided) as fields, the texture slots listed. A
-//! change is a `SetMaterial` merge patch; dragging a slider edits live, one undo step per drag.
+//! change is a `SetMaterial` merge patch; dragging a slider edits live, one undo step per drag
+//! (and per visit to a colour picker).
 
 use lucent_scene::doc::number::f64_of;
 use lucent_scene::doc::Material;
 use lucent_scene::editor::Edit;
 use serde_json::{json, Value};
 
+use crate::colour_field::{colour_field, Colour};
 use crate::editor::Document;
 use crate::ui::UiState;
 
@@ -23,7 +25,7 @@ pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, i
         .id_salt(("material", index))
         .default_open(true)
         .show(ui, |ui| {
-            if let Some((patch, drag)) = fields(ui, state, &m) {
+            if let Some((patch, drag)) = fields(ui, state, index, &m) {
                 let edit = Edit::SetMaterial {
                     material: index,
                     patch,
@@ -34,8 +36,15 @@ pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, i
         });
 }
 
-/// The fields; returns the patch of what changed and whether it came from a drag.
-fn fields(ui: &mut egui::Ui, state: &mut UiState, m: &Material) -> Option<(Value, Drag)> {
+/// The fields (widgets `inspector/material/<index>/<key>` for scripts, `key` the glTF
+/// property's name); returns the patch of what changed and whether it came from a drag.
+fn fields(
+    ui: &mut egui::Ui,
+    state: &mut UiState,
+    index: usize,
+    m: &Material,
+) -> Option<(Value, Drag)> {
+    let widget = |key: &str| format!("inspector/material/{index}/{key}");
     let pbr = m.pbr();
     let mut base = pbr.base_color_factor().map(|v| v as f32);
     let mut metallic = pbr.metallic_factor() as f32;
@@ -48,7 +57,14 @@ fn fields(ui: &mut egui::Ui, state: &mut UiState, m: &Material) -> Option<(Value
     let mut pbr_patch = serde_json::Map::new();
     egui::Grid::new("material").num_columns(2).show(ui, |ui| {
         ui.label("Base colour");
-        if ui.color_edit_button_rgba_unmultiplied(&mut base).changed() {
+        let (changed, d) = colour_field(
+            ui,
+            state,
+            &widget("baseColorFactor"),
+            Colour::Rgba(&mut base),
+        );
+        drag.merge(d);
+        if changed {
             pbr_patch.insert("baseColorFactor".into(), json!(floats(&base)));
         }
         ui.end_row();
@@ -58,7 +74,7 @@ fn fields(ui: &mut egui::Ui, state: &mut UiState, m: &Material) -> Option<(Value
         ] {
             ui.label(name);
             let r = ui.add(egui::Slider::new(v, 0.0..=1.0));
-            state.widgets.insert(format!("inspector/{key}"), r.rect);
+            state.widgets.insert(widget(key), r.rect);
             drag.note(&r);
             if r.changed() {
                 pbr_patch.insert(key.into(), json!(f64_of(*v)));
@@ -69,7 +85,14 @@ fn fields(ui: &mut egui::Ui, state: &mut UiState, m: &Material) -> Option<(Value
             patch.insert("pbrMetallicRoughness".into(), Value::Object(pbr_patch));
         }
         ui.label("Emissive");
-        if ui.color_edit_button_rgb(&mut emissive).changed() {
+        let (changed, d) = colour_field(
+            ui,
+            state,
+            &widget("emissiveFactor"),
+            Colour::Rgb(&mut emissive),
+        );
+        drag.merge(d);
+        if changed {
             patch.insert("emissiveFactor".into(), json!(floats(&emissive)));
         }
         ui.end_row();
@@ -118,6 +141,11 @@ impl Drag {
     pub fn note(&mut self, r: &egui::Response) {
         self.dragging |= r.dragged();
         self.started |= r.drag_started();
+    }
+
+    pub fn merge(&mut self, other: Drag) {
+        self.dragging |= other.dragging;
+        self.started |= other.started;
     }
 }
 

@@ -9,6 +9,7 @@ use lucent_scene::extensions::{self, Light};
 use serde_json::{json, Value};
 
 use crate::camera::OrbitCamera;
+use crate::colour_field::{colour_field, Colour};
 use crate::editor::Document;
 use crate::material_panel::Drag;
 use crate::ui::UiState;
@@ -126,7 +127,7 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
         .num_columns(2)
         .show(ui, |ui| {
             ui.label("Colour");
-            if ui.color_edit_button_rgb(&mut colour).changed() {
+            if fields.colour(ui, "colour", &mut colour) {
                 patch.insert("color".into(), json!(colour.map(f64_of)));
             }
             ui.end_row();
@@ -225,5 +226,13 @@ impl<'s> NumberFields<'s> {
         self.drag.note(&r);
         ui.end_row();
         r.changed()
+    }
+
+    /// A colour button (widget `<prefix>/<key>`); returns whether the colour changed.
+    fn colour(&mut self, ui: &mut egui::Ui, key: &str, c: &mut [f32; 3]) -> bool {
+        let widget = format!("{}/{key}", self.prefix);
+        let (changed, drag) = colour_field(ui, self.state, &widget, Colour::Rgb(c));
+        self.drag.merge(drag);
+        changed
     }
 }

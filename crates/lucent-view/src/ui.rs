@@ -51,6 +51,8 @@ pub(crate) struct UiState {
     pub widgets: std::collections::HashMap<String, egui::Rect>,
     /// Counts drags of inspector fields: the key of the live edit (one undo step per drag).
     pub field_drags: u64,
+    /// The colour picker whose changes are the live edit (see `colour_field`).
+    pub colour_picking: Option<egui::Id>,
     /// The inspector asked to look through a scene camera (the app moves the viewport's).
     pub view_through: Option<crate::camera::OrbitCamera>,
 }
@@ -72,6 +74,7 @@ impl UiState {
             gizmo: crate::gizmo::Gizmo::new(),
             widgets: Default::default(),
             field_drags: 0,
+            colour_picking: None,
             view_through: None,
         }
     }

@@ -709,6 +709,68 @@ fn dragging_an_inspector_field_edits_live_in_one_undo_step() {
     check(&view(&bin, &dir, &script));
 }
 
+/// A drag inside the base-colour picker is one undo step (egui reports a change on every frame
+/// of it), a second visit to the picker is a second one, and undoing both restores the
+/// authored colour.
+#[test]
+fn a_colour_picker_visit_is_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-colour");
+    let scene = demo();
+    let materials = &scene.model().doc.materials;
+    let block = materials
+        .iter()
+        .position(|m| m.name.as_deref() == Some("EngineBlock"))
+        .expect("the engine's material");
+    let authored = serde_json::json!(materials[block].pbr().base_color_factor());
+    let button = format!("inspector/material/{block}/baseColorFactor");
+    let picker = format!("{button}/picker");
+    let (picked, undone) = (dir.join("picked.gltf"), dir.join("undone.gltf"));
+    let pick = |dx: [i32; 2]| {
+        serde_json::json!([
+            {"step": "click_widget", "widget": button},
+            {"step": "wait_frames", "frames": 2},
+            {"step": "test_drag", "widget": picker, "dx": dx},
+            {"step": "wait_frames", "frames": 2},
+            // A click on the tree closes the picker.
+            {"step": "click_widget", "widget": "tree/Engine"},
+            {"step": "wait_frames", "frames": 2},
+        ])
+    };
+    let mut steps = vec![
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "click_widget", "widget": "tree/Engine"}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+    ];
+    steps.extend(pick([20, 40]).as_array().cloned().unwrap_or_default());
+    steps.push(serde_json::json!({"step": "assert_history", "len": 1}));
+    steps.push(serde_json::json!({"step": "save_as", "path": picked}));
+    steps.extend(pick([-30, -50]).as_array().cloned().unwrap_or_default());
+    steps.extend([
+        serde_json::json!({"step": "assert_history", "len": 2}),
+        serde_json::json!({"step": "key", "key": "Z", "ctrl": true}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "key", "key": "Z", "ctrl": true}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "assert_history", "len": 0}),
+        serde_json::json!({"step": "save_as", "path": undone}),
+    ]);
+    check(&view(&bin, &dir, &serde_json::Value::Array(steps)));
+    let base = |path: &Path| {
+        let doc = saved(path).0;
+        doc["materials"][block]["pbrMetallicRoughness"]["baseColorFactor"].clone()
+    };
+    assert_ne!(base(&picked), authored, "the pick changed the colour");
+    assert_eq!(
+        base(&undone),
+        authored,
+        "two undos restore the authored colour"
+    );
+}
+
 /// The inspector edits the selected node's light and camera: dragging the sun's intensity is
 /// one live edit (one undo step) that the saved file shows, Ctrl+Z restores the authored
 /// value, and dragging the camera's field of view widens it.
