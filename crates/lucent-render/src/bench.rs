@@ -86,6 +86,12 @@ pub struct EditSync {
     pub edit_ms: f64,
     /// The sync after it, milliseconds.
     pub sync_ms: f64,
+    /// CPU time of the calling thread during the sync (recording, staging, submission; not
+    /// the wait for the device, nor work on rayon's pool), milliseconds.
+    pub sync_thread_cpu_ms: f64,
+    /// CPU time of the whole process during the sync (rayon's pool and the driver's threads
+    /// too: on lavapipe, the device's work itself), milliseconds.
+    pub sync_process_cpu_ms: f64,
     /// Its report.
     pub sync: SyncReport,
 }
@@ -240,16 +246,72 @@ fn edit_syncs(
         step(scene, leaf)?;
         scene.update_world_matrices();
         let edit_ms = ms(t);
-        let t = Instant::now();
-        let sync = gpu.update_scene_changes(ctx, scene)?;
-        out.push(EditSync {
-            edit,
-            edit_ms,
-            sync_ms: ms(t),
-            sync,
-        });
+        out.push(timed_sync(ctx, scene, gpu, edit, edit_ms)?);
     }
+    out.push(drag_frames(ctx, scene, gpu, leaf)?);
     Ok(out)
+}
+
+fn timed_sync(
+    ctx: &Context,
+    scene: &mut Scene,
+    gpu: &mut GpuScene,
+    edit: &'static str,
+    edit_ms: f64,
+) -> Result<EditSync> {
+    let (t, thread) = (Instant::now(), cpu_time::ThreadTime::now());
+    let process = cpu_time::ProcessTime::now();
+    let sync = gpu.update_scene_changes(ctx, scene)?;
+    Ok(EditSync {
+        edit,
+        edit_ms,
+        sync_ms: ms(t),
+        sync_thread_cpu_ms: thread.elapsed().as_secs_f64() * 1e3,
+        sync_process_cpu_ms: process.elapsed().as_secs_f64() * 1e3,
+        sync,
+    })
+}
+
+/// Frames of a gizmo drag of `leaf`, as the window does it: each frame undoes the last frame's
+/// `SetTrs` and applies the next (one undo step per drag), then syncs. The frame with the
+/// median sync time.
+fn drag_frames(
+    ctx: &Context,
+    scene: &mut Scene,
+    gpu: &mut GpuScene,
+    leaf: usize,
+) -> Result<EditSync> {
+    use lucent_scene::editor::Edit;
+    const FRAMES: usize = 9;
+    let start = scene.model().doc.nodes[leaf]
+        .translation
+        .unwrap_or([0.0; 3]);
+    let mut frames = Vec::with_capacity(FRAMES);
+    for f in 1..=FRAMES {
+        let t = Instant::now();
+        if f > 1 {
+            scene.undo()?;
+        }
+        let mut translation = start.map(|v| v as f32);
+        translation[0] += 0.01 * f as f32;
+        scene.apply(Edit::SetTrs {
+            node: leaf,
+            translation: Some(translation),
+            rotation: None,
+            scale: None,
+        })?;
+        let edit_ms = ms(t);
+        frames.push(timed_sync(
+            ctx,
+            scene,
+            gpu,
+            "drag frame (median of 9)",
+            edit_ms,
+        )?);
+    }
+    scene.undo()?;
+    frames.sort_by(|a, b| a.sync_ms.total_cmp(&b.sync_ms));
+    Ok(frames.swap_remove(FRAMES / 2))
 }
 
 /// One frame of [`bench_deform`]: the sync after the frame's pose, in fenced phases.

@@ -53,6 +53,7 @@ pub(crate) struct Bench {
     times: Vec<Duration>,
     edits: Vec<Duration>,
     syncs: Vec<Duration>,
+    sync_cpu: Vec<Duration>,
     started: Option<Instant>,
     /// Drag: the node and its translation at the start.
     pub drag: Option<(usize, [f32; 3])>,
@@ -69,17 +70,20 @@ impl Bench {
             times: Vec::new(),
             edits: Vec::new(),
             syncs: Vec::new(),
+            sync_cpu: Vec::new(),
             started: None,
             drag: None,
             step: 0,
         }
     }
 
-    /// The edit and sync times of the last frame (recorded with the next `record`).
-    pub fn record_edit(&mut self, edit: Duration, sync: Duration) {
+    /// The edit and sync times of the last frame, and the window thread's CPU time in that
+    /// sync (recorded with the next `record`).
+    pub fn record_edit(&mut self, edit: Duration, sync: Duration, sync_cpu: Duration) {
         if self.warmup == 0 {
             self.edits.push(edit);
             self.syncs.push(sync);
+            self.sync_cpu.push(sync_cpu);
         }
     }
 
@@ -128,9 +132,10 @@ impl Bench {
                 us.get(us.len() / 2).copied().unwrap_or(0.0)
             };
             line += &format!(
-                "; drag: edit + world update median {:.1} us, sync median {:.1} us",
+                "; drag: edit + world update median {:.1} us, sync median {:.1} us (window thread's CPU {:.1} us)",
                 med(&self.edits),
-                med(&self.syncs)
+                med(&self.syncs),
+                med(&self.sync_cpu)
             );
         }
         line

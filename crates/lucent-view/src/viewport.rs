@@ -32,6 +32,8 @@ pub(crate) struct Viewport {
     pub last_upload: Option<SyncReport>,
     /// How long this frame's sync took (`update_scene_changes`, its submission waited for).
     pub sync_time: std::time::Duration,
+    /// The window thread's CPU time in that sync (not the wait for the device).
+    pub sync_thread_cpu: std::time::Duration,
     /// The node under the pointer (highlighted), and where to look for it next frame.
     pub hovered: Option<usize>,
     pub hover_at: Option<(u32, u32)>,
@@ -51,6 +53,7 @@ impl Viewport {
             renders: 0,
             last_upload: None,
             sync_time: std::time::Duration::ZERO,
+            sync_thread_cpu: std::time::Duration::ZERO,
             hovered: None,
             hover_at: None,
             rendered_with: None,
@@ -76,9 +79,10 @@ impl Viewport {
         settings: &RenderSettings,
         size: (u32, u32),
     ) -> Result<Option<String>, ViewError> {
-        let sync_start = std::time::Instant::now();
+        let (sync_start, sync_cpu) = (std::time::Instant::now(), cpu_time::ThreadTime::now());
         let report = g.gpu.update_scene_changes(ctx, &mut doc.scene)?;
         self.sync_time = sync_start.elapsed();
+        self.sync_thread_cpu = sync_cpu.elapsed();
         let uploaded = report.render_node_entries > 0
             || report.tlas_instances > 0
             || report.blas_built > 0

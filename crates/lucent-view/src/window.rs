@@ -340,7 +340,11 @@ impl App {
             return self.fail(e, event_loop);
         }
         if let Some(b) = &mut self.bench {
-            b.record_edit(self.edit_time, self.view.sync_time);
+            b.record_edit(
+                self.edit_time,
+                self.view.sync_time,
+                self.view.sync_thread_cpu,
+            );
             b.record(frame_start.elapsed());
         }
         if self.quit {

@@ -56,10 +56,12 @@ fn gpu(args: &GpuBenchArgs) -> Result<()> {
                 for e in &r.edits {
                     let s = &e.sync;
                     println!(
-                        "  {}: edit {:.2} ms, sync {:.2} ms — {} render-node entries{}, {} TLAS instances, TLAS {:?}, {} bytes staged",
+                        "  {}: edit {:.2} ms, sync {:.2} ms (CPU: thread {:.2} ms, process {:.2} ms) — {} render-node entries{}, {} TLAS instances, TLAS {:?}, {} bytes staged",
                         e.edit,
                         e.edit_ms,
                         e.sync_ms,
+                        e.sync_thread_cpu_ms,
+                        e.sync_process_cpu_ms,
                         s.render_node_entries,
                         if s.render_nodes_full { " (full)" } else { "" },
                         s.tlas_instances,
