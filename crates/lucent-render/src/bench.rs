@@ -395,10 +395,12 @@ pub fn bench_deform(
     scene: &mut Scene,
     frames: usize,
     quality: bool,
+    deformed_blas_fast_trace: bool,
     pose: &mut dyn FnMut(&mut Scene, usize) -> lucent_scene::Result<()>,
 ) -> Result<DeformBenchReport> {
     let options = GpuSceneOptions {
         validate_after_sync: false,
+        deformed_blas_fast_trace,
         ..Default::default()
     };
     let mut gpu = GpuScene::with_options(ctx, scene, options)?;

@@ -152,6 +152,8 @@ pub(crate) struct Deformer {
     /// Primitive-table entries of the deformations, in order.
     records: Vec<GltfRenderPrimitive>,
     scratch: Option<AsScratch>,
+    /// How the deformed BLAS are built (`ALLOW_UPDATE`, fast trace or fast build).
+    blas_flags: AsBuildFlags,
 }
 
 /// Bytes of a slice as a `u8` slice.
@@ -180,6 +182,7 @@ impl Deformer {
         up: &mut StagingUploader,
         scene: &Scene,
         geometry: &GeometryBuffers,
+        fast_trace: bool,
     ) -> Result<Option<Self>> {
         let defs = scene.deformations();
         if defs.is_empty() {
@@ -332,6 +335,11 @@ impl Deformer {
             skins,
             records: Vec::new(),
             scratch: None,
+            blas_flags: AsBuildFlags {
+                prefer_fast_trace: fast_trace,
+                allow_update: true,
+                allow_compaction: false,
+            },
         };
         if let Err(e) = me.finish_build(ctx, up, base, &input_bytes, &input_of, geometry) {
             me.destroy(ctx);
@@ -423,11 +431,7 @@ impl Deformer {
                     &BlasDesc {
                         name: format!("deformed blas (primitive {})", e.render_prim),
                         geometries: vec![g],
-                        flags: AsBuildFlags {
-                            prefer_fast_trace: true,
-                            allow_update: true,
-                            allow_compaction: false,
-                        },
+                        flags: self.blas_flags,
                     },
                 )?;
                 e.scratch_offset = scratch;

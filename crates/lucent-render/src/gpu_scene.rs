@@ -38,6 +38,9 @@ pub struct GpuSceneOptions {
     /// Refits in a row after which a deformed BLAS is rebuilt on its next change (see the
     /// crate README for the measurement behind the default).
     pub max_blas_refits_before_rebuild: u32,
+    /// Build deformed BLAS with `PREFER_FAST_TRACE` (otherwise `PREFER_FAST_BUILD`, which
+    /// makes their per-frame refits and rebuilds cheaper and tracing them slower).
+    pub deformed_blas_fast_trace: bool,
 }
 
 impl Default for GpuSceneOptions {
@@ -49,6 +52,7 @@ impl Default for GpuSceneOptions {
             compact_blas: true,
             staging_capacity: 16 << 20,
             max_blas_refits_before_rebuild: DEFAULT_BLAS_REFITS,
+            deformed_blas_fast_trace: true,
         }
     }
 }
@@ -263,7 +267,7 @@ impl GpuScene {
             buffers::array_usage(ctx) | vk::BufferUsageFlags::UNIFORM_BUFFER,
         )?);
         up.write_pod(ctx, table, SCENE_TABLE_CONSTANTS_OFFSET, sheen)?;
-        parts.deform = Deformer::build(ctx, up, scene, geometry)?;
+        parts.deform = Deformer::build(ctx, up, scene, geometry, options.deformed_blas_fast_trace)?;
         if let Some(d) = &parts.deform {
             geometry.set_deformed_records(ctx, up, d.records())?;
         }

@@ -325,7 +325,13 @@ impl GpuScene {
         if !scene.deformations().is_empty() && self.deform_pipeline.is_none() {
             self.deform_pipeline = Some(DeformPipeline::new(ctx)?);
         }
-        let fresh = Deformer::build(ctx, &mut self.uploader, scene, &self.geometry)?;
+        let fresh = Deformer::build(
+            ctx,
+            &mut self.uploader,
+            scene,
+            &self.geometry,
+            self.options.deformed_blas_fast_trace,
+        )?;
         let records = fresh.as_ref().map_or(&[][..], |d| d.records()).to_vec();
         if let Some(old) = std::mem::replace(&mut self.deform, fresh) {
             self.retired.push(Retired::Deform(Box::new(old)));

@@ -75,7 +75,8 @@ fn bench_deform_times_dispatch_refit_and_tlas_per_frame() {
         Ok(())
     };
     let ctx = common::context();
-    let report = lucent_render::bench_deform(&ctx, &mut scene, frames, true, &mut pose).unwrap();
+    let report =
+        lucent_render::bench_deform(&ctx, &mut scene, frames, true, true, &mut pose).unwrap();
     eprintln!("{}", serde_json::to_string(&report).unwrap());
     assert_eq!(report.frames.len(), frames);
     assert!(report.deformations > 0 && report.deformed_vertices > 0);

@@ -51,9 +51,10 @@ fn main() -> anyhow::Result<()> {
         .map(|n| (n, Trs::of_node(&scene.model().doc.nodes[n])))
         .collect();
     let rest0 = rest.clone();
-    let report = lucent_render::bench_deform(&ctx, &mut scene, frames, false, &mut |s, f| {
-        pose(s, &rest0, f)
-    })?;
+    let report =
+        lucent_render::bench_deform(&ctx, &mut scene, frames, false, true, &mut |s, f| {
+            pose(s, &rest0, f)
+        })?;
     println!("{}", serde_json::to_string(&report)?);
     for (label, max_refits) in [("refit-only", u32::MAX), ("rebuilt", 0)] {
         for (n, trs) in &rest {

@@ -33,6 +33,9 @@ pub struct AnimBenchArgs {
     /// Frames measured per case (the median is reported); 1/30 s apart.
     #[arg(long, default_value_t = 30)]
     pub frames: usize,
+    /// Build the deformed BLAS with `PREFER_FAST_BUILD` instead of `PREFER_FAST_TRACE`.
+    #[arg(long)]
+    pub fast_build_blas: bool,
     /// Print JSON lines instead of text.
     #[arg(long)]
     pub json: bool,
@@ -178,7 +181,14 @@ fn gpu_case(
         pose_times.push(t.elapsed());
         r
     };
-    let report = lucent_render::bench_deform(ctx, &mut scene, args.frames, false, &mut pose)?;
+    let report = lucent_render::bench_deform(
+        ctx,
+        &mut scene,
+        args.frames,
+        false,
+        !args.fast_build_blas,
+        &mut pose,
+    )?;
     let median = |f: fn(&lucent_render::DeformFrame) -> f64| {
         let mut v: Vec<f64> = report.frames.iter().map(f).collect();
         v.sort_by(f64::total_cmp);
@@ -201,5 +211,6 @@ fn gpu_case(
         "gpu_sync_ms_max": report.frames.iter().map(|f| f.sync_ms).fold(0.0, f64::max),
         "blas_rebuilt_per_frame_max": report.frames.iter().map(|f| f.blas_rebuilt).max(),
         "max_blas_refits_before_rebuild": report.max_blas_refits_before_rebuild,
+        "deformed_blas": if args.fast_build_blas { "fast build" } else { "fast trace" },
     }))
 }
