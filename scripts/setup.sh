@@ -76,9 +76,10 @@ mesa_version_ok() {
   [ -n "$v" ] && dpkg --compare-versions "$v" ge 24.1
 }
 
-# xvfb + xdotool: the `lucent view` window tests run under a virtual X server with real X input.
+# xvfb + xdotool: the `lucent view` window tests run under a virtual X server with real X input;
+# weston: one runs on Wayland, under its headless compositor.
 # g++: the meshopt crate builds meshoptimizer's C++ decoders (EXT_meshopt_compression).
-base_pkgs=(libvulkan1 vulkan-validationlayers glslc vulkan-tools xvfb xdotool g++)
+base_pkgs=(libvulkan1 vulkan-validationlayers glslc vulkan-tools xvfb xdotool weston g++)
 updated=0
 apt_update() { if [ "$updated" -eq 0 ]; then $SUDO apt-get update -qq; updated=1; fi; }
 

@@ -161,3 +161,13 @@ impl Gfx {
 pub(crate) fn pt_error(e: lucent_pathtrace::PathTraceError) -> ViewError {
     ViewError::Window(format!("path tracer: {e}"))
 }
+
+/// The window system `window` lives on (`x11` or `wayland`; None for any other).
+pub(crate) fn window_system(window: &Window) -> Option<&'static str> {
+    use winit::raw_window_handle::RawDisplayHandle;
+    match window.display_handle().ok()?.as_raw() {
+        RawDisplayHandle::Xlib(_) | RawDisplayHandle::Xcb(_) => Some("x11"),
+        RawDisplayHandle::Wayland(_) => Some("wayland"),
+        _ => None,
+    }
+}

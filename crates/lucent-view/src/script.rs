@@ -254,6 +254,12 @@ pub enum Step {
         /// Expected.
         vsync: bool,
     },
+    /// The window lives on this window system (`x11` or `wayland`): winit picks Wayland
+    /// when `WAYLAND_DISPLAY` names a compositor, else X11.
+    AssertWindowSystem {
+        /// Expected.
+        system: String,
+    },
     /// Remember the viewport camera, for `assert_camera_moved`.
     MarkCamera,
     /// Since `mark_camera`, the eye moved along one of the marked view's axes (`forward`,

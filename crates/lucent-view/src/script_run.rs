@@ -245,6 +245,18 @@ impl App {
                     ));
                 }
             }
+            Step::AssertWindowSystem { system } => {
+                let found = self
+                    .gfx
+                    .as_ref()
+                    .and_then(|g| crate::gfx::window_system(&g.window));
+                if found != Some(system.as_str()) {
+                    return Err(format!(
+                        "the window is on {}, {system} expected",
+                        found.unwrap_or("an unknown window system")
+                    ));
+                }
+            }
             Step::AssertCameraMoved { along } => {
                 let marked = s
                     .marked_camera

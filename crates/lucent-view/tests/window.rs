@@ -1,8 +1,8 @@
 //! The real `lucent view` window under Xvfb (lavapipe, validation layer on: any message fails
 //! the run): picking, an edit and its surgical sync, undo, a screenshot, and real X11 input
-//! sent with `xdotool`.
+//! sent with `xdotool`; and once on Wayland, under weston's headless compositor.
 //!
-//! Without `xvfb-run` (or `xdotool`) the tests say so and pass, except where data is required
+//! Without `xvfb-run` (or `xdotool`, `weston`) the tests say so and pass, except where data is required
 //! (`CI=true` or `LUCENT_REQUIRE_DATA=1`): there a missing tool fails them.
 
 use std::path::{Path, PathBuf};
@@ -328,6 +328,89 @@ fn the_demo_window_matches_its_golden_screenshot() {
         {"step": "screenshot", "path": shot},
     ]);
     check(&view(&bin, &dir, &script));
+    let img = image::open(&shot).expect("screenshot").to_rgba8();
+    assert_eq!(img.dimensions(), (W, H), "logical size at scale 1");
+    let kept = image::imageops::crop_imm(&img, 0, 0, W, H - STATUS_BAR).to_image();
+    let golden = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/window-demo.png");
+    lucent_testdata::golden::check(&golden, kept.as_raw(), W, H - STATUS_BAR, 3.0)
+        .unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// The window on Wayland, with no X server at all: weston's headless backend is the
+/// compositor and lavapipe presents through shared memory. The window says it is on Wayland,
+/// its first frames match the X11 golden screenshot (same rule), and a resize, an edit with
+/// its undo and vsync off all work there too.
+#[test]
+fn the_window_runs_on_wayland_and_matches_the_x11_golden() {
+    if !have("weston") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-wayland");
+    let runtime = dir.join("runtime");
+    std::fs::create_dir_all(&runtime).expect("runtime dir");
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&runtime, std::fs::Permissions::from_mode(0o700)).expect("chmod");
+    let socket = "lucent-test";
+    let mut weston = Command::new("weston")
+        .args([
+            "--backend=headless-backend.so",
+            "--width=1280",
+            "--height=800",
+        ])
+        .arg(format!("--socket={socket}"))
+        .arg("--idle-time=0")
+        .env("XDG_RUNTIME_DIR", &runtime)
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::fs::File::create(dir.join("weston.log")).expect("log"))
+        .spawn()
+        .expect("weston starts");
+    let ready = (0..100).any(|_| {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        runtime.join(socket).exists()
+    });
+    let shot = dir.join("wayland.png");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_window_system", "system": "wayland"},
+        {"step": "screenshot", "path": shot},
+        {"step": "click_widget", "widget": "tree/Engine"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "test_drag", "widget": "inspector/translation/x", "dx": [20, 40]},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 0},
+        {"step": "resize", "width": 700, "height": 500},
+        {"step": "wait_frames", "frames": 3},
+        {"step": "assert_vsync", "vsync": true},
+    ]);
+    let path = dir.join("steps.json");
+    std::fs::write(&path, expand_test_drags(&script).to_string()).expect("write script");
+    let out = ready.then(|| {
+        Command::new(&bin)
+            .args([
+                "view",
+                "--validate",
+                "--size",
+                &format!("{W}x{H}"),
+                "--script",
+            ])
+            .arg(&path)
+            .env("XDG_RUNTIME_DIR", &runtime)
+            .env("WAYLAND_DISPLAY", socket)
+            .env_remove("DISPLAY")
+            .output()
+            .expect("lucent runs")
+    });
+    let _ = weston.kill();
+    let _ = weston.wait();
+    let log = std::fs::read_to_string(dir.join("weston.log")).unwrap_or_default();
+    let out = out.unwrap_or_else(|| panic!("weston did not open its socket:\n{log}"));
+    check(&out);
     let img = image::open(&shot).expect("screenshot").to_rgba8();
     assert_eq!(img.dimensions(), (W, H), "logical size at scale 1");
     let kept = image::imageops::crop_imm(&img, 0, 0, W, H - STATUS_BAR).to_image();
