@@ -10,6 +10,7 @@ use lucent_scene::{LoadOptions, Scene};
 
 use crate::camera::OrbitCamera;
 use crate::editor::Document;
+use crate::file_dialog::Purpose;
 use crate::input::{Button, Input};
 use crate::window::App;
 
@@ -69,30 +70,38 @@ impl App {
     }
 
     pub(crate) fn shortcuts(&mut self, ctx: &egui::Context) {
-        let (redo, undo, save, quit, frame) = ctx.input_mut(|i| {
+        let (redo, undo, save_as, save, open, quit, frame) = ctx.input_mut(|i| {
             let mut take = |m: Modifiers, k: Key| i.consume_shortcut(&KeyboardShortcut::new(m, k));
-            // Ctrl+Shift+Z before Ctrl+Z: the plain shortcut would match it too.
+            // Ctrl+Shift+<key> before Ctrl+<key>: the plain shortcut would match it too.
             let redo = take(Modifiers::COMMAND | Modifiers::SHIFT, Key::Z)
                 || take(Modifiers::COMMAND, Key::Y);
             let undo = take(Modifiers::COMMAND, Key::Z);
+            let save_as = take(Modifiers::COMMAND | Modifiers::SHIFT, Key::S);
             let save = take(Modifiers::COMMAND, Key::S);
+            let open = take(Modifiers::COMMAND, Key::O);
             let quit = take(Modifiers::COMMAND, Key::Q);
             let frame = i.key_pressed(Key::F) && i.modifiers.is_none();
-            (redo, undo, save, quit, frame)
+            (redo, undo, save_as, save, open, quit, frame)
         });
+        let current = self.doc.path.as_deref();
+        if save_as || (save && current.is_none()) {
+            self.ui.dialogs.open(Purpose::SaveAs, current);
+        } else if open {
+            self.ui.dialogs.open(Purpose::SceneFile, current);
+        }
         if redo {
             self.doc.pending_history.push(true);
         }
         if undo {
             self.doc.pending_history.push(false);
         }
-        if save {
+        if save && self.doc.path.is_some() {
             self.save();
         }
         if quit {
             self.request_quit();
         }
-        if ctx.egui_wants_keyboard_input() {
+        if ctx.egui_wants_keyboard_input() || self.ui.dialogs.is_open() {
             return;
         }
         if frame {
@@ -155,6 +164,22 @@ impl App {
                     .set_title(&format!("Lucent — {}", self.options.label));
             }
             Err(e) => self.doc.last_error = Some(format!("{}: {e}", path.display())),
+        }
+    }
+
+    /// What the file dialog picked: the scene panel's file (Open or Merge it next), an
+    /// environment (loaded), or where to save (the document's file from now on).
+    pub(crate) fn file_picked(&mut self, (purpose, path): (Purpose, PathBuf)) {
+        match purpose {
+            Purpose::SceneFile => self.ui.file_path = path.display().to_string(),
+            Purpose::Environment => {
+                self.ui.env_path = path.display().to_string();
+                self.ui.env_request = Some(path);
+            }
+            Purpose::SaveAs => {
+                self.doc.path = Some(path);
+                self.save();
+            }
         }
     }
 

@@ -35,6 +35,7 @@ impl App {
             .native_pixels_per_point = Some(ppp);
         let egui_ctx = self.egui.clone();
         let mut click = None;
+        let mut picked = None;
         let output = egui_ctx.run_ui(raw, |root| {
             let ctx = root.ctx().clone();
             self.shortcuts(&ctx);
@@ -47,10 +48,14 @@ impl App {
             egui::CentralPanel::default()
                 .frame(egui::Frame::NONE)
                 .show(root, |ui| click = self.viewport_ui(ui, ppp));
+            picked = self.ui.dialogs.update(&ctx);
         });
         if let Some(camera) = self.ui.view_through.take() {
             self.view.camera = camera;
             self.view.needs_render = true;
+        }
+        if let Some(picked) = picked {
+            self.file_picked(picked);
         }
         if let Some(path) = self.ui.open_request.take() {
             self.open(path);

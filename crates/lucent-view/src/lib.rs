@@ -21,6 +21,7 @@ mod display_pipeline;
 mod editor;
 mod error;
 mod events;
+mod file_dialog;
 mod file_panel;
 mod frame;
 mod gfx;

@@ -1,10 +1,11 @@
 //! The render-settings panel: renderer, path-tracing sample target and bounces, raster shadow
 //! maps, environment, tone mapper, exposure, AOV view, vsync.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use lucent_render::output::ToneMapper;
 
+use crate::file_dialog::Purpose;
 use crate::settings::{AovView, EnvChoice, RenderMode};
 use crate::ui::UiState;
 
@@ -121,9 +122,15 @@ fn environment(ui: &mut egui::Ui, state: &mut UiState) {
     ui.horizontal(|ui| {
         let field = egui::TextEdit::singleline(&mut state.env_path)
             .hint_text(".hdr / .exr file")
-            .desired_width(170.0);
+            .desired_width(150.0);
         let edited = ui.add(field);
         let entered = edited.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+        let browse = ui.button("…").on_hover_text("choose an environment file");
+        state.widgets.insert("env/browse".into(), browse.rect);
+        if browse.clicked() {
+            let current = Path::new(state.env_path.trim());
+            state.dialogs.open(Purpose::Environment, Some(current));
+        }
         if (ui.button("Load").clicked() || entered) && !state.env_path.trim().is_empty() {
             state.env_request = Some(PathBuf::from(state.env_path.trim()));
         }

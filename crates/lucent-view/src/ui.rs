@@ -51,6 +51,8 @@ pub(crate) struct UiState {
     pub widgets: std::collections::HashMap<String, egui::Rect>,
     /// Counts drags of inspector fields: the key of the live edit (one undo step per drag).
     pub field_drags: u64,
+    /// The file dialog (Open…, Save as…, the environment's file).
+    pub dialogs: crate::file_dialog::Dialogs,
     /// The colour picker whose changes are the live edit (see `colour_field`).
     pub colour_picking: Option<egui::Id>,
     /// The inspector asked to look through a scene camera (the app moves the viewport's).
@@ -75,6 +77,7 @@ impl UiState {
             widgets: Default::default(),
             field_drags: 0,
             colour_picking: None,
+            dialogs: Default::default(),
             view_through: None,
         }
     }

@@ -110,8 +110,10 @@ fn view_file(
     if let Some(f) = file {
         cmd.arg(f);
     }
+    // The file dialog opens in the working directory.
     cmd.args(["--validate", "--size", &format!("{W}x{H}"), "--script"])
         .arg(&path)
+        .current_dir(dir)
         .output()
         .expect("xvfb-run runs")
 }
@@ -417,6 +419,72 @@ fn the_window_runs_on_wayland_and_matches_the_x11_golden() {
     let golden = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/golden/window-demo.png");
     lucent_testdata::golden::check(&golden, kept.as_raw(), W, H - STATUS_BAR, 3.0)
         .unwrap_or_else(|e| panic!("{e}"));
+}
+
+/// The steps that name a file for the open Save as dialog: its file-name field has the focus
+/// (Ctrl+A selects the offered name) and Enter saves.
+fn save_in_file_dialog(name: &str) -> Vec<serde_json::Value> {
+    vec![
+        serde_json::json!({"step": "wait_frames", "frames": 3}),
+        serde_json::json!({"step": "key", "key": "A", "ctrl": true}),
+        serde_json::json!({"step": "text", "text": name}),
+        serde_json::json!({"step": "wait_frames", "frames": 1}),
+        serde_json::json!({"step": "key", "key": "Enter"}),
+        serde_json::json!({"step": "wait_frames", "frames": 3}),
+    ]
+}
+
+/// The steps that type `name` into the open file dialog's path field (`/` opens it, filled
+/// with the dialog's folder) and submit it.
+fn type_into_file_dialog(name: &str) -> Vec<serde_json::Value> {
+    vec![
+        serde_json::json!({"step": "wait_frames", "frames": 3}),
+        serde_json::json!({"step": "key", "key": "Slash"}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "text", "text": format!("/{name}")}),
+        serde_json::json!({"step": "wait_frames", "frames": 1}),
+        serde_json::json!({"step": "key", "key": "Enter"}),
+        serde_json::json!({"step": "wait_frames", "frames": 3}),
+    ]
+}
+
+/// The file dialog: Ctrl+S on the demo, which has no file yet, asks where to save and saves
+/// there; the scene row's "…" picks a file, which Merge then appends; a later Ctrl+S saves to
+/// the chosen file again.
+#[test]
+fn the_file_dialog_saves_the_demo_and_picks_a_file_to_merge() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-file-dialog");
+    let demo_nodes = demo().model().doc.nodes.len();
+    let mut steps = vec![
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "key", "key": "S", "ctrl": true}),
+    ];
+    steps.extend(save_in_file_dialog("chosen.gltf"));
+    steps.extend([
+        serde_json::json!({"step": "assert_dirty", "dirty": false}),
+        serde_json::json!({"step": "click_widget", "widget": "file/browse"}),
+    ]);
+    steps.extend(type_into_file_dialog("chosen.gltf"));
+    steps.extend([
+        serde_json::json!({"step": "click_widget", "widget": "file/merge"}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "assert_node_count", "count": 2 * demo_nodes + 1}),
+        serde_json::json!({"step": "key", "key": "S", "ctrl": true}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "assert_dirty", "dirty": false}),
+    ]);
+    check(&view(&bin, &dir, &serde_json::Value::Array(steps)));
+    let (saved_doc, _) = saved(&dir.join("chosen.gltf"));
+    let nodes = saved_doc["nodes"].as_array().map_or(0, Vec::len);
+    assert_eq!(
+        nodes,
+        2 * demo_nodes + 1,
+        "the file chosen in the dialog holds the demo and its merged copy (under one new root)"
+    );
 }
 
 /// The scene panel's file row: Merge appends a file under a new root (one undo step); Open is
