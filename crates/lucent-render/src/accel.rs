@@ -6,7 +6,7 @@ use lucent_scene::flatten::{material_class, CLASS_NO_CULL, CLASS_OPAQUE};
 use lucent_scene::{DirtySet, RenderNode, Scene};
 use lucent_vk::{
     build_blases, vk, AccelStruct, AsBuildFlags, BlasBuildOptions, BlasBuildStats, BlasDesc,
-    Context, StagingUploader, Tlas, TlasInstance,
+    Context, StagingUploader, Tlas, TlasInstance, TlasMode,
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -383,20 +383,23 @@ impl TlasState {
         } else {
             TlasOp::Update
         };
-        // The instance data must be on the GPU before the build reads it.
-        up.flush(ctx)?;
+        // The instance data (and whatever else is pending) is copied in the same submission
+        // as the build, before it.
         let count = nodes.len() as u32;
+        let buffer = self.instances.buffer();
         match op {
             TlasOp::Build => {
-                self.tlas.build(ctx, self.instances.buffer(), count)?;
+                self.tlas
+                    .build_after_uploads(ctx, up, buffer, count, TlasMode::Build)?;
                 self.refits_since_build = 0;
                 self.built = true;
             }
             TlasOp::Update => {
-                self.tlas.update(ctx, self.instances.buffer(), count)?;
+                self.tlas
+                    .build_after_uploads(ctx, up, buffer, count, TlasMode::Update)?;
                 self.refits_since_build += 1;
             }
-            TlasOp::None => {}
+            TlasOp::None => up.flush(ctx)?,
         }
         Ok(TlasSyncResult {
             written: to_write.len(),

@@ -227,7 +227,11 @@ impl GpuScene {
             self.light_mirror = data;
         }
         report.scene_table_written = self.write_scene_table(ctx, scene)?;
-        self.uploader.flush(ctx)?;
+        // The deformation pass reads what was just staged. Without one, the TLAS's submission
+        // carries these copies too: one wait per sync instead of two.
+        if self.deform.is_some() || self.rt.is_none() {
+            self.uploader.flush(ctx)?;
+        }
         let deformed = &dirty.deformed;
         let list: Option<Vec<u32>> = (!recreate && !deformed.is_all()).then(|| {
             let n = scene.deformations().len() as u32;
@@ -287,6 +291,7 @@ impl GpuScene {
             report.tlas_instance_bytes = r.bytes;
             report.tlas_op = r.op;
         }
+        self.uploader.flush(ctx)?;
         Ok(())
     }
 

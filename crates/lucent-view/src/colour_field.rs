@@ -29,15 +29,6 @@ pub(crate) fn colour_field(
     };
     state.widgets.insert(name.to_owned(), response.rect);
     let open = egui::Popup::is_id_open(ui.ctx(), popup_id);
-    eprintln!(
-        "DEBUG {name} open={open} any={} rect={:?} clicked={} hov={} r={:?} ptr={:?}",
-        egui::Popup::is_any_open(ui.ctx()),
-        ui.ctx().memory(|m| m.area_rect(popup_id)),
-        response.clicked(),
-        response.hovered(),
-        response.rect,
-        ui.ctx().pointer_latest_pos()
-    );
     if let Some(rect) = open
         .then(|| ui.ctx().memory(|m| m.area_rect(popup_id)))
         .flatten()

@@ -1250,6 +1250,24 @@ impl Tlas {
         ctx.submit_and_wait(|cmd| self.cmd_build(ctx, cmd, address, count, TlasMode::Update))?
     }
 
+    /// [`Tlas::build`] or [`Tlas::update`] in the same submission as the uploads pending on
+    /// `up` (the instance data among them), one wait for both.
+    pub fn build_after_uploads(
+        &mut self,
+        ctx: &Context,
+        up: &mut crate::staging::StagingUploader,
+        instances: &Buffer,
+        count: u32,
+        mode: TlasMode,
+    ) -> VkResult<()> {
+        self.check_instances(instances, count)?;
+        if mode == TlasMode::Build {
+            self.prepare(ctx, count)?;
+        }
+        let address = instances.address()?;
+        up.flush_then(ctx, |cmd| self.cmd_build(ctx, cmd, address, count, mode))?
+    }
+
     fn check_instances(&self, instances: &Buffer, count: u32) -> VkResult<()> {
         if (count as u64) * 64 > instances.size() {
             return Err(VkError::OutOfBounds {

@@ -257,9 +257,20 @@ impl StagingUploader {
     /// Record every pending copy and submit them; waits for completion. Afterwards all written
     /// data is visible to any later GPU command.
     pub fn flush(&mut self, ctx: &Context) -> VkResult<()> {
+        self.flush_then(ctx, |_| ())
+    }
+
+    /// As [`StagingUploader::flush`], with the commands `after` records in the same
+    /// submission, after the copies and a barrier that makes them visible: one submission
+    /// and one wait instead of two (the wait dominates small syncs on a real GPU).
+    pub fn flush_then<R>(
+        &mut self,
+        ctx: &Context,
+        after: impl FnOnce(vk::CommandBuffer) -> R,
+    ) -> VkResult<R> {
         if self.buffers.is_empty() && self.images.is_empty() {
             self.cursor = 0;
-            return Ok(());
+            return ctx.submit_and_wait(after);
         }
         let plan = plan_buffer_copies(&self.buffers);
         let image_groups = group_images(&self.images);
@@ -267,7 +278,7 @@ impl StagingUploader {
         let mut regions = 0u64;
         let mut commands = 0u64;
         let mut image_regions = 0u64;
-        ctx.submit_and_wait(|cmd| {
+        let out = ctx.submit_and_wait(|cmd| {
             let d = ctx.device();
             for (i, batch) in plan.iter().enumerate() {
                 if i > 0 {
@@ -327,6 +338,7 @@ impl StagingUploader {
                 cmd_image_transitions(ctx, cmd, &to_final);
             }
             cmd_memory_barrier(ctx, cmd, Access::TRANSFER_WRITE, Access::ALL);
+            after(cmd)
         })?;
         self.stats.buffer_regions += regions;
         self.stats.copy_commands += commands;
@@ -335,7 +347,7 @@ impl StagingUploader {
         self.buffers.clear();
         self.images.clear();
         self.cursor = 0;
-        Ok(())
+        Ok(out)
     }
 
     /// Drop every pending copy without submitting it: after a failure, a queued write may name
