@@ -28,6 +28,7 @@ mod gfx;
 mod gizmo;
 mod history_panel;
 pub mod input;
+mod material_extensions;
 mod material_panel;
 mod node_panel;
 mod render_panel;

@@ -1,6 +1,7 @@
 //! The inspector's material section: the factors both renderers read (base colour, metallic,
-//! roughness, emissive, alpha cutoff, double-sided) as fields, the texture slots listed. A
-//! change is a `SetMaterial` merge patch; dragging a slider edits live, one undo step per drag
+//! roughness, emissive, alpha cutoff, double-sided, normal scale and occlusion strength, and
+//! the material extensions' factors: `material_extensions`) as fields, every texture slot
+//! listed. A change is a `SetMaterial` merge patch; dragging a slider edits live, one undo step per drag
 //! (and per visit to a colour picker).
 
 use lucent_scene::doc::number::f64_of;
@@ -29,6 +30,13 @@ pub(crate) fn show(ui: &mut egui::Ui, doc: &mut Document, state: &mut UiState, i
                 let edit = Edit::SetMaterial {
                     material: index,
                     patch,
+                };
+                state.queue(doc, edit, drag);
+            }
+            if let Some((patch, drag)) = crate::material_extensions::fields(ui, state, index, &m) {
+                let edit = Edit::SetMaterial {
+                    material: index,
+                    patch: json!({ "extensions": patch }),
                 };
                 state.queue(doc, edit, drag);
             }
@@ -110,6 +118,38 @@ fn fields(
             patch.insert("doubleSided".into(), json!(double_sided));
         }
         ui.end_row();
+        // The texture strengths, where the texture is there.
+        for (label, slot, key, info) in [
+            ("Normal scale", "normalTexture", "scale", &m.normal_texture),
+            (
+                "Occlusion",
+                "occlusionTexture",
+                "strength",
+                &m.occlusion_texture,
+            ),
+        ] {
+            let Some(info) = info else { continue };
+            let mut v = if key == "scale" {
+                info.scale()
+            } else {
+                info.strength()
+            } as f32;
+            ui.label(label);
+            let range = if key == "scale" {
+                -10.0..=10.0
+            } else {
+                0.0..=1.0
+            };
+            let r = ui.add(egui::Slider::new(&mut v, range));
+            state
+                .widgets
+                .insert(widget(&format!("{slot}/{key}")), r.rect);
+            drag.note(&r);
+            if r.changed() {
+                patch.insert(slot.into(), json!({ key: f64_of(v) }));
+            }
+            ui.end_row();
+        }
     });
     (!patch.is_empty()).then(|| (Value::Object(patch), drag))
 }
@@ -118,15 +158,14 @@ fn floats(v: &[f32]) -> Vec<f64> {
     v.iter().map(|x| f64_of(*x)).collect()
 }
 
+/// Every texture slot the material fills, the extensions' too.
 fn textures(ui: &mut egui::Ui, m: &Material) {
-    for (slot, info) in m.core_textures() {
-        if let Some(t) = info {
-            ui.small(format!(
-                "{slot}: texture {} (uv {})",
-                t.index.value(),
-                t.tex_coord()
-            ));
-        }
+    for (slot, t) in lucent_scene::extensions::material_textures(m) {
+        ui.small(format!(
+            "{slot}: texture {} (uv {})",
+            t.index.value(),
+            t.tex_coord()
+        ));
     }
 }
 

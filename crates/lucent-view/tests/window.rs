@@ -922,6 +922,55 @@ fn a_colour_picker_visit_is_one_undo_step() {
     );
 }
 
+/// The inspector shows the material extensions' factors: dragging ClearCoatTest's clearcoat
+/// roughness is one undo step that the saved file shows under
+/// `extensions.KHR_materials_clearcoat`, and undo restores the authored value.
+#[test]
+fn dragging_a_material_extension_factor_edits_it_in_one_undo_step() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let Some(corpus) = lucent_testdata::corpus() else {
+        return;
+    };
+    let model = corpus.file("ClearCoatTest/glTF-Binary/ClearCoatTest.glb");
+    let bin = lucent_bin();
+    let dir = scratch("view-material-extension");
+    let (edited, undone) = (dir.join("edited.gltf"), dir.join("undone.gltf"));
+    let field = "inspector/material/1/KHR_materials_clearcoat/clearcoatRoughnessFactor";
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "tree/ClearCoatSample"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_selection", "node": "ClearCoatSample"},
+        // The material's extension groups lie below the fold: scroll the inspector down.
+        {"step": "move_to_widget", "widget": "inspector/translation/x"},
+        {"step": "scroll", "delta": -10},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "test_drag", "widget": field, "dx": [20, 40]},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        {"step": "save_as", "path": edited},
+        {"step": "key", "key": "Z", "ctrl": true},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 0},
+        {"step": "save_as", "path": undone},
+    ]);
+    check(&view_file(&bin, &dir, Some(&model), &script));
+    let roughness = |path: &Path| {
+        saved(path).0["materials"][1]["extensions"]["KHR_materials_clearcoat"]
+            ["clearcoatRoughnessFactor"]
+            .as_f64()
+            .expect("a clearcoat roughness")
+    };
+    let after = roughness(&edited);
+    assert!(
+        after > 0.2,
+        "the drag raised the clearcoat roughness from 0.03 to {after}"
+    );
+    assert_eq!(roughness(&undone), 0.03, "undo restores the authored value");
+}
+
 /// The inspector edits the selected node's light and camera: dragging the sun's intensity is
 /// one live edit (one undo step) that the saved file shows, Ctrl+Z restores the authored
 /// value, and dragging the camera's field of view widens it.
