@@ -94,6 +94,7 @@ fn mode(ui: &mut egui::Ui, state: &mut UiState) {
             state.pathtrace_unavailable.is_none(),
             egui::RadioButton::new(r.mode == RenderMode::PathTrace, "Path tracing"),
         );
+        state.widgets.insert("render/path_tracing".into(), pt.rect);
         if let Some(why) = &state.pathtrace_unavailable {
             pt.on_disabled_hover_text(why.as_str());
         } else if pt.clicked() {

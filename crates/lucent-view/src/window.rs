@@ -40,6 +40,8 @@ pub struct ViewOptions {
     pub device: DeviceSelector,
     /// Validation layer on; any message fails the run.
     pub validate: bool,
+    /// Use ray tracing where the device has it (off: raster only, path tracing greyed out).
+    pub ray_tracing: bool,
     /// A scripted run: the steps, and the file they came from.
     pub script: Option<Vec<Step>>,
     /// Write the session's edits as a `lucent edit --script` file.
@@ -69,6 +71,7 @@ pub fn run(options: ViewOptions) -> Result<(), ViewError> {
         app_name: "lucent view".into(),
         validation: options.validate,
         device: options.device.clone(),
+        ray_tracing: options.ray_tracing,
         window: true,
         ..Default::default()
     })?;
@@ -141,6 +144,7 @@ impl App {
             path,
             label,
             device: _,
+            ray_tracing: _,
             validate,
             script,
             record,

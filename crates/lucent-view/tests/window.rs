@@ -971,6 +971,47 @@ fn dragging_a_material_extension_factor_edits_it_in_one_undo_step() {
     assert_eq!(roughness(&undone), 0.03, "undo restores the authored value");
 }
 
+/// Without ray tracing (`--no-ray-tracing`, as on a device that has none) the window runs in
+/// raster, path tracing is greyed out: clicking it changes nothing, and edits still sync.
+#[test]
+fn without_ray_tracing_path_tracing_is_greyed_out_and_raster_still_edits() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-no-rt");
+    let path = dir.join("steps.json");
+    let script = serde_json::json!([
+        {"step": "wait_frames", "frames": 2},
+        {"step": "click_widget", "widget": "render/path_tracing"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_render_mode", "mode": "raster"},
+        {"step": "click_widget", "widget": "tree/WheelFront"},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "test_drag", "widget": "inspector/translation/x", "dx": [20, 40]},
+        {"step": "wait_frames", "frames": 2},
+        {"step": "assert_history", "len": 1},
+        // Only the wheel's render node is written.
+        {"step": "assert_last_sync", "render_node_entries": 1},
+    ]);
+    std::fs::write(&path, expand_test_drags(&script).to_string()).expect("write script");
+    let out = Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1280x800x24"])
+        .arg(&bin)
+        .args([
+            "view",
+            "--validate",
+            "--no-ray-tracing",
+            "--size",
+            &format!("{W}x{H}"),
+        ])
+        .arg("--script")
+        .arg(&path)
+        .output()
+        .expect("xvfb-run runs");
+    check(&out);
+}
+
 /// The inspector edits the selected node's light and camera: dragging the sun's intensity is
 /// one live edit (one undo step) that the saved file shows, Ctrl+Z restores the authored
 /// value, and dragging the camera's field of view widens it.

@@ -12,6 +12,10 @@ pub struct GpuArgs {
     /// Turn on the Khronos validation layer and fail on any message it reports.
     #[arg(long)]
     pub validate: bool,
+    /// Leave ray tracing off even where the device has it (raster only), as on a device
+    /// without it.
+    #[arg(long)]
+    pub no_ray_tracing: bool,
 }
 
 impl GpuArgs {
@@ -29,6 +33,7 @@ impl GpuArgs {
         let config = ContextConfig {
             validation: self.validate,
             device: self.selector(),
+            ray_tracing: !self.no_ray_tracing,
             ..Default::default()
         };
         let ctx = Context::new(&config).context("cannot start Vulkan")?;

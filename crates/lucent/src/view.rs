@@ -70,6 +70,7 @@ pub fn run(args: &ViewArgs) -> Result<()> {
         },
         device: args.gpu.selector(),
         validate: args.gpu.validate,
+        ray_tracing: !args.gpu.no_ray_tracing,
         script,
         record: args.record.clone(),
         no_prompt: args.no_prompt || args.script.is_some() || args.bench_frames.is_some(),
