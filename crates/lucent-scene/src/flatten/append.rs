@@ -11,7 +11,7 @@ use glam::Affine3A;
 use super::parse::instance_transforms;
 use super::render::{Affine, NONE};
 use super::traverse::{emit_node, visit_group, GroupOutput, NodeAt, Previous, Task, Visit};
-use super::view::{Flattened, Source, INSTANCED, IN_SCENE, VISIBLE};
+use super::view::{Flattened, Source};
 use crate::doc;
 use crate::error::Result;
 
@@ -155,9 +155,7 @@ impl Flattened {
             nodes.parent[n] = v.parent;
             nodes.mesh[n] = v.mesh;
             nodes.skin[n] = v.skin;
-            nodes.flags[n] = IN_SCENE
-                | if v.visible { VISIBLE } else { 0 }
-                | if v.instanced { INSTANCED } else { 0 };
+            nodes.flags[n] = v.flags();
             let mut count = 0;
             if v.mesh != NONE {
                 let m = v.mesh as usize;

@@ -11,7 +11,10 @@ use rayon::prelude::*;
 
 use super::prefetch::prefetch;
 use super::render::{Affine, RenderNode, NONE};
-use super::view::{Flattened, Source, INSTANCED, IN_SCENE, VISIBLE};
+use super::view::{Flattened, Source, HAS_VIEW, INSTANCED, IN_SCENE, VISIBLE};
+
+/// Flags a world update keeps (it recomputes only visibility).
+const KEPT_FLAGS: u8 = INSTANCED | HAS_VIEW;
 use crate::extensions;
 
 /// From this many dirty roots on, the walks run in parallel (fewer are cheaper on one thread).
@@ -101,14 +104,16 @@ impl Flattened {
                     continue; // nothing below can change either
                 }
                 self.nodes.world[n] = world;
-                self.nodes.flags[n] = (self.nodes.flags[n] & INSTANCED)
+                self.nodes.flags[n] = (self.nodes.flags[n] & KEPT_FLAGS)
                     | IN_SCENE
                     | if visible { VISIBLE } else { 0 };
                 if self.deform.has_joints() {
                     self.deform.note_moved_joint(n);
                 }
                 self.refresh_render_nodes(n, &world3a, visible);
-                lights_changed |= self.refresh_lights_and_cameras(src, n, &world3a, visible);
+                if self.nodes.flags[n] & HAS_VIEW != 0 {
+                    lights_changed |= self.refresh_lights_and_cameras(src, n, &world3a, visible);
+                }
                 if let children @ [_, ..] = src.model.doc.nodes[n].children.as_slice() {
                     stack.extend(
                         children
@@ -177,12 +182,14 @@ impl Flattened {
             let n = n as usize;
             self.nodes.world[n] = world;
             self.nodes.flags[n] =
-                (self.nodes.flags[n] & INSTANCED) | IN_SCENE | if visible { VISIBLE } else { 0 };
+                (self.nodes.flags[n] & KEPT_FLAGS) | IN_SCENE | if visible { VISIBLE } else { 0 };
             if self.deform.has_joints() {
                 self.deform.note_moved_joint(n);
             }
-            lights_changed |=
-                self.refresh_lights_and_cameras(src, n, &world.to_affine3a(), visible);
+            if self.nodes.flags[n] & HAS_VIEW != 0 {
+                lights_changed |=
+                    self.refresh_lights_and_cameras(src, n, &world.to_affine3a(), visible);
+            }
         }
         for &(i, world, visible) in &walked.render_nodes {
             let rn = &mut self.registry.nodes[i as usize];

@@ -22,7 +22,7 @@ use rayon::prelude::*;
 
 use super::parse::{instance_transforms, CLASS_OPAQUE};
 use super::render::{Affine, CameraInstance, LightInstance, RenderNode, NONE};
-use super::view::{NodeTable, PrimTable, INSTANCED, IN_SCENE, VISIBLE};
+use super::view::{NodeTable, PrimTable, HAS_VIEW, INSTANCED, IN_SCENE, VISIBLE};
 use crate::anim::Pose;
 use crate::error::{Result, SceneError};
 use crate::extensions;
@@ -56,7 +56,19 @@ pub(super) struct Visit {
     pub skin: u32,
     pub visible: bool,
     pub instanced: bool,
+    /// The node has a light or a camera.
+    pub has_view: bool,
     pub world: Affine,
+}
+
+impl Visit {
+    /// The node table's flags for this visit.
+    pub fn flags(&self) -> u8 {
+        IN_SCENE
+            | if self.visible { VISIBLE } else { 0 }
+            | if self.instanced { INSTANCED } else { 0 }
+            | if self.has_view { HAS_VIEW } else { 0 }
+    }
 }
 
 /// What one group of tasks produced. Kept between flattenings so that its buffers are
@@ -127,6 +139,7 @@ pub(super) fn visit_group(
             };
             let visible = parent_visible && pose.node_visible(n as usize, node);
             let world_affine = Affine::from_affine3a(&world);
+            let light = extensions::node_light(node);
             out.visits.push(Visit {
                 node: n,
                 parent,
@@ -134,9 +147,10 @@ pub(super) fn visit_group(
                 skin: node.skin.map_or(NONE, |s| s.value() as u32),
                 visible,
                 instanced: node.mesh.is_some() && extensions::gpu_instancing(node).is_some(),
+                has_view: light.is_some() || node.camera.is_some(),
                 world: world_affine,
             });
-            if let Some(light) = extensions::node_light(node) {
+            if let Some(light) = light {
                 out.lights.push(LightInstance {
                     light: light as u32,
                     node: n,
@@ -255,9 +269,7 @@ fn scatter_range(outputs: &[GroupOutput], first: usize, t: TableSlice<'_>) -> Re
                     problem: "is reached twice in the scene (two parents or a cycle)".into(),
                 });
             }
-            flags[k] = IN_SCENE
-                | if v.visible { VISIBLE } else { 0 }
-                | if v.instanced { INSTANCED } else { 0 };
+            flags[k] = v.flags();
             world[k] = v.world;
             parent[k] = v.parent;
             mesh[k] = v.mesh;

@@ -49,6 +49,9 @@ pub(crate) const IN_SCENE: u8 = 1;
 pub(crate) const VISIBLE: u8 = 2;
 /// `NodeTable::flags` bit: the node has a mesh and `EXT_mesh_gpu_instancing`.
 pub(crate) const INSTANCED: u8 = 4;
+/// `NodeTable::flags` bit: the node has a light or a camera (the transform fast path updates
+/// those only for such nodes, without reading the document).
+pub(crate) const HAS_VIEW: u8 = 8;
 
 /// Per-node derived state of the last flattening. Entries of nodes outside the scene (flags
 /// without `IN_SCENE`) are stale and never read.
