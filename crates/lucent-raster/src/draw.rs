@@ -47,6 +47,11 @@ impl DrawLists {
     pub fn depth_writers(&self) -> impl Iterator<Item = &Draw> {
         self.opaque.iter().chain(&self.transmissive)
     }
+
+    /// List `i`: 0 opaque, 1 transmissive, 2 blend.
+    pub fn list(&self, i: usize) -> &[Draw] {
+        [&self.opaque, &self.transmissive, &self.blend][i]
+    }
 }
 
 /// What decides how a material is drawn, read off the GPU material (the mirror's last entry
@@ -159,4 +164,78 @@ impl DrawLists {
         lists.blend = blend_depth.into_iter().map(|(_, d)| d).collect();
         Ok(lists)
     }
+}
+
+/// One `VkDrawIndexedIndirectCommand`, as the device reads it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct IndirectCommand {
+    index_count: u32,
+    instance_count: u32,
+    first_index: u32,
+    vertex_offset: i32,
+    first_instance: u32,
+}
+
+/// Consecutive draws of one list that share pipeline, raster state and index buffer: one
+/// `vkCmdDrawIndexedIndirect` over commands `first..first + count`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Batch {
+    pub topology: usize,
+    pub cull: vk::CullModeFlags,
+    pub front: vk::FrontFace,
+    pub index_buffer: vk::Buffer,
+    pub first: u32,
+    pub count: u32,
+}
+
+/// Draws per indirect call at most: every device with `multiDrawIndirect` allows this many.
+const MAX_BATCH: u32 = 65_535;
+
+/// The batches of each list (opaque, transmissive, blend).
+pub(crate) type ListBatches = [Vec<Batch>; 3];
+
+impl DrawLists {
+    /// The indirect commands of the three lists, in order, and each list's batches: the
+    /// same draws in the same order as recording them one by one (each command's first index
+    /// is the primitive's offset in its index buffer, which is bound at 0).
+    pub fn indirect(&self) -> (Vec<IndirectCommand>, ListBatches) {
+        let mut commands =
+            Vec::with_capacity(self.opaque.len() + self.transmissive.len() + self.blend.len());
+        let batches = [&self.opaque, &self.transmissive, &self.blend]
+            .map(|list| batch_list(list, &mut commands));
+        (commands, batches)
+    }
+}
+
+fn batch_list(draws: &[Draw], commands: &mut Vec<IndirectCommand>) -> Vec<Batch> {
+    let mut batches: Vec<Batch> = Vec::new();
+    for d in draws {
+        let at = commands.len() as u32;
+        commands.push(IndirectCommand {
+            index_count: d.index_count,
+            instance_count: 1,
+            // Index offsets are 4-aligned (u32 indices), as binding at them required.
+            first_index: (d.index_offset / 4) as u32,
+            vertex_offset: 0,
+            first_instance: d.node,
+        });
+        let same = |b: &Batch| {
+            (b.topology, b.cull, b.front, b.index_buffer)
+                == (d.topology, d.cull, d.front, d.index_buffer)
+                && b.count < MAX_BATCH
+        };
+        match batches.last_mut() {
+            Some(b) if same(b) => b.count += 1,
+            _ => batches.push(Batch {
+                topology: d.topology,
+                cull: d.cull,
+                front: d.front,
+                index_buffer: d.index_buffer,
+                first: at,
+                count: 1,
+            }),
+        }
+    }
+    batches
 }

@@ -13,7 +13,7 @@ use lucent_vk::{
 };
 
 use crate::aov;
-use crate::draw::{Draw, DrawLists};
+use crate::draw::{Batch, Draw, DrawLists, ListBatches};
 use crate::environment::{self, EnvResources};
 use crate::error::{RasterError, Result};
 use crate::pipeline::{BindingKey, Bindings, ColorPipelines, Pipelines, ShadowPush, PUSH_STAGES};
@@ -78,6 +78,11 @@ pub struct RasterRenderer {
     bindings: Option<Bindings>,
     /// Descriptor sets built so far (one per change of what they point at).
     sets_built: u64,
+    /// The frame's indirect draw commands (where the device draws indirect with a first
+    /// instance): a few calls per frame instead of one per render node.
+    indirect: Option<Buffer>,
+    /// Draw indirect where the device can (see [`RasterRenderer::set_indirect_draws`]).
+    indirect_wanted: bool,
 }
 
 /// Parts of [`RasterRenderer::new`] made so far, freed together on failure.
@@ -135,6 +140,8 @@ impl RasterRenderer {
             targets: None,
             bindings: None,
             sets_built: 0,
+            indirect: None,
+            indirect_wanted: true,
         })
     }
 
@@ -304,12 +311,77 @@ impl RasterRenderer {
         self.uniforms.write_pod(0, &[u])?;
         self.shadow_uniforms.write_pod(0, &[shadows])?;
         let draws = DrawLists::build(scene, gpu, &camera)?;
+        let batches = self.write_indirect(ctx, &draws)?;
         let color = *self.pipelines.color(ctx, samples)?;
         Ok(Prepared {
             draws,
+            batches,
             color,
             shadow_layers: shadows.layer_count(),
         })
+    }
+
+    /// Record each frame's draws as a few indirect calls (on, the default, where the device
+    /// has `multiDrawIndirect` and `drawIndirectFirstInstance`) or one call per render node
+    /// (off: to compare, and on devices without them).
+    pub fn set_indirect_draws(&mut self, on: bool) {
+        self.indirect_wanted = on;
+    }
+
+    /// Whether frames draw indirect on `ctx`.
+    pub fn draws_indirect(&self, ctx: &Context) -> bool {
+        let f = ctx.enabled_features();
+        self.indirect_wanted && f.multi_draw_indirect && f.draw_indirect_first_instance
+    }
+
+    /// Writes the draws' indirect commands (growing the buffer when they do not fit) and
+    /// returns their batches; `None` where the device cannot draw indirect with a first
+    /// instance (the draws are then recorded one by one).
+    fn write_indirect(&mut self, ctx: &Context, draws: &DrawLists) -> Result<Option<ListBatches>> {
+        if !self.draws_indirect(ctx) {
+            return Ok(None);
+        }
+        let (commands, batches) = draws.indirect();
+        let bytes = std::mem::size_of_val(commands.as_slice()) as u64;
+        if bytes == 0 {
+            return Ok(Some(batches));
+        }
+        if self.indirect.as_ref().is_none_or(|b| b.size() < bytes) {
+            let size = bytes.max(64 << 10).next_power_of_two();
+            let fresh = Buffer::create(
+                ctx,
+                &BufferDesc::new(
+                    "raster indirect draws",
+                    size,
+                    vk::BufferUsageFlags::INDIRECT_BUFFER,
+                    MemLocation::CpuToGpu,
+                ),
+            )?;
+            if let Some(old) = self.indirect.replace(fresh) {
+                old.destroy(ctx);
+            }
+        }
+        if let Some(b) = &mut self.indirect {
+            b.write_pod(0, &commands)?;
+        }
+        Ok(Some(batches))
+    }
+
+    /// List `list` of the frame (0 opaque, 1 transmissive, 2 blend) with `pipelines`:
+    /// indirect batches where the frame has them, else one draw at a time.
+    fn draw_list(
+        &self,
+        rec: &GraphicsRecorder<'_>,
+        p: &Prepared,
+        list: usize,
+        pipelines: &[GraphicsPipeline; 3],
+    ) {
+        match (&p.batches, &self.indirect) {
+            (Some(batches), Some(buffer)) => {
+                draw_batches(rec, &batches[list], buffer.raw(), pipelines)
+            }
+            _ => draw_each(rec, p.draws.list(list), pipelines),
+        }
     }
 
     /// A shadow map of `size` (1 when off) with at least `layers` layers (one when none),
@@ -430,14 +502,14 @@ impl RasterRenderer {
         rec.bind_pipeline(p.color.background);
         rec.set_raster_state(vk::CullModeFlags::NONE, vk::FrontFace::COUNTER_CLOCKWISE);
         rec.draw(3);
-        draw_list(&rec, &p.draws.opaque, &p.color.opaque);
+        self.draw_list(&rec, p, 0, &p.color.opaque);
         if split {
             rec.end_rendering();
             self.copy_opaque_scene(ctx, &rec, t);
             color_pass(vk::AttachmentLoadOp::LOAD);
         }
-        draw_list(&rec, &p.draws.transmissive, &p.color.opaque);
-        draw_list(&rec, &p.draws.blend, &p.color.blend);
+        self.draw_list(&rec, p, 1, &p.color.opaque);
+        self.draw_list(&rec, p, 2, &p.color.blend);
         rec.end_rendering();
 
         // AOV pass: not multisampled; blended surfaces count where alpha >= 0.5 (aov.frag).
@@ -469,9 +541,9 @@ impl RasterRenderer {
                 .depth_attachment(&aov_depth),
         );
         rec.set_viewport(t.width, t.height);
-        draw_list(&rec, &p.draws.opaque, &self.pipelines.aov);
-        draw_list(&rec, &p.draws.transmissive, &self.pipelines.aov);
-        draw_list(&rec, &p.draws.blend, &self.pipelines.aov);
+        for list in 0..3 {
+            self.draw_list(&rec, p, list, &self.pipelines.aov);
+        }
         rec.end_rendering();
         t.cmd_end_frame(ctx, cmd);
     }
@@ -605,6 +677,9 @@ impl RasterRenderer {
         self.samplers.destroy(ctx);
         self.uploader.destroy(ctx);
         self.uniforms.destroy(ctx);
+        if let Some(b) = self.indirect {
+            b.destroy(ctx);
+        }
         self.pipelines.destroy(ctx);
     }
 }
@@ -612,6 +687,8 @@ impl RasterRenderer {
 /// A frame ready to record.
 struct Prepared {
     draws: DrawLists,
+    /// The draws' indirect batches (see `RasterRenderer::write_indirect`).
+    batches: Option<ListBatches>,
     color: ColorPipelines,
     /// Layers of the shadow map this frame renders.
     shadow_layers: u32,
@@ -646,8 +723,39 @@ fn plan_shadows(
     shadow::plan(lights, bounds, &view, size)
 }
 
-/// Record `draws` with the pipeline of each draw's topology, skipping redundant state changes.
-fn draw_list(rec: &GraphicsRecorder<'_>, draws: &[Draw], pipelines: &[GraphicsPipeline; 3]) {
+/// Record `batches` (commands in `buffer`) with the pipeline of each one's topology, skipping
+/// redundant state changes.
+fn draw_batches(
+    rec: &GraphicsRecorder<'_>,
+    batches: &[Batch],
+    buffer: vk::Buffer,
+    pipelines: &[GraphicsPipeline; 3],
+) {
+    const STRIDE: u64 = std::mem::size_of::<vk::DrawIndexedIndirectCommand>() as u64;
+    let mut pipeline = None;
+    let mut state = None;
+    let mut index = None;
+    for b in batches {
+        let p = pipelines[b.topology];
+        if pipeline != Some(p) {
+            rec.bind_pipeline(p);
+            pipeline = Some(p);
+        }
+        if state != Some((b.cull, b.front)) {
+            rec.set_raster_state(b.cull, b.front);
+            state = Some((b.cull, b.front));
+        }
+        if index != Some(b.index_buffer) {
+            rec.bind_index_buffer(b.index_buffer, 0);
+            index = Some(b.index_buffer);
+        }
+        rec.draw_indexed_indirect(buffer, b.first as u64 * STRIDE, b.count);
+    }
+}
+
+/// Record `draws` one by one with the pipeline of each draw's topology, skipping redundant
+/// state changes.
+fn draw_each(rec: &GraphicsRecorder<'_>, draws: &[Draw], pipelines: &[GraphicsPipeline; 3]) {
     let mut pipeline = None;
     let mut state = None;
     let mut index = None;

@@ -296,6 +296,21 @@ impl<'a> GraphicsRecorder<'a> {
         };
     }
 
+    /// `count` indexed draws whose commands (`VkDrawIndexedIndirectCommand`, 20 bytes each,
+    /// tightly packed) start at `offset` in `buffer`. Needs `multiDrawIndirect` for
+    /// `count` > 1 and `drawIndirectFirstInstance` for commands with a first instance.
+    pub fn draw_indexed_indirect(&self, buffer: vk::Buffer, offset: u64, count: u32) {
+        const STRIDE: u32 = std::mem::size_of::<vk::DrawIndexedIndirectCommand>() as u32;
+        // SAFETY: recording inside a rendering scope with a graphics pipeline, its set and an
+        // index buffer bound; the caller's buffer has INDIRECT_BUFFER usage and holds `count`
+        // commands from `offset`, whose index ranges lie inside the bound index buffer.
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_draw_indexed_indirect(self.cmd, buffer, offset, count, STRIDE)
+        };
+    }
+
     /// `vertex_count` vertices of one instance, no index buffer.
     pub fn draw(&self, vertex_count: u32) {
         // SAFETY: recording inside a rendering scope with a graphics pipeline and set bound.

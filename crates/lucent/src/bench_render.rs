@@ -32,6 +32,9 @@ pub struct RenderBenchArgs {
     /// Skip the path tracer (raster only).
     #[arg(long)]
     pub raster_only: bool,
+    /// Record one draw call per render node instead of indirect batches (to compare).
+    #[arg(long)]
+    pub direct_draws: bool,
     /// Print JSON lines.
     #[arg(long)]
     pub json: bool,
@@ -78,6 +81,7 @@ pub fn run(args: &RenderBenchArgs) -> Result<()> {
     let ctx = args.gpu.context()?;
     let (width, height) = args.size;
     let mut raster = lucent_raster::RasterRenderer::new(&ctx)?;
+    raster.set_indirect_draws(!args.direct_draws);
     for (name, scene) in scenes(args) {
         let mut scene = match scene {
             Ok(s) => s,
