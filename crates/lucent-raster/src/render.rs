@@ -723,8 +723,39 @@ fn plan_shadows(
     shadow::plan(lights, bounds, &view, size)
 }
 
-/// Record `batches` (commands in `buffer`) with the pipeline of each one's topology, skipping
-/// redundant state changes.
+/// The pipeline, raster state and index buffer a list last bound, so that each is bound
+/// only when it changes.
+#[derive(Default)]
+struct Bound {
+    pipeline: Option<GraphicsPipeline>,
+    state: Option<(vk::CullModeFlags, vk::FrontFace)>,
+    index: Option<(vk::Buffer, u64)>,
+}
+
+impl Bound {
+    fn bind(
+        &mut self,
+        rec: &GraphicsRecorder<'_>,
+        pipeline: GraphicsPipeline,
+        state: (vk::CullModeFlags, vk::FrontFace),
+        index: (vk::Buffer, u64),
+    ) {
+        if self.pipeline != Some(pipeline) {
+            rec.bind_pipeline(pipeline);
+            self.pipeline = Some(pipeline);
+        }
+        if self.state != Some(state) {
+            rec.set_raster_state(state.0, state.1);
+            self.state = Some(state);
+        }
+        if self.index != Some(index) {
+            rec.bind_index_buffer(index.0, index.1);
+            self.index = Some(index);
+        }
+    }
+}
+
+/// Record `batches` (commands in `buffer`) with the pipeline of each one's topology.
 fn draw_batches(
     rec: &GraphicsRecorder<'_>,
     batches: &[Batch],
@@ -732,47 +763,25 @@ fn draw_batches(
     pipelines: &[GraphicsPipeline; 3],
 ) {
     const STRIDE: u64 = std::mem::size_of::<vk::DrawIndexedIndirectCommand>() as u64;
-    let mut pipeline = None;
-    let mut state = None;
-    let mut index = None;
+    let mut bound = Bound::default();
     for b in batches {
-        let p = pipelines[b.topology];
-        if pipeline != Some(p) {
-            rec.bind_pipeline(p);
-            pipeline = Some(p);
-        }
-        if state != Some((b.cull, b.front)) {
-            rec.set_raster_state(b.cull, b.front);
-            state = Some((b.cull, b.front));
-        }
-        if index != Some(b.index_buffer) {
-            rec.bind_index_buffer(b.index_buffer, 0);
-            index = Some(b.index_buffer);
-        }
+        let state = (b.cull, b.front);
+        bound.bind(rec, pipelines[b.topology], state, (b.index_buffer, 0));
         rec.draw_indexed_indirect(buffer, b.first as u64 * STRIDE, b.count);
     }
 }
 
-/// Record `draws` one by one with the pipeline of each draw's topology, skipping redundant
-/// state changes.
+/// Record `draws` one by one with the pipeline of each draw's topology.
 fn draw_each(rec: &GraphicsRecorder<'_>, draws: &[Draw], pipelines: &[GraphicsPipeline; 3]) {
-    let mut pipeline = None;
-    let mut state = None;
-    let mut index = None;
+    let mut bound = Bound::default();
     for d in draws {
-        let p = pipelines[d.topology];
-        if pipeline != Some(p) {
-            rec.bind_pipeline(p);
-            pipeline = Some(p);
-        }
-        if state != Some((d.cull, d.front)) {
-            rec.set_raster_state(d.cull, d.front);
-            state = Some((d.cull, d.front));
-        }
-        if index != Some((d.index_buffer, d.index_offset)) {
-            rec.bind_index_buffer(d.index_buffer, d.index_offset);
-            index = Some((d.index_buffer, d.index_offset));
-        }
+        let state = (d.cull, d.front);
+        bound.bind(
+            rec,
+            pipelines[d.topology],
+            state,
+            (d.index_buffer, d.index_offset),
+        );
         rec.draw_indexed(d.index_count, d.node);
     }
 }
