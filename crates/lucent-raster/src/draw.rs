@@ -212,6 +212,10 @@ fn batch_list(draws: &[Draw], commands: &mut Vec<IndirectCommand>) -> Vec<Batch>
     let mut batches: Vec<Batch> = Vec::new();
     for d in draws {
         let at = commands.len() as u32;
+        debug_assert!(
+            d.index_offset / 4 <= u64::from(u32::MAX),
+            "index offset past 16 GiB"
+        );
         commands.push(IndirectCommand {
             index_count: d.index_count,
             instance_count: 1,

@@ -79,7 +79,9 @@ pub struct RasterRenderer {
     /// Descriptor sets built so far (one per change of what they point at).
     sets_built: u64,
     /// The frame's indirect draw commands (where the device draws indirect with a first
-    /// instance): a few calls per frame instead of one per render node.
+    /// instance): a few calls per frame instead of one per render node. One buffer serves
+    /// every frame because each frame's submission is waited for before the next is
+    /// prepared; frames in flight would need one per frame.
     indirect: Option<Buffer>,
     /// Draw indirect where the device can (see [`RasterRenderer::set_indirect_draws`]).
     indirect_wanted: bool,

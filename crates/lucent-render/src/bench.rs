@@ -300,6 +300,7 @@ fn drag_frames(
             rotation: None,
             scale: None,
         })?;
+        scene.update_world_matrices();
         let edit_ms = ms(t);
         frames.push(timed_sync(
             ctx,

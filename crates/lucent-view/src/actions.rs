@@ -70,6 +70,17 @@ impl App {
     }
 
     pub(crate) fn shortcuts(&mut self, ctx: &egui::Context) {
+        if self.ui.dialogs.is_open() {
+            // The file dialog has the keyboard (its fields, its own keys); only quitting
+            // still works.
+            let quit = ctx.input_mut(|i| {
+                i.consume_shortcut(&KeyboardShortcut::new(Modifiers::COMMAND, Key::Q))
+            });
+            if quit {
+                self.request_quit();
+            }
+            return;
+        }
         let (redo, undo, save_as, save, open, quit, frame) = ctx.input_mut(|i| {
             let mut take = |m: Modifiers, k: Key| i.consume_shortcut(&KeyboardShortcut::new(m, k));
             // Ctrl+Shift+<key> before Ctrl+<key>: the plain shortcut would match it too.
@@ -101,7 +112,7 @@ impl App {
         if quit {
             self.request_quit();
         }
-        if ctx.egui_wants_keyboard_input() || self.ui.dialogs.is_open() {
+        if ctx.egui_wants_keyboard_input() {
             return;
         }
         if frame {
@@ -176,10 +187,7 @@ impl App {
                 self.ui.env_path = path.display().to_string();
                 self.ui.env_request = Some(path);
             }
-            Purpose::SaveAs => {
-                self.doc.path = Some(path);
-                self.save();
-            }
+            Purpose::SaveAs => self.save_as(path),
         }
     }
 
@@ -188,12 +196,36 @@ impl App {
             self.ui.status.message = "the demo has no file to save to".into();
             return;
         };
-        match lucent_scene::save::save(self.doc.scene.model(), &path, &Default::default()) {
+        self.write_to(&path);
+    }
+
+    /// Saves to `path`; once that worked, the document's file is `path` (Ctrl+S saves there,
+    /// the title names it). A failed save leaves the document's file as it was.
+    pub(crate) fn save_as(&mut self, path: PathBuf) {
+        if !self.write_to(&path) {
+            return;
+        }
+        self.doc.path = Some(path.clone());
+        self.options.label = path.display().to_string();
+        if let Some(g) = &self.gfx {
+            g.window
+                .set_title(&format!("Lucent — {}", self.options.label));
+        }
+    }
+
+    /// Writes the document to `path` through the lossless saver; returns whether it did.
+    fn write_to(&mut self, path: &Path) -> bool {
+        match lucent_scene::save::save(self.doc.scene.model(), path, &Default::default()) {
             Ok(_) => {
                 self.doc.mark_saved();
+                self.doc.last_error = None;
                 self.ui.status.message = format!("saved {}", path.display());
+                true
             }
-            Err(e) => self.doc.last_error = Some(format!("save: {e}")),
+            Err(e) => {
+                self.doc.last_error = Some(format!("save: {e}"));
+                false
+            }
         }
     }
 

@@ -46,17 +46,23 @@ impl Dialogs {
                 .title("Choose an environment")
                 .add_file_filter_extensions(ENVIRONMENT, vec!["hdr", "exr"])
                 .default_file_filter(ENVIRONMENT),
-            Purpose::SaveAs => dialog
-                .title("Save as")
-                .default_file_name(
-                    current
-                        .and_then(|p| p.file_name())
-                        .and_then(|n| n.to_str())
-                        .unwrap_or("scene.gltf"),
-                )
-                .add_save_extension(SAVE_GLTF, "gltf")
-                .add_save_extension(SAVE_GLB, "glb")
-                .default_save_extension(SAVE_GLTF),
+            Purpose::SaveAs => {
+                let glb = current
+                    .and_then(Path::extension)
+                    .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+                dialog
+                    .title("Save as")
+                    .default_file_name(
+                        current
+                            .and_then(Path::file_name)
+                            .and_then(|n| n.to_str())
+                            .unwrap_or("scene.gltf"),
+                    )
+                    .add_save_extension(SAVE_GLTF, "gltf")
+                    .add_save_extension(SAVE_GLB, "glb")
+                    // The offered name keeps its extension: the dialog rewrites it to this.
+                    .default_save_extension(if glb { SAVE_GLB } else { SAVE_GLTF })
+            }
         };
         if let Some(dir) = dir.filter(|d| d.is_dir()) {
             dialog = dialog.initial_directory(dir.to_owned());

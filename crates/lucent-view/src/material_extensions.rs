@@ -23,7 +23,8 @@ enum Field {
         range: (f32, f32),
         zero_removes: bool,
     },
-    /// A linear RGB colour.
+    /// A linear RGB colour (the picker keeps it within 0–1; `specularColorFactor` may be
+    /// larger in a file, and is shown and kept as it is until picked).
     Colour {
         key: &'static str,
         label: &'static str,
@@ -37,6 +38,17 @@ const fn number(key: &'static str, label: &'static str, absent_is: f32, max: f32
         label,
         absent_is,
         range: (0.0, max),
+        zero_removes: false,
+    }
+}
+
+/// An index of refraction: at least 1 (the specification's lower bound).
+const fn ior(key: &'static str, label: &'static str, absent_is: f32) -> Field {
+    Field::Number {
+        key,
+        label,
+        absent_is,
+        range: (1.0, UNBOUNDED),
         zero_removes: false,
     }
 }
@@ -57,7 +69,7 @@ const EXTENSIONS: &[(&str, &[Field])] = &[
         "KHR_materials_emissive_strength",
         &[number("emissiveStrength", "Strength", 1.0, UNBOUNDED)],
     ),
-    ("KHR_materials_ior", &[number("ior", "IOR", 1.5, UNBOUNDED)]),
+    ("KHR_materials_ior", &[ior("ior", "IOR", 1.5)]),
     (
         "KHR_materials_specular",
         &[
@@ -113,7 +125,7 @@ const EXTENSIONS: &[(&str, &[Field])] = &[
         "KHR_materials_iridescence",
         &[
             number("iridescenceFactor", "Iridescence", 0.0, 1.0),
-            number("iridescenceIor", "IOR", 1.3, UNBOUNDED),
+            ior("iridescenceIor", "IOR", 1.3),
             number(
                 "iridescenceThicknessMinimum",
                 "Thickness min (nm)",

@@ -183,9 +183,8 @@ impl App {
             }
             Step::Screenshot { path } => self.capture = Some(path),
             Step::SaveAs { path } => {
-                self.doc.path = Some(path);
                 self.doc.last_error = None;
-                self.save();
+                self.save_as(path);
                 if let Some(e) = &self.doc.last_error {
                     return Err(e.clone());
                 }

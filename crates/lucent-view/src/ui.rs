@@ -88,6 +88,12 @@ impl UiState {
 pub(crate) fn panels(root: &mut egui::Ui, doc: &mut Document, state: &mut UiState) -> Option<bool> {
     let ctx = root.ctx().clone();
     state.widgets.clear();
+    // A picker closed while its button was not drawn (selection changed) ends its visit too.
+    if let Some(id) = state.colour_picking {
+        if !egui::Popup::is_id_open(&ctx, id) {
+            state.colour_picking = None;
+        }
+    }
     egui::Panel::bottom("status")
         .resizable(false)
         .exact_size(STATUS_HEIGHT)

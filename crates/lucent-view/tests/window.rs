@@ -487,6 +487,44 @@ fn the_file_dialog_saves_the_demo_and_picks_a_file_to_merge() {
     );
 }
 
+/// While the file dialog is open it has the keyboard: Ctrl+Z there does not undo the edit
+/// behind it. Ctrl+Shift+S asks where to save even when the document has a file.
+#[test]
+fn the_file_dialog_keeps_the_keyboard_while_open() {
+    if !have("xvfb-run") {
+        return;
+    }
+    let bin = lucent_bin();
+    let dir = scratch("view-dialog-keys");
+    let mut steps = vec![
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "key", "key": "S", "ctrl": true}),
+    ];
+    steps.extend(save_in_file_dialog("first.gltf"));
+    steps.extend([
+        serde_json::json!({"step": "click_widget", "widget": "tree/Engine"}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "test_drag", "widget": "inspector/translation/x", "dx": [20, 40]}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "assert_history", "len": 1}),
+        serde_json::json!({"step": "key", "key": "S", "ctrl": true, "shift": true}),
+        serde_json::json!({"step": "wait_frames", "frames": 3}),
+        serde_json::json!({"step": "key", "key": "Z", "ctrl": true}),
+        serde_json::json!({"step": "wait_frames", "frames": 2}),
+        serde_json::json!({"step": "assert_history", "len": 1}),
+        serde_json::json!({"step": "assert_dirty", "dirty": true}),
+    ]);
+    steps.extend(save_in_file_dialog("second.gltf"));
+    steps.push(serde_json::json!({"step": "assert_dirty", "dirty": false}));
+    check(&view(&bin, &dir, &serde_json::Value::Array(steps)));
+    let nodes = |name: &str| saved(&dir.join(name)).0["nodes"].clone();
+    assert_ne!(
+        nodes("first.gltf"),
+        nodes("second.gltf"),
+        "Save as wrote the moved engine to the new file"
+    );
+}
+
 /// The scene panel's file row: Merge appends a file under a new root (one undo step); Open is
 /// refused while the document has unsaved changes, and replaces it once it has none.
 #[test]

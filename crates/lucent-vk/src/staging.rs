@@ -257,6 +257,11 @@ impl StagingUploader {
     /// Record every pending copy and submit them; waits for completion. Afterwards all written
     /// data is visible to any later GPU command.
     pub fn flush(&mut self, ctx: &Context) -> VkResult<()> {
+        if self.buffers.is_empty() && self.images.is_empty() {
+            // Nothing to copy: no submission, no wait.
+            self.cursor = 0;
+            return Ok(());
+        }
         self.flush_then(ctx, |_| ())
     }
 

@@ -12,10 +12,10 @@ use rayon::prelude::*;
 use super::prefetch::prefetch;
 use super::render::{Affine, RenderNode, NONE};
 use super::view::{Flattened, Source, HAS_VIEW, INSTANCED, IN_SCENE, VISIBLE};
+use crate::extensions;
 
 /// Flags a world update keeps (it recomputes only visibility).
 const KEPT_FLAGS: u8 = INSTANCED | HAS_VIEW;
-use crate::extensions;
 
 /// From this many dirty roots on, the walks run in parallel (fewer are cheaper on one thread).
 const PARALLEL_ROOTS: usize = 2048;
