@@ -192,8 +192,13 @@ pub(crate) struct Batch {
 /// Draws per indirect call at most: every device with `multiDrawIndirect` allows this many.
 const MAX_BATCH: u32 = 65_535;
 
-/// The batches of each list (opaque, transmissive, blend).
-pub(crate) type ListBatches = [Vec<Batch>; 3];
+/// The batches of each list (opaque, transmissive, blend), and of the shadow pass (every
+/// triangle draw of the three, raster state left to the pass).
+#[derive(Debug, Default)]
+pub(crate) struct ListBatches {
+    pub lists: [Vec<Batch>; 3],
+    pub shadow: Vec<Batch>,
+}
 
 impl DrawLists {
     /// The indirect commands of the three lists, in order, and each list's batches: the
@@ -202,10 +207,46 @@ impl DrawLists {
     pub fn indirect(&self) -> (Vec<IndirectCommand>, ListBatches) {
         let mut commands =
             Vec::with_capacity(self.opaque.len() + self.transmissive.len() + self.blend.len());
-        let batches = [&self.opaque, &self.transmissive, &self.blend]
+        let lists = [&self.opaque, &self.transmissive, &self.blend]
             .map(|list| batch_list(list, &mut commands));
-        (commands, batches)
+        let shadow = shadow_batches(
+            self.opaque
+                .iter()
+                .chain(&self.transmissive)
+                .chain(&self.blend),
+        );
+        (commands, ListBatches { lists, shadow })
     }
+}
+
+/// Runs of consecutive triangle draws (command `k` is the `k`-th draw of `draws`) that share
+/// an index buffer.
+fn shadow_batches<'a>(draws: impl Iterator<Item = &'a Draw>) -> Vec<Batch> {
+    let mut batches: Vec<Batch> = Vec::new();
+    for (k, d) in draws.enumerate() {
+        if d.topology != 2 {
+            continue;
+        }
+        let k = k as u32;
+        match batches.last_mut() {
+            Some(b)
+                if b.index_buffer == d.index_buffer
+                    && b.first + b.count == k
+                    && b.count < MAX_BATCH =>
+            {
+                b.count += 1
+            }
+            _ => batches.push(Batch {
+                topology: 2,
+                cull: vk::CullModeFlags::NONE,
+                front: vk::FrontFace::COUNTER_CLOCKWISE,
+                index_buffer: d.index_buffer,
+                first: k,
+                count: 1,
+            }),
+        }
+    }
+    batches
 }
 
 fn batch_list(draws: &[Draw], commands: &mut Vec<IndirectCommand>) -> Vec<Batch> {

@@ -380,9 +380,37 @@ impl RasterRenderer {
     ) {
         match (&p.batches, &self.indirect) {
             (Some(batches), Some(buffer)) => {
-                draw_batches(rec, &batches[list], buffer.raw(), pipelines)
+                draw_batches(rec, &batches.lists[list], buffer.raw(), pipelines)
             }
             _ => draw_each(rec, p.draws.list(list), pipelines),
+        }
+    }
+
+    /// Every triangle draw of the frame into the shadow layer being rendered (pipeline and
+    /// raster state already bound): indirect batches where the frame has them.
+    fn draw_shadow_casters(&self, rec: &GraphicsRecorder<'_>, p: &Prepared) {
+        const STRIDE: u64 = std::mem::size_of::<vk::DrawIndexedIndirectCommand>() as u64;
+        if let (Some(batches), Some(buffer)) = (&p.batches, &self.indirect) {
+            let mut index = None;
+            for b in &batches.shadow {
+                if index != Some(b.index_buffer) {
+                    rec.bind_index_buffer(b.index_buffer, 0);
+                    index = Some(b.index_buffer);
+                }
+                rec.draw_indexed_indirect(buffer.raw(), b.first as u64 * STRIDE, b.count);
+            }
+            return;
+        }
+        let mut index = None;
+        for d in p.draws.depth_writers().chain(&p.draws.blend) {
+            if d.topology != 2 {
+                continue;
+            }
+            if index != Some((d.index_buffer, d.index_offset)) {
+                rec.bind_index_buffer(d.index_buffer, d.index_offset);
+                index = Some((d.index_buffer, d.index_offset));
+            }
+            rec.draw_indexed(d.index_count, d.node);
         }
     }
 
@@ -635,17 +663,7 @@ impl RasterRenderer {
                     _pad: [0; 3],
                 },
             );
-            let mut index = None;
-            for d in p.draws.depth_writers().chain(&p.draws.blend) {
-                if d.topology != 2 {
-                    continue;
-                }
-                if index != Some((d.index_buffer, d.index_offset)) {
-                    rec.bind_index_buffer(d.index_buffer, d.index_offset);
-                    index = Some((d.index_buffer, d.index_offset));
-                }
-                rec.draw_indexed(d.index_count, d.node);
-            }
+            self.draw_shadow_casters(rec, p);
             rec.end_rendering();
         }
         let sampled = Access::new(

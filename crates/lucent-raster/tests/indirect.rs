@@ -1,6 +1,7 @@
 //! Indirect draws (a few `vkCmdDrawIndexedIndirect` calls per frame) render exactly what one
 //! `vkCmdDrawIndexed` per render node renders: colour and every AOV, bit for bit, on models
-//! with many render nodes, both facings, double-sided and blended materials.
+//! with many render nodes, both facings, double-sided and blended materials, and on the demo,
+//! whose sun draws three shadow cascades.
 
 mod common;
 
@@ -13,13 +14,18 @@ fn indirect_draws_render_the_same_frames_as_one_draw_per_render_node() {
     let Some(corpus) = lucent_testdata::corpus() else {
         return;
     };
-    for model in [
+    let files = [
         "2CylinderEngine/glTF-Binary/2CylinderEngine.glb",
         "SimpleInstancing/glTF-Binary/SimpleInstancing.glb",
         "AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb",
-    ] {
+    ];
+    let models = files.iter().map(|model| {
         let loaded = lucent_scene::load(corpus.file(model), &Default::default())
             .unwrap_or_else(|e| panic!("{model}: {e}"));
+        (*model, loaded)
+    });
+    let demo = std::iter::once(("demo", lucent_scene::demo::demo_model()));
+    for (model, loaded) in models.chain(demo) {
         let mut rig = Rig::new(loaded);
         assert!(
             rig.raster.draws_indirect(&rig.ctx),
