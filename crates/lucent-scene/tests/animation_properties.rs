@@ -195,7 +195,8 @@ fn animated_mask(model: &Model) -> Vec<bool> {
 
 /// Thousands of moving nodes: animated leaves only (no dirty node under another: the walks
 /// run in parallel) and animated nodes anywhere (some under others: the walks run in order).
-/// Both agree with a full flattening, with exact dirty sets, on four threads.
+/// Both agree with a full flattening, with exact dirty sets, on four threads (the leaves are
+/// also enough to write their results back in parallel).
 #[test]
 fn posing_thousands_of_nodes_agrees_with_a_full_flattening_on_either_path() {
     let pool = rayon::ThreadPoolBuilder::new()

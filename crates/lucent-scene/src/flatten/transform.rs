@@ -16,6 +16,8 @@ use crate::extensions;
 
 /// Flags a world update keeps (it recomputes only visibility).
 const KEPT_FLAGS: u8 = INSTANCED | HAS_VIEW;
+/// Fewer updates than this are written back on one thread.
+const SERIAL_WRITE_BACK: usize = 4096;
 
 /// From this many dirty roots on, the walks run in parallel (fewer are cheaper on one thread).
 const PARALLEL_ROOTS: usize = 2048;
@@ -73,9 +75,28 @@ impl Flattened {
                     self.walk(src, root as usize, w);
                 }
             });
+        // Write back in parallel, each task owning an index range (the walks are disjoint:
+        // every index is written once), then what is shared, in walk order.
+        let nodes: Vec<&[(u32, Affine, bool)]> = pool.iter().map(|w| w.nodes.as_slice()).collect();
+        let render: Vec<&[(u32, Affine, bool)]> =
+            pool.iter().map(|w| w.render_nodes.as_slice()).collect();
+        scatter(&mut self.nodes.world, &nodes, |w, &(_, world, _)| {
+            *w = world
+        });
+        scatter(&mut self.nodes.flags, &nodes, |f, &(_, _, visible)| {
+            *f = (*f & KEPT_FLAGS) | IN_SCENE | if visible { VISIBLE } else { 0 };
+        });
+        scatter(
+            &mut self.registry.nodes,
+            &render,
+            |rn, &(_, world, visible)| {
+                rn.world = world;
+                rn.visible = visible as u32;
+            },
+        );
         let mut lights_changed = false;
         for w in &pool {
-            lights_changed |= self.apply(src, w);
+            lights_changed |= self.apply_shared(src, w);
         }
         self.walk_pool = pool;
         lights_changed
@@ -174,27 +195,24 @@ impl Flattened {
         out.stack = stack;
     }
 
-    /// Writes what a walk found and marks the changed render nodes dirty; returns whether a
-    /// light changed.
-    fn apply(&mut self, src: &Source, walked: &Walked) -> bool {
+    /// What a walk found that other state shares (once its worlds are written): moved
+    /// joints, lights and cameras, and the dirty sets; returns whether a light changed.
+    fn apply_shared(&mut self, src: &Source, walked: &Walked) -> bool {
         let mut lights_changed = false;
-        for &(n, world, visible) in &walked.nodes {
-            let n = n as usize;
-            self.nodes.world[n] = world;
-            self.nodes.flags[n] =
-                (self.nodes.flags[n] & KEPT_FLAGS) | IN_SCENE | if visible { VISIBLE } else { 0 };
-            if self.deform.has_joints() {
-                self.deform.note_moved_joint(n);
-            }
-            if self.nodes.flags[n] & HAS_VIEW != 0 {
-                lights_changed |=
-                    self.refresh_lights_and_cameras(src, n, &world.to_affine3a(), visible);
+        let joints = self.deform.has_joints();
+        if joints || !self.lights.is_empty() || !self.cameras.is_empty() {
+            for &(n, world, visible) in &walked.nodes {
+                let n = n as usize;
+                if joints {
+                    self.deform.note_moved_joint(n);
+                }
+                if self.nodes.flags[n] & HAS_VIEW != 0 {
+                    lights_changed |=
+                        self.refresh_lights_and_cameras(src, n, &world.to_affine3a(), visible);
+                }
             }
         }
-        for &(i, world, visible) in &walked.render_nodes {
-            let rn = &mut self.registry.nodes[i as usize];
-            rn.world = world;
-            rn.visible = visible as u32;
+        for &(i, ..) in &walked.render_nodes {
             self.dirty.ssbo.insert(i);
             self.dirty.tlas.insert(i);
         }
@@ -348,4 +366,34 @@ fn render_world(
         Some(list) => Affine::from_affine3a(&(*world * list[rn.instance as usize])),
         None => world_affine,
     }
+}
+
+/// Writes `updates` (every list's `(index, ..)` entries) into `target` in parallel: each task
+/// owns a contiguous range of `target` and takes, from all lists, the entries inside it. The
+/// indices must be distinct (a later duplicate would win only within its task).
+fn scatter<T: Send>(
+    target: &mut [T],
+    updates: &[&[(u32, Affine, bool)]],
+    write: impl Fn(&mut T, &(u32, Affine, bool)) + Sync,
+) {
+    let total: usize = updates.iter().map(|u| u.len()).sum();
+    let tasks = rayon::current_num_threads() * 2;
+    if total < SERIAL_WRITE_BACK || tasks < 4 {
+        for u in updates.iter().flat_map(|u| u.iter()) {
+            write(&mut target[u.0 as usize], u);
+        }
+        return;
+    }
+    let chunk = target.len().div_ceil(tasks).max(1);
+    target
+        .par_chunks_mut(chunk)
+        .enumerate()
+        .for_each(|(k, part)| {
+            let range = k * chunk..k * chunk + part.len();
+            for u in updates.iter().flat_map(|u| u.iter()) {
+                if range.contains(&(u.0 as usize)) {
+                    write(&mut part[u.0 as usize - range.start], u);
+                }
+            }
+        });
 }
