@@ -390,26 +390,19 @@ impl RasterRenderer {
     /// raster state already bound): indirect batches where the frame has them.
     fn draw_shadow_casters(&self, rec: &GraphicsRecorder<'_>, p: &Prepared) {
         const STRIDE: u64 = std::mem::size_of::<vk::DrawIndexedIndirectCommand>() as u64;
+        let mut bound = Bound::default();
         if let (Some(batches), Some(buffer)) = (&p.batches, &self.indirect) {
-            let mut index = None;
             for b in &batches.shadow {
-                if index != Some(b.index_buffer) {
-                    rec.bind_index_buffer(b.index_buffer, 0);
-                    index = Some(b.index_buffer);
-                }
+                bound.bind_index(rec, (b.index_buffer, 0));
                 rec.draw_indexed_indirect(buffer.raw(), b.first as u64 * STRIDE, b.count);
             }
             return;
         }
-        let mut index = None;
         for d in p.draws.depth_writers().chain(&p.draws.blend) {
             if d.topology != 2 {
                 continue;
             }
-            if index != Some((d.index_buffer, d.index_offset)) {
-                rec.bind_index_buffer(d.index_buffer, d.index_offset);
-                index = Some((d.index_buffer, d.index_offset));
-            }
+            bound.bind_index(rec, (d.index_buffer, d.index_offset));
             rec.draw_indexed(d.index_count, d.node);
         }
     }
@@ -768,6 +761,11 @@ impl Bound {
             rec.set_raster_state(state.0, state.1);
             self.state = Some(state);
         }
+        self.bind_index(rec, index);
+    }
+
+    /// Only the index buffer (`buffer` at byte `offset`), where the pass set the rest.
+    fn bind_index(&mut self, rec: &GraphicsRecorder<'_>, index: (vk::Buffer, u64)) {
         if self.index != Some(index) {
             rec.bind_index_buffer(index.0, index.1);
             self.index = Some(index);

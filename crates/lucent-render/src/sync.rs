@@ -228,8 +228,9 @@ impl GpuScene {
         }
         report.scene_table_written = self.write_scene_table(ctx, scene)?;
         // The deformation pass reads what was just staged. Without one, the TLAS's submission
-        // carries these copies too: one wait per sync instead of two.
-        if self.deform.is_some() || self.rt.is_none() {
+        // (or, without ray tracing, the flush at the end) carries these copies: one wait per
+        // sync instead of two.
+        if self.deform.is_some() {
             self.uploader.flush(ctx)?;
         }
         let deformed = &dirty.deformed;

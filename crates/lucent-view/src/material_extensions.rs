@@ -10,7 +10,7 @@ use serde_json::{json, Map, Value};
 
 use crate::colour_field::{colour_field, Colour};
 use crate::material_panel::Drag;
-use crate::ui::UiState;
+use crate::ui::{positive_or_absent, UiState};
 
 /// One factor of an extension.
 enum Field {
@@ -219,8 +219,8 @@ fn group(
                     state.widgets.insert(format!("{prefix}/{key}"), r.rect);
                     drag.note(&r);
                     if r.changed() {
-                        let value = if zero_removes && v <= 0.0 {
-                            Value::Null
+                        let value = if zero_removes {
+                            positive_or_absent(v)
                         } else {
                             json!(f64_of(v))
                         };

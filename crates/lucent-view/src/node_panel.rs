@@ -12,7 +12,7 @@ use crate::camera::OrbitCamera;
 use crate::colour_field::{colour_field, Colour};
 use crate::editor::Document;
 use crate::material_panel::Drag;
-use crate::ui::UiState;
+use crate::ui::{positive_or_absent, UiState};
 
 /// Shows the node's light and camera; returns the viewport camera to switch to when the user
 /// asked to look through the node's camera.
@@ -102,8 +102,7 @@ fn perspective(
             0.05,
             0.0..=f32::MAX,
         ) {
-            let value = (zfar > 0.0).then(|| json!(f64_of(zfar)));
-            patch.insert("zfar".into(), value.unwrap_or(Value::Null));
+            patch.insert("zfar".into(), positive_or_absent(zfar));
         }
     });
     let drag = fields.drag;
@@ -152,8 +151,7 @@ fn light(ui: &mut egui::Ui, state: &mut UiState, index: usize, l: &Light) -> Opt
                 )
             {
                 // glTF's range is > 0 when present; absent means infinite.
-                let value = (range > 0.0).then(|| json!(f64_of(range)));
-                patch.insert("range".into(), value.unwrap_or(Value::Null));
+                patch.insert("range".into(), positive_or_absent(range));
             }
             if l.spot.is_some() {
                 let mut cone = serde_json::Map::new();

@@ -296,3 +296,14 @@ fn gizmo_settings(ui: &mut egui::Ui, g: &mut crate::gizmo::Gizmo) {
         ui.checkbox(&mut g.snap, "Snap");
     });
 }
+
+/// A patch value for a property glTF leaves out to mean "infinite" (a camera's `zfar`, a
+/// light's `range`, a volume's `attenuationDistance`), edited as a number where 0 stands
+/// for that: a positive value, else `null`, which removes the property.
+pub(crate) fn positive_or_absent(v: f32) -> serde_json::Value {
+    if v > 0.0 {
+        serde_json::json!(lucent_scene::doc::number::f64_of(v))
+    } else {
+        serde_json::Value::Null
+    }
+}

@@ -84,14 +84,13 @@ impl Flattened {
             *w = world
         });
         scatter(&mut self.nodes.flags, &nodes, |f, &(_, _, visible)| {
-            *f = (*f & KEPT_FLAGS) | IN_SCENE | if visible { VISIBLE } else { 0 };
+            *f = moved_flags(*f, visible);
         });
         scatter(
             &mut self.registry.nodes,
             &render,
             |rn, &(_, world, visible)| {
-                rn.world = world;
-                rn.visible = visible as u32;
+                set_render_node(rn, world, visible);
             },
         );
         let mut lights_changed = false;
@@ -106,6 +105,7 @@ impl Flattened {
     /// sees its parent's new world. Returns whether a light changed.
     fn update_in_order(&mut self, src: &Source, dirty: &[u32]) -> bool {
         let mut stack: Vec<(u32, Affine3A, bool)> = Vec::new();
+        let mut changes: Vec<(u32, Affine, bool)> = Vec::new();
         let mut lights_changed = false;
         for (k, &start) in dirty.iter().enumerate() {
             self.prefetch_ahead(src, dirty, k);
@@ -125,13 +125,17 @@ impl Flattened {
                     continue; // nothing below can change either
                 }
                 self.nodes.world[n] = world;
-                self.nodes.flags[n] = (self.nodes.flags[n] & KEPT_FLAGS)
-                    | IN_SCENE
-                    | if visible { VISIBLE } else { 0 };
+                self.nodes.flags[n] = moved_flags(self.nodes.flags[n], visible);
                 if self.deform.has_joints() {
                     self.deform.note_moved_joint(n);
                 }
-                self.refresh_render_nodes(n, &world3a, visible);
+                changes.clear();
+                self.render_node_changes(n, &world3a, visible, &mut changes);
+                for &(i, world, visible) in &changes {
+                    set_render_node(&mut self.registry.nodes[i as usize], world, visible);
+                    self.dirty.ssbo.insert(i);
+                    self.dirty.tlas.insert(i);
+                }
                 if self.nodes.flags[n] & HAS_VIEW != 0 {
                     lights_changed |= self.refresh_lights_and_cameras(src, n, &world3a, visible);
                 }
@@ -306,25 +310,6 @@ impl Flattened {
             .flatten()
     }
 
-    fn refresh_render_nodes(&mut self, n: usize, world: &Affine3A, visible: bool) {
-        let range = self.registry.render_nodes_for_node(n);
-        if range.is_empty() {
-            return;
-        }
-        let instances = self.instances_of(n);
-        let world_affine = Affine::from_affine3a(world);
-        for i in range {
-            let rn: &mut RenderNode = &mut self.registry.nodes[i];
-            let new_world = render_world(rn, world, world_affine, instances.as_deref());
-            if rn.world != new_world || rn.is_visible() != visible {
-                rn.world = new_world;
-                rn.visible = visible as u32;
-                self.dirty.ssbo.insert(i as u32);
-                self.dirty.tlas.insert(i as u32);
-            }
-        }
-    }
-
     fn refresh_lights_and_cameras(
         &mut self,
         src: &Source,
@@ -351,6 +336,19 @@ impl Flattened {
         }
         changed
     }
+}
+
+/// A moved node's table flags: visibility recomputed, the other kept.
+#[inline]
+fn moved_flags(old: u8, visible: bool) -> u8 {
+    (old & KEPT_FLAGS) | IN_SCENE | if visible { VISIBLE } else { 0 }
+}
+
+/// Writes a render node's new world and visibility (the caller marks it dirty).
+#[inline]
+fn set_render_node(rn: &mut RenderNode, world: Affine, visible: bool) {
+    rn.world = world;
+    rn.visible = visible as u32;
 }
 
 /// The world of render node `rn` of a node whose world is `world` (`world_affine`, packed).
